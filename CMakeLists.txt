@@ -1,0 +1,25 @@
+cmake_minimum_required(VERSION 3.22)
+project(ess VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Exploration by Static Scans: autonomous 3D scanning of factory halls")
+
+option(ESS_BUILD_TESTS "Build the gtest suite" ON)
+option(ESS_BUILD_APPS "Build the ess-* executables" ON)
+option(ESS_ASAN "Build with AddressSanitizer" OFF)
+option(ESS_UBSAN "Build with UndefinedBehaviorSanitizer" OFF)
+
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  message(STATUS "No build type given: using RelWithDebInfo (pass -DCMAKE_BUILD_TYPE to change)")
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(EssHelpers)
+include(EssDependencies)
+
+add_subdirectory(modules)
+if(ESS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

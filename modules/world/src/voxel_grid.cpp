@@ -1,0 +1,133 @@
+#include "ess/world/voxel_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ess::world {
+namespace {
+
+// Coordinates in voxel units, snapped to the integer when within 1e-7 of it, so that faces lying
+// on voxel boundaries (floor at z = 0, walls) are classified exactly despite floating point.
+inline double snap(double u) {
+  const double r = std::round(u);
+  return std::fabs(u - r) < 1e-7 ? r : u;
+}
+
+inline Eigen::Vector3d toUnits(const Eigen::Vector3d& p, const GridGeometry& g) {
+  const Eigen::Vector3d u = (p - g.origin) / g.resolution;
+  return {snap(u.x()), snap(u.y()), snap(u.z())};
+}
+
+// Akenine-Moeller triangle/box overlap on a box centred at the origin with half-size h.
+bool triBoxCentered(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1, const Eigen::Vector3d& v2,
+                    double h) {
+  const Eigen::Vector3d e[3] = {v1 - v0, v2 - v1, v0 - v2};
+  const Eigen::Vector3d* v[3] = {&v0, &v1, &v2};
+  // 9 axes: cross products of box axes and edges.
+  for (int i = 0; i < 3; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+      // axis = unit_a x e[i]
+      const int b = (a + 1) % 3, c = (a + 2) % 3;
+      axis[b] = -e[i][c];
+      axis[c] = e[i][b];
+      const double p0 = axis.dot(*v[0]), p1 = axis.dot(*v[1]), p2 = axis.dot(*v[2]);
+      const double mn = std::min({p0, p1, p2}), mx = std::max({p0, p1, p2});
+      const double r = h * (std::fabs(axis[b]) + std::fabs(axis[c]));
+      if (mn > r || mx < -r) return false;
+    }
+  }
+  // 3 box face normals.
+  for (int a = 0; a < 3; ++a) {
+    const double mn = std::min({v0[a], v1[a], v2[a]}), mx = std::max({v0[a], v1[a], v2[a]});
+    if (mn > h || mx < -h) return false;
+  }
+  // Triangle plane.
+  const Eigen::Vector3d n = e[0].cross(e[1]);
+  const double d = n.dot(v0);
+  const double r = h * (std::fabs(n.x()) + std::fabs(n.y()) + std::fabs(n.z()));
+  return std::fabs(d) <= r;
+}
+
+// The half-open voxel [i, i + 1) in voxel units is tested as the closed box [i - e, i + 1 - e]:
+// a face lying exactly on the boundary u = i is then e inside voxel i and e outside voxel i - 1,
+// robustly despite rounding (e = 1e-6 voxel, far above the error of coordinates up to 1e6 voxels).
+constexpr double kEps = 1e-6;
+
+bool triVoxelUnits(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                   const Eigen::Vector3i& v) {
+  const Eigen::Vector3d center = v.cast<double>() + Eigen::Vector3d::Constant(0.5 - kEps);
+  return triBoxCentered(a - center, b - center, c - center, 0.5);
+}
+
+}  // namespace
+
+GridGeometry GridGeometry::covering(const Aabb& bounds, double resolution) {
+  GridGeometry g;
+  g.resolution = resolution;
+  if (bounds.empty()) return g;
+  Eigen::Vector3i lo, hi;
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = static_cast<int>(std::floor(snap(bounds.min[a] / resolution)));
+    hi[a] = static_cast<int>(std::floor(snap(bounds.max[a] / resolution)));
+  }
+  g.origin = lo.cast<double>() * resolution;
+  g.size = hi - lo + Eigen::Vector3i::Ones();
+  return g;
+}
+
+std::size_t VoxelGrid::countOccupied() const {
+  return static_cast<std::size_t>(std::count_if(data_.begin(), data_.end(), [](std::uint8_t v) { return v != 0; }));
+}
+
+std::vector<Eigen::Vector3i> VoxelGrid::occupiedVoxels() const {
+  std::vector<Eigen::Vector3i> out;
+  const auto& s = geom_.size;
+  std::size_t idx = 0;
+  for (int k = 0; k < s.z(); ++k)
+    for (int j = 0; j < s.y(); ++j)
+      for (int i = 0; i < s.x(); ++i, ++idx)
+        if (data_[idx]) out.emplace_back(i, j, k);
+  return out;
+}
+
+bool triangleOverlapsVoxel(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                           const Eigen::Vector3d& c, const Eigen::Vector3d& box_min, double res) {
+  GridGeometry g;
+  g.origin = box_min;
+  g.resolution = res;
+  return triVoxelUnits(toUnits(a, g), toUnits(b, g), toUnits(c, g), Eigen::Vector3i::Zero());
+}
+
+std::size_t voxelizeSurface(const Mesh& mesh, VoxelGrid& grid, std::uint8_t value) {
+  const GridGeometry& g = grid.geometry();
+  std::size_t newly = 0;
+  auto& data = grid.data();
+  for (const auto& f : mesh.faces) {
+    const Eigen::Vector3d a = toUnits(mesh.vertices[f[0]], g);
+    const Eigen::Vector3d b = toUnits(mesh.vertices[f[1]], g);
+    const Eigen::Vector3d c = toUnits(mesh.vertices[f[2]], g);
+    Eigen::Vector3i lo, hi;
+    for (int ax = 0; ax < 3; ++ax) {
+      lo[ax] = std::max(0, static_cast<int>(std::floor(std::min({a[ax], b[ax], c[ax]}) + kEps)));
+      hi[ax] = std::min(g.size[ax] - 1,
+                        static_cast<int>(std::floor(std::max({a[ax], b[ax], c[ax]}) + kEps)));
+    }
+    if ((lo.array() > hi.array()).any()) continue;
+    const bool single = (lo == hi);
+    for (int k = lo.z(); k <= hi.z(); ++k)
+      for (int j = lo.y(); j <= hi.y(); ++j)
+        for (int i = lo.x(); i <= hi.x(); ++i) {
+          const Eigen::Vector3i v(i, j, k);
+          const std::size_t idx = g.index(v);
+          if (data[idx] == value) continue;
+          if (single || triVoxelUnits(a, b, c, v)) {
+            data[idx] = value;
+            ++newly;
+          }
+        }
+  }
+  return newly;
+}
+
+}  // namespace ess::world

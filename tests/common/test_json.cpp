@@ -1,0 +1,37 @@
+#include "ess/common/json.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using ess::Json;
+
+TEST(Json, DumpKeepsKeyOrderAndTypes) {
+  Json j = Json::object();
+  j["b"] = 1;
+  j["a"] = 2.5;
+  j["s"] = "x\"y";
+  j["t"] = true;
+  j["n"] = nullptr;
+  j["arr"].push_back(1);
+  j["arr"].push_back("two");
+  EXPECT_EQ(j.dump(-1), R"({"b":1,"a":2.5,"s":"x\"y","t":true,"n":null,"arr":[1,"two"]})");
+}
+
+TEST(Json, NonFiniteNumbersBecomeNull) {
+  Json j = Json::object();
+  j["nan"] = std::nan("");
+  EXPECT_EQ(j.dump(-1), R"({"nan":null})");
+}
+
+TEST(Json, ParseRoundTrip) {
+  Json j = Json::object();
+  j["x"] = 0.125;
+  j["nested"]["k"] = "v";
+  j["list"].push_back(3);
+  const Json back = Json::parse(j.dump(2));
+  EXPECT_EQ(back.dump(-1), j.dump(-1));
+  EXPECT_DOUBLE_EQ(back.find("x")->number(), 0.125);
+  EXPECT_THROW(Json::parse("{\"a\": }"), std::runtime_error);
+  EXPECT_THROW(Json::parse("[1, 2] x"), std::runtime_error);
+}
