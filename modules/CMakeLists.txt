@@ -1,2 +1,4 @@
 add_subdirectory(common)
 add_subdirectory(world)
+add_subdirectory(io)
+add_subdirectory(pipeline)

@@ -1,0 +1,2 @@
+add_subdirectory(ess-world)
+add_subdirectory(ess-bench)

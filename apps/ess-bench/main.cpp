@@ -1,0 +1,166 @@
+// ess-bench: the project's benchmarks. Each runs in a forked child so that its peak memory is its
+// own; results are merged into one JSON file (default build/bench/bench.json).
+#include "ess/common/cli.hpp"
+#include "ess/common/json.hpp"
+#include "ess/io/fs.hpp"
+#include "ess/io/world_io.hpp"
+#include "ess/pipeline/world_generate.hpp"
+
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kUsage = R"(usage: ess-bench [--only NAME[,NAME...]] [--out FILE] [--source DIR] [--list]
+
+Runs the benchmarks and merges their keys into FILE (default build/bench/bench.json; keys of
+benchmarks not run are kept). Every figure is measured in this run; nothing is hard-coded.
+  --source DIR   the repository root (default: the current directory)
+  --list         print the benchmark names and exit
+
+Benchmarks:
+  world_factory  generate the default factory at 0.1 m (ess-world generate): seconds, peak RSS
+)";
+
+struct Context {
+  std::string source_dir, scratch_dir;
+};
+
+using Bench = std::function<ess::Json(const Context&)>;
+
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double peakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
+}
+
+ess::Json benchWorldFactory(const Context& ctx) {
+  const double t0 = now();
+  const auto w = ess::io::loadWorld(ctx.source_dir + "/datasets/worlds/factory");
+  ess::pipeline::GenerateOptions opt;
+  opt.resolution_m = 0.1;
+  opt.overwrite = true;
+  const auto manifest = ess::pipeline::generateWorld(w, ctx.scratch_dir + "/world_factory", opt);
+  const double seconds = now() - t0;
+  ess::Json r = ess::Json::object();
+  r["world_factory.seconds"] = seconds;
+  r["world_factory.peak_rss_mb"] = peakRssMb();
+  const auto& c = *manifest.find("counts");
+  r["world_factory.objects"] = c.find("objects")->number();
+  r["world_factory.triangles"] = c.find("triangles")->number();
+  r["world_factory.reference_points"] = c.find("reference_points")->number();
+  r["world_factory.occupied_voxels"] = c.find("occupied_voxels")->number();
+  r["world_factory.target_seconds"] = 60.0;
+  r["world_factory.target_peak_rss_mb"] = 2048.0;
+  std::error_code ec;
+  fs::remove_all(ctx.scratch_dir + "/world_factory", ec);
+  return r;
+}
+
+const std::map<std::string, Bench>& registry() {
+  static const std::map<std::string, Bench> r = {{"world_factory", benchWorldFactory}};
+  return r;
+}
+
+// Runs `b` in a child process; its JSON comes back through a pipe.
+ess::Json runIsolated(const std::string& name, const Bench& b, const Context& ctx) {
+  int fds[2];
+  if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork failed");
+  if (pid == 0) {
+    close(fds[0]);
+    std::string out;
+    int code = 0;
+    try {
+      out = b(ctx).dump(-1);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "ess-bench: %s failed: %s\n", name.c_str(), e.what());
+      code = 1;
+    }
+    std::size_t done = 0;
+    while (done < out.size()) {
+      const ssize_t w = write(fds[1], out.data() + done, out.size() - done);
+      if (w <= 0) break;
+      done += static_cast<std::size_t>(w);
+    }
+    close(fds[1]);
+    _exit(code);
+  }
+  close(fds[1]);
+  std::string text;
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(fds[0], buf, sizeof buf)) > 0) text.append(buf, static_cast<std::size_t>(n));
+  close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw std::runtime_error("benchmark " + name + " failed");
+  return ess::Json::parse(text);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    ess::Args a(argc, argv, 1, {"help", "list"}, {"only", "out", "source"});
+    if (a.flag("help")) { std::cout << kUsage; return 0; }
+    if (a.flag("list")) { for (const auto& [k, v] : registry()) std::cout << k << "\n"; return 0; }
+    Context ctx;
+    ctx.source_dir = a.get("source", ".");
+    const std::string out = a.get("out", "build/bench/bench.json");
+    fs::create_directories(fs::path(out).parent_path().empty() ? "." : fs::path(out).parent_path());
+    ctx.scratch_dir = (fs::path(out).parent_path() / "scratch").string();
+    fs::create_directories(ctx.scratch_dir);
+    std::vector<std::string> names;
+    if (a.has("only")) {
+      std::string s = a.get("only", "");
+      for (std::size_t p = 0; p <= s.size();) {
+        const auto q = s.find(',', p);
+        names.push_back(s.substr(p, q == std::string::npos ? std::string::npos : q - p));
+        if (q == std::string::npos) break;
+        p = q + 1;
+      }
+    } else {
+      for (const auto& [k, v] : registry()) names.push_back(k);
+    }
+    ess::Json merged = ess::Json::object();
+    if (fs::exists(out)) {
+      try { merged = ess::Json::parse(ess::io::readFile(out)); } catch (...) { merged = ess::Json::object(); }
+    }
+    for (const auto& name : names) {
+      const auto it = registry().find(name);
+      if (it == registry().end()) throw ess::UsageError("unknown benchmark '" + name + "' (see --list)");
+      std::fprintf(stderr, "ess-bench: running %s ...\n", name.c_str());
+      const ess::Json r = runIsolated(name, it->second, ctx);
+      for (const auto& [k, v] : r.items()) {
+        merged[k] = v;
+        std::printf("  %-40s %s\n", k.c_str(), v.dump(-1).c_str());
+      }
+    }
+    ess::io::writeFileAtomic(out, merged.dump(2) + "\n");
+    std::printf("wrote %s\n", out.c_str());
+    return 0;
+  } catch (const ess::UsageError& e) {
+    std::fprintf(stderr, "ess-bench: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ess-bench: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,176 @@
+#include "ess/io/mesh_io.hpp"
+
+#include "ess/common/error.hpp"
+#include "ply.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace ess::io {
+namespace {
+
+std::string lowerExt(const std::string& path) {
+  const auto dot = path.find_last_of('.');
+  if (dot == std::string::npos) return "";
+  std::string e = path.substr(dot + 1);
+  for (auto& c : e) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return e;
+}
+
+world::Mesh readObj(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot open");
+  world::Mesh m;
+  std::string line;
+  int line_no = 0;
+  std::vector<int> poly;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream s(line);
+    std::string kw;
+    s >> kw;
+    if (kw == "v") {
+      Eigen::Vector3d v;
+      std::string tok[3];
+      if (!(s >> tok[0] >> tok[1] >> tok[2])) throw ParseError(path, line_no, "vertex needs x y z");
+      for (int k = 0; k < 3; ++k) {
+        char* end = nullptr;
+        v[k] = std::strtod(tok[k].c_str(), &end);
+        if (end == tok[k].c_str() || *end != '\0')
+          throw ParseError(path, line_no, "vertex coordinate '" + tok[k] + "' is not a number");
+        if (!std::isfinite(v[k])) throw ParseError(path, line_no, "vertex coordinate is not finite");
+      }
+      m.vertices.push_back(v);
+    } else if (kw == "f") {
+      poly.clear();
+      std::string tok;
+      while (s >> tok) {
+        // v, v/vt, v//vn, v/vt/vn; negative = relative to the end
+        const std::string first = tok.substr(0, tok.find('/'));
+        char* end = nullptr;
+        const long idx = std::strtol(first.c_str(), &end, 10);
+        if (end == first.c_str() || *end != '\0' || idx == 0)
+          throw ParseError(path, line_no, "bad face index '" + tok + "'");
+        const long resolved = idx > 0 ? idx - 1 : static_cast<long>(m.vertices.size()) + idx;
+        if (resolved < 0 || resolved >= static_cast<long>(m.vertices.size()))
+          throw ParseError(path, line_no, "face index " + std::to_string(idx) + " refers to a missing vertex");
+        poly.push_back(static_cast<int>(resolved));
+      }
+      if (poly.size() < 3) throw ParseError(path, line_no, "face needs at least 3 vertices");
+      for (std::size_t k = 1; k + 1 < poly.size(); ++k) m.faces.emplace_back(poly[0], poly[k], poly[k + 1]);
+    }
+    // vt, vn, o, g, s, usemtl, mtllib, l: not geometry we need
+  }
+  return m;
+}
+
+world::Mesh readPlyMesh(const std::string& path) {
+  std::vector<detail::PlyElement> els;
+  world::Mesh m;
+  int vx = -1, vy = -1, vz = -1, fi = -1;
+  std::size_t vertex_el = static_cast<std::size_t>(-1), face_el = static_cast<std::size_t>(-1);
+  bool inited = false;
+  detail::readPly(path, els, [&](std::size_t e, std::size_t, const std::vector<double>& vals) {
+    if (!inited) {
+      for (std::size_t i = 0; i < els.size(); ++i) {
+        if (els[i].name == "vertex") {
+          vertex_el = i;
+          vx = els[i].find("x"); vy = els[i].find("y"); vz = els[i].find("z");
+          if (vx < 0 || vy < 0 || vz < 0) throw ParseError(path, 0, "PLY vertex lacks x, y or z");
+        } else if (els[i].name == "face") {
+          face_el = i;
+          fi = els[i].find("vertex_indices");
+          if (fi < 0) fi = els[i].find("vertex_index");
+          if (fi < 0) throw ParseError(path, 0, "PLY face lacks vertex_indices");
+        }
+      }
+      inited = true;
+    }
+    // Values are flattened: compute the offset of each property (lists expand).
+    auto offsetOf = [&](std::size_t el, int prop) {
+      std::size_t off = 0;
+      for (int p = 0; p < prop; ++p) {
+        if (els[el].props[p].count_type.empty()) ++off;
+        else off += 1 + static_cast<std::size_t>(vals[off]);
+      }
+      return off;
+    };
+    if (e == vertex_el) {
+      const Eigen::Vector3d v(vals[offsetOf(e, vx)], vals[offsetOf(e, vy)], vals[offsetOf(e, vz)]);
+      if (!v.allFinite()) throw ParseError(path, 0, "non-finite vertex " + std::to_string(m.vertices.size()));
+      m.vertices.push_back(v);
+    } else if (e == face_el) {
+      const std::size_t off = offsetOf(e, fi);
+      const auto n = static_cast<std::size_t>(vals[off]);
+      if (n < 3) throw ParseError(path, 0, "face with fewer than 3 vertices");
+      for (std::size_t k = 1; k + 1 < n; ++k)
+        m.faces.emplace_back(static_cast<int>(vals[off + 1]), static_cast<int>(vals[off + 1 + k]),
+                             static_cast<int>(vals[off + 2 + k]));
+    }
+  });
+  return m;
+}
+
+}  // namespace
+
+world::Mesh readMesh(const std::string& path, std::size_t* dropped_faces) {
+  const std::string ext = lowerExt(path);
+  world::Mesh m;
+  if (ext == "obj") m = readObj(path);
+  else if (ext == "ply") m = readPlyMesh(path);
+  else throw IoError(path + ": unknown mesh format (expected .obj or .ply)");
+  const auto report = world::cleanMesh(m);
+  if (report.non_finite_vertices) throw ParseError(path, 0, "mesh has non-finite vertices");
+  if (report.out_of_range_faces)
+    throw ParseError(path, 0, std::to_string(report.out_of_range_faces) + " faces index missing vertices");
+  if (m.empty()) throw ParseError(path, 0, "mesh has no usable triangle");
+  if (dropped_faces) *dropped_faces = report.degenerate_faces_dropped;
+  return m;
+}
+
+void writeObj(const std::string& path, const world::Mesh& mesh, const std::string& comment) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw IoError(path + ": cannot write");
+  if (!comment.empty()) std::fprintf(f, "# %s\n", comment.c_str());
+  std::fprintf(f, "# %zu vertices, %zu triangles, metres\n", mesh.vertices.size(), mesh.faces.size());
+  for (const auto& v : mesh.vertices) {
+    auto z = [](double x) { return std::fabs(x) < 5e-7 ? 0.0 : x; };  // no "-0.000000"
+    std::fprintf(f, "v %.6f %.6f %.6f\n", z(v.x()), z(v.y()), z(v.z()));
+  }
+  for (const auto& t : mesh.faces) std::fprintf(f, "f %d %d %d\n", t[0] + 1, t[1] + 1, t[2] + 1);
+  const bool ok = std::ferror(f) == 0;
+  if (std::fclose(f) != 0 || !ok) throw IoError(path + ": write failed");
+}
+
+void writePly(const std::string& path, const world::Mesh& mesh, const std::vector<std::int32_t>* labels) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) throw IoError(path + ": cannot write");
+  std::fprintf(f,
+               "ply\nformat binary_little_endian 1.0\ncomment ess world mesh, metres\n"
+               "element vertex %zu\nproperty float x\nproperty float y\nproperty float z\n"
+               "element face %zu\nproperty list uchar int vertex_indices\n%s"
+               "end_header\n",
+               mesh.vertices.size(), mesh.faces.size(), labels ? "property int object_id\n" : "");
+  std::vector<float> vbuf;
+  vbuf.reserve(mesh.vertices.size() * 3);
+  for (const auto& v : mesh.vertices)
+    vbuf.insert(vbuf.end(), {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())});
+  std::fwrite(vbuf.data(), sizeof(float), vbuf.size(), f);
+  std::vector<char> fbuf;
+  const std::size_t rec = 1 + 12 + (labels ? 4 : 0);
+  fbuf.resize(rec * mesh.faces.size());
+  for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
+    char* p = fbuf.data() + i * rec;
+    p[0] = 3;
+    std::memcpy(p + 1, mesh.faces[i].data(), 12);
+    if (labels) std::memcpy(p + 13, &(*labels)[i], 4);
+  }
+  std::fwrite(fbuf.data(), 1, fbuf.size(), f);
+  const bool ok = std::ferror(f) == 0;
+  if (std::fclose(f) != 0 || !ok) throw IoError(path + ": write failed");
+}
+
+}  // namespace ess::io

@@ -1,0 +1,66 @@
+#include "ess/pipeline/world_disturb.hpp"
+
+#include "ess/common/error.hpp"
+#include "ess/common/json.hpp"
+#include "ess/io/fs.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace ess::pipeline {
+
+DisturbSummary disturbWorld(const io::WorldFiles& w, const world::DisturbConfig& cfg,
+                            const std::string& out_dir, bool overwrite) {
+  io::StagingDir stage(out_dir, overwrite);
+  const world::Scene scene = world::buildScene(w.hall, w.layout, w.templates, w.layout_path);
+  const world::DisturbResult r = world::disturbLayout(scene, w.layout, cfg);
+
+  {
+    std::ofstream o(stage.file("layout.tsv"));
+    world::writeLayout(o, r.layout);
+    if (!o) throw IoError(stage.file("layout.tsv") + ": write failed");
+  }
+  fs::copy_file(w.ini_path, stage.file("world.ini"));
+  fs::create_directories(stage.file("templates"));
+  for (const auto& entry : fs::directory_iterator(w.templates_dir)) {
+    if (!entry.is_regular_file()) continue;
+    fs::copy_file(entry.path(), stage.file("templates/" + entry.path().filename().string()));
+  }
+  DisturbSummary s;
+  s.num_objects = r.layout.objects.size();
+  s.num_selected = r.num_selected;
+  s.num_shifted = r.num_shifted;
+  s.num_failed = r.num_failed;
+  {
+    std::ostringstream csv;
+    csv << "name,dx_m,dy_m,dz_m,dyaw_rad,shifted\n";
+    char buf[256];
+    for (const auto& d : r.deviations) {
+      std::snprintf(buf, sizeof buf, ",%.6f,%.6f,%.6f,%.6f,%s\n", d.dx_m, d.dy_m, d.dz_m, d.dyaw_rad,
+                    d.shifted ? "yes" : "no");
+      csv << d.name << buf;
+      s.max_offset_m = std::max(s.max_offset_m, std::hypot(d.dx_m, d.dy_m));
+    }
+    io::writeFileAtomic(stage.file("ground_truth.csv"), csv.str());
+  }
+  Json j = Json::object();
+  j["format"] = "ess-disturb/1";
+  j["source_world"] = w.dir;
+  j["preset"] = world::toString(cfg.preset);
+  j["seed"] = static_cast<unsigned long long>(cfg.seed);
+  j["objects"] = static_cast<unsigned long>(s.num_objects);
+  j["selected"] = static_cast<unsigned long>(s.num_selected);
+  j["shifted"] = static_cast<unsigned long>(s.num_shifted);
+  j["placement_failed"] = static_cast<unsigned long>(s.num_failed);
+  j["max_offset_m"] = s.max_offset_m;
+  io::writeFileAtomic(stage.file("disturb.json"), j.dump(2) + "\n");
+  stage.commit();
+  return s;
+}
+
+}  // namespace ess::pipeline

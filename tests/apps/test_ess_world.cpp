@@ -1,0 +1,208 @@
+// End-to-end tests of the ess-world executable, as a user runs it.
+#include "ess/common/json.hpp"
+#include "ess/io/fs.hpp"
+#include "../io/test_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using ess::test::TempDir;
+
+namespace {
+struct Run {
+  int status;
+  std::string out, err;
+};
+
+Run run(const std::string& args, const TempDir& scratch) {
+  const std::string out = scratch / "stdout.txt", err = scratch / "stderr.txt";
+  const std::string cmd = std::string(ESS_BIN_DIR) + "/ess-world " + args + " >" + out + " 2>" + err + " </dev/null";
+  const int rc = std::system(cmd.c_str());
+  Run r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ess::io::readFile(out), ess::io::readFile(err)};
+  return r;
+}
+
+std::string dataset(const std::string& name) { return std::string(ESS_SOURCE_DIR) + "/datasets/worlds/" + name; }
+
+// A copy of the cell world whose layout has `line` (1-based, header = 1) replaced.
+void corruptCopy(const std::string& dst, int line, const std::string& replacement) {
+  fs::copy(dataset("cell"), dst, fs::copy_options::recursive);
+  std::ifstream in(dst + "/layout.tsv");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  in.close();
+  ASSERT_LE(line, static_cast<int>(lines.size()));
+  lines[line - 1] = replacement;
+  std::ofstream o(dst + "/layout.tsv");
+  for (const auto& l : lines) o << l << "\n";
+}
+
+std::size_t entriesIn(const std::string& dir) {
+  std::size_t n = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++n;
+  return n;
+}
+}  // namespace
+
+TEST(EssWorld, HelpOnEveryCommand) {
+  TempDir t;
+  for (const char* c : {"--help", "generate --help", "disturb --help", "check --help", "builtin --help",
+                        "templates --help"}) {
+    const auto r = run(c, t);
+    EXPECT_EQ(r.status, 0) << c;
+    EXPECT_NE(r.out.find("usage: ess-world"), std::string::npos) << c;
+  }
+  const auto bad = run("frobnicate", t);
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.err.find("unknown command"), std::string::npos);
+  EXPECT_EQ(run("generate x --out y --resolution -1", t).status, 2);
+}
+
+TEST(EssWorld, CellWorldGeneratesEndToEnd) {
+  TempDir t;
+  const std::string out = t / "cell_out";
+  const auto r = run("generate " + dataset("cell") + " --out " + out + " --resolution 0.1", t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f : {"mesh.ply", "reference_cloud.pcd", "reference_cloud.ply", "occupancy.grid", "world.bt",
+                        "projection.pgm", "projection.yaml", "projection.png", "manifest.json", "layout.tsv",
+                        "world.ini"})
+    EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
+  const auto m = ess::Json::parse(ess::io::readFile(out + "/manifest.json"));
+  const auto& c = *m.find("counts");
+  EXPECT_GE(c.find("objects")->number(), 15);
+  EXPECT_GT(c.find("reference_points")->number(), 1e5);
+  EXPECT_EQ(c.find("octomap_voxels")->number(), c.find("occupied_voxels")->number());
+  EXPECT_EQ(c.find("footprint_overlaps")->number(), 0);
+  // The reference density is 1 point / cm^2 of sampled surface (within 1 %).
+  EXPECT_NEAR(c.find("reference_points")->number() / c.find("reference_area_m2")->number(), 10000, 100);
+  // OctoMap's own tool reads the .bt.
+  const std::string conv = "convert_octree " + out + "/world.bt " + (t / "w.ot") + " >/dev/null 2>&1";
+  EXPECT_EQ(std::system(conv.c_str()), 0);
+  EXPECT_GT(fs::file_size(t / "w.ot"), 100u);
+  // Nothing else was left beside the output.
+  EXPECT_EQ(entriesIn(t.str()), 4u);  // cell_out, stdout, stderr, w.ot
+  // A second run refuses to overwrite, and --force replaces.
+  EXPECT_EQ(run("generate " + dataset("cell") + " --out " + out, t).status, 1);
+  EXPECT_EQ(run("generate " + dataset("cell") + " --out " + out + " --force --no-ply", t).status, 0);
+  EXPECT_FALSE(fs::exists(out + "/reference_cloud.ply"));
+}
+
+struct BadCase {
+  const char* what;
+  int line;
+  const char* row;
+  const char* needle;
+};
+
+TEST(EssWorld, BadInputNamesFileAndLineAndLeavesNothing) {
+  const BadCase cases[] = {
+      {"unknown template", 3, "bad_obj\t0\t0\t0\t0\t0\t0\tno_such_template", "unknown template 'no_such_template'"},
+      {"column count", 4, "bad_obj\t0\t0\t0\t0\t0\tcloset_small", "expected 8 columns"},
+      {"non-number", 2, "bad_obj\t1.0\tbig\t0\t0\t0\t0\tcloset_small", "is not a number"},
+      {"NaN", 5, "bad_obj\t1.0\t2.0\t0\t0\t0\tnan\tcloset_small", "is not finite"},
+      {"duplicate", 3, "", "duplicate object name"},
+      {"outside", 2, "bad_obj\t40.0\t2.0\t0\t0\t0\t0\tcloset_small", "outside the hall"},
+  };
+  for (const auto& bc : cases) {
+    TempDir t;
+    const std::string world = t / "world";
+    std::string row = bc.row;
+    if (std::string(bc.what) == "duplicate") {
+      std::ifstream in(dataset("cell") + "/layout.tsv");
+      std::string l;
+      std::getline(in, l);
+      std::getline(in, l);  // first object row: repeat it on line 3
+      row = l;
+    }
+    corruptCopy(world, bc.line, row);
+    for (const std::string cmd : {"generate", "disturb"}) {
+      const std::string out = t / ("out_" + cmd);
+      const std::string extra = cmd == "disturb" ? " --preset small" : "";
+      const auto r = run(cmd + " " + world + " --out " + out + extra, t);
+      EXPECT_EQ(r.status, 1) << bc.what << ": " << r.err;
+      const std::string where = world + "/layout.tsv:" + std::to_string(bc.line) + ":";
+      EXPECT_NE(r.err.find(where), std::string::npos) << bc.what << ": " << r.err;
+      EXPECT_NE(r.err.find(bc.needle), std::string::npos) << bc.what << ": " << r.err;
+      EXPECT_FALSE(fs::exists(out)) << bc.what;
+    }
+    EXPECT_EQ(entriesIn(t.str()), 3u) << bc.what;  // world, stdout, stderr: no partial output
+  }
+}
+
+TEST(EssWorld, DisturbNineOnTheFactory) {
+  TempDir t;
+  const std::string out = t / "nine";
+  const auto r = run("disturb " + dataset("factory") + " --preset nine --seed 1 --out " + out, t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::ifstream csv(out + "/ground_truth.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "name,dx_m,dy_m,dz_m,dyaw_rad,shifted");
+  int yes = 0, rows = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    if (line.size() > 4 && line.substr(line.size() - 4) == ",yes") ++yes;
+  }
+  EXPECT_EQ(yes, 9);
+  EXPECT_GE(rows, 250);
+  // The disturbed world is itself a valid world without overlaps.
+  const auto check = run("check " + out, t);
+  EXPECT_EQ(check.status, 0) << check.out << check.err;
+  // Same seed, same ground truth.
+  const auto r2 = run("disturb " + dataset("factory") + " --preset nine --seed 1 --out " + (t / "nine2"), t);
+  ASSERT_EQ(r2.status, 0);
+  EXPECT_EQ(ess::io::readFile(out + "/ground_truth.csv"), ess::io::readFile(t / "nine2/ground_truth.csv"));
+}
+
+TEST(EssWorld, CommittedDatasetsMatchTheGenerators) {
+  TempDir t;
+  for (const char* name : {"factory", "cell"}) {
+    const std::string out = t / name;
+    ASSERT_EQ(run(std::string("builtin ") + name + " --out " + out, t).status, 0);
+    EXPECT_EQ(ess::io::readFile(out + "/layout.tsv"), ess::io::readFile(dataset(name) + "/layout.tsv")) << name;
+    EXPECT_EQ(ess::io::readFile(out + "/world.ini"), ess::io::readFile(dataset(name) + "/world.ini")) << name;
+    for (const auto& e : fs::directory_iterator(out + "/templates")) {
+      const std::string committed = dataset(name) + "/templates/" + e.path().filename().string();
+      ASSERT_TRUE(fs::exists(committed)) << committed;
+      EXPECT_EQ(ess::io::readFile(e.path().string()), ess::io::readFile(committed)) << committed;
+    }
+  }
+}
+
+// The default factory end to end at 0.1 m (about 10 s, ~400 MB of output): label `slow`.
+TEST(EssWorldSlow, DefaultFactoryGeneratesAndOpensInOctomapTools) {
+  TempDir t;
+  const std::string out = t / "factory";
+  const auto r = run("generate " + dataset("factory") + " --params " + std::string(ESS_SOURCE_DIR) +
+                         "/params/world.ini --no-ply --out " + out + " --summary " + (t / "summary.json"),
+                     t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto m = ess::Json::parse(ess::io::readFile(out + "/manifest.json"));
+  const auto& c = *m.find("counts");
+  EXPECT_GE(c.find("objects")->number(), 250);
+  EXPECT_GE(c.find("templates")->number(), 37);
+  EXPECT_EQ(c.find("footprint_overlaps")->number(), 0);
+  const auto& cats = *m.find("categories");
+  EXPECT_EQ(cats.find("manipulator")->number(), 43);
+  EXPECT_EQ(cats.find("car_body_holder")->number(), 8);
+  EXPECT_EQ(cats.find("type_tag_reader")->number(), 8);
+  EXPECT_EQ(cats.find("lifter")->number(), 4);
+  EXPECT_EQ(cats.find("filtration_station")->number(), 3);
+  EXPECT_EQ(cats.find("conveyor")->number(), 2);
+  const auto& hall = *m.find("hall");
+  EXPECT_NEAR(hall.find("x_max_m")->number() - hall.find("x_min_m")->number(), 50, 2);
+  EXPECT_NEAR(hall.find("y_max_m")->number() - hall.find("y_min_m")->number(), 34, 2);
+  EXPECT_EQ(hall.find("height_m")->number(), 10);
+  // The shell alone fills the floor and roof layers (501 x 341 each at 0.1 m) and the walls.
+  EXPECT_GT(c.find("shell_voxels")->number(), 2 * 501 * 341 + 2 * (500 + 340) * 99);
+  const auto s = ess::Json::parse(ess::io::readFile(t / "summary.json"));
+  EXPECT_EQ(s.find("world.objects")->number(), c.find("objects")->number());
+  const std::string conv = "convert_octree " + out + "/world.bt " + (t / "factory.ot") + " >/dev/null 2>&1";
+  EXPECT_EQ(std::system(conv.c_str()), 0);
+  EXPECT_GT(fs::file_size(t / "factory.ot"), 1000u);
+}
