@@ -1,4 +1,5 @@
 add_subdirectory(common)
 add_subdirectory(world)
+add_subdirectory(raycast)
 add_subdirectory(io)
 add_subdirectory(pipeline)

@@ -11,3 +11,4 @@ ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_g
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")
 add_dependencies(test_apps ess-world)
+ess_add_gtest(test_raycast SOURCES raycast/test_raycast.cpp DEPS ess::raycast ess::world ess::octomap LABELS unit)

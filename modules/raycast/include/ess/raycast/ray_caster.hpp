@@ -1,0 +1,87 @@
+#pragma once
+// Ray casting behind one interface: the project's dense-grid Amanatides-Woo traversal and OctoMap's
+// castRay, so that one typed test suite checks both and benchmarks compare them on the same rays.
+
+#include "ess/raycast/state_grid.hpp"
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ess::raycast {
+
+enum class HitKind : std::uint8_t {
+  Occupied,  ///< the first occupied voxel along the ray
+  Unknown,   ///< the first unknown voxel (only when CastQuery::stop_at_unknown)
+  MaxRange,  ///< the next voxel's centre is farther than max_range_m
+  LeftMap,   ///< the ray left the grid (dense) or reached the key limit (OctoMap)
+};
+
+struct RayHit {
+  HitKind kind = HitKind::MaxRange;
+  Eigen::Vector3i voxel{Eigen::Vector3i::Zero()};  ///< grid index of the hit voxel (Occupied/Unknown)
+  float range_m = 0.f;  ///< distance from the origin to the hit voxel's centre
+};
+
+struct CastQuery {
+  double max_range_m = 60.0;     ///< voxels whose centre is farther are not visited (as OctoMap)
+  bool stop_at_unknown = false;  ///< false: unknown space is passed through like free space
+};
+
+/// Casts from `origin` along unit `direction`. The voxel holding the origin is tested first (an
+/// occupied origin voxel is a hit at range 0), then voxels in traversal order.
+class RayCaster {
+ public:
+  virtual ~RayCaster() = default;
+  virtual RayHit cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                      const CastQuery& query) const = 0;
+  /// Many rays from one origin; `out` is resized to `directions.size()`.
+  virtual void castMany(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& directions,
+                        const CastQuery& query, std::vector<RayHit>& out) const;
+  virtual std::string name() const = 0;
+  /// The grid in which voxel indices are expressed.
+  virtual const world::GridGeometry& geometry() const = 0;
+};
+
+/// Amanatides-Woo traversal on a dense StateGrid (the hot path of the project). Keeps a reference
+/// to the grid, which must outlive the caster.
+/// Visits the same voxels as OctoMap's castRay on a tree holding the grid (origin and direction
+/// rounded to float as castRay's point3d, same borders and tie rule). MaxRange reports the first
+/// voxel whose centre lies beyond the range, LeftMap the first voxel outside the grid. An origin
+/// outside the grid is clipped to the grid box: the ray starts in the voxel where it enters (tested
+/// like any next voxel, range first) and is LeftMap when it misses the box. Reads the grid in
+/// place on every call (no derived state), so the grid may change between calls. Thread-safe.
+class DenseRayCaster final : public RayCaster {
+ public:
+  explicit DenseRayCaster(const StateGrid& grid);
+  RayHit cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+              const CastQuery& query) const override;
+  void castMany(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& directions,
+                const CastQuery& query, std::vector<RayHit>& out) const override;
+  std::string name() const override { return "dense-dda"; }
+  const world::GridGeometry& geometry() const override { return grid_.geometry(); }
+
+ private:
+  const StateGrid& grid_;
+};
+
+/// OctoMap's OcTree::castRay (the baseline). Voxel indices are reported in `geometry`, which must
+/// be aligned with the tree (origin a multiple of the tree's resolution, same resolution).
+class OctomapRayCaster final : public RayCaster {
+ public:
+  OctomapRayCaster(const octomap::OcTree& tree, const world::GridGeometry& geometry);
+  RayHit cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+              const CastQuery& query) const override;
+  std::string name() const override { return "octomap-castRay"; }
+  const world::GridGeometry& geometry() const override { return geom_; }
+
+ private:
+  const octomap::OcTree& tree_;
+  world::GridGeometry geom_;
+};
+
+/// Builds an OcTree holding `grid`'s occupied and free voxels (unknown ones absent).
+std::unique_ptr<octomap::OcTree> toOctree(const StateGrid& grid);
+
+}  // namespace ess::raycast

@@ -1,0 +1,440 @@
+// The dense-grid ray caster: Amanatides-Woo traversal mirroring OctoMap's castRay step by step
+// (same voxel borders, same tie rule), on the flat byte grid of a StateGrid.
+//
+// Bit-compatible with castRay: the origin and direction are rounded to float and the direction is
+// normalized in float as OctoMap's point3d does, and tMax, tDelta and the centre distance use
+// castRay's expressions, so both visit the same voxels, even on exact ties (rays from voxel centres
+// along diagonals) where castRay's tie rule decides: the axis with the smaller t steps first, on
+// equal t the higher axis (z before y before x).
+//
+// Tests for each next voxel, in this order: leaving the grid (LeftMap), the distance from the
+// origin to the voxel's centre (MaxRange when above max_range_m, as castRay), the state byte
+// (Occupied; Unknown only with stop_at_unknown). The origin voxel is tested first, without range.
+//
+// Speed: the walk runs in a fast phase while the entry distance t of the next voxel stays below
+//   t_fast = min(t_exit_grid - eps, max_range - res * sqrt(3)),
+// where neither the bounds nor the range test can fire (a voxel entered at distance t has its
+// centre within t + res * sqrt(3) / 2), so the fast phase has no bounds or range checks at all: a
+// linear index moved by per-axis signed strides and one byte test against a mask (Occupied = 1,
+// Unknown = 2; mask 1 or 3). Past t_fast a slow loop with exact per-axis bounds and the exact
+// centre distance finishes the ray (typically one or two voxels). The fast phase itself is done in
+// branch-free "rounds" along the major axis (see rounds() below), since a branchy DDA spends most
+// of its time on mispredicted axis choices; a scalar branchy loop covers builds without SSE2 (or
+// with -DESS_RAYCAST_SCALAR, which the tests can use to check that path). On the default factory
+// at 0.1 m the rounds gave about +20 % over the branchy loop; the byte grid is read in place, with
+// no derived structure, so the grid may change between calls.
+//
+// Origins outside the grid: the ray is clipped to the grid box (slab test) and starts in the voxel
+// where it enters; that entry voxel is tested like any next voxel (range, then state), ranges stay
+// measured from the true origin, and a ray that misses the box is LeftMap. (castRay would walk the
+// unknown space outside instead: with stop_at_unknown it stops at once.)
+#include "ess/raycast/ray_caster.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR)
+#include <emmintrin.h>
+#endif
+
+namespace ess::raycast {
+
+void RayCaster::castMany(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& directions,
+                         const CastQuery& query, std::vector<RayHit>& out) const {
+  out.resize(directions.size());
+  for (std::size_t i = 0; i < directions.size(); ++i)
+    out[i] = cast(origin, directions[i].cast<double>(), query);
+}
+
+namespace {
+
+constexpr std::uint8_t kOccupiedBit = static_cast<std::uint8_t>(VoxelState::Occupied);  // 1
+constexpr std::uint8_t kUnknownBit = static_cast<std::uint8_t>(VoxelState::Unknown);    // 2
+constexpr double kSqrt3 = 1.7320508075688772;
+
+// Per-grid constants of one call.
+struct Grid {
+  const std::uint8_t* data;
+  long n[3];       // voxels per axis
+  long off[3];     // origin / resolution: grid voxel 0 has OctoMap key off + 32768
+  long stride[3];  // index strides of +1 steps
+  double res, inv_res;
+  double inv_nx, inv_ny;
+  double lo[3], hi[3];  // the grid box, m
+
+  explicit Grid(const StateGrid& g) {
+    const auto& ge = g.geometry();
+    data = g.data().data();
+    res = ge.resolution;
+    inv_res = 1.0 / res;  // as OctoMap's resolution_factor
+    for (int a = 0; a < 3; ++a) {
+      n[a] = ge.size[a];
+      off[a] = std::lround(ge.origin[a] / res);
+      lo[a] = static_cast<double>(off[a]) * res;
+      hi[a] = static_cast<double>(off[a] + n[a]) * res;
+    }
+    stride[0] = 1;
+    stride[1] = n[0];
+    stride[2] = n[0] * n[1];
+    inv_nx = 1.0 / static_cast<double>(std::max(n[0], 1L));
+    inv_ny = 1.0 / static_cast<double>(std::max(n[1], 1L));
+  }
+  // OctoMap's coordToKey without the 32768: floor(coordinate * resolution_factor).
+  long voxelOf(double p, int a) const { return static_cast<long>(std::floor(p * inv_res)) - off[a]; }
+  // OctoMap's keyToCoord: (key - 32768 + 0.5) * resolution.
+  double center(long v, int a) const { return (static_cast<double>(v + off[a]) + 0.5) * res; }
+  // Squared distance origin -> voxel centre as castRay computes it: float centre minus float
+  // origin, squared in float, summed in double.
+  double dist2(const long v[3], const float o[3]) const {
+    double s = 0.0;
+    for (int a = 0; a < 3; ++a) {
+      const float e = static_cast<float>(center(v[a], a)) - o[a];
+      s += e * e;
+    }
+    return s;
+  }
+  bool inside(const long v[3]) const {
+    return v[0] >= 0 && v[0] < n[0] && v[1] >= 0 && v[1] < n[1] && v[2] >= 0 && v[2] < n[2];
+  }
+  long index(const long v[3]) const { return v[0] + v[1] * stride[1] + v[2] * stride[2]; }
+  // Grid index -> voxel, for an index inside the grid (no integer division: a double quotient
+  // corrected by one).
+  void decode(long idx, long v[3]) const {
+    long q = static_cast<long>(static_cast<double>(idx) * inv_nx);
+    if (q * n[0] > idx) --q;
+    else if ((q + 1) * n[0] <= idx) ++q;
+    long k = static_cast<long>(static_cast<double>(q) * inv_ny);
+    if (k * n[1] > q) --k;
+    else if ((k + 1) * n[1] <= q) ++k;
+    v[0] = idx - q * n[0];
+    v[1] = q - k * n[1];
+    v[2] = k;
+  }
+};
+
+inline RayHit makeHit(HitKind kind, const long v[3], double range) {
+  RayHit h;
+  h.kind = kind;
+  h.voxel = Eigen::Vector3i(static_cast<int>(v[0]), static_cast<int>(v[1]), static_cast<int>(v[2]));
+  h.range_m = static_cast<float>(range);
+  return h;
+}
+
+inline HitKind kindOf(std::uint8_t s) { return (s & kOccupiedBit) ? HitKind::Occupied : HitKind::Unknown; }
+
+// What all rays of one call share: the grid, the origin, the query.
+struct Ray {
+  const Grid* g;
+  float o[3];          // the origin rounded to float (OctoMap's point3d)
+  bool limited;        // max_range > 0 (OctoMap: max_range <= 0 means unlimited)
+  double max_r2;
+  double t_fast_range; // max_range - res * sqrt(3), or +inf
+  std::uint8_t mask;   // state bits that stop the ray
+  // The origin voxel (castMany computes it once).
+  long ov[3];
+  bool o_inside;
+  std::uint8_t o_state;
+  double border[3][2];  // castRay's first borders per axis: [a][0] step -1, [a][1] step +1
+
+  Ray(const Grid& grid, const Eigen::Vector3d& origin, const CastQuery& q) : g(&grid) {
+    for (int a = 0; a < 3; ++a) o[a] = static_cast<float>(origin[a]);
+    limited = q.max_range_m > 0.0;
+    max_r2 = q.max_range_m * q.max_range_m;
+    t_fast_range = limited ? q.max_range_m - grid.res * kSqrt3 : std::numeric_limits<double>::infinity();
+    mask = q.stop_at_unknown ? (kOccupiedBit | kUnknownBit) : kOccupiedBit;
+    for (int a = 0; a < 3; ++a) ov[a] = grid.voxelOf(o[a], a);
+    o_inside = grid.inside(ov);
+    o_state = o_inside ? grid.data[grid.index(ov)] : 0;
+    for (int a = 0; a < 3; ++a) {
+      border[a][0] = grid.center(ov[a], a) + static_cast<double>(-1 * grid.res * 0.5);
+      border[a][1] = grid.center(ov[a], a) + static_cast<double>(1 * grid.res * 0.5);
+    }
+  }
+};
+
+// Traversal state between voxels: `v` / `idx` the current (already tested) voxel, t_max the
+// distances at which the ray leaves it per axis.
+struct Trav {
+  long v[3];
+  long idx;
+  double t_max[3], t_delta[3];
+  long sstride[3];  // signed index strides of one step per axis
+  int step[3];
+  double t_fast;    // below this entry distance no bounds or range check can fire
+};
+
+// Tests the origin (or entry) voxel and prepares the traversal. Returns false with `out` set when
+// the ray ends there.
+bool setup(const Ray& r, float fx, float fy, float fz, Trav& s, RayHit& out) {
+  const Grid& g = *r.g;
+  const float* o = r.o;
+  long* v = s.v;
+  for (int a = 0; a < 3; ++a) v[a] = r.ov[a];
+  // octomath::Vector3::normalized(): float squares summed in float, length divided in float.
+  const float norm_sq = fx * fx + fy * fy + fz * fz;
+  const double norm = std::sqrt(static_cast<double>(norm_sq));
+  if (r.o_inside) {
+    if (r.o_state & r.mask) return out = makeHit(kindOf(r.o_state), v, 0.0), false;
+    if (!(norm > 0.0)) return out = makeHit(HitKind::MaxRange, v, 0.0), false;  // no direction (castRay: false)
+  } else if (!(norm > 0.0) || g.n[0] <= 0 || g.n[1] <= 0 || g.n[2] <= 0) {
+    return out = makeHit(HitKind::LeftMap, v, 0.0), false;  // no direction, or an empty grid
+  }
+  const float fnorm = static_cast<float>(norm);
+  const double d[3] = {fx / fnorm, fy / fnorm, fz / fnorm};
+
+  double border[3][2];
+  if (r.o_inside) {
+    for (int a = 0; a < 3; ++a) {
+      border[a][0] = r.border[a][0];
+      border[a][1] = r.border[a][1];
+    }
+  } else {
+    // Slab test against the grid box; enter at the first voxel on the ray.
+    double t_near = 0.0, t_far = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < 3; ++a) {
+      if (d[a] == 0.0) {
+        if (o[a] < g.lo[a] || o[a] >= g.hi[a]) return out = makeHit(HitKind::LeftMap, v, 0.0), false;
+        continue;
+      }
+      double t1 = (g.lo[a] - o[a]) / d[a], t2 = (g.hi[a] - o[a]) / d[a];
+      if (t1 > t2) std::swap(t1, t2);
+      t_near = std::max(t_near, t1);
+      t_far = std::min(t_far, t2);
+    }
+    if (t_near > t_far) return out = makeHit(HitKind::LeftMap, v, 0.0), false;
+    for (int a = 0; a < 3; ++a) v[a] = std::clamp(g.voxelOf(o[a] + t_near * d[a], a), 0L, g.n[a] - 1);
+    const double r2 = g.dist2(v, o);
+    if (r.limited && r2 > r.max_r2) return out = makeHit(HitKind::MaxRange, v, std::sqrt(r2)), false;
+    const std::uint8_t st = g.data[g.index(v)];
+    if (st & r.mask) return out = makeHit(kindOf(st), v, std::sqrt(r2)), false;
+    for (int a = 0; a < 3; ++a) {
+      border[a][0] = g.center(v[a], a) + static_cast<double>(-1 * g.res * 0.5);
+      border[a][1] = g.center(v[a], a) + static_cast<double>(1 * g.res * 0.5);
+    }
+  }
+
+  // As castRay: border = centre + step * res / 2, tMax = (border - origin) / direction,
+  // tDelta = res / |direction|.
+  double t_exit = std::numeric_limits<double>::max();
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] != 0.0) {
+      const bool up = d[a] > 0.0;
+      s.step[a] = up ? 1 : -1;
+      s.t_max[a] = (border[a][up] - o[a]) / d[a];
+      s.t_delta[a] = g.res / std::fabs(d[a]);
+      // Where the ray leaves the grid box in this axis (no need for castRay's exact expression:
+      // t_fast keeps a margin).
+      const double far = up ? g.hi[a] - o[a] : o[a] - g.lo[a];
+      t_exit = std::min(t_exit, far * s.t_delta[a] * g.inv_res);
+    } else {
+      s.step[a] = 0;
+      s.t_max[a] = std::numeric_limits<double>::max();
+      s.t_delta[a] = std::numeric_limits<double>::max();
+    }
+    s.sstride[a] = s.step[a] * g.stride[a];
+  }
+  s.t_fast = std::min(t_exit - 1e-6 * g.res, r.t_fast_range);
+  s.idx = g.index(v);
+  return true;
+}
+
+// The exact end of a ray from any state: bounds, then range, then state, per voxel.
+RayHit slowLoop(const Ray& r, Trav& s) {
+  const Grid& g = *r.g;
+  long* v = s.v;
+  double* t_max = s.t_max;
+  for (;;) {
+    int dim;
+    if (t_max[0] < t_max[1])
+      dim = t_max[0] < t_max[2] ? 0 : 2;
+    else
+      dim = t_max[1] < t_max[2] ? 1 : 2;
+    t_max[dim] += s.t_delta[dim];
+    v[dim] += s.step[dim];
+    s.idx += s.sstride[dim];
+    if (v[dim] < 0 || v[dim] >= g.n[dim]) return makeHit(HitKind::LeftMap, v, std::sqrt(g.dist2(v, r.o)));
+    const double r2 = g.dist2(v, r.o);
+    if (r.limited && r2 > r.max_r2) return makeHit(HitKind::MaxRange, v, std::sqrt(r2));
+    const std::uint8_t st = g.data[s.idx];
+    if (st & r.mask) return makeHit(kindOf(st), v, std::sqrt(r2));
+  }
+}
+
+#if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR)
+// Branch-free rounds along the major axis M (the smallest tDelta). Between two crossings of M,
+// each minor axis crosses at most once (its tDelta is not smaller), so a round is: the minor steps
+// whose crossing comes before M's in castRay's order (smaller t; on equal t the higher axis
+// first), in that order, then the step in M. A round tests its up to three new voxels at once,
+// and the axis decisions are SSE2 compare masks instead of branches. Every t is computed with the
+// same additions as the scalar loop, so the voxel sequence is identical.
+//
+// The first `sure` rounds (those whose M crossing is certainly below t_fast, with a margin of one
+// tDelta against rounding) run without any stop test. A minor axis can be due twice in one round
+// only through rounding when its tDelta (nearly) equals M's; rays where that is possible test for
+// it every round (kGuard).
+//
+// Returns true with `out` set on a hit; otherwise leaves `s` where the scalar code takes over:
+// before the round whose M crossing reaches t_fast, or before a round with a minor axis due twice.
+template <int M, bool kGuard>
+bool rounds(const Ray& r, Trav& s, RayHit& out) {
+  constexpr int A = M == 0 ? 1 : 0;  // the minor axes, A < B
+  constexpr int B = M == 2 ? 1 : 2;
+  const std::uint8_t* const data = r.g->data;
+  const std::uint8_t mask = r.mask;
+  __m128d tM = _mm_set_sd(s.t_max[M]), tA = _mm_set_sd(s.t_max[A]), tB = _mm_set_sd(s.t_max[B]);
+  const __m128d dM = _mm_set_sd(s.t_delta[M]), dA = _mm_set_sd(s.t_delta[A]), dB = _mm_set_sd(s.t_delta[B]);
+  const __m128d tf = _mm_set_sd(s.t_fast);
+  const long sM = s.sstride[M], sA = s.sstride[A], sB = s.sstride[B];
+  const long start = s.idx;
+  long idx = start;
+  // "t comes before M's crossing": smaller, or equal when the minor axis is the higher one.
+  const auto beforeM = [&](__m128d t, bool higher) { return higher ? _mm_cmple_sd(t, tM) : _mm_cmplt_sd(t, tM); };
+  // One round; false when it stops (the round is then not taken).
+  const auto round = [&](bool checked) {
+    const __m128d eA = beforeM(tA, A > M), eB = beforeM(tB, B > M);
+    const __m128d nA = _mm_add_sd(tA, _mm_and_pd(eA, dA)), nB = _mm_add_sd(tB, _mm_and_pd(eB, dB));
+    if (checked) {
+      __m128d stop = _mm_cmpge_sd(tM, tf);
+      if (kGuard) stop = _mm_or_pd(stop, _mm_or_pd(beforeM(nA, A > M), beforeM(nB, B > M)));
+      if (_mm_movemask_pd(stop) & 1) return false;
+    }
+    const long mA = _mm_cvtsi128_si64(_mm_castpd_si128(eA));  // 0 or -1
+    const long mB = _mm_cvtsi128_si64(_mm_castpd_si128(eB));
+    const long a_first = _mm_cvtsi128_si64(_mm_castpd_si128(_mm_cmplt_sd(tA, tB)));  // equal t: B first
+    const long fA = mA & (a_first | ~mB);  // A's step is the round's first
+    const long fB = mB & ~fA;
+    const long v1 = idx + (sA & fA) + (sB & fB);  // after the first minor step (idx when none)
+    const long v2 = idx + (sA & mA) + (sB & mB);  // after both (v1 when at most one)
+    const long v3 = v2 + sM;                      // after the step in M
+    if ((data[v1] | data[v2] | data[v3]) & mask) {
+      // idx itself is not blocking, so the first blocking one of v1, v2, v3 is the hit.
+      const long h = (data[v1] & mask) ? v1 : (data[v2] & mask) ? v2 : v3;
+      r.g->decode(h, s.v);
+      out = makeHit(kindOf(data[h]), s.v, std::sqrt(r.g->dist2(s.v, r.o)));
+      idx = -1;
+      return false;
+    }
+    idx = v3;
+    tA = nA;
+    tB = nB;
+    tM = _mm_add_sd(tM, dM);
+    return true;
+  };
+  if (!kGuard) {
+    const double span = (s.t_fast - s.t_max[M]) / s.t_delta[M];
+    for (long sure = span > 2.0 ? static_cast<long>(span) - 1 : 0; sure > 0; --sure)
+      if (!round(false)) return true;  // only a hit stops an unchecked round
+  }
+  while (round(true)) {
+  }
+  if (idx < 0) return true;
+  if (idx != start) r.g->decode(idx, s.v);
+  s.idx = idx;
+  s.t_max[M] = _mm_cvtsd_f64(tM);
+  s.t_max[A] = _mm_cvtsd_f64(tA);
+  s.t_max[B] = _mm_cvtsd_f64(tB);
+  return false;
+}
+
+template <int M>
+bool roundsFor(const Ray& r, Trav& s, RayHit& out) {
+  constexpr int A = M == 0 ? 1 : 0;
+  constexpr int B = M == 2 ? 1 : 2;
+  // Two crossings of a minor axis in one round need its tDelta within rounding (a few ulps of the
+  // largest t) of M's; otherwise the round structure holds by itself.
+  const double slack = 1e-12 * (std::fabs(s.t_fast) + s.t_delta[A] + s.t_delta[B]);
+  const bool guard = s.t_delta[A] - s.t_delta[M] <= slack || s.t_delta[B] - s.t_delta[M] <= slack;
+  return guard ? rounds<M, true>(r, s, out) : rounds<M, false>(r, s, out);
+}
+#endif
+
+// Fast phase, then the slow loop.
+RayHit traverse(const Ray& r, Trav& s) {
+#if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR)
+  {
+    RayHit out;
+    const double* d = s.t_delta;
+    const bool hit = (d[0] <= d[1] && d[0] <= d[2]) ? roundsFor<0>(r, s, out)
+                     : d[1] <= d[2]                  ? roundsFor<1>(r, s, out)
+                                                     : roundsFor<2>(r, s, out);
+    if (hit) return out;
+  }
+#endif
+  // Scalar fast loop (the whole fast phase without SSE2; after rounds() at most a few steps).
+  const Grid& g = *r.g;
+  const std::uint8_t* const data = g.data;
+  const std::uint8_t mask = r.mask;
+  const double t_fast = s.t_fast;
+  double tx = s.t_max[0], ty = s.t_max[1], tz = s.t_max[2];
+  const double ddx = s.t_delta[0], ddy = s.t_delta[1], ddz = s.t_delta[2];
+  const long sx = s.sstride[0], sy = s.sstride[1], sz = s.sstride[2];
+  const long start = s.idx;
+  long idx = start;
+  bool hit = false;
+  for (;;) {
+    if (tx < ty) {
+      if (tx < tz) {
+        if (tx >= t_fast) break;
+        tx += ddx;
+        idx += sx;
+      } else {
+        if (tz >= t_fast) break;
+        tz += ddz;
+        idx += sz;
+      }
+    } else {
+      if (ty < tz) {
+        if (ty >= t_fast) break;
+        ty += ddy;
+        idx += sy;
+      } else {
+        if (tz >= t_fast) break;
+        tz += ddz;
+        idx += sz;
+      }
+    }
+    if (data[idx] & mask) {
+      hit = true;
+      break;
+    }
+  }
+  if (idx != start) g.decode(idx, s.v);  // inside the grid
+  if (hit) return makeHit(kindOf(data[idx]), s.v, std::sqrt(g.dist2(s.v, r.o)));
+  s.idx = idx;
+  s.t_max[0] = tx;
+  s.t_max[1] = ty;
+  s.t_max[2] = tz;
+  return slowLoop(r, s);
+}
+
+inline RayHit castOne(const Ray& r, float fx, float fy, float fz) {
+  Trav s;
+  RayHit out;
+  if (!setup(r, fx, fy, fz, s, out)) return out;
+  return traverse(r, s);
+}
+
+}  // namespace
+
+DenseRayCaster::DenseRayCaster(const StateGrid& grid) : grid_(grid) {}
+
+RayHit DenseRayCaster::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                            const CastQuery& query) const {
+  const Grid g(grid_);
+  const Ray r(g, origin, query);
+  return castOne(r, static_cast<float>(direction.x()), static_cast<float>(direction.y()),
+                 static_cast<float>(direction.z()));
+}
+
+void DenseRayCaster::castMany(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& directions,
+                              const CastQuery& query, std::vector<RayHit>& out) const {
+  out.resize(directions.size());
+  const Grid g(grid_);
+  const Ray r(g, origin, query);
+  for (std::size_t i = 0; i < directions.size(); ++i)
+    out[i] = castOne(r, directions[i].x(), directions[i].y(), directions[i].z());
+}
+
+}  // namespace ess::raycast
