@@ -1,2 +1,3 @@
 add_subdirectory(ess-world)
+add_subdirectory(ess-plan)
 add_subdirectory(ess-bench)

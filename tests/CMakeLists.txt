@@ -11,4 +11,9 @@ ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_g
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")
 add_dependencies(test_apps ess-world)
+ess_add_gtest(test_pk SOURCES ess/test_pk.cpp
+  DEPS ess::ess ess::raycast ess::world LABELS unit)
+ess_add_gtest(test_apps_plan SOURCES apps/test_ess_plan.cpp
+  DEPS ess::io ess::common LABELS integration TIMEOUT 600)
+add_dependencies(test_apps_plan ess-plan ess-world)
 ess_add_gtest(test_raycast SOURCES raycast/test_raycast.cpp DEPS ess::raycast ess::world ess::octomap LABELS unit)

@@ -5,6 +5,8 @@
 #include "ess/io/fs.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/world_generate.hpp"
+#include "bench_pk.hpp"
+#include "bench_raycast.hpp"
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -30,7 +32,10 @@ benchmarks not run are kept). Every figure is measured in this run; nothing is h
   --list         print the benchmark names and exit
 
 Benchmarks:
-  world_factory  generate the default factory at 0.1 m (ess-world generate): seconds, peak RSS
+  world_factory       generate the default factory at 0.1 m (ess-world generate): seconds, peak RSS
+  raycast             project vs OctoMap castRay on the factory: rays/s, ratio, hit agreement
+  pk_factory          the PK phase on the factory with params/ess.ini: runtime, peak RSS
+  pk_factory_octomap  the same PK run with OctoMap castRay as the ray caster (slow)
 )";
 
 struct Context {
@@ -73,7 +78,12 @@ ess::Json benchWorldFactory(const Context& ctx) {
 }
 
 const std::map<std::string, Bench>& registry() {
-  static const std::map<std::string, Bench> r = {{"world_factory", benchWorldFactory}};
+  static const std::map<std::string, Bench> r = {
+      {"world_factory", benchWorldFactory},
+      {"raycast", [](const Context& c) { return ess::bench::benchRaycast(c.source_dir); }},
+      {"pk_factory", [](const Context& c) { return ess::bench::benchPkFactory(c.source_dir); }},
+      {"pk_factory_octomap", [](const Context& c) { return ess::bench::benchPkFactoryOctomap(c.source_dir); }},
+  };
   return r;
 }
 
@@ -153,6 +163,11 @@ int main(int argc, char** argv) {
         std::printf("  %-40s %s\n", k.c_str(), v.dump(-1).c_str());
       }
     }
+    // Ratios of figures measured in this file (the same machine, the latest runs).
+    auto num = [&](const char* k) -> const ess::Json* { return merged.find(k); };
+    if (num("pk_factory.runtime_s") && num("pk_factory_octomap.runtime_s"))
+      merged["pk_factory.speedup_vs_octomap"] =
+          num("pk_factory_octomap.runtime_s")->number() / num("pk_factory.runtime_s")->number();
     ess::io::writeFileAtomic(out, merged.dump(2) + "\n");
     std::printf("wrote %s\n", out.c_str());
     return 0;

@@ -1,7 +1,7 @@
 // End-to-end tests of the ess-world executable, as a user runs it.
 #include "ess/common/json.hpp"
 #include "ess/io/fs.hpp"
-#include "../io/test_util.hpp"
+#include "../test_util.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,18 +14,8 @@ namespace fs = std::filesystem;
 using ess::test::TempDir;
 
 namespace {
-struct Run {
-  int status;
-  std::string out, err;
-};
-
-Run run(const std::string& args, const TempDir& scratch) {
-  const std::string out = scratch / "stdout.txt", err = scratch / "stderr.txt";
-  const std::string cmd = std::string(ESS_BIN_DIR) + "/ess-world " + args + " >" + out + " 2>" + err + " </dev/null";
-  const int rc = std::system(cmd.c_str());
-  Run r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ess::io::readFile(out), ess::io::readFile(err)};
-  return r;
-}
+using Run = ess::test::ToolRun;
+Run run(const std::string& args, const TempDir& scratch) { return ess::test::runTool("ess-world", args, scratch); }
 
 std::string dataset(const std::string& name) { return std::string(ESS_SOURCE_DIR) + "/datasets/worlds/" + name; }
 

@@ -1,6 +1,6 @@
 #include "ess/common/error.hpp"
 #include "ess/io/cloud_io.hpp"
-#include "test_util.hpp"
+#include "../test_util.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 #include "ess/common/error.hpp"
 #include "ess/io/mesh_io.hpp"
 #include "ess/world/primitives.hpp"
-#include "test_util.hpp"
+#include "../test_util.hpp"
 
 #include <gtest/gtest.h>
 

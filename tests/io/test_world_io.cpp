@@ -2,7 +2,7 @@
 #include "ess/io/mesh_io.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/world/primitives.hpp"
-#include "test_util.hpp"
+#include "../test_util.hpp"
 
 #include <gtest/gtest.h>
 

@@ -72,3 +72,173 @@ void drawProjectionPicture(const std::string& path, const world::Grid2D& grid, c
 }
 
 }  // namespace ess::pipeline
+
+namespace ess::pipeline {
+namespace {
+
+// Distinct colours for SP indices (BGR).
+cv::Scalar spColor(int k) {
+  static const cv::Scalar c[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44}, {40, 39, 214}, {189, 103, 148},
+                                 {75, 86, 140},  {194, 119, 227}, {127, 127, 127}, {34, 189, 188}, {207, 190, 23}};
+  return c[k % 10] * (k / 10 % 2 ? 0.7 : 1.0);
+}
+
+struct GridCanvas {
+  cv::Mat img;
+  int scale, left, top, w, h;
+  GridCanvas(int width, int height, int s, int ml, int mt, int mb, int panels = 1, int gap = 20)
+      : scale(s), left(ml), top(mt), w(width), h(height) {
+    img = cv::Mat(height * s + mt + mb, panels * (width * s) + (panels - 1) * gap + 2 * ml, CV_8UC3, cv::Scalar(255, 255, 255));
+  }
+  cv::Point px(double ci, double cj, int panel = 0, int gap = 20) const {
+    return {left + panel * (w * scale + gap) + static_cast<int>(std::lround(ci * scale)),
+            top + static_cast<int>(std::lround((h - cj) * scale))};
+  }
+  void cell(int i, int j, cv::Scalar c, int panel = 0) {
+    const cv::Point p = px(i, j + 1, panel);
+    cv::rectangle(img, cv::Rect(p.x, p.y, scale, scale), c, cv::FILLED);
+  }
+};
+
+void scaleBar(cv::Mat& img, int x, int y, double res, int scale) {
+  const int bar = static_cast<int>(std::lround(5.0 / res * scale));
+  cv::line(img, {x, y}, {x + bar, y}, cv::Scalar(0, 0, 0), 3);
+  cv::putText(img, "5 m", {x + bar + 6, y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+}
+
+void legendItem(cv::Mat& img, int& x, int y, const std::string& label, cv::Scalar c) {
+  cv::rectangle(img, cv::Rect(x, y - 8, 12, 12), c, cv::FILLED);
+  cv::rectangle(img, cv::Rect(x, y - 8, 12, 12), cv::Scalar(0, 0, 0), 1);
+  cv::putText(img, label, {x + 16, y + 3}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  x += 16 + static_cast<int>(label.size()) * 8 + 16;
+}
+
+void writePng(const std::string& path, const cv::Mat& img) {
+  if (!cv::imwrite(path, img)) throw IoError(path + ": cannot write PNG");
+}
+
+}  // namespace
+
+void drawPkOutput(const std::string& path, const pk::PkResult& r, const pk::BitSet& scanned, const std::string& title) {
+  const auto& g = r.projection;
+  const int scale = g.width < 800 ? 2 : 1;
+  GridCanvas cv_(g.width, g.height, scale, 20, 40, 70);
+  const cv::Scalar white(255, 255, 255), red(60, 60, 230), blue(200, 80, 30), green(60, 170, 60),
+      grey(200, 200, 200);
+  // Free cells that no path reaches from the start are inside objects (solids are hollow surfaces).
+  const auto open = r.candidates.empty() ? std::vector<std::uint8_t>(g.cells.size(), 1)
+                                         : pk::reachableFrom(g, r.candidates.front().cell);
+  for (int j = 0; j < g.height; ++j)
+    for (int i = 0; i < g.width; ++i) {
+      const std::size_t idx = static_cast<std::size_t>(j) * g.width + i;
+      const bool occ = g.at(i, j) != 0, seen = scanned.test(idx);
+      cv_.cell(i, j, occ ? (seen ? blue : green) : !open[idx] ? grey : (seen ? white : red));
+    }
+  auto cellPx = [&](const Eigen::Vector2i& c) { return cv_.px(c.x() + 0.5, c.y() + 0.5); };
+  for (const auto& seg : r.path_cells)
+    for (std::size_t k = 1; k < seg.size(); ++k)
+      cv::line(cv_.img, cellPx(seg[k - 1]), cellPx(seg[k]), cv::Scalar(255, 0, 255), 2, cv::LINE_AA);
+  for (const auto& sp : r.sps) {
+    const auto p = cellPx(r.candidates[sp.candidate].cell);
+    cv::circle(cv_.img, p, 7, cv::Scalar(0, 0, 0), cv::FILLED, cv::LINE_AA);
+    cv::circle(cv_.img, p, 7, cv::Scalar(255, 0, 255), 2, cv::LINE_AA);
+    const std::string n = std::to_string(sp.order + 1);
+    cv::putText(cv_.img, n, p + cv::Point(9, -7), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+    cv::putText(cv_.img, n, p + cv::Point(9, -7), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  }
+  cv::putText(cv_.img, title, {20, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  const int by = cv_.img.rows - 45;
+  scaleBar(cv_.img, 20, by, g.resolution, scale);
+  int lx = 20 + static_cast<int>(5.0 / g.resolution * scale) + 60;
+  legendItem(cv_.img, lx, by, "scanned free", white);
+  legendItem(cv_.img, lx, by, "unseen free", red);
+  legendItem(cv_.img, lx, by, "scanned occupied", blue);
+  legendItem(cv_.img, lx, by, "unseen occupied", green);
+  legendItem(cv_.img, lx, by, "enclosed", grey);
+  legendItem(cv_.img, lx, by, "path", cv::Scalar(255, 0, 255));
+  cv::putText(cv_.img, "numbers: SP order; 2D view of what the SPs see at the projection band", {20, by + 28},
+              cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(80, 80, 80), 1, cv::LINE_AA);
+  writePng(path, cv_.img);
+}
+
+void drawCandidates(const std::string& path, const pk::PkResult& r, const std::string& title) {
+  const auto& g = r.projection;
+  const int scale = g.width < 500 ? 2 : 1;
+  const int gap = 20;
+  GridCanvas c(g.width, g.height, scale, 20, 50, 60, 2, gap);
+  const cv::Scalar obst(150, 60, 20), infl(230, 180, 140), free(255, 255, 255), unreach(215, 215, 215);
+  for (int j = 0; j < g.height; ++j)
+    for (int i = 0; i < g.width; ++i) {
+      const std::size_t idx = static_cast<std::size_t>(j) * g.width + i;
+      c.cell(i, j, g.at(i, j) ? obst : free, 0);
+      c.cell(i, j, g.at(i, j) ? obst : r.inflated.at(i, j) ? infl : (r.reachable.empty() || r.reachable[idx]) ? free : unreach, 1);
+    }
+  for (int panel = 0; panel < 2; ++panel)
+    for (const auto& cand : r.candidates) {
+      const auto p = c.px(cand.cell.x() + 0.5, cand.cell.y() + 0.5, panel, gap);
+      if (cand.is_start) {
+        cv::circle(c.img, p, 7, cv::Scalar(0, 160, 0), 2, cv::LINE_AA);
+      } else {
+        cv::circle(c.img, p, 2, cv::Scalar(30, 30, 220), cv::FILLED, cv::LINE_AA);
+      }
+    }
+  cv::putText(c.img, title, {20, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(c.img, "projection", c.px(0, g.height, 0) + cv::Point(0, -6), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(c.img, "inflated (robot radius + margin), unreachable grey", c.px(0, g.height, 1, gap) + cv::Point(0, -6),
+              cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  const int by = c.img.rows - 30;
+  scaleBar(c.img, 20, by, g.resolution, scale);
+  int lx = 20 + static_cast<int>(5.0 / g.resolution * scale) + 60;
+  legendItem(c.img, lx, by, "obstacle", obst);
+  legendItem(c.img, lx, by, "inflation", infl);
+  legendItem(c.img, lx, by, "candidate", cv::Scalar(30, 30, 220));
+  legendItem(c.img, lx, by, "start", cv::Scalar(0, 160, 0));
+  writePng(path, c.img);
+}
+
+void drawVisibility3D(const std::string& path, const world::GridGeometry& geo, const pk::OccupiedIndex& index,
+                      const pk::PkResult& r, const std::string& title) {
+  // Owner of each counted voxel: the first SP in path order that sees it (-1: unseen).
+  std::vector<int> owner(index.size(), -1);
+  for (const auto& sp : r.sps)
+    for (auto id : r.visibility[sp.candidate].members())
+      if (owner[id] < 0) owner[id] = sp.order;
+  // Oblique orthographic view: azimuth -35 deg, elevation 35 deg; painter's order far to near.
+  const double az = -35.0 * M_PI / 180, el = 35.0 * M_PI / 180;
+  const double ca = std::cos(az), sa = std::sin(az), ce = std::cos(el), se = std::sin(el);
+  struct P { double u, v, depth; int owner; };
+  std::vector<P> pts;
+  pts.reserve(index.size());
+  double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+  for (std::size_t id = 0; id < index.size(); ++id) {
+    const Eigen::Vector3d c = geo.center(index.voxel(id));
+    if (c.z() > 8.0) continue;  // leave the roof out: it hides everything
+    // Cut the walls at 3 m so that they do not hide the hall.
+    const bool wall = index.voxel(id).x() <= 1 || index.voxel(id).y() <= 1 || index.voxel(id).x() >= geo.size.x() - 2 ||
+                      index.voxel(id).y() >= geo.size.y() - 2;
+    if (wall && c.z() > 3.0) continue;
+    const double x = ca * c.x() - sa * c.y(), y = sa * c.x() + ca * c.y();
+    const P p{x, -(y * se + c.z() * ce), y * ce - c.z() * se, owner[id]};
+    umin = std::min(umin, p.u); umax = std::max(umax, p.u);
+    vmin = std::min(vmin, p.v); vmax = std::max(vmax, p.v);
+    pts.push_back(p);
+  }
+  const int W = 1400, top = 40, bottom = 50;
+  const double s = (W - 40) / std::max(1e-9, umax - umin);
+  const int H = static_cast<int>((vmax - vmin) * s) + top + bottom + 10;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  std::sort(pts.begin(), pts.end(), [](const P& a, const P& b) { return a.depth > b.depth; });
+  const int dot = std::max(2, static_cast<int>(std::ceil(geo.resolution * s)));
+  for (const auto& p : pts) {
+    const cv::Point q(20 + static_cast<int>((p.u - umin) * s), top + static_cast<int>((p.v - vmin) * s));
+    cv::rectangle(img, cv::Rect(q.x, q.y, dot, dot), p.owner < 0 ? cv::Scalar(225, 225, 225) : spColor(p.owner), cv::FILLED);
+  }
+  cv::putText(img, title, {20, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  int lx = 20;
+  const int by = H - 20;
+  for (std::size_t k = 0; k < r.sps.size() && k < 15; ++k) legendItem(img, lx, by, "SP " + std::to_string(k + 1), spColor(static_cast<int>(k)));
+  legendItem(img, lx, by, "unseen", cv::Scalar(225, 225, 225));
+  writePng(path, img);
+}
+
+}  // namespace ess::pipeline

@@ -1,5 +1,7 @@
 #include "ess/world/disturb.hpp"
 
+#include "ess/common/rng.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -9,22 +11,7 @@
 namespace ess::world {
 namespace {
 
-// Portable draws (the standard distributions differ between library implementations).
-struct Rng {
-  std::mt19937_64 gen;
-  explicit Rng(std::uint64_t seed) : gen(seed) {}
-  double uniform() { return static_cast<double>(gen() >> 11) * (1.0 / 9007199254740992.0); }
-  double normal() {  // Box-Muller
-    double u1 = uniform();
-    while (u1 <= 0.0) u1 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * uniform());
-  }
-  std::size_t index(std::size_t n) { return static_cast<std::size_t>(uniform() * static_cast<double>(n)) % n; }
-  template <typename T>
-  void shuffle(std::vector<T>& v) {  // Fisher-Yates
-    for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[index(i)]);
-  }
-};
+using ess::Rng;
 
 Polygon2 translated(const Polygon2& p, double dx, double dy) {
   Polygon2 out = p;

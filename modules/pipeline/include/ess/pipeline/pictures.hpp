@@ -14,3 +14,22 @@ void drawProjectionPicture(const std::string& path, const world::Grid2D& grid, c
                            const std::string& title);
 
 }  // namespace ess::pipeline
+
+#include "ess/pk/pk_phase.hpp"
+
+namespace ess::pipeline {
+
+/// The PK output as in Fig. 3.5: scanned free white, unseen free red, scanned occupied blue,
+/// unseen occupied green, numbered SPs, the path in magenta. `scanned` is over the grid's cells.
+void drawPkOutput(const std::string& path, const pk::PkResult& r, const pk::BitSet& scanned, const std::string& title);
+
+/// SPC sampling and inflation as in Fig. 3.2 / 4.15: the projection (left) and the inflated grid
+/// (right), obstacles blue, candidates red, the start marked.
+void drawCandidates(const std::string& path, const pk::PkResult& r, const std::string& title);
+
+/// 3D visibility as in Fig. 3.4: the voxels seen from each SP in the SP's colour (first SP in
+/// path order that sees them), unseen counted voxels light grey, in an oblique view.
+void drawVisibility3D(const std::string& path, const world::GridGeometry& geometry, const pk::OccupiedIndex& index,
+                      const pk::PkResult& r, const std::string& title);
+
+}  // namespace ess::pipeline

@@ -26,5 +26,8 @@ struct Grid2D {
 /// A cell is occupied when any voxel of its column whose centre z lies in [z_min_m, z_max_m] is
 /// occupied (defaults of the thesis: 0.1 to 0.9 m).
 Grid2D projectOccupancy(const VoxelGrid& grid, double z_min_m = 0.1, double z_max_m = 0.9);
+/// The same over any dense byte grid of `geometry`: a voxel counts when its byte equals `occupied`.
+Grid2D projectLayers(const GridGeometry& geometry, const std::vector<std::uint8_t>& data, std::uint8_t occupied,
+                     double z_min_m, double z_max_m);
 
 }  // namespace ess::world

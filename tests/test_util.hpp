@@ -1,7 +1,9 @@
 #pragma once
 // A temporary directory removed at the end of a test.
 
+#include <cstdlib>
 #include <filesystem>
+#include <sstream>
 #include <fstream>
 #include <random>
 #include <string>
@@ -29,6 +31,27 @@ class TempDir {
 inline void writeText(const std::string& path, const std::string& text) {
   std::ofstream o(path, std::ios::binary);
   o << text;
+}
+
+inline std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// The outcome of running one of the project's executables.
+struct ToolRun {
+  int status;
+  std::string out, err;
+};
+
+/// Runs build/bin/`tool` with `args` (no standard input), capturing both streams in `scratch`.
+inline ToolRun runTool(const std::string& tool, const std::string& args, const TempDir& scratch) {
+  const std::string o = scratch / "stdout.txt", e = scratch / "stderr.txt";
+  const std::string cmd = std::string(ESS_BIN_DIR) + "/" + tool + " " + args + " >" + o + " 2>" + e + " </dev/null";
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(o), slurp(e)};
 }
 
 }  // namespace ess::test

@@ -1,0 +1,57 @@
+#include "bench_pk.hpp"
+
+#include "ess/pipeline/pk_plan.hpp"
+#include "ess/raycast/ray_caster.hpp"
+
+#include <octomap/OcTree.h>
+#include <sys/resource.h>
+
+#include <chrono>
+
+namespace ess::bench {
+namespace {
+
+double peakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+Json run(const std::string& source_dir, bool octomap) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto params = pipeline::readPlanParams(source_dir + "/params/ess.ini");
+  const auto prior = pipeline::loadPrior(source_dir + "/datasets/worlds/factory", params.resolution_m);
+  pk::PkConfig cfg = params.pk;
+  cfg.start_xy = prior.start_xy;
+  std::unique_ptr<octomap::OcTree> tree;
+  std::unique_ptr<raycast::OctomapRayCaster> caster;
+  if (octomap) {
+    tree = raycast::toOctree(*prior.grid);
+    caster = std::make_unique<raycast::OctomapRayCaster>(*tree, prior.grid->geometry());
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto r = pk::runPkPhase(*prior.grid, cfg, {}, caster.get());
+  const auto t2 = std::chrono::steady_clock::now();
+  const std::string k = octomap ? "pk_factory_octomap." : "pk_factory.";
+  Json j = Json::object();
+  j[k + "runtime_s"] = std::chrono::duration<double>(t2 - t1).count();
+  j[k + "total_with_loading_s"] = std::chrono::duration<double>(t2 - t0).count();
+  j[k + "peak_rss_mb"] = peakRssMb();
+  j[k + "status"] = pk::toString(r.status);
+  j[k + "num_candidates"] = static_cast<unsigned long>(r.candidates.size());
+  j[k + "num_sps"] = static_cast<unsigned long>(r.sps.size());
+  j[k + "predicted_coverage"] = r.predicted_coverage;
+  j[k + "path_length_2opt_m"] = r.path_length_2opt_m;
+  if (!octomap) {
+    j["pk_factory.target_runtime_s"] = 60.0;
+    j["pk_factory.target_peak_rss_mb"] = 2048.0;
+  }
+  return j;
+}
+
+}  // namespace
+
+Json benchPkFactory(const std::string& source_dir) { return run(source_dir, false); }
+Json benchPkFactoryOctomap(const std::string& source_dir) { return run(source_dir, true); }
+
+}  // namespace ess::bench

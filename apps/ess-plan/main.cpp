@@ -1,0 +1,72 @@
+// ess-plan: the ESS Prior-Knowledge phase on a prior world -> ordered scanning positions.
+#include "ess/common/cli.hpp"
+#include "ess/common/error.hpp"
+#include "ess/common/log.hpp"
+#include "ess/common/progress.hpp"
+#include "ess/pipeline/pk_plan.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+namespace {
+const char* kUsage = R"(usage: ess-plan PRIOR --out RUN_DIR [--params FILE] [--force]
+
+Runs the Prior-Knowledge phase of ESS (thesis Sec. 3.3) on PRIOR, a world directory (layout.tsv,
+world.ini, templates/; voxelized at [pk] resolution_m) or an OctoMap .bt, and writes RUN_DIR:
+  sps.csv, sps.json      ordered scanning positions: position, order, predicted new voxels,
+                         cumulative coverage; greedy and 2-opt orders
+  paths.csv              the shortest paths between consecutive SPs
+  candidates.csv         every candidate with its visibility count
+  visibility.ply         the SPs' visible voxels (label: first SP in path order that sees it)
+  pk_output.png          Fig. 3.5-style picture; pk_candidates.png (Fig. 3.2/4.15);
+                         pk_visibility_3d.png (Fig. 3.4)
+  summary.json           pk.num_sps, pk.num_candidates, pk.predicted_coverage,
+                         pk.path_length_greedy_m, pk.path_length_2opt_m, pk.runtime_s, pk.status
+  plan.log               the log of the run
+Options:
+  --params FILE   parameters (default params/ess.ini; every key documented there)
+  --summary FILE  merge the pk.* keys into FILE instead of RUN_DIR/summary.json
+  --force         write into RUN_DIR even if it holds a previous plan
+Exit status: 0 planned, 3 planning failed with a reason (pk.status in summary.json: empty_model,
+start_outside, start_occupied, start_unreachable, no_candidates), 1 input error, 2 usage error.
+)";
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    ess::Args a(argc, argv, 1, {"help", "force"}, {"out", "params", "summary"});
+    if (a.flag("help")) { std::cout << kUsage; return 0; }
+    if (a.positional().size() != 1) throw ess::UsageError("expected one PRIOR (world directory or .bt)");
+    if (!a.has("out")) throw ess::UsageError("--out RUN_DIR is required");
+    const std::string out = a.get("out", "");
+    const auto params = ess::pipeline::readPlanParams(a.get("params", "params/ess.ini"));
+    const auto prior = ess::pipeline::loadPrior(a.positional()[0], params.resolution_m);
+    namespace fs = std::filesystem;
+    if (fs::exists(out + "/sps.csv") && !a.flag("force"))
+      throw ess::IoError(out + ": holds a previous plan (use --force to overwrite)");
+    fs::create_directories(out);
+    ess::log::setFile(out + "/plan.log");
+    ess::log::info("ess-plan: prior ", prior.source, ", ", prior.grid->count(ess::raycast::VoxelState::Occupied),
+                   " occupied voxels");
+    ess::ProgressBar bar("visibility");
+    const auto s = ess::pipeline::runPlan(prior, params, out, bar.fn(), a.get("summary", ""));
+    const std::string status = s.find("pk.status")->string();
+    if (status != "ok") {
+      ess::log::error("ess-plan: planning failed (", status, "): ", s.find("pk.message")->string());
+      return 3;
+    }
+    ess::log::info("ess-plan: ", s.find("pk.num_sps")->number(), " SPs from ", s.find("pk.num_candidates")->number(),
+                   " candidates, predicted coverage ", s.find("pk.predicted_coverage")->number(), ", path ",
+                   s.find("pk.path_length_2opt_m")->number(), " m (greedy ", s.find("pk.path_length_greedy_m")->number(),
+                   " m), ", s.find("pk.runtime_s")->number(), " s");
+    std::printf("plan in %s (picture: %s/pk_output.png)\n", out.c_str(), out.c_str());
+    return 0;
+  } catch (const ess::UsageError& e) {
+    std::fprintf(stderr, "ess-plan: %s\n(run 'ess-plan --help' for usage)\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ess-plan: error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,87 @@
+#pragma once
+// Visibility of a scanning-position candidate (Sec. 3.3.2, 3.3.3): which cells (2D) or occupied
+// voxels (3D) a scanner placed there would see.
+
+#include "ess/raycast/ray_caster.hpp"
+#include "ess/raycast/scanner_model.hpp"
+#include "ess/world/projection.hpp"
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace ess::pk {
+
+/// A set over a fixed universe (grid cells or occupied-voxel ids) as a bitset.
+class BitSet {
+ public:
+  BitSet() = default;
+  explicit BitSet(std::size_t n) : n_(n), words_((n + 63) / 64, 0) {}
+  std::size_t universe() const { return n_; }
+  void set(std::size_t i) { words_[i >> 6] |= (1ULL << (i & 63)); }
+  bool test(std::size_t i) const { return (words_[i >> 6] >> (i & 63)) & 1ULL; }
+  std::size_t count() const;
+  /// |this \ other|
+  std::size_t countNotIn(const BitSet& other) const;
+  void unite(const BitSet& other);
+  void intersect(const BitSet& other);
+  bool isSubsetOf(const BitSet& other) const;
+  std::vector<std::size_t> members() const;
+  const std::vector<std::uint64_t>& words() const { return words_; }
+
+ private:
+  std::size_t n_ = 0;
+  std::vector<std::uint64_t> words_;
+};
+
+enum class CircleMethod {
+  Bresenham,       ///< midpoint circle, one octant mirrored (dense, slow for large radii)
+  AngleIncrement,  ///< eq. 3.1-3.2: (floor(R cos t), floor(R sin t)) for t in [-180, 180) deg
+};
+
+/// Precomputed 2D rays from (0, 0): each ray is the Bresenham line to one circle point.
+struct RayTable2D {
+  std::vector<std::vector<Eigen::Vector2i>> rays;  ///< cell offsets in traversal order, origin excluded
+  int radius_cells = 0;
+};
+RayTable2D buildRayTable(CircleMethod method, int radius_cells, double angle_res_deg = 0.5);
+/// The circumference points of a circle of `radius_cells` (duplicates removed, angular order).
+std::vector<Eigen::Vector2i> circlePoints(CircleMethod method, int radius_cells, double angle_res_deg = 0.5);
+/// Bresenham's line from (0, 0) to `end`, excluding (0, 0), including `end`.
+std::vector<Eigen::Vector2i> bresenhamLine(const Eigen::Vector2i& end);
+
+/// 2D visited cells from `center`: each ray's cells up to and including the first occupied one;
+/// cells nearer than `min_range_cells` are not counted, and a ray whose first occupied cell is
+/// nearer than that adds nothing. Universe: all cells of `grid` (linear index j * width + i).
+BitSet visibility2D(const world::Grid2D& grid, const RayTable2D& table, const Eigen::Vector2i& center,
+                    double min_range_cells);
+
+/// The occupied voxels that count (the universe of 3D coverage): every occupied voxel whose centre
+/// z lies in [z_min_m, z_max_m]. Ids are dense 0..n-1 in linear-index order.
+class OccupiedIndex {
+ public:
+  OccupiedIndex(const raycast::StateGrid& grid, double z_min_m, double z_max_m);
+  std::size_t size() const { return voxels_.size(); }
+  /// Id of the voxel with linear index `lin`, or -1 when it is not counted.
+  std::int32_t idOf(std::size_t lin) const { return id_of_[lin]; }
+  const Eigen::Vector3i& voxel(std::size_t id) const { return voxels_[id]; }
+
+ private:
+  std::vector<std::int32_t> id_of_;
+  std::vector<Eigen::Vector3i> voxels_;
+};
+
+/// Forward 3D visibility (eq. 3.3-3.5): cast every direction from `origin`; the first occupied
+/// voxel of each ray, when at least min_range_m away and counted, is visible.
+BitSet visibility3DForward(const raycast::RayCaster& caster, const OccupiedIndex& index,
+                           const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& directions,
+                           double min_range_m, double max_range_m);
+
+/// The terrestrial scanner's exact special case (Sec. 3.3.3): every counted voxel within
+/// [min_range_m, max_range_m] of `origin` is tested by casting from the origin towards sample
+/// points inside it (its centre, then 8 points 0.001 voxel inside its corners); it is visible when a cast's
+/// first occupied voxel is the voxel itself.
+BitSet visibility3DReverse(const raycast::RayCaster& caster, const OccupiedIndex& index,
+                           const Eigen::Vector3d& origin, double min_range_m, double max_range_m);
+
+}  // namespace ess::pk

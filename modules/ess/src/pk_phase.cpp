@@ -1,0 +1,274 @@
+#include "ess/pk/pk_phase.hpp"
+
+#include "ess/common/rng.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace ess::pk {
+namespace {
+
+void require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("pk: ") + what);
+}
+
+Grid2D projectStates(const raycast::StateGrid& grid, double z_min, double z_max) {
+  return world::projectLayers(grid.geometry(), grid.data(), static_cast<std::uint8_t>(raycast::VoxelState::Occupied),
+                              z_min, z_max);
+}
+
+int partOf(const Grid2D& g, const Eigen::Vector2d& xy, int px, int py) {
+  const double fx = (xy.x() - g.origin.x()) / (g.width * g.resolution);
+  const double fy = (xy.y() - g.origin.y()) / (g.height * g.resolution);
+  const int ix = std::clamp(static_cast<int>(fx * px), 0, px - 1);
+  const int iy = std::clamp(static_cast<int>(fy * py), 0, py - 1);
+  return iy * px + ix;
+}
+
+PkResult fail(PkResult r, PkStatus s, const std::string& msg) {
+  r.status = s;
+  r.message = msg;
+  return r;
+}
+
+}  // namespace
+
+void PkConfig::checkValid() const {
+  require(projection_z_max_m > projection_z_min_m, "projection_z_max_m must exceed projection_z_min_m");
+  require(robot_radius_m >= 0 && inflation_margin_m >= 0, "robot_radius_m and inflation_margin_m must be >= 0");
+  require(candidate_step_m > 0, "candidate_step_m must be positive");
+  require(candidate_offset_m >= 0, "candidate_offset_m must be >= 0");
+  require(candidate_retries >= 1, "candidate_retries must be >= 1");
+  require(forward_res_deg > 0 && forward_res_deg <= 45, "forward_res_deg must be in (0, 45]");
+  require(circle_res_deg > 0 && circle_res_deg <= 45, "circle_res_deg must be in (0, 45]");
+  require(max_sps >= 1, "max_sps must be >= 1");
+  require(parts_x >= 1 && parts_y >= 1, "parts_x and parts_y must be >= 1");
+  require(count_z_max_m > count_z_min_m, "count_z_max_m must exceed count_z_min_m");
+  scanner.checkValid();
+}
+
+const char* toString(PkStatus s) {
+  switch (s) {
+    case PkStatus::Ok: return "ok";
+    case PkStatus::EmptyModel: return "empty_model";
+    case PkStatus::StartOutside: return "start_outside";
+    case PkStatus::StartOccupied: return "start_occupied";
+    case PkStatus::StartUnreachable: return "start_unreachable";
+    default: return "no_candidates";
+  }
+}
+
+std::vector<std::pair<int, std::size_t>> selectGreedy(const std::vector<BitSet>& sets, int first, int max_count,
+                                                      std::size_t min_contribution, const std::vector<int>& allowed_in) {
+  std::vector<std::pair<int, std::size_t>> chosen;
+  if (sets.empty() || max_count <= 0) return chosen;
+  std::vector<int> allowed = allowed_in;
+  if (allowed.empty())
+    for (int i = 0; i < static_cast<int>(sets.size()); ++i) allowed.push_back(i);
+  BitSet uni(sets[static_cast<std::size_t>(allowed[0])].universe());
+  std::vector<bool> used(sets.size(), false);
+  auto take = [&](int c, std::size_t gain) {
+    chosen.emplace_back(c, gain);
+    used[c] = true;
+    uni.unite(sets[c]);
+  };
+  if (first >= 0) {
+    take(first, sets[first].count());
+  } else {
+    int best = -1;
+    std::size_t bg = 0;
+    for (int c : allowed) {
+      const std::size_t g = sets[c].count();
+      if (best < 0 || g > bg) { best = c; bg = g; }
+    }
+    if (bg < min_contribution) return chosen;
+    take(best, bg);
+  }
+  while (static_cast<int>(chosen.size()) < max_count) {
+    int best = -1;
+    std::size_t bg = 0;
+    for (int c : allowed) {
+      if (used[c]) continue;
+      const std::size_t g = sets[c].countNotIn(uni);
+      if (g > bg) { best = c; bg = g; }  // ties: the first (lowest index)
+    }
+    if (best < 0 || bg < min_contribution) break;
+    take(best, bg);
+  }
+  return chosen;
+}
+
+PkResult runPkPhase(const raycast::StateGrid& prior, const PkConfig& cfg, const ProgressFn& progress,
+                    const raycast::RayCaster* external) {
+  cfg.checkValid();
+  PkResult r;
+  const auto& g3 = prior.geometry();
+  if (prior.count(raycast::VoxelState::Occupied) == 0)
+    return fail(std::move(r), PkStatus::EmptyModel, "the prior model has no occupied voxel");
+
+  r.projection = projectStates(prior, cfg.projection_z_min_m, cfg.projection_z_max_m);
+  const Grid2D& proj = r.projection;
+  const Eigen::Vector2i start = cellOf(proj, cfg.start_xy);
+  std::ostringstream where;
+  where << "(" << cfg.start_xy.x() << ", " << cfg.start_xy.y() << ") m";
+  if (!proj.contains(start.x(), start.y()))
+    return fail(std::move(r), PkStatus::StartOutside, "the start " + where.str() + " lies outside the model");
+  if (proj.at(start.x(), start.y()))
+    return fail(std::move(r), PkStatus::StartOccupied, "the start " + where.str() + " is inside an obstacle");
+  r.inflated = inflate(proj, cfg.robot_radius_m + cfg.inflation_margin_m);
+  r.reachable = reachableFrom(r.inflated, start);
+  if (r.inflated.at(start.x(), start.y()))
+    return fail(std::move(r), PkStatus::StartUnreachable,
+                "the start " + where.str() + " is closer than robot radius + margin to an obstacle");
+
+  // Candidates: the start first, then the subsampled grid with random offsets (Sec. 3.3.1).
+  Candidate sc;
+  sc.xy = cfg.start_xy;
+  sc.cell = start;
+  sc.part = partOf(proj, sc.xy, cfg.parts_x, cfg.parts_y);
+  sc.is_start = true;
+  r.candidates.push_back(sc);
+  Rng rng(cfg.seed);
+  const double x0 = proj.origin.x(), y0 = proj.origin.y();
+  const double W = proj.width * proj.resolution, H = proj.height * proj.resolution;
+  for (double y = y0 + 0.5 * cfg.candidate_step_m; y < y0 + H; y += cfg.candidate_step_m)
+    for (double x = x0 + 0.5 * cfg.candidate_step_m; x < x0 + W; x += cfg.candidate_step_m)
+      for (int t = 0; t < cfg.candidate_retries; ++t) {
+        const Eigen::Vector2d p(x + rng.uniform(-cfg.candidate_offset_m, cfg.candidate_offset_m),
+                                y + rng.uniform(-cfg.candidate_offset_m, cfg.candidate_offset_m));
+        const Eigen::Vector2i c = cellOf(proj, p);
+        if (!proj.contains(c.x(), c.y()) || r.inflated.at(c.x(), c.y()) ||
+            !r.reachable[static_cast<std::size_t>(c.y()) * proj.width + c.x()])
+          continue;
+        Candidate cand;
+        cand.xy = p;
+        cand.cell = c;
+        cand.part = partOf(proj, p, cfg.parts_x, cfg.parts_y);
+        r.candidates.push_back(cand);
+        break;
+      }
+  if (r.candidates.size() <= 1)
+    return fail(std::move(r), PkStatus::NoCandidates,
+                "no free candidate reachable from the start (step " + std::to_string(cfg.candidate_step_m) + " m)");
+
+  // Visibility of every candidate.
+  const auto& sm = cfg.scanner;
+  std::vector<int> element_part;  // part of each universe element, for the model division
+  const int nparts = cfg.parts_x * cfg.parts_y;
+  if (cfg.visibility == VisibilityMode::TwoD) {
+    const RayTable2D table =
+        buildRayTable(cfg.circle, static_cast<int>(std::lround(sm.max_range_m / proj.resolution)), cfg.circle_res_deg);
+    r.universe = proj.cells.size();
+    for (std::size_t i = 0; i < r.candidates.size(); ++i) {
+      r.visibility.push_back(visibility2D(proj, table, r.candidates[i].cell, sm.min_range_m / proj.resolution));
+      if (progress) progress(i + 1, r.candidates.size());
+    }
+    if (nparts > 1)
+      for (int j = 0; j < proj.height; ++j)
+        for (int i = 0; i < proj.width; ++i)
+          element_part.push_back(partOf(proj, cellCenter(proj, {i, j}), cfg.parts_x, cfg.parts_y));
+  } else {
+    const OccupiedIndex index(prior, cfg.count_z_min_m, cfg.count_z_max_m);
+    r.universe = index.size();
+    if (index.size() == 0)
+      return fail(std::move(r), PkStatus::EmptyModel, "no occupied voxel in the counted height band");
+    const raycast::DenseRayCaster dense(prior);
+    const raycast::RayCaster& caster = external ? *external : static_cast<const raycast::RayCaster&>(dense);
+    raycast::ScannerModel fwd = sm;
+    fwd.h_res_deg = fwd.v_res_deg = cfg.forward_res_deg;
+    const auto dirs = raycast::directionSet(fwd);
+    for (std::size_t i = 0; i < r.candidates.size(); ++i) {
+      const Eigen::Vector3d o(r.candidates[i].xy.x(), r.candidates[i].xy.y(), sm.sensor_height_m);
+      if (cfg.visibility == VisibilityMode::ThreeDForward)
+        r.visibility.push_back(visibility3DForward(caster, index, o, dirs, sm.min_range_m, sm.max_range_m));
+      else
+        r.visibility.push_back(visibility3DReverse(caster, index, o, sm.min_range_m, sm.max_range_m));
+      if (progress) progress(i + 1, r.candidates.size());
+    }
+    if (nparts > 1)
+      for (std::size_t id = 0; id < index.size(); ++id)
+        element_part.push_back(partOf(proj, g3.center(index.voxel(id)).head<2>(), cfg.parts_x, cfg.parts_y));
+  }
+
+  // Selection (Sec. 3.3.4), part by part when the model is divided (Sec. 3.4.7).
+  std::vector<std::pair<int, std::size_t>> chosen;
+  if (nparts == 1) {
+    chosen = selectGreedy(r.visibility, cfg.first_sp == FirstSp::Start ? 0 : -1, cfg.max_sps, cfg.min_contribution);
+  } else {
+    for (int p = 0; p < nparts; ++p) {
+      BitSet mask(r.universe);
+      for (std::size_t e = 0; e < element_part.size(); ++e)
+        if (element_part[e] == p) mask.set(e);
+      std::vector<BitSet> masked;
+      std::vector<int> ids;
+      for (std::size_t c = 0; c < r.candidates.size(); ++c) {
+        if (r.candidates[c].part != p) continue;
+        BitSet b = r.visibility[c];
+        b.intersect(mask);
+        masked.push_back(std::move(b));
+        ids.push_back(static_cast<int>(c));
+      }
+      if (masked.empty()) continue;
+      int first = -1;
+      if (cfg.first_sp == FirstSp::Start && r.candidates[0].part == p) first = 0;  // ids[0] is the start
+      for (const auto& [local, gain] : selectGreedy(masked, first, cfg.max_sps, cfg.min_contribution))
+        chosen.emplace_back(ids[local], gain);
+    }
+  }
+  if (chosen.empty()) return fail(std::move(r), PkStatus::NoCandidates, "no candidate sees anything");
+
+  // Ordering (Sec. 3.3.5): path distances between all SPs on the inflated grid, from the start.
+  std::vector<Eigen::Vector2i> nodes;
+  bool start_is_sp = false;
+  for (const auto& c : chosen) start_is_sp |= (c.first == 0);
+  if (!start_is_sp) nodes.push_back(start);  // the path begins where the robot stands
+  const int offset = start_is_sp ? 0 : 1;
+  int start_node = 0;
+  for (std::size_t k = 0; k < chosen.size(); ++k) {
+    nodes.push_back(r.candidates[chosen[k].first].cell);
+    if (chosen[k].first == 0) start_node = static_cast<int>(k);
+  }
+  const std::size_t n = nodes.size();
+  DistanceMatrix d(n, std::vector<double>(n, 0.0));
+  std::vector<ShortestPaths> trees;
+  for (std::size_t a = 0; a < n; ++a) {
+    trees.push_back(dijkstra(r.inflated, nodes[a]));
+    for (std::size_t b = 0; b < n; ++b)
+      d[a][b] = trees[a].dist[static_cast<std::size_t>(nodes[b].y()) * proj.width + nodes[b].x()] * proj.resolution;
+  }
+  std::vector<int> greedy = greedyPath(d, start_node);
+  std::vector<int> best = cfg.two_opt ? twoOpt(d, greedy) : greedy;
+  r.path_length_greedy_m = pathLength(d, greedy);
+  r.path_length_2opt_m = cfg.two_opt ? pathLength(d, best) : r.path_length_greedy_m;
+  auto toSelection = [&](const std::vector<int>& p) {
+    std::vector<int> out;
+    for (int node : p)
+      if (node >= offset) out.push_back(node - offset);
+    return out;
+  };
+  r.order_greedy = toSelection(greedy);
+  r.order_2opt = toSelection(best);
+  for (std::size_t k = 1; k < best.size(); ++k)
+    r.path_cells.push_back(extractPath(r.inflated, trees[best[k - 1]], nodes[best[k]]));
+
+  r.covered = BitSet(r.universe);
+  int order = 0;
+  for (int sel : r.order_2opt) {
+    ScanningPosition sp;
+    sp.candidate = chosen[sel].first;
+    sp.xy = r.candidates[sp.candidate].xy;
+    sp.selection_rank = sel;
+    sp.order = order++;
+    sp.new_elements = chosen[sel].second;
+    r.covered.unite(r.visibility[sp.candidate]);
+    sp.cumulative_coverage = static_cast<double>(r.covered.count()) / static_cast<double>(r.universe);
+    r.sps.push_back(sp);
+  }
+  r.predicted_coverage = static_cast<double>(r.covered.count()) / static_cast<double>(r.universe);
+  return r;
+}
+
+}  // namespace ess::pk

@@ -1,0 +1,116 @@
+// End-to-end tests of ess-plan (the PK phase), as a user runs it.
+#include "ess/common/json.hpp"
+#include "ess/io/fs.hpp"
+#include "../test_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+namespace fs = std::filesystem;
+using ess::test::TempDir;
+
+namespace {
+using ess::test::runTool;
+ess::test::ToolRun run(const std::string& tool, const std::string& args, const TempDir& t) {
+  return runTool(tool, args, t);
+}
+std::string src(const std::string& p) { return std::string(ESS_SOURCE_DIR) + "/" + p; }
+
+// params/ess.ini with some keys replaced or added to [pk].
+std::string paramsWith(const TempDir& t, const std::vector<std::pair<std::string, std::string>>& kv) {
+  std::string text = ess::io::readFile(src("params/ess.ini"));
+  for (const auto& [k, v] : kv) {
+    const std::regex line("(^|\\n)(# )?" + k + " = [^\\n]*");
+    if (std::regex_search(text, line))
+      text = std::regex_replace(text, line, "$1" + k + " = " + v, std::regex_constants::format_first_only);
+    else
+      text = std::regex_replace(text, std::regex("\\[pk\\]"), "[pk]\n" + k + " = " + v, std::regex_constants::format_first_only);
+  }
+  const std::string p = t / "ess.ini";
+  ess::test::writeText(p, text);
+  return p;
+}
+}  // namespace
+
+TEST(EssPlan, HelpAndUsage) {
+  TempDir t;
+  const auto h = run("ess-plan", "--help", t);
+  EXPECT_EQ(h.status, 0);
+  EXPECT_NE(h.out.find("usage: ess-plan"), std::string::npos);
+  EXPECT_EQ(run("ess-plan", "", t).status, 2);
+  EXPECT_EQ(run("ess-plan", "x --out y --bogus", t).status, 2);
+}
+
+TEST(EssPlan, PlansTheCellWorld) {
+  TempDir t;
+  const std::string out = t / "plan";
+  const auto r = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"max_sps", "6"}}) + " --out " + out, t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f : {"sps.csv", "sps.json", "paths.csv", "candidates.csv", "visibility.ply", "pk_output.png",
+                        "pk_candidates.png", "pk_visibility_3d.png", "summary.json", "plan.log"})
+    EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
+  const auto s = ess::Json::parse(ess::io::readFile(out + "/summary.json"));
+  EXPECT_EQ(s.find("pk.status")->string(), "ok");
+  EXPECT_EQ(s.find("pk.num_sps")->number(), 6);
+  EXPECT_GT(s.find("pk.num_candidates")->number(), 20);
+  EXPECT_GT(s.find("pk.predicted_coverage")->number(), 0.3);
+  EXPECT_LE(s.find("pk.path_length_2opt_m")->number(), s.find("pk.path_length_greedy_m")->number() + 1e-9);
+  for (const char* k : {"pk.runtime_s", "pk.path_length_greedy_m"}) EXPECT_NE(s.find(k), nullptr) << k;
+  // The first SP is the start of the cell world (-5.95, -4.45).
+  std::ifstream csv(out + "/sps.csv");
+  std::string header, first;
+  std::getline(csv, header);
+  std::getline(csv, first);
+  EXPECT_EQ(header, "order,x_m,y_m,selection_rank,new_elements,cumulative_coverage,is_start");
+  EXPECT_EQ(first.rfind("1,-5.9500,-4.4500,1,", 0), 0u) << first;
+  EXPECT_NE(first.find(",yes"), std::string::npos);
+  // A second plan into the same directory needs --force.
+  EXPECT_EQ(run("ess-plan", src("datasets/worlds/cell") + " --params " + (t / "ess.ini") + " --out " + out, t).status, 1);
+}
+
+TEST(EssPlan, FailureIsAReasonCodeInTheSummary) {
+  TempDir t;
+  const std::string out = t / "plan";
+  // The start on the car body holder at the cell's centre.
+  const auto r = run("ess-plan", src("datasets/worlds/cell") + " --params " +
+                                     paramsWith(t, {{"start_x_m", "0"}, {"start_y_m", "0"}}) + " --out " + out, t);
+  EXPECT_EQ(r.status, 3) << r.err;
+  const auto s = ess::Json::parse(ess::io::readFile(out + "/summary.json"));
+  const std::string st = s.find("pk.status")->string();
+  EXPECT_TRUE(st == "start_occupied" || st == "start_unreachable") << st;
+  EXPECT_NE(r.err.find("planning failed"), std::string::npos);
+}
+
+TEST(EssPlan, BadParamsNameTheFileAndKey) {
+  TempDir t;
+  const auto a = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"candidate_step_m", "one"}}) +
+                                     " --out " + (t / "p"), t);
+  EXPECT_EQ(a.status, 1);
+  EXPECT_NE(a.err.find("ess.ini: [pk] candidate_step_m = 'one' is not a finite number"), std::string::npos) << a.err;
+  const auto b = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"visibility", "4d"}}) +
+                                     " --out " + (t / "p"), t);
+  EXPECT_EQ(b.status, 1);
+  EXPECT_NE(b.err.find("visibility = '4d' is not one of 2d, 3d_forward, 3d_exact"), std::string::npos) << b.err;
+  const auto c = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"candidate_step_m", "-1"}}) +
+                                     " --out " + (t / "p"), t);
+  EXPECT_EQ(c.status, 1);
+  EXPECT_NE(c.err.find("candidate_step_m must be positive"), std::string::npos) << c.err;
+  EXPECT_FALSE(fs::exists(t / "p"));
+}
+
+TEST(EssPlan, PlansFromAnOctomapFile) {
+  TempDir t;
+  ASSERT_EQ(run("ess-world", "generate " + src("datasets/worlds/cell") + " --no-ply --density 100 --out " + (t / "w"), t).status, 0);
+  const std::string out = t / "plan";
+  const auto r = run("ess-plan", (t / "w/world.bt") + " --params " +
+                                     paramsWith(t, {{"start_x_m", "-5.95"}, {"start_y_m", "-4.45"}, {"max_sps", "3"}, {"visibility", "2d"}}) +
+                                     " --out " + out, t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto s = ess::Json::parse(ess::io::readFile(out + "/summary.json"));
+  EXPECT_EQ(s.find("pk.num_sps")->number(), 3);
+  EXPECT_EQ(s.find("pk.visibility")->string(), "2d");
+}
