@@ -17,3 +17,4 @@ ess_add_gtest(test_apps_plan SOURCES apps/test_ess_plan.cpp
   DEPS ess::io ess::common LABELS integration TIMEOUT 600)
 add_dependencies(test_apps_plan ess-plan ess-world)
 ess_add_gtest(test_raycast SOURCES raycast/test_raycast.cpp DEPS ess::raycast ess::world ess::octomap LABELS unit)
+ess_add_gtest(test_nbs SOURCES ess/test_nbs.cpp DEPS ess::ess ess::raycast ess::world LABELS unit)

@@ -1,5 +1,5 @@
 # ESS planning: the Prior-Knowledge phase (and, later, Next-Best-Scan). Pure C++: no LCM, no files,
 # no clock.
 ess_add_module(ess
-  SOURCES src/grid2d_ops.cpp src/visibility.cpp src/ordering.cpp src/pk_phase.cpp
+  SOURCES src/grid2d_ops.cpp src/visibility.cpp src/ordering.cpp src/pk_phase.cpp src/nbs.cpp
   PUBLIC_DEPS ess::raycast ess::world ess::common Eigen3::Eigen)
