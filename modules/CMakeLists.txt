@@ -1,6 +1,7 @@
 add_subdirectory(common)
 add_subdirectory(world)
 add_subdirectory(raycast)
+add_subdirectory(sim)
 add_subdirectory(io)
 add_subdirectory(ess)
 add_subdirectory(pipeline)

@@ -18,3 +18,8 @@ ess_add_gtest(test_apps_plan SOURCES apps/test_ess_plan.cpp
 add_dependencies(test_apps_plan ess-plan ess-world)
 ess_add_gtest(test_raycast SOURCES raycast/test_raycast.cpp DEPS ess::raycast ess::world ess::octomap LABELS unit)
 ess_add_gtest(test_nbs SOURCES ess/test_nbs.cpp DEPS ess::ess ess::raycast ess::world LABELS unit)
+ess_add_gtest(test_sim SOURCES sim/test_sim.cpp DEPS ess::sim ess::io ess::world LABELS unit)
+ess_add_gtest(test_nbs_models SOURCES ess/test_nbs_models.cpp DEPS ess::ess ess::raycast ess::world LABELS unit)
+ess_add_gtest(test_apps_offline SOURCES apps/test_ess_offline.cpp
+  DEPS ess::io ess::common LABELS integration TIMEOUT 900)
+add_dependencies(test_apps_offline ess-offline ess-world)

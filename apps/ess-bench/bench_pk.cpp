@@ -1,6 +1,9 @@
 #include "bench_pk.hpp"
 
+#include "ess/io/world_io.hpp"
+#include "ess/pipeline/offline.hpp"
 #include "ess/pipeline/pk_plan.hpp"
+#include "ess/pipeline/world_disturb.hpp"
 #include "ess/raycast/ray_caster.hpp"
 
 #include <octomap/OcTree.h>
@@ -50,6 +53,36 @@ Json run(const std::string& source_dir, bool octomap) {
 }
 
 }  // namespace
+
+Json benchNbsStep(const std::string& source_dir, const std::string& scratch) {
+  const std::string truth = scratch + "/nbs_step_truth";
+  world::DisturbConfig dc;
+  dc.preset = world::DisturbPreset::Nine;
+  pipeline::disturbWorld(io::loadWorld(source_dir + "/datasets/worlds/factory"), dc, truth, true);
+  auto p = pipeline::readOfflineParams(source_dir + "/params/ess.ini");
+  p.strategy = pipeline::Strategy::EssWithPk;
+  p.pk_sps = 15;
+  p.total_scans = 18;  // the 15 PK scans, then three NBS decisions
+  p.save_scans = false;
+  const auto r = pipeline::runOffline(source_dir + "/datasets/worlds/factory", truth, p, scratch + "/nbs_step_run");
+  Json j = Json::object();
+  double first = 0, mx = 0, sum = 0;
+  int n = 0;
+  for (const auto& s : r.scans)
+    if (s.phase == "nbs") {
+      if (n == 0) first = s.decision_s;
+      mx = std::max(mx, s.decision_s);
+      sum += s.decision_s;
+      ++n;
+    }
+  j["nbs_step.seconds"] = first;
+  j["nbs_step.max_seconds"] = mx;
+  j["nbs_step.mean_seconds"] = n ? sum / n : 0.0;
+  j["nbs_step.decisions"] = n;
+  j["nbs_step.target_seconds"] = 2.0;
+  j["nbs_step.peak_rss_mb"] = peakRssMb();
+  return j;
+}
 
 Json benchPkFactory(const std::string& source_dir) { return run(source_dir, false); }
 Json benchPkFactoryOctomap(const std::string& source_dir) { return run(source_dir, true); }

@@ -5,8 +5,10 @@
 #include "ess/io/fs.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/world_generate.hpp"
+#include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
 #include "bench_raycast.hpp"
+#include "bench_sim.hpp"
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -34,8 +36,13 @@ benchmarks not run are kept). Every figure is measured in this run; nothing is h
 Benchmarks:
   world_factory       generate the default factory at 0.1 m (ess-world generate): seconds, peak RSS
   raycast             project vs OctoMap castRay on the factory: rays/s, ratio, hit agreement
+  nbs_step            one NBS decision on the factory after the 15 PK scans of a mission
   pk_factory          the PK phase on the factory with params/ess.ini: runtime, peak RSS
   pk_factory_octomap  the same PK run with OctoMap castRay as the ray caster (slow)
+  lidar_integrate     OS0-128 scans into the NBS dynamic model vs OctoMap insertPointCloud: ms/scan
+  static_estimate     approximated static model update for 3 SPs on the factory: seconds per SP
+  terrestrial_scan    one 0.1-deg terrestrial scan on the factory mesh (Embree, 1 core) vs OctoMap castRay
+  lidar_render        OS0-128 scans (2048 x 128) per second on the factory mesh (Embree, 1 core)
 )";
 
 struct Context {
@@ -81,8 +88,13 @@ const std::map<std::string, Bench>& registry() {
   static const std::map<std::string, Bench> r = {
       {"world_factory", benchWorldFactory},
       {"raycast", [](const Context& c) { return ess::bench::benchRaycast(c.source_dir); }},
+      {"nbs_step", [](const Context& c) { return ess::bench::benchNbsStep(c.source_dir, c.scratch_dir); }},
       {"pk_factory", [](const Context& c) { return ess::bench::benchPkFactory(c.source_dir); }},
       {"pk_factory_octomap", [](const Context& c) { return ess::bench::benchPkFactoryOctomap(c.source_dir); }},
+      {"lidar_integrate", [](const Context& c) { return ess::bench::benchLidarIntegrate(c.source_dir); }},
+      {"static_estimate", [](const Context& c) { return ess::bench::benchStaticEstimate(c.source_dir); }},
+      {"terrestrial_scan", [](const Context& c) { return ess::bench::benchTerrestrialScan(c.source_dir); }},
+      {"lidar_render", [](const Context& c) { return ess::bench::benchLidarScan(c.source_dir); }},
   };
   return r;
 }

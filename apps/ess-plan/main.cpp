@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
     if (a.positional().size() != 1) throw ess::UsageError("expected one PRIOR (world directory or .bt)");
     if (!a.has("out")) throw ess::UsageError("--out RUN_DIR is required");
     const std::string out = a.get("out", "");
-    const auto params = ess::pipeline::readPlanParams(a.get("params", "params/ess.ini"));
+    const auto params = ess::pipeline::readPlanParams(a.get("params", ess::defaultParamsPath("ess.ini")));
     const auto prior = ess::pipeline::loadPrior(a.positional()[0], params.resolution_m);
     namespace fs = std::filesystem;
     if (fs::exists(out + "/sps.csv") && !a.flag("force"))

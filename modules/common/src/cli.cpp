@@ -62,3 +62,21 @@ long long Args::integer(const std::string& name, long long fallback) const {
 }
 
 }  // namespace ess
+
+#include <filesystem>
+#include <unistd.h>
+
+namespace ess {
+std::string defaultParamsPath(const std::string& name) {
+  namespace fs = std::filesystem;
+  const std::string local = "params/" + name;
+  if (fs::is_regular_file(local)) return local;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path cand = exe.parent_path().parent_path().parent_path() / "params" / name;
+    if (fs::is_regular_file(cand)) return cand.string();
+  }
+  return local;
+}
+}  // namespace ess

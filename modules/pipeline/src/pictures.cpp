@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -121,7 +122,7 @@ void writePng(const std::string& path, const cv::Mat& img) {
 
 void drawPkOutput(const std::string& path, const pk::PkResult& r, const pk::BitSet& scanned, const std::string& title) {
   const auto& g = r.projection;
-  const int scale = g.width < 800 ? 2 : 1;
+  const int scale = std::clamp(1000 / std::max(1, g.width), 1, 6);
   GridCanvas cv_(g.width, g.height, scale, 20, 40, 70);
   const cv::Scalar white(255, 255, 255), red(60, 60, 230), blue(200, 80, 30), green(60, 170, 60),
       grey(200, 200, 200);
@@ -163,7 +164,7 @@ void drawPkOutput(const std::string& path, const pk::PkResult& r, const pk::BitS
 
 void drawCandidates(const std::string& path, const pk::PkResult& r, const std::string& title) {
   const auto& g = r.projection;
-  const int scale = g.width < 500 ? 2 : 1;
+  const int scale = std::clamp(500 / std::max(1, g.width), 1, 6);
   const int gap = 20;
   GridCanvas c(g.width, g.height, scale, 20, 50, 60, 2, gap);
   const cv::Scalar obst(150, 60, 20), infl(230, 180, 140), free(255, 255, 255), unreach(215, 215, 215);
@@ -238,6 +239,91 @@ void drawVisibility3D(const std::string& path, const world::GridGeometry& geo, c
   const int by = H - 20;
   for (std::size_t k = 0; k < r.sps.size() && k < 15; ++k) legendItem(img, lx, by, "SP " + std::to_string(k + 1), spColor(static_cast<int>(k)));
   legendItem(img, lx, by, "unseen", cv::Scalar(225, 225, 225));
+  writePng(path, img);
+}
+
+}  // namespace ess::pipeline
+
+namespace ess::pipeline {
+
+void drawMissionPath(const std::string& path, const world::Grid2D& g, const std::vector<Eigen::Vector2d>& sps,
+                     const std::vector<std::vector<Eigen::Vector2i>>& legs, const Eigen::Vector2d& start,
+                     const std::string& title) {
+  const int scale = std::clamp(1000 / std::max(1, g.width), 1, 6);
+  GridCanvas c(g.width, g.height, scale, 20, 40, 50);
+  for (int j = 0; j < g.height; ++j)
+    for (int i = 0; i < g.width; ++i)
+      if (g.at(i, j)) c.cell(i, j, cv::Scalar(150, 60, 20));
+  auto px = [&](const Eigen::Vector2d& p) {
+    return c.px((p.x() - g.origin.x()) / g.resolution, (p.y() - g.origin.y()) / g.resolution);
+  };
+  for (const auto& leg : legs)
+    for (std::size_t k = 1; k < leg.size(); ++k)
+      cv::line(c.img, c.px(leg[k - 1].x() + 0.5, leg[k - 1].y() + 0.5), c.px(leg[k].x() + 0.5, leg[k].y() + 0.5),
+               cv::Scalar(255, 0, 255), 2, cv::LINE_AA);
+  cv::circle(c.img, px(start), 8, cv::Scalar(0, 160, 0), 2, cv::LINE_AA);
+  for (std::size_t k = 0; k < sps.size(); ++k) {
+    const auto p = px(sps[k]);
+    cv::circle(c.img, p, 6, cv::Scalar(0, 0, 0), cv::FILLED, cv::LINE_AA);
+    const std::string n = std::to_string(k + 1);
+    cv::putText(c.img, n, p + cv::Point(8, -6), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+    cv::putText(c.img, n, p + cv::Point(8, -6), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  }
+  cv::putText(c.img, title, {20, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  const int by = c.img.rows - 20;
+  scaleBar(c.img, 20, by, g.resolution, scale);
+  int lx = 20 + static_cast<int>(5.0 / g.resolution * scale) + 60;
+  legendItem(c.img, lx, by, "obstacle 0.1-0.9 m", cv::Scalar(150, 60, 20));
+  legendItem(c.img, lx, by, "path", cv::Scalar(255, 0, 255));
+  legendItem(c.img, lx, by, "start", cv::Scalar(0, 160, 0));
+  writePng(path, c.img);
+}
+
+void drawSeriesPlot(const std::string& path, const std::vector<std::vector<double>>& series,
+                    const std::vector<std::string>& names, const std::string& x_label, const std::string& y_label,
+                    const std::string& title) {
+  const int W = 900, H = 580, L = 80, R = 30, T = 70, B = 90;
+  cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+  double ymin = 0, ymax = 1e-9;
+  std::size_t n = 1;
+  for (const auto& s : series) {
+    n = std::max(n, s.size());
+    for (double v : s) { ymin = std::min(ymin, v); ymax = std::max(ymax, v); }
+  }
+  ymax = std::ceil(ymax * 10.0) / 10.0;
+  ymin = std::floor(ymin * 10.0) / 10.0;
+  if (ymax - ymin < 1e-9) ymax = ymin + 1;
+  auto P = [&](double x, double y) {
+    const double fx = n > 1 ? (x - 1) / static_cast<double>(n - 1) : 0.5;
+    return cv::Point(L + static_cast<int>(fx * (W - L - R)), T + static_cast<int>((ymax - y) / (ymax - ymin) * (H - T - B)));
+  };
+  cv::rectangle(img, {L, T}, {W - R, H - B}, cv::Scalar(0, 0, 0), 1);
+  for (int k = 0; k <= 5; ++k) {
+    const double y = ymin + (ymax - ymin) * k / 5.0;
+    const auto p = P(1, y);
+    cv::line(img, {L, p.y}, {W - R, p.y}, cv::Scalar(225, 225, 225), 1);
+    char b[32];
+    std::snprintf(b, sizeof b, "%.2f", y);
+    cv::putText(img, b, {L - 60, p.y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  const std::size_t xt = std::max<std::size_t>(1, n / 10);
+  for (std::size_t x = 1; x <= n; x += xt) {
+    const auto p = P(static_cast<double>(x), ymin);
+    cv::putText(img, std::to_string(x), {p.x - 6, H - B + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  for (std::size_t s = 0; s < series.size(); ++s) {
+    const auto col = spColor(static_cast<int>(s));
+    for (std::size_t k = 0; k < series[s].size(); ++k) {
+      const auto p = P(static_cast<double>(k + 1), series[s][k]);
+      cv::circle(img, p, 3, col, cv::FILLED, cv::LINE_AA);
+      if (k) cv::line(img, P(static_cast<double>(k), series[s][k - 1]), p, col, 2, cv::LINE_AA);
+    }
+  }
+  cv::putText(img, title, {20, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(img, x_label, {W / 2 - 40, H - B + 45}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  cv::putText(img, y_label, {L, T - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  int lx = L;
+  for (std::size_t s = 0; s < names.size(); ++s) legendItem(img, lx, H - 20, names[s], spColor(static_cast<int>(s)));
   writePng(path, img);
 }
 

@@ -36,3 +36,10 @@ class Args {
 };
 
 }  // namespace ess
+
+namespace ess {
+/// The default parameter file `name` (e.g. "ess.ini"): params/<name> under the current directory
+/// when it exists there, else under the repository the executable was built in (<bin>/../../params,
+/// as build/bin/ess-*), else the relative path (whose absence the caller reports).
+std::string defaultParamsPath(const std::string& name);
+}  // namespace ess

@@ -33,3 +33,18 @@ void drawVisibility3D(const std::string& path, const world::GridGeometry& geomet
                       const pk::PkResult& r, const std::string& title);
 
 }  // namespace ess::pipeline
+
+namespace ess::pipeline {
+
+/// A mission's path and scanning positions (numbered) over the 2D projection.
+void drawMissionPath(const std::string& path, const world::Grid2D& projection, const std::vector<Eigen::Vector2d>& sps,
+                     const std::vector<std::vector<Eigen::Vector2i>>& legs, const Eigen::Vector2d& start,
+                     const std::string& title);
+
+/// Line plot of several series against their index (1-based on the x axis), e.g. S and S_M
+/// against the scan number (Fig. 4.13).
+void drawSeriesPlot(const std::string& path, const std::vector<std::vector<double>>& series,
+                    const std::vector<std::string>& names, const std::string& x_label, const std::string& y_label,
+                    const std::string& title);
+
+}  // namespace ess::pipeline

@@ -1,0 +1,91 @@
+// ess-offline: one ESS (or frontier) scanning mission without the robot (thesis Sec. 4.2).
+#include "ess/common/cli.hpp"
+#include "ess/common/error.hpp"
+#include "ess/common/log.hpp"
+#include "ess/common/progress.hpp"
+#include "ess/io/fs.hpp"
+#include "ess/pipeline/offline.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+namespace {
+const char* kUsage = R"(usage: ess-offline PRIOR_WORLD TRUTH_WORLD --out RUN_DIR [--params FILE]
+                   [--strategy ess_pk|ess_nopk|frontier] [--scans N] [--summary FILE] [--force]
+
+One mission without the robot (Sec. 4.2): a point scanner placed exactly at each scanning
+position; the terrestrial scanner and the LiDAR are simulated by ray tracing TRUTH_WORLD's mesh
+(usually a disturbed copy of PRIOR_WORLD, see 'ess-world disturb'); the LiDAR feeds the dynamic
+model, the static model is estimated from it (Sec. 3.4.3), the next SP is the best gain
+(Sec. 3.4.4-3.4.6), or the frontier baseline's goal. Writes RUN_DIR:
+  scans/scan_NN.ply   each terrestrial scan (world frame, object id per point, pose in the header)
+  sps.csv             the scanning positions in order, phase, path length, gain, decision time
+  metrics.csv         S and S_M (eq. 3.7, 3.8) of both scanners' models after every scan
+  dynamic.bt, static.bt, terrestrial.bt   the models (OctoMap)
+  mission_path.png    path and SPs over the 2D projection; coverage.png: S, S_M per scan
+  summary.json        nbs.num_scans, nbs.path_length_m, coverage.S_M_terrestrial,
+                      coverage.S_M_lidar, nbs.mean_decision_s, ...
+Options: --params FILE (default params/ess.ini: [pk], [nbs], [offline]), --strategy and --scans
+override [offline], --summary FILE merges the keys into FILE too, --force reuses RUN_DIR.
+Exit status: 0 done, 1 error, 2 usage error.
+)";
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    ess::Args a(argc, argv, 1, {"help", "force"}, {"out", "params", "strategy", "scans", "summary"});
+    if (a.flag("help")) { std::cout << kUsage; return 0; }
+    if (a.positional().size() != 2) throw ess::UsageError("expected PRIOR_WORLD and TRUTH_WORLD");
+    if (!a.has("out")) throw ess::UsageError("--out RUN_DIR is required");
+    const std::string out = a.get("out", "");
+    auto params = ess::pipeline::readOfflineParams(a.get("params", ess::defaultParamsPath("ess.ini")));
+    if (a.has("strategy")) {
+      try { params.strategy = ess::pipeline::parseStrategy(a.get("strategy", "")); }
+      catch (const std::invalid_argument& e) { throw ess::UsageError(e.what()); }
+    }
+    if (a.has("scans")) {
+      params.total_scans = static_cast<int>(a.integer("scans", 25));
+      if (params.total_scans < 1) throw ess::UsageError("--scans must be >= 1");
+    }
+    namespace fs = std::filesystem;
+    if (fs::exists(out + "/summary.json") && !a.flag("force"))
+      throw ess::IoError(out + ": holds a previous mission (use --force to overwrite)");
+    fs::create_directories(out);
+    ess::log::setFile(out + "/offline.log");
+    ess::ProgressBar bar("scans");
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = ess::pipeline::runOffline(a.positional()[0], a.positional()[1], params, out, bar.fn());
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ess::Json s = ess::Json::object();
+    const std::string sp = a.get("summary", "");
+    if (!sp.empty() && fs::exists(sp)) s = ess::Json::parse(ess::io::readFile(sp));
+    s["nbs.strategy"] = ess::pipeline::toString(params.strategy);
+    s["nbs.num_scans"] = static_cast<unsigned long>(r.scans.size());
+    s["nbs.path_length_m"] = r.path_length_m;
+    s["nbs.mean_decision_s"] = r.mean_decision_s;
+    s["nbs.stop_reason"] = r.stop_reason;
+    s["nbs.returned_to_start_early"] = r.returned_to_start_early;
+    s["nbs.runtime_s"] = secs;
+    if (!r.scans.empty()) {
+      s["coverage.S_M_terrestrial"] = r.scans.back().SM_terrestrial;
+      s["coverage.S_M_lidar"] = r.scans.back().SM_lidar;
+      s["coverage.S_terrestrial"] = r.scans.back().S_terrestrial;
+      s["coverage.S_lidar"] = r.scans.back().S_lidar;
+    }
+    ess::io::writeFileAtomic(out + "/summary.json", s.dump(2) + "\n");
+    if (!sp.empty()) ess::io::writeFileAtomic(sp, s.dump(2) + "\n");
+    std::printf("mission (%s): %zu scans, path %.1f m, S_M terrestrial %.3f, LiDAR %.3f; results in %s\n",
+                ess::pipeline::toString(params.strategy), r.scans.size(), r.path_length_m,
+                r.scans.empty() ? 0.0 : r.scans.back().SM_terrestrial, r.scans.empty() ? 0.0 : r.scans.back().SM_lidar,
+                out.c_str());
+    return 0;
+  } catch (const ess::UsageError& e) {
+    std::fprintf(stderr, "ess-offline: %s\n(run 'ess-offline --help' for usage)\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ess-offline: error: %s\n", e.what());
+    return 1;
+  }
+}

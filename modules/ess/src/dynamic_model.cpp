@@ -1,0 +1,174 @@
+// Dynamic model integration (thesis Sec. 3.4.3).
+//
+// One pass over the points classifies them (invalid, operator sector, min range, beyond max range,
+// endpoint) and marks every endpoint voxel with a transient state byte kFresh = 3 (binary 11:
+// Occupied's bit plus Unknown's bit, never seen outside integrateScan). The byte is the dedup: a
+// point whose voxel already reads kFresh adds no ray (dedup_endpoints). A second pass carves the
+// rays with forEachVoxelOnSegment, writing the bytes directly:
+//   ordinary scans: b = b & -(b & 1)   (Occupied and kFresh kept, Free and Unknown -> Free)
+//   eraser scans:   b = b == kFresh ? kFresh : Free   (old Occupied voxels in front of a
+//                   currently gathered point are erased; this scan's endpoints are kept)
+// and a last pass turns the kFresh bytes into Occupied. Marking first makes the result independent
+// of the point order (a ray never frees another endpoint of the same scan).
+//
+// Rays not ending in a grid voxel (endpoints outside the grid, rays truncated at max range) are
+// deduplicated by the voxel of their (truncated) end with a sort; there are few of them.
+#include "ess/nbs/dynamic_model.hpp"
+
+#include "ess/raycast/ray_caster.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace ess::nbs {
+
+namespace {
+
+constexpr std::uint8_t kFree = static_cast<std::uint8_t>(raycast::VoxelState::Free);
+constexpr std::uint8_t kOcc = static_cast<std::uint8_t>(raycast::VoxelState::Occupied);
+constexpr std::uint8_t kUnk = static_cast<std::uint8_t>(raycast::VoxelState::Unknown);
+constexpr std::uint8_t kFresh = 3;
+
+constexpr std::uint64_t kTruncatedBit = 1ULL << 63;
+
+// A voxel (any integers, clamped to +-2^20) as a sortable 63-bit key.
+std::uint64_t voxelKey(const Eigen::Vector3i& v) {
+  std::uint64_t k = 0;
+  for (int a = 2; a >= 0; --a) {
+    const long c = std::clamp(static_cast<long>(v[a]), -(1L << 20), (1L << 20) - 1) + (1L << 20);
+    k = (k << 21) | static_cast<std::uint64_t>(c);
+  }
+  return k;
+}
+
+}  // namespace
+
+DynamicModel::DynamicModel(const world::GridGeometry& geometry) : grid_(geometry, raycast::VoxelState::Unknown) {}
+
+std::unique_ptr<octomap::OcTree> DynamicModel::exportOctree() const { return raycast::toOctree(grid_); }
+
+IntegrateStats DynamicModel::integrateScan(const Eigen::Isometry3d& pose, const std::vector<Eigen::Vector3f>& points,
+                                           const IntegrateOptions& opt) {
+  IntegrateStats st;
+  st.scan_index = ++scans_;
+  st.eraser_ran = opt.eraser_period > 0 && scans_ % static_cast<std::size_t>(opt.eraser_period) == 0;
+  st.points_in = points.size();
+  const world::GridGeometry& g = grid_.geometry();
+  std::uint8_t* const data = grid_.data().data();
+  const Eigen::Vector3d o = pose.translation();
+
+  // Operator filter: the rear unit vector in x-y.
+  const Eigen::Vector3d hx = pose.linear().col(0);
+  const double hn = std::hypot(hx.x(), hx.y());
+  const bool filter = opt.operator_filter && hn > 1e-12 && opt.operator_range_m > 0.0 && opt.operator_sector_deg > 0.0;
+  const double rear_x = filter ? -hx.x() / hn : 0.0, rear_y = filter ? -hx.y() / hn : 0.0;
+  const double cos_half = std::cos(0.5 * opt.operator_sector_deg * M_PI / 180.0);
+  const double op_r2 = opt.operator_range_m * opt.operator_range_m;
+  const double min_r2 = opt.min_range_m > 0.0 ? opt.min_range_m * opt.min_range_m : 0.0;
+  const double max_r = opt.max_range_m;
+  const double max_r2 = max_r * max_r;
+  const bool dedup = opt.dedup_endpoints;
+
+  reps_.clear();
+  far_.clear();
+  rep_voxels_.clear();
+
+  // Pass 1: classify, mark endpoint voxels kFresh.
+  if (points.size() > std::numeric_limits<std::uint32_t>::max())
+    throw std::invalid_argument("DynamicModel::integrateScan: more than 2^32 - 1 points in one scan");
+  const std::uint32_t n_points = static_cast<std::uint32_t>(points.size());
+  for (std::uint32_t i = 0; i < n_points; ++i) {
+    const Eigen::Vector3d p = points[i].cast<double>();
+    if (!p.allFinite()) {
+      ++st.points_invalid;
+      continue;
+    }
+    const Eigen::Vector3d dv = p - o;
+    if (filter) {
+      const double dxy2 = dv.x() * dv.x() + dv.y() * dv.y();
+      if (dxy2 < op_r2 && dxy2 > 0.0) {
+        const double dot = dv.x() * rear_x + dv.y() * rear_y;
+        if (dot >= std::sqrt(dxy2) * cos_half) {
+          ++st.points_operator;
+          continue;
+        }
+      }
+    }
+    const double r2 = dv.squaredNorm();
+    if (r2 == 0.0 || r2 < min_r2) {
+      ++st.points_min_range;
+      continue;
+    }
+    if (r2 > max_r2) {
+      ++st.points_max_range;
+      const Eigen::Vector3d end = o + dv * (max_r / std::sqrt(r2));
+      far_.emplace_back(voxelKey(g.voxelOf(end)) | kTruncatedBit, i);
+      continue;
+    }
+    ++st.points_used;
+    const Eigen::Vector3i v = g.voxelOf(p);
+    if (!g.contains(v)) {
+      ++st.points_outside_grid;
+      far_.emplace_back(voxelKey(v), i);
+      continue;
+    }
+    const std::size_t idx = g.index(v);
+    const std::uint8_t b = data[idx];
+    if (b == kFresh) {
+      if (!dedup) reps_.push_back(i);
+      continue;
+    }
+    st.voxels_occupied += b != kOcc;
+    data[idx] = kFresh;
+    rep_voxels_.push_back(idx);
+    reps_.push_back(i);
+  }
+  if (dedup && !far_.empty()) {
+    std::sort(far_.begin(), far_.end());
+    far_.erase(std::unique(far_.begin(), far_.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
+               far_.end());
+  }
+
+  // Pass 2: carve.
+  std::size_t freed = 0, erased = 0, steps = 0;
+  const auto keep = [&freed, data](std::size_t idx) {
+    const std::uint8_t b = data[idx];
+    freed += b == kUnk;
+    data[idx] = static_cast<std::uint8_t>(b & static_cast<std::uint8_t>(-(b & 1)));
+  };
+  const auto erase = [&freed, &erased, data](std::size_t idx) {
+    const std::uint8_t b = data[idx];
+    freed += b == kUnk;
+    erased += b == kOcc;
+    data[idx] = b == kFresh ? kFresh : kFree;
+  };
+  const bool eraser = st.eraser_ran;
+  for (const std::uint32_t i : reps_) {
+    const Eigen::Vector3d p = points[i].cast<double>();
+    steps += eraser ? forEachVoxelOnSegment(g, o, p, false, erase) : forEachVoxelOnSegment(g, o, p, false, keep);
+  }
+  for (const auto& [key, i] : far_) {
+    const Eigen::Vector3d p = points[i].cast<double>();
+    if (key & kTruncatedBit) {
+      const Eigen::Vector3d dv = p - o;
+      const Eigen::Vector3d end = o + dv * (max_r / std::sqrt(dv.squaredNorm()));
+      steps += forEachVoxelOnSegment(g, o, end, false, keep);
+    } else {
+      steps += eraser ? forEachVoxelOnSegment(g, o, p, false, erase) : forEachVoxelOnSegment(g, o, p, false, keep);
+    }
+  }
+
+  // Pass 3: this scan's endpoints become Occupied.
+  for (const std::size_t idx : rep_voxels_) data[idx] = kOcc;
+
+  st.endpoint_voxels = rep_voxels_.size();
+  st.rays_cast = reps_.size() + far_.size();
+  st.voxel_steps = steps;
+  st.voxels_freed = freed;
+  st.voxels_erased = erased;
+  return st;
+}
+
+}  // namespace ess::nbs
