@@ -5,6 +5,7 @@
 #include "ess/common/progress.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/pipeline/offline.hpp"
+#include "ess/pipeline/sweep.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -14,6 +15,12 @@
 namespace {
 const char* kUsage = R"(usage: ess-offline PRIOR_WORLD TRUTH_WORLD --out RUN_DIR [--params FILE]
                    [--strategy ess_pk|ess_nopk|frontier] [--scans N] [--summary FILE] [--force]
+       ess-offline sweep MATRIX.ini --out DIR
+
+sweep: runs the experiment matrix of MATRIX.ini (params/experiments/ holds Sec. 4.2.2 and 4.2.3)
+with progress; finished runs (DIR/<run>/summary.json) are skipped, so an interrupted sweep
+resumes. Writes DIR/results.csv (every scan of every run), DIR/fig_4_13_coverage.png and
+DIR/summary.md (the thesis's comparisons computed from the results).
 
 One mission without the robot (Sec. 4.2): a point scanner placed exactly at each scanning
 position; the terrestrial scanner and the LiDAR are simulated by ray tracing TRUTH_WORLD's mesh
@@ -33,8 +40,25 @@ Exit status: 0 done, 1 error, 2 usage error.
 )";
 }  // namespace
 
+int sweepMain(int argc, char** argv) {
+  ess::Args a(argc, argv, 2, {"help"}, {"out"});
+  if (a.flag("help")) { std::cout << kUsage; return 0; }
+  if (a.positional().size() != 1) throw ess::UsageError("sweep: expected one MATRIX.ini");
+  if (!a.has("out")) throw ess::UsageError("sweep: --out DIR is required");
+  const std::string out = a.get("out", "");
+  std::filesystem::create_directories(out);
+  ess::log::setFile(out + "/sweep.log");
+  const auto s = ess::pipeline::runSweep(a.positional()[0], out, [](std::size_t d, std::size_t t, const std::string& id) {
+    ess::log::info("sweep: ", d, "/", t, " ", id);
+  });
+  std::printf("sweep: %zu runs (%zu now, %zu done before); %s, %s\n", s.runs, s.done, s.skipped, s.csv.c_str(),
+              s.markdown.c_str());
+  return 0;
+}
+
 int main(int argc, char** argv) {
   try {
+    if (argc >= 2 && std::string(argv[1]) == "sweep") return sweepMain(argc, argv);
     ess::Args a(argc, argv, 1, {"help", "force"}, {"out", "params", "strategy", "scans", "summary"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
     if (a.positional().size() != 2) throw ess::UsageError("expected PRIOR_WORLD and TRUTH_WORLD");

@@ -113,3 +113,48 @@ TEST(EssOffline, BadInputIsAClearError) {
   EXPECT_EQ(d.status, 1);
   EXPECT_NE(d.err.find("ang_comb must be 0, 1 or 2"), std::string::npos) << d.err;
 }
+
+TEST(EssOfflineSweep, RunsResumesAndSummarizes) {
+  TempDir t;
+  const std::string base = params(t, {{"terrestrial_res_deg", "1.0"}}, "base.ini");
+  const std::string matrix = t / "m.ini";
+  ess::test::writeText(matrix, "[sweep]\nparams = " + base + "\nworlds = " + src("datasets/worlds/cell") +
+                                   "\ndisturbances = small\nang_combs = 0\nseeds = 3\nvariants = nopk pk\n"
+                                   "total_scans = 3\nsave_scans = false\n"
+                                   "[variant.nopk]\nstrategy = ess_nopk\n[variant.pk]\nstrategy = ess_pk\npk_sps = 2\n");
+  const std::string out = t / "sweep";
+  const auto a = runTool("ess-offline", "sweep " + matrix + " --out " + out, t);
+  ASSERT_EQ(a.status, 0) << a.err;
+  EXPECT_NE(a.out.find("2 runs (2 now, 0 done before)"), std::string::npos) << a.out;
+  for (const char* f : {"results.csv", "summary.md", "fig_4_13_coverage.png"}) EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
+  const auto rows = csv(out + "/results.csv");
+  EXPECT_EQ(rows.size(), 1u + 2 * 3);  // header + 2 runs x 3 scans
+  const std::string md = ess::io::readFile(out + "/summary.md");
+  EXPECT_NE(md.find("| pk | 0 |"), std::string::npos) << md;
+  // Resumption: nothing is run again; a run without its summary is.
+  const auto b = runTool("ess-offline", "sweep " + matrix + " --out " + out, t);
+  ASSERT_EQ(b.status, 0) << b.err;
+  EXPECT_NE(b.out.find("2 runs (0 now, 2 done before)"), std::string::npos) << b.out;
+  fs::remove(out + "/cell_small_comb0_h1.0_s3_pk/summary.json");
+  const auto c = runTool("ess-offline", "sweep " + matrix + " --out " + out, t);
+  EXPECT_NE(c.out.find("2 runs (1 now, 1 done before)"), std::string::npos) << c.out;
+}
+
+TEST(EssOfflineSweep, BadMatricesAreClearErrors) {
+  TempDir t;
+  const std::string m1 = t / "missing.ini";
+  ess::test::writeText(m1, "[sweep]\nworlds = /no/such/world\nvariants = a\n[variant.a]\nstrategy = ess_pk\n");
+  const auto a = runTool("ess-offline", "sweep " + m1 + " --out " + (t / "o"), t);
+  EXPECT_EQ(a.status, 1);
+  EXPECT_NE(a.err.find("missing.ini: [sweep] worlds: '/no/such/world' is not a world directory"), std::string::npos) << a.err;
+  const std::string m2 = t / "novariant.ini";
+  ess::test::writeText(m2, "[sweep]\nworlds = " + src("datasets/worlds/cell") + "\nvariants = a b\n[variant.a]\nstrategy = ess_pk\n");
+  const auto b = runTool("ess-offline", "sweep " + m2 + " --out " + (t / "o"), t);
+  EXPECT_EQ(b.status, 1);
+  EXPECT_NE(b.err.find("no section [variant.b]"), std::string::npos) << b.err;
+  const std::string m3 = t / "badstrategy.ini";
+  ess::test::writeText(m3, "[sweep]\nworlds = " + src("datasets/worlds/cell") + "\nvariants = a\ntotal_scans = 1\n[variant.a]\nstrategy = best\n");
+  const auto c = runTool("ess-offline", "sweep " + m3 + " --out " + (t / "o"), t);
+  EXPECT_EQ(c.status, 1);
+  EXPECT_NE(c.err.find("strategy = 'best' is not one of ess_pk, ess_nopk, frontier"), std::string::npos) << c.err;
+}

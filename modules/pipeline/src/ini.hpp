@@ -19,6 +19,26 @@ class Ini {
   bool has(const std::string& s, const std::string& k) const { return file_.keyExists(s, k); }
   bool hasSection(const std::string& s) const { return file_.sectionExists(s); }
 
+  std::string string(const std::string& s, const std::string& k, const std::string& fallback) const {
+    return has(s, k) ? file_.read_string(s, k, "", false) : fallback;
+  }
+  /// Space- or comma-separated words.
+  std::vector<std::string> list(const std::string& s, const std::string& k) const {
+    std::string v = string(s, k, "");
+    for (auto& c : v)
+      if (c == ',') c = ' ';
+    std::vector<std::string> out;
+    std::string w;
+    for (std::size_t i = 0; i <= v.size(); ++i) {
+      if (i == v.size() || v[i] == ' ' || v[i] == '\t') {
+        if (!w.empty()) out.push_back(w);
+        w.clear();
+      } else {
+        w += v[i];
+      }
+    }
+    return out;
+  }
   double number(const std::string& s, const std::string& k, double fallback) const {
     if (!has(s, k)) return fallback;
     const std::string v = file_.read_string(s, k, "", false);
