@@ -222,7 +222,7 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
   for (const auto& [key, v] : mean) by_comb[key.second][key.first] = v;
   for (const auto& [comb, vs] : by_comb) {
     for (const auto& [name, v] : vs) {
-      if (name == "nopk" || vs.find("nopk") == vs.end()) continue;
+      if (name == "nopk" || name == "frontier" || vs.find("nopk") == vs.end()) continue;
       const auto& n = vs.at("nopk");
       const std::size_t k = std::min(v.size(), n.size());
       if (!k) continue;
@@ -245,7 +245,11 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
       if (!by_comb[1].count(name)) continue;
       const auto& v1 = by_comb[1][name];
       const std::size_t k = std::min(v0.size(), v1.size());
-      md << "- `" << name << "`: the finer LiDAR (comb 0 vs 1) changes the final S_M by " << fmt(at(v0, k) - at(v1, k), 4) << ".\n";
+      double mean_diff = 0;
+      for (std::size_t i = 1; i <= k; ++i) mean_diff += at(v0, i) - at(v1, i);
+      if (k) mean_diff /= static_cast<double>(k);
+      md << "- `" << name << "`: the finer LiDAR (comb 0 minus comb 1) changes S_M by " << fmt(mean_diff, 4)
+         << " on average over the " << k << " scans and by " << fmt(at(v0, k) - at(v1, k), 4) << " at the last.\n";
     }
   md << "\n## Runs\n\n" << runs_table.str();
   S.markdown = out + "/summary.md";

@@ -32,7 +32,7 @@ struct OfflineParams {
   bool return_to_start = true;      ///< on a low gain go back to the start once and go on from there
   std::uint64_t seed = 1;           ///< scan noise and NBS sampling
   nbs::IntegrateOptions lidar;      ///< dynamic-model integration (operator filter, eraser)
-  bool static_carve_unknown = true; ///< see nbs::StaticEstimateOptions
+  bool static_carve_unknown = false; ///< see nbs::StaticEstimateOptions and params/ess.ini
 };
 
 /// Reads [offline] and [nbs] (and [pk], [scanner.terrestrial]) of an INI file.
