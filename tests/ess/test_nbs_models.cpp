@@ -11,6 +11,8 @@
 
 #include <octomap/OcTree.h>
 
+#include "rooms.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -39,27 +41,7 @@ StateGrid copyOf(const StateGrid& s) {
   return c;
 }
 
-// A closed room [0, X] x [0, Y] x [0, Z] (floor, walls, roof as surfaces) plus boxes.
-StateGrid room(double X, double Y, double Z, const std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>>& boxes,
-               double res = 0.1) {
-  world::Mesh m;
-  auto quad = [&m](Eigen::Vector3d a, Eigen::Vector3d b, Eigen::Vector3d c, Eigen::Vector3d d) {
-    const int i = static_cast<int>(m.vertices.size());
-    m.vertices.insert(m.vertices.end(), {a, b, c, d});
-    m.faces.emplace_back(i, i + 1, i + 2);
-    m.faces.emplace_back(i, i + 2, i + 3);
-  };
-  quad({0, 0, 0}, {X, 0, 0}, {X, Y, 0}, {0, Y, 0});
-  quad({0, 0, Z}, {X, 0, Z}, {X, Y, Z}, {0, Y, Z});
-  quad({0, 0, 0}, {X, 0, 0}, {X, 0, Z}, {0, 0, Z});
-  quad({0, Y, 0}, {X, Y, 0}, {X, Y, Z}, {0, Y, Z});
-  quad({0, 0, 0}, {0, Y, 0}, {0, Y, Z}, {0, 0, Z});
-  quad({X, 0, 0}, {X, Y, 0}, {X, Y, Z}, {X, 0, Z});
-  for (const auto& [lo, hi] : boxes) m.append(world::prim::boxMinMax(lo, hi));
-  world::VoxelGrid g(world::GridGeometry::covering(m.bounds(), res));
-  world::voxelizeSurface(m, g);
-  return StateGrid::fromVoxelGrid(g, VoxelState::Free);
-}
+using ess::test::room;
 
 // The voxels the segment a -> b crosses over a positive length (brute force over the grid, slab
 // intersection per voxel), b's voxel excluded unless include_end. For a segment without exact
