@@ -282,7 +282,7 @@ void drawMissionPath(const std::string& path, const world::Grid2D& g, const std:
 void drawSeriesPlot(const std::string& path, const std::vector<std::vector<double>>& series,
                     const std::vector<std::string>& names, const std::string& x_label, const std::string& y_label,
                     const std::string& title) {
-  const int W = 900, H = 580, L = 80, R = 30, T = 70, B = 90;
+  const int W = 900, H = 620, L = 80, R = 30, T = 70, B = 130;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
   double ymin = 0, ymax = 1e-9;
   std::size_t n = 1;
@@ -322,8 +322,14 @@ void drawSeriesPlot(const std::string& path, const std::vector<std::vector<doubl
   cv::putText(img, title, {20, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(img, x_label, {W / 2 - 40, H - B + 45}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(img, y_label, {L, T - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-  int lx = L;
-  for (std::size_t s = 0; s < names.size(); ++s) legendItem(img, lx, H - 20, names[s], spColor(static_cast<int>(s)));
+  int lx = L, ly = H - B + 70;
+  for (std::size_t s = 0; s < names.size(); ++s) {
+    if (lx + 16 + static_cast<int>(names[s].size()) * 8 > W - 10) {  // wrap the legend
+      lx = L;
+      ly += 20;
+    }
+    legendItem(img, lx, ly, names[s], spColor(static_cast<int>(s)));
+  }
   writePng(path, img);
 }
 
