@@ -90,6 +90,7 @@ int main(int argc, char** argv) {
     s["nbs.path_length_m"] = r.path_length_m;
     s["nbs.mean_decision_s"] = r.mean_decision_s;
     s["nbs.stop_reason"] = r.stop_reason;
+    s["nbs.mission_time_s"] = r.mission_time_s;
     s["nbs.returned_to_start_early"] = r.returned_to_start_early;
     s["nbs.runtime_s"] = secs;
     if (!r.scans.empty()) {

@@ -96,6 +96,20 @@ TEST(EssOffline, PriorKnowledgeExpeditesCoverage) {
   EXPECT_GT(sm[0], sm[2]) << "ESS with PK " << sm[0] << " vs frontier " << sm[2];
 }
 
+TEST(EssOffline, TimeBudgetStopsTheMission) {
+  TempDir t;
+  const std::string w = src("datasets/worlds/cell");
+  // 3 scans of 100 s plus the drive between them exceed 250 s: the third scan never starts.
+  const auto p = params(t, {{"terrestrial_res_deg", "1.0"}, {"total_scans", "6"}, {"pk_sps", "2"}, {"save_scans", "false"},
+                            {"time_budget_s", "250"}, {"scan_duration_s", "100"}}, "p.ini");
+  const auto r = runTool("ess-offline", w + " " + w + " --params " + p + " --out " + (t / "run"), t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto s = ess::Json::parse(ess::io::readFile(t / "run/summary.json"));
+  EXPECT_EQ(s.find("nbs.stop_reason")->string(), "time budget");
+  EXPECT_EQ(s.find("nbs.num_scans")->number(), 3);
+  EXPECT_GE(s.find("nbs.mission_time_s")->number(), 300);
+}
+
 TEST(EssOffline, BadInputIsAClearError) {
   TempDir t;
   const std::string w = src("datasets/worlds/cell");
@@ -126,7 +140,9 @@ TEST(EssOfflineSweep, RunsResumesAndSummarizes) {
   const auto a = runTool("ess-offline", "sweep " + matrix + " --out " + out, t);
   ASSERT_EQ(a.status, 0) << a.err;
   EXPECT_NE(a.out.find("2 runs (2 now, 0 done before)"), std::string::npos) << a.out;
-  for (const char* f : {"results.csv", "summary.md", "fig_4_13_coverage.png"}) EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
+  for (const char* f : {"results.csv", "summary.md", "fig_4_13_coverage.png", "fig_4_11_height.png", "fig_4_11_disturbance.png",
+                        "fig_4_12_strategies.png"})
+    EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
   const auto rows = csv(out + "/results.csv");
   EXPECT_EQ(rows.size(), 1u + 2 * 3);  // header + 2 runs x 3 scans
   const std::string md = ess::io::readFile(out + "/summary.md");

@@ -51,6 +51,9 @@ OfflineParams readOfflineParams(const std::string& path) {
   const long long seed = ini.integer(o, "seed", static_cast<long long>(p.seed));
   if (seed < 0) ini.fail(o, "seed", std::to_string(seed), "a non-negative integer");
   p.seed = static_cast<std::uint64_t>(seed);
+  p.time_budget_s = ini.number(o, "time_budget_s", p.time_budget_s);
+  p.robot_speed_mps = ini.number(o, "robot_speed_mps", p.robot_speed_mps);
+  p.scan_duration_s = ini.number(o, "scan_duration_s", p.scan_duration_s);
   p.lidar.operator_filter = ini.boolean(o, "operator_filter", p.lidar.operator_filter);
   p.lidar.eraser_period = static_cast<int>(ini.integer(o, "eraser_period", p.lidar.eraser_period));
   p.static_carve_unknown = ini.boolean(o, "static_carve_unknown", p.static_carve_unknown);
@@ -77,6 +80,9 @@ OfflineParams readOfflineParams(const std::string& path) {
     if (p.ang_comb < 0 || p.ang_comb > 2) throw std::invalid_argument("offline: ang_comb must be 0, 1 or 2");
     if (!(p.sensor_height_m > 0)) throw std::invalid_argument("offline: sensor_height_m must be positive");
     if (p.terrestrial_res_deg < 0) throw std::invalid_argument("offline: terrestrial_res_deg must be >= 0");
+    if (p.time_budget_s < 0) throw std::invalid_argument("offline: time_budget_s must be >= 0");
+    if (!(p.robot_speed_mps > 0)) throw std::invalid_argument("offline: robot_speed_mps must be positive");
+    if (p.scan_duration_s < 0) throw std::invalid_argument("offline: scan_duration_s must be >= 0");
   } catch (const std::invalid_argument& e) {
     throw ParseError(path, 0, e.what());
   }
@@ -231,7 +237,12 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
 
   // Next-Best-Scan (or the frontier baseline) until the scan budget is spent.
   bool returned = false;
+  auto missionTime = [&] { return path / P.robot_speed_mps + static_cast<double>(R.scans.size()) * P.scan_duration_s; };
   while (static_cast<int>(R.scans.size()) < P.total_scans) {
+    if (P.time_budget_s > 0 && missionTime() >= P.time_budget_s) {
+      R.stop_reason = "time budget";
+      break;
+    }
     const pk::Grid2D trav = nbs::traversableGrid(dyn.grid(), P.nbs);
     const auto t0 = Clock::now();
     if (P.strategy == Strategy::Frontier) {
@@ -283,6 +294,7 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
     moveTo(start, trav);
   }
   R.path_length_m = path;
+  R.mission_time_s = missionTime();
   double sum = 0;
   for (double x : decisions) sum += x;
   R.mean_decision_s = decisions.empty() ? 0.0 : sum / static_cast<double>(decisions.size());

@@ -281,7 +281,7 @@ void drawMissionPath(const std::string& path, const world::Grid2D& g, const std:
 
 void drawSeriesPlot(const std::string& path, const std::vector<std::vector<double>>& series,
                     const std::vector<std::string>& names, const std::string& x_label, const std::string& y_label,
-                    const std::string& title) {
+                    const std::string& title, const std::vector<std::string>& x_ticks) {
   const int W = 900, H = 620, L = 80, R = 30, T = 70, B = 130;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
   double ymin = 0, ymax = 1e-9;
@@ -306,10 +306,12 @@ void drawSeriesPlot(const std::string& path, const std::vector<std::vector<doubl
     std::snprintf(b, sizeof b, "%.2f", y);
     cv::putText(img, b, {L - 60, p.y + 5}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
-  const std::size_t xt = std::max<std::size_t>(1, n / 10);
+  const std::size_t xt = x_ticks.empty() ? std::max<std::size_t>(1, n / 10) : 1;
   for (std::size_t x = 1; x <= n; x += xt) {
     const auto p = P(static_cast<double>(x), ymin);
-    cv::putText(img, std::to_string(x), {p.x - 6, H - B + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    const std::string label = x_ticks.empty() ? std::to_string(x) : (x <= x_ticks.size() ? x_ticks[x - 1] : "");
+    const int shift = static_cast<int>(label.size()) * 4;
+    cv::putText(img, label, {p.x - shift, H - B + 20}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   }
   for (std::size_t s = 0; s < series.size(); ++s) {
     const auto col = spColor(static_cast<int>(s));

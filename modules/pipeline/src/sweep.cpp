@@ -14,6 +14,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
+#include <functional>
 #include <map>
 #include <sstream>
 
@@ -206,11 +208,45 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
   drawSeriesPlot(out + "/fig_4_13_coverage.png", series, names, "scan number", "S_M terrestrial (mean over runs)",
                  "Evolution of the similarity score S_M per strategy and angular resolution (Fig. 4.13)");
 
+  // Fig. 4.11 and 4.12: the final S_M of each variant against the settings (sensor height,
+  // disturbance, Ang comb), averaged over the other settings.
+  std::vector<std::string> vnames;
+  for (const auto& r : runs)
+    if (std::find(vnames.begin(), vnames.end(), r.variant) == vnames.end()) vnames.push_back(r.variant);
+  auto finalBy = [&](const std::function<std::string(const SweepRun&)>& key, const std::string& file, const std::string& title) {
+    std::map<std::string, std::vector<std::pair<double, int>>> acc;
+    for (const auto& r : runs) {
+      const auto j = Json::parse(io::readFile(out + "/" + r.id + "/summary.json"));
+      const Json* v = j.find("coverage.S_M_terrestrial");
+      if (!v) continue;
+      auto& a = acc[key(r)];
+      a.resize(vnames.size(), {0.0, 0});
+      const auto k = static_cast<std::size_t>(std::find(vnames.begin(), vnames.end(), r.variant) - vnames.begin());
+      a[k].first += v->number();
+      a[k].second += 1;
+    }
+    std::vector<std::vector<double>> ser;
+    std::vector<std::string> nm;
+    for (const auto& [name, a] : acc) {
+      std::vector<double> v;
+      for (const auto& [sum, c] : a) v.push_back(c ? sum / c : 0.0);
+      ser.push_back(v);
+      nm.push_back(name);
+    }
+    drawSeriesPlot(out + "/" + file, ser, nm, "variant", "final S_M terrestrial", title, vnames);
+  };
+  finalBy([](const SweepRun& r) { return "height " + fmt(r.sensor_height_m, 1) + " m"; }, "fig_4_11_height.png",
+          "Final S_M per variant for each sensor height (Fig. 4.11 top)");
+  finalBy([](const SweepRun& r) { return r.disturbance; }, "fig_4_11_disturbance.png",
+          "Final S_M per variant for each model disturbance (Fig. 4.11 bottom)");
+  finalBy([](const SweepRun& r) { return "comb " + std::to_string(r.ang_comb); }, "fig_4_12_strategies.png",
+          "Final S_M per strategy variant and angular resolution (Fig. 4.12)");
+
   // Markdown summary with the comparisons the thesis draws.
   std::ostringstream md;
   md << "# Offline sweep: " << fs::path(matrix).filename().string() << "\n\n"
      << runs.size() << " runs (" << S.done << " run now, " << S.skipped << " finished before). Per-scan metrics: `results.csv`; "
-     << "plot: `fig_4_13_coverage.png` (S_M of the terrestrial model, mean over worlds, disturbances, heights and seeds).\n\n";
+     << "plots: `fig_4_13_coverage.png` (S_M of the terrestrial model per scan, mean over worlds, disturbances, heights and seeds), `fig_4_11_height.png`, `fig_4_11_disturbance.png`, `fig_4_12_strategies.png` (final S_M per variant).\n\n";
   md << "## Mean S_M (terrestrial) after a given number of scans\n\n| variant | Ang comb | scan 6 | scan 10 | scan 15 | last |\n|---|---|---|---|---|---|\n";
   auto at = [](const std::vector<double>& v, std::size_t k) { return v.empty() ? 0.0 : v[std::min(k, v.size()) - 1]; };
   for (const auto& [key, v] : mean)

@@ -31,6 +31,9 @@ struct OfflineParams {
   bool save_scans = true;           ///< write each terrestrial scan (PLY with pose)
   bool return_to_start = true;      ///< on a low gain go back to the start once and go on from there
   std::uint64_t seed = 1;           ///< scan noise and NBS sampling
+  double time_budget_s = 0;         ///< simulated mission time after which no new scan starts (0: none)
+  double robot_speed_mps = 0.5;     ///< simulated driving speed, m/s (the Husky: up to 1 m/s)
+  double scan_duration_s = 180;     ///< simulated duration of one terrestrial scan, s
   nbs::IntegrateOptions lidar;      ///< dynamic-model integration (operator filter, eraser)
   bool static_carve_unknown = false; ///< see nbs::StaticEstimateOptions and params/ess.ini
 };
@@ -55,6 +58,7 @@ struct OfflineResult {
   double path_length_m = 0;   ///< including the return to the start
   bool returned_to_start_early = false;
   double mean_decision_s = 0;
+  double mission_time_s = 0;  ///< simulated: path / speed + scans x scan duration
   std::string stop_reason;
 };
 

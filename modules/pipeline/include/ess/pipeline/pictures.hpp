@@ -43,8 +43,9 @@ void drawMissionPath(const std::string& path, const world::Grid2D& projection, c
 
 /// Line plot of several series against their index (1-based on the x axis), e.g. S and S_M
 /// against the scan number (Fig. 4.13).
+/// `x_ticks` (optional) labels the points 1..n instead of numbers (categories such as variants).
 void drawSeriesPlot(const std::string& path, const std::vector<std::vector<double>>& series,
                     const std::vector<std::string>& names, const std::string& x_label, const std::string& y_label,
-                    const std::string& title);
+                    const std::string& title, const std::vector<std::string>& x_ticks = {});
 
 }  // namespace ess::pipeline
