@@ -6,6 +6,7 @@
 #include <mrpt/config/CConfigFile.h>
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -51,6 +52,12 @@ class Ini {
     const double x = number(s, k, static_cast<double>(fallback));
     if (x != std::floor(x)) fail(s, k, file_.read_string(s, k, "", false), "an integer");
     return static_cast<long long>(x);
+  }
+  /// A non-negative integer (seeds, counts).
+  std::uint64_t count(const std::string& s, const std::string& k, std::uint64_t fallback) const {
+    const long long v = integer(s, k, static_cast<long long>(fallback));
+    if (v < 0) fail(s, k, std::to_string(v), "a non-negative integer");
+    return static_cast<std::uint64_t>(v);
   }
   bool boolean(const std::string& s, const std::string& k, bool fallback) const {
     if (!has(s, k)) return fallback;

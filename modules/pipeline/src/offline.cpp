@@ -48,9 +48,7 @@ OfflineParams readOfflineParams(const std::string& path) {
   p.terrestrial_res_deg = ini.number(o, "terrestrial_res_deg", p.terrestrial_res_deg);
   p.save_scans = ini.boolean(o, "save_scans", p.save_scans);
   p.return_to_start = ini.boolean(o, "return_to_start", p.return_to_start);
-  const long long seed = ini.integer(o, "seed", static_cast<long long>(p.seed));
-  if (seed < 0) ini.fail(o, "seed", std::to_string(seed), "a non-negative integer");
-  p.seed = static_cast<std::uint64_t>(seed);
+  p.seed = ini.count(o, "seed", p.seed);
   p.time_budget_s = ini.number(o, "time_budget_s", p.time_budget_s);
   p.robot_speed_mps = ini.number(o, "robot_speed_mps", p.robot_speed_mps);
   p.scan_duration_s = ini.number(o, "scan_duration_s", p.scan_duration_s);
@@ -70,9 +68,7 @@ OfflineParams readOfflineParams(const std::string& path) {
   c.gain_res_deg = ini.number(n, "gain_res_deg", c.gain_res_deg);
   c.gain_z_min_m = ini.number(n, "gain_z_min_m", c.gain_z_min_m);
   c.gain_z_max_m = ini.number(n, "gain_z_max_m", c.gain_z_max_m);
-  const long long mg = ini.integer(n, "min_gain", static_cast<long long>(c.min_gain));
-  if (mg < 0) ini.fail(n, "min_gain", std::to_string(mg), "a non-negative integer");
-  c.min_gain = static_cast<std::size_t>(mg);
+  c.min_gain = ini.count(n, "min_gain", c.min_gain);
   try {
     c.checkValid();
     if (p.total_scans < 1) throw std::invalid_argument("offline: total_scans must be >= 1");

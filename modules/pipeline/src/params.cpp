@@ -11,9 +11,7 @@ GenerateOptions readGenerateOptions(const std::string& path, GenerateOptions o) 
   o.density_per_m2 = ini.number(s, "density_per_m2", o.density_per_m2);
   o.projection_z_min_m = ini.number(s, "projection_z_min_m", o.projection_z_min_m);
   o.projection_z_max_m = ini.number(s, "projection_z_max_m", o.projection_z_max_m);
-  const long long seed = ini.integer(s, "seed", static_cast<long long>(o.seed));
-  if (seed < 0) ini.fail(s, "seed", std::to_string(seed), "a non-negative integer");
-  o.seed = static_cast<std::uint64_t>(seed);
+  o.seed = ini.count(s, "seed", o.seed);
   o.write_cloud_ply = ini.boolean(s, "write_cloud_ply", o.write_cloud_ply);
   o.skip_hidden_bottoms = ini.boolean(s, "skip_hidden_bottoms", o.skip_hidden_bottoms);
   try {

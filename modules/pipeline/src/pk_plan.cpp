@@ -32,9 +32,7 @@ PlanParams readPlanParams(const std::string& path) {
   c.candidate_step_m = ini.number(s, "candidate_step_m", c.candidate_step_m);
   c.candidate_offset_m = ini.number(s, "candidate_offset_m", c.candidate_offset_m);
   c.candidate_retries = static_cast<int>(ini.integer(s, "candidate_retries", c.candidate_retries));
-  const long long seed = ini.integer(s, "seed", static_cast<long long>(c.seed));
-  if (seed < 0) ini.fail(s, "seed", std::to_string(seed), "a non-negative integer");
-  c.seed = static_cast<std::uint64_t>(seed);
+  c.seed = ini.count(s, "seed", c.seed);
   if (ini.has(s, "start_x_m") != ini.has(s, "start_y_m"))
     throw ParseError(path, 0, "[pk] start_x_m and start_y_m must be given together");
   if (ini.has(s, "start_x_m")) {
@@ -49,9 +47,7 @@ PlanParams readPlanParams(const std::string& path) {
   c.count_z_max_m = ini.number(s, "count_z_max_m", c.count_z_max_m);
   c.first_sp = static_cast<pk::FirstSp>(ini.choice(s, "first_sp", {"start", "best"}, 0));
   c.max_sps = static_cast<int>(ini.integer(s, "max_sps", c.max_sps));
-  const long long mc = ini.integer(s, "min_contribution", static_cast<long long>(c.min_contribution));
-  if (mc < 0) ini.fail(s, "min_contribution", std::to_string(mc), "a non-negative integer");
-  c.min_contribution = static_cast<std::size_t>(mc);
+  c.min_contribution = ini.count(s, "min_contribution", c.min_contribution);
   c.parts_x = static_cast<int>(ini.integer(s, "parts_x", c.parts_x));
   c.parts_y = static_cast<int>(ini.integer(s, "parts_y", c.parts_y));
   c.two_opt = ini.boolean(s, "two_opt", c.two_opt);
