@@ -24,11 +24,13 @@ DIR/summary.md (the thesis's comparisons computed from the results).
 
 One mission without the robot (Sec. 4.2): a point scanner placed exactly at each scanning
 position; the terrestrial scanner and the LiDAR are simulated by ray tracing TRUTH_WORLD's mesh
-(usually a disturbed copy of PRIOR_WORLD, see 'ess-world disturb'); the LiDAR feeds the dynamic
-model, the static model is estimated from it (Sec. 3.4.3), the next SP is the best gain
-(Sec. 3.4.4-3.4.6), or the frontier baseline's goal. Writes RUN_DIR:
+(usually a disturbed copy of PRIOR_WORLD, see 'ess-world disturb'); the LiDAR (at each SP and
+every [offline] lidar_spacing_m while driving) feeds the dynamic model, the static model is
+estimated from it (Sec. 3.4.3), the next SP is the best gain (Sec. 3.4.4-3.4.6; in the current
+part with nbs_division, Sec. 3.4.7), or the frontier baseline's goal. Writes RUN_DIR:
   scans/scan_NN.ply   each terrestrial scan (world frame, object id per point, pose in the header)
-  sps.csv             the scanning positions in order, phase, path length, gain, decision time
+  sps.csv             the scanning positions in order, phase, path length, gain, decision time,
+                      model part (-1: no division)
   metrics.csv         S and S_M (eq. 3.7, 3.8) of both scanners' models after every scan
   dynamic.bt, static.bt, terrestrial.bt   the models (OctoMap)
   mission_path.png    path and SPs over the 2D projection; coverage.png: S, S_M per scan

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <set>
 
 namespace fs = std::filesystem;
 using ess::test::runTool;
@@ -94,6 +95,30 @@ TEST(EssOffline, PriorKnowledgeExpeditesCoverage) {
   }
   EXPECT_GT(sm[0], sm[1]) << "PK " << sm[0] << " vs no PK " << sm[1];
   EXPECT_GT(sm[0], sm[2]) << "ESS with PK " << sm[0] << " vs frontier " << sm[2];
+}
+
+TEST(EssOffline, ModelDivisionTakesThePartsOneAfterAnother) {
+  // Sec. 3.4.7, variant 2: the cell world in 2 x 2 parts; each part's NBS scans form one block.
+  TempDir t;
+  const std::string w = src("datasets/worlds/cell");
+  const auto p = params(t, {{"terrestrial_res_deg", "1.0"}, {"total_scans", "10"}, {"save_scans", "false"},
+                            {"nbs_division", "true"}, {"parts_x", "2"}, {"parts_y", "2"}, {"min_gain", "400"}}, "p.ini");
+  const auto r = runTool("ess-offline", w + " " + w + " --params " + p + " --strategy ess_nopk --out " + (t / "run"), t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto rows = csv(t / "run/sps.csv");
+  ASSERT_GE(rows.size(), 4u);
+  ASSERT_EQ(rows[0].back(), "part");
+  std::vector<int> parts;
+  for (std::size_t i = 1; i < rows.size(); ++i)
+    if (rows[i][1] == "nbs" && rows[i].back() != "-1") parts.push_back(std::stoi(rows[i].back()));
+  ASSERT_GE(parts.size(), 2u) << r.err;
+  std::set<int> finished;
+  for (std::size_t i = 1; i < parts.size(); ++i)
+    if (parts[i] != parts[i - 1]) {
+      finished.insert(parts[i - 1]);
+      EXPECT_EQ(finished.count(parts[i]), 0u) << "part " << parts[i] << " resumed after it was done";
+    }
+  EXPECT_NE(r.err.find("done (best gain below 400)"), std::string::npos) << r.err;
 }
 
 TEST(EssOffline, TimeBudgetStopsTheMission) {

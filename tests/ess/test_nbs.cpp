@@ -1,5 +1,6 @@
 #include "ess/nbs/nbs.hpp"
 
+#include <cstdio>
 #include <gtest/gtest.h>
 
 using namespace ess;
@@ -65,6 +66,8 @@ TEST(NextScan, CandidatesAreValidAndTheBestSeesMostUnknown) {
   c.robot_radius_m = 0.3;
   c.min_gain = 1;
   c.neighbourhood_m = 3.0;
+  c.screen_res_deg = 0;  // the thesis: the exact gain of every candidate
+  c.low_gain = 0;
   const auto trav = nbs::traversableGrid(dyn, c);
   Rng rng(4);
   const auto scanner = raycast::ScannerModel::terrestrial(0.1, 1.0);
@@ -108,6 +111,84 @@ TEST(NextScan, NeighbourhoodIsEnlargedWhenTooFewCandidates) {
                                      raycast::ScannerModel::terrestrial(0.1, 1.0), c, rng);
   EXPECT_GT(d.enlargements, 0);
   EXPECT_GT(d.neighbourhood_m, 0.8);
+}
+
+TEST(NextScan, ScreeningComputesTheExactGainOfTheCoarseBestOnly) {
+  raycast::StateGrid dyn(geo(80, 60, 25), VoxelState::Free);
+  fill(dyn, {0, 0, 0}, {79, 59, 0}, VoxelState::Occupied);
+  raycast::StateGrid stat(geo(80, 60, 25), VoxelState::Unknown);
+  fill(stat, {0, 0, 1}, {39, 59, 24}, VoxelState::Free);
+  fill(stat, {50, 10, 1}, {60, 50, 24}, VoxelState::Free);
+  nbs::NbsConfig c;
+  c.robot_radius_m = 0.3;
+  c.min_gain = 1;
+  c.neighbourhood_m = 3.0;
+  c.low_gain = 0;
+  c.screen_res_deg = 3.0;
+  c.screen_keep = 5;
+  const auto trav = nbs::traversableGrid(dyn, c);
+  Rng rng(4);
+  const auto scanner = raycast::ScannerModel::terrestrial(0.1, 1.0);
+  const auto d = nbs::decideNextScan(stat, trav, {2.05, 3.05}, scanner, c, rng);
+  ASSERT_TRUE(d.found);
+  ASSERT_GT(static_cast<int>(d.candidates.size()), c.screen_keep);
+  raycast::ScannerModel fine = scanner, coarse = scanner;
+  fine.h_res_deg = fine.v_res_deg = c.gain_res_deg;
+  coarse.h_res_deg = coarse.v_res_deg = c.screen_res_deg;
+  int evaluated = 0;
+  std::size_t min_kept_screen = ~std::size_t{0}, max_other_screen = 0, best_exact = 0;
+  for (const auto& k : d.candidates) {
+    const Eigen::Vector3d o(k.xy.x(), k.xy.y(), 1.0);
+    EXPECT_EQ(k.screen_gain, nbs::gain(stat, o, raycast::directionSet(coarse), scanner.min_range_m,
+                                       scanner.max_range_m, c.gain_z_min_m, c.gain_z_max_m));
+    if (k.evaluated) {
+      ++evaluated;
+      EXPECT_EQ(k.gain, nbs::gain(stat, o, raycast::directionSet(fine), scanner.min_range_m, scanner.max_range_m,
+                                  c.gain_z_min_m, c.gain_z_max_m));
+      min_kept_screen = std::min(min_kept_screen, k.screen_gain);
+      best_exact = std::max(best_exact, k.gain);
+    } else {
+      EXPECT_EQ(k.gain, 0u);
+      max_other_screen = std::max(max_other_screen, k.screen_gain);
+    }
+  }
+  EXPECT_EQ(evaluated, c.screen_keep);
+  EXPECT_GE(min_kept_screen, max_other_screen);  // the kept ones are the coarse best
+  EXPECT_EQ(d.best.gain, best_exact);
+  EXPECT_TRUE(d.best.evaluated);
+}
+
+TEST(NextScan, ALowBestGainLooksFarther) {
+  // A 20 m x 6 m hall, known everywhere but a block across it at x = 15-16 m: the rays from near
+  // x = 2 m hit few voxels of its face, those from a few metres away many.
+  raycast::StateGrid dyn(geo(200, 60, 12), VoxelState::Free);
+  raycast::StateGrid stat(geo(200, 60, 12), VoxelState::Free);
+  fill(stat, {150, 0, 0}, {159, 59, 11}, VoxelState::Unknown);
+  nbs::NbsConfig c;
+  c.robot_radius_m = 0.2;
+  c.neighbourhood_m = 3.0;
+  c.min_gain = 1;
+  c.screen_res_deg = 0;
+  c.disturbance_sigma_m = 0.2;
+  const auto trav = nbs::traversableGrid(dyn, c);
+  const auto scanner = raycast::ScannerModel::terrestrial(0.1, 1.0);
+  c.low_gain = 0;  // the thesis: the neighbourhood only
+  Rng rng(2);
+  const auto near = nbs::decideNextScan(stat, trav, {2.05, 3.05}, scanner, c, rng);
+  ASSERT_TRUE(near.found);
+  EXPECT_EQ(near.enlargements, 0);
+  EXPECT_LT(near.best.xy.x(), 6.0);
+  EXPECT_LT(near.best.gain, 400u);
+  c.low_gain = 400;
+  Rng rng2(2);
+  const auto far = nbs::decideNextScan(stat, trav, {2.05, 3.05}, scanner, c, rng2);
+  ASSERT_TRUE(far.found);
+  EXPECT_GT(far.enlargements, 0);
+  EXPECT_GT(far.best.xy.x(), 8.0);
+  EXPECT_GE(far.best.gain, 400u);
+  std::printf("near: x %.2f gain %zu; far: x %.2f gain %zu, %d enlargements\n", near.best.xy.x(), near.best.gain,
+              far.best.xy.x(), far.best.gain, far.enlargements);
+  EXPECT_GT(far.best.gain, near.best.gain);
 }
 
 TEST(Frontier, GoalIsOnTheKnownSideOfTheLargestCheapFrontier) {

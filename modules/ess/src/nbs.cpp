@@ -72,6 +72,8 @@ void NbsConfig::checkValid() const {
   require(robot_radius_m >= 0, "robot_radius_m must be >= 0");
   require(band_z_max_m > band_z_min_m, "band_z_max_m must exceed band_z_min_m");
   require(gain_res_deg > 0 && gain_res_deg <= 45, "gain_res_deg must be in (0, 45]");
+  require(screen_res_deg >= 0 && screen_res_deg <= 45, "screen_res_deg must be in [0, 45]");
+  require(screen_keep >= 1, "screen_keep must be >= 1");
   require(gain_z_max_m > gain_z_min_m, "gain_z_max_m must exceed gain_z_min_m");
 }
 
@@ -112,13 +114,16 @@ NbsDecision decideNextScan(const raycast::StateGrid& static_model, const pk::Gri
   start = nearestFree(trav, start, static_cast<int>(std::ceil(1.0 / trav.resolution)));
   if (start.x() < 0) return d;
   const pk::ShortestPaths sp = pk::dijkstra(trav, start);
-  double size = cfg.neighbourhood_m;
-  std::vector<NbsCandidate> cands;
-  for (int e = 0; e <= cfg.max_enlargements; ++e) {
-    cands.clear();
+  raycast::ScannerModel m = scanner;
+  m.h_res_deg = m.v_res_deg = cfg.gain_res_deg;
+  const auto dirs = raycast::directionSet(m);
+  // Candidates in the square of half-size `size` around `cur`, leaving out the square of half-size
+  // `inner` already sampled (an enlargement samples only the new ring).
+  auto sample = [&](double size, double inner, std::vector<NbsCandidate>& out) {
     const double step = 2.0 * size / std::max(1.0, std::sqrt(static_cast<double>(cfg.target_samples)));
     for (double y = cur.y() - size + 0.5 * step; y < cur.y() + size; y += step)
-      for (double x = cur.x() - size + 0.5 * step; x < cur.x() + size; x += step)
+      for (double x = cur.x() - size + 0.5 * step; x < cur.x() + size; x += step) {
+        if (std::abs(x - cur.x()) < inner && std::abs(y - cur.y()) < inner) continue;
         for (int t = 0; t < cfg.retries; ++t) {
           const Eigen::Vector2d p(x + cfg.disturbance_sigma_m * rng.normal(), y + cfg.disturbance_sigma_m * rng.normal());
           if ((p - cur).norm() < cfg.min_distance_m) continue;
@@ -131,26 +136,72 @@ NbsDecision decideNextScan(const raycast::StateGrid& static_model, const pk::Gri
           NbsCandidate nc;
           nc.xy = p;
           nc.path_m = dist * trav.resolution;
-          cands.push_back(nc);
+          out.push_back(nc);
           break;
         }
-    d.enlargements = e;
-    d.neighbourhood_m = size;
-    if (static_cast<int>(cands.size()) >= cfg.min_candidates) break;
+      }
+  };
+  double size = cfg.neighbourhood_m;
+  std::vector<NbsCandidate> cands;
+  int e = 0;
+  // Too few candidates: a larger neighbourhood, sampled anew (Sec. 3.4.4).
+  for (;; ++e) {
+    cands.clear();
+    sample(size, 0.0, cands);
+    if (static_cast<int>(cands.size()) >= cfg.min_candidates || e == cfg.max_enlargements) break;
     size *= cfg.enlarge_factor;
   }
-  raycast::ScannerModel m = scanner;
-  m.h_res_deg = m.v_res_deg = cfg.gain_res_deg;
-  const auto dirs = raycast::directionSet(m);
-  for (auto& c : cands)
-    c.gain = gain(static_model, {c.xy.x(), c.xy.y(), scanner.sensor_height_m}, dirs, scanner.min_range_m,
-                  scanner.max_range_m, cfg.gain_z_min_m, cfg.gain_z_max_m);
-  d.candidates = cands;
-  for (const auto& c : cands)
-    if (!d.found || c.gain > d.best.gain || (c.gain == d.best.gain && c.path_m < d.best.path_m)) {
-      d.best = c;
-      d.found = true;
+  const bool screen = cfg.screen_res_deg > cfg.gain_res_deg && cfg.screen_keep > 0;
+  std::vector<Eigen::Vector3f> coarse;
+  if (screen) {
+    raycast::ScannerModel mc = scanner;
+    mc.h_res_deg = mc.v_res_deg = cfg.screen_res_deg;
+    coarse = raycast::directionSet(mc);
+  }
+  auto gainAt = [&](const NbsCandidate& c, const std::vector<Eigen::Vector3f>& ds) {
+    return gain(static_model, {c.xy.x(), c.xy.y(), scanner.sensor_height_m}, ds, scanner.min_range_m,
+                scanner.max_range_m, cfg.gain_z_min_m, cfg.gain_z_max_m);
+  };
+  // Gains of cs[from..]: exact (eq. 3.6) for all, or, when screening, coarse for all and exact for
+  // the screen_keep best by the coarse gain (the others keep gain 0 and evaluated false).
+  auto evaluate = [&](std::vector<NbsCandidate>& cs, std::size_t from) {
+    std::vector<std::size_t> exact;
+    if (screen) {
+      for (std::size_t k = from; k < cs.size(); ++k) cs[k].screen_gain = gainAt(cs[k], coarse);
+      for (std::size_t k = from; k < cs.size(); ++k) exact.push_back(k);
+      const std::size_t keep = std::min(exact.size(), static_cast<std::size_t>(cfg.screen_keep));
+      std::stable_sort(exact.begin(), exact.end(),
+                       [&](std::size_t a, std::size_t b) { return cs[a].screen_gain > cs[b].screen_gain; });
+      exact.resize(keep);
+    } else {
+      for (std::size_t k = from; k < cs.size(); ++k) exact.push_back(k);
     }
+    for (std::size_t k : exact) {
+      cs[k].gain = gainAt(cs[k], dirs);
+      cs[k].evaluated = true;
+    }
+    for (std::size_t k : exact) {
+      const auto& c = cs[k];
+      if (!d.found || c.gain > d.best.gain || (c.gain == d.best.gain && c.path_m < d.best.path_m)) {
+        d.best = c;
+        d.found = true;
+      }
+    }
+  };
+  evaluate(cands, 0);
+  // A poor best gain: the ring around the neighbourhood too, until the gain is worth it or the
+  // enlargements are spent (beyond the thesis: low_gain = 0 keeps its behaviour).
+  while (cfg.low_gain > 0 && (!d.found || d.best.gain < cfg.low_gain) && e < cfg.max_enlargements) {
+    const double inner = size;
+    size *= cfg.enlarge_factor;
+    ++e;
+    const std::size_t from = cands.size();
+    sample(size, inner, cands);
+    evaluate(cands, from);
+  }
+  d.enlargements = e;
+  d.neighbourhood_m = size;
+  d.candidates = cands;
   if (d.found && d.best.gain < cfg.min_gain) d.found = false;
   return d;
 }

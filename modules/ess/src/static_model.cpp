@@ -151,4 +151,20 @@ StaticEstimateStats estimateStaticScans(const raycast::StateGrid& dynamic, rayca
   return total;
 }
 
+raycast::StateGrid gainModel(const raycast::StateGrid& static_model, const raycast::StateGrid& dynamic) {
+  const auto& a = static_model.geometry();
+  const auto& b = dynamic.geometry();
+  if (a.size != b.size || (a.origin - b.origin).norm() > 1e-9 || a.resolution != b.resolution)
+    throw std::invalid_argument("gainModel: the static and dynamic models must share one geometry");
+  raycast::StateGrid out(a, raycast::VoxelState::Unknown);
+  auto& d = out.data();
+  d = static_model.data();
+  const auto& dyn = dynamic.data();
+  const auto unknown = static_cast<std::uint8_t>(raycast::VoxelState::Unknown);
+  const auto free = static_cast<std::uint8_t>(raycast::VoxelState::Free);
+  for (std::size_t i = 0; i < d.size(); ++i)
+    if (d[i] == unknown && dyn[i] == free) d[i] = free;
+  return out;
+}
+
 }  // namespace ess::nbs

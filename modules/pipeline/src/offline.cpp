@@ -14,10 +14,12 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -55,12 +57,18 @@ OfflineParams readOfflineParams(const std::string& path) {
   p.lidar.operator_filter = ini.boolean(o, "operator_filter", p.lidar.operator_filter);
   p.lidar.eraser_period = static_cast<int>(ini.integer(o, "eraser_period", p.lidar.eraser_period));
   p.static_carve_unknown = ini.boolean(o, "static_carve_unknown", p.static_carve_unknown);
+  p.lidar_spacing_m = ini.number(o, "lidar_spacing_m", p.lidar_spacing_m);
+  p.nbs_division = ini.boolean(o, "nbs_division", p.nbs_division);
+  p.gain_lidar_free = ini.boolean(n, "gain_lidar_free", p.gain_lidar_free);
   auto& c = p.nbs;
   c.neighbourhood_m = ini.number(n, "neighbourhood_m", c.neighbourhood_m);
   c.target_samples = static_cast<int>(ini.integer(n, "target_samples", c.target_samples));
   c.min_candidates = static_cast<int>(ini.integer(n, "min_candidates", c.min_candidates));
   c.enlarge_factor = ini.number(n, "enlarge_factor", c.enlarge_factor);
   c.max_enlargements = static_cast<int>(ini.integer(n, "max_enlargements", c.max_enlargements));
+  c.low_gain = ini.count(n, "low_gain", c.low_gain);
+  c.screen_res_deg = ini.number(n, "screen_res_deg", c.screen_res_deg);
+  c.screen_keep = static_cast<int>(ini.integer(n, "screen_keep", c.screen_keep));
   c.disturbance_sigma_m = ini.number(n, "disturbance_sigma_m", c.disturbance_sigma_m);
   c.retries = static_cast<int>(ini.integer(n, "retries", c.retries));
   c.min_distance_m = ini.number(n, "min_distance_m", c.min_distance_m);
@@ -79,6 +87,7 @@ OfflineParams readOfflineParams(const std::string& path) {
     if (p.time_budget_s < 0) throw std::invalid_argument("offline: time_budget_s must be >= 0");
     if (!(p.robot_speed_mps > 0)) throw std::invalid_argument("offline: robot_speed_mps must be positive");
     if (p.scan_duration_s < 0) throw std::invalid_argument("offline: scan_duration_s must be >= 0");
+    if (p.lidar_spacing_m < 0) throw std::invalid_argument("offline: lidar_spacing_m must be >= 0");
   } catch (const std::invalid_argument& e) {
     throw ParseError(path, 0, e.what());
   }
@@ -162,6 +171,7 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
   std::vector<double> decisions;
   std::vector<Eigen::Vector2d> visited;
 
+  int record_part = -1;  // the NBS part of the next scan (model division), -1 none
   auto scanAt = [&](const Eigen::Vector2d& xy, const std::string& phase, std::size_t gain, double decision_s) {
     ScanRecord rec;
     rec.index = static_cast<int>(R.scans.size()) + 1;
@@ -170,6 +180,7 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
     rec.path_m = path;
     rec.gain = gain;
     rec.decision_s = decision_s;
+    rec.part = record_part;
     const double yaw = std::atan2(heading.y(), heading.x());
     const auto lpose = comb.lidar.sensorPose(xy.x(), xy.y(), yaw);
     const auto tpose = comb.terrestrial.sensorPose(xy.x(), xy.y(), yaw);
@@ -198,12 +209,32 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
     visited.push_back(xy);
     if (progress) progress(R.scans.size(), static_cast<std::size_t>(P.total_scans));
   };
+  std::uint64_t drive_scans = 0;
+  // The LiDAR also sees while the robot drives (10 Hz in the field): one scan every
+  // lidar_spacing_m of the leg, heading along it, integrated into the dynamic model.
+  auto lidarAlong = [&](const std::vector<Eigen::Vector2i>& cells, const pk::Grid2D& grid) {
+    if (!(P.lidar_spacing_m > 0) || cells.size() < 2) return;
+    double since = 0;
+    for (std::size_t k = 1; k + 1 < cells.size(); ++k) {
+      since += (cells[k] - cells[k - 1]).cast<double>().norm() * grid.resolution;
+      if (since < P.lidar_spacing_m) continue;
+      since = 0;
+      const Eigen::Vector2d xy = pk::cellCenter(grid, cells[k]);
+      const Eigen::Vector2d d = (pk::cellCenter(grid, cells[k + 1]) - pk::cellCenter(grid, cells[k - 1]));
+      const double yaw = std::atan2(d.y(), d.x());
+      const auto pose = comb.lidar.sensorPose(xy.x(), xy.y(), yaw);
+      ++drive_scans;
+      const auto scan = sim::simulateScan(mesh, comb.lidar, pose, P.seed * 1000003ULL + 1000000ULL + 7 * drive_scans);
+      dyn.integrateScan(pose, scan.points_world, lid_opt);
+    }
+  };
   auto moveTo = [&](const Eigen::Vector2d& target, const pk::Grid2D& grid) {
     const auto sp = pk::dijkstra(grid, freeCellNear(grid, cur));
     auto cells = pk::extractPath(grid, sp, freeCellNear(grid, target));
     if (cells.empty()) cells = {pk::cellOf(grid, cur), pk::cellOf(grid, target)};  // perfect placement
     path += legLength(cells, grid.resolution);
     legs.push_back(cells);
+    lidarAlong(cells, grid);
     if ((target - cur).norm() > 1e-9) heading = (target - cur).normalized();
     cur = target;
   };
@@ -230,6 +261,35 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
     if (P.strategy == Strategy::EssWithoutPk)
       nbs::estimateStaticScan(dyn.grid(), stat, origin3(start), tmodel.min_range_m, tmodel.max_range_m, sopt);
   }
+
+  // Model division in the NBS phase (Sec. 3.4.7, variant 2): parts_x x parts_y parts of the hall,
+  // processed one after another, starting with the part the robot stands in.
+  const int parts_x = P.plan.pk.parts_x, parts_y = P.plan.pk.parts_y;
+  const bool division = P.nbs_division && parts_x * parts_y > 1 && P.strategy != Strategy::Frontier;
+  const Eigen::Vector3d lo = geo.origin, span = geo.size.cast<double>() * geo.resolution;
+  auto partOf = [&](const Eigen::Vector2d& xy) {
+    const int ix = std::clamp(static_cast<int>((xy.x() - lo.x()) / span.x() * parts_x), 0, parts_x - 1);
+    const int iy = std::clamp(static_cast<int>((xy.y() - lo.y()) / span.y() * parts_y), 0, parts_y - 1);
+    return iy * parts_x + ix;
+  };
+  auto partRegion = [&](int part) {
+    const int ix = part % parts_x, iy = part / parts_x;
+    const double w = span.x() / parts_x, h = span.y() / parts_y;
+    return Eigen::Vector4d(lo.x() + ix * w, lo.y() + iy * h, lo.x() + (ix + 1) * w, lo.y() + (iy + 1) * h);
+  };
+  std::vector<std::uint8_t> parts_done(division ? static_cast<std::size_t>(parts_x * parts_y) : 0, 0);
+  auto nearestOpenPart = [&]() {
+    int best = -1;
+    double bd = 1e300;
+    for (std::size_t k = 0; k < parts_done.size(); ++k) {
+      if (parts_done[k]) continue;
+      const Eigen::Vector4d r = partRegion(static_cast<int>(k));
+      const double d = (Eigen::Vector2d(0.5 * (r[0] + r[2]), 0.5 * (r[1] + r[3])) - cur).norm();
+      if (d < bd) { bd = d; best = static_cast<int>(k); }
+    }
+    return best;
+  };
+  int current_part = division ? partOf(cur) : -1;
 
   // Next-Best-Scan (or the frontier baseline) until the scan budget is spent.
   bool returned = false;
@@ -265,9 +325,23 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
       scanAt(goal, phase, 0, dt);
       continue;
     }
-    const nbs::NbsDecision d = nbs::decideNextScan(stat, trav, cur, tmodel, P.nbs, rng);
+    const bool divided = division && !parts_done.empty() && current_part >= 0;
+    const Eigen::Vector4d region = divided ? partRegion(current_part) : Eigen::Vector4d::Zero();
+    std::unique_ptr<raycast::StateGrid> gm;
+    if (P.gain_lidar_free) gm = std::make_unique<raycast::StateGrid>(nbs::gainModel(stat, dyn.grid()));
+    const nbs::NbsDecision d = nbs::decideNextScan(gm ? *gm : stat, trav, cur, tmodel, P.nbs, rng,
+                                                   divided ? &region : nullptr);
     const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
     decisions.push_back(dt);
+    if (!d.found && divided) {
+      // Sec. 3.4.7, variant 2: this part is done; go on in the nearest unfinished part.
+      parts_done[static_cast<std::size_t>(current_part)] = 1;
+      const int next = nearestOpenPart();
+      log::info("part ", current_part, " done (best gain below ", P.nbs.min_gain, ")",
+                next >= 0 ? ", next part " + std::to_string(next) : std::string(", all parts done"));
+      current_part = next;
+      continue;
+    }
     if (!d.found) {
       if (P.return_to_start && !returned && (cur - start).norm() > P.nbs.min_distance_m) {
         log::info("gain below ", P.nbs.min_gain, ": returning to the start and continuing from there (Sec. 3.4.6)");
@@ -280,6 +354,7 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
       break;
     }
     moveTo(d.best.xy, trav);
+    record_part = divided ? current_part : -1;
     scanAt(d.best.xy, "nbs", d.best.gain, dt);
     nbs::estimateStaticScan(dyn.grid(), stat, origin3(d.best.xy), tmodel.min_range_m, tmodel.max_range_m, sopt);
   }
@@ -297,12 +372,12 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
 
   // Outputs.
   std::ostringstream sps, met;
-  sps << "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file\n";
+  sps << "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part\n";
   met << "scan,S_terrestrial,S_M_terrestrial,S_lidar,S_M_lidar,terrestrial_points,lidar_points\n";
   char buf[512];
   for (const auto& r : R.scans) {
-    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.3f,%zu,%.4f,%s\n", r.index, r.phase.c_str(), r.xy.x(), r.xy.y(),
-                  r.path_m, r.gain, r.decision_s, r.scan_file.c_str());
+    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.3f,%zu,%.4f,%s,%d\n", r.index, r.phase.c_str(), r.xy.x(), r.xy.y(),
+                  r.path_m, r.gain, r.decision_s, r.scan_file.c_str(), r.part);
     sps << buf;
     std::snprintf(buf, sizeof buf, "%d,%.6f,%.6f,%.6f,%.6f,%zu,%zu\n", r.index, r.S_terrestrial, r.SM_terrestrial,
                   r.S_lidar, r.SM_lidar, r.terrestrial_points, r.lidar_points);

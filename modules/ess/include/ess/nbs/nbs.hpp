@@ -18,6 +18,9 @@ struct NbsConfig {
   int min_candidates = 8;           ///< fewer valid candidates: the neighbourhood is enlarged
   double enlarge_factor = 1.5;      ///< neighbourhood growth per enlargement
   int max_enlargements = 4;
+  std::size_t low_gain = 1500;       ///< best gain under this: also the enlarged ring is sampled (0: off)
+  double screen_res_deg = 2.0;      ///< deg, > gain_res_deg: candidates screened by a coarse gain first
+  int screen_keep = 8;              ///< screening: the exact gain only for this many best coarse ones
   double disturbance_sigma_m = 1.0; ///< m, N(0, sigma^2) added to each sample (Sec. 3.4.4: N(0, 1))
   int retries = 5;                  ///< disturbances tried per sample
   double min_distance_m = 1.5;      ///< m, from the current SP
@@ -36,7 +39,9 @@ struct NbsConfig {
 /// A position the scanner could be placed at, with its gain.
 struct NbsCandidate {
   Eigen::Vector2d xy{Eigen::Vector2d::Zero()};
-  std::size_t gain = 0;
+  std::size_t gain = 0;         ///< eq. 3.6 gain (0 when not evaluated)
+  std::size_t screen_gain = 0;  ///< gain at screen_res_deg (screening on)
+  bool evaluated = false;       ///< the exact gain was computed
   double path_m = 0;  ///< path length from the current SP on the known free grid
 };
 
@@ -62,6 +67,11 @@ std::size_t gain(const raycast::StateGrid& model, const Eigen::Vector3d& origin,
 
 /// One NBS decision (Sec. 3.4.4-3.4.6): samples around `current_xy` in `traversable` (reachable
 /// from the current cell), evaluates the gain of each candidate in `static_model`, returns the best.
+/// Fewer than min_candidates valid candidates: the neighbourhood grows by enlarge_factor and is
+/// sampled anew (at most max_enlargements times). With low_gain > 0, a best gain under low_gain
+/// also grows it, sampling only the new ring, while enlargements remain; the best of all wins.
+/// With screen_res_deg > gain_res_deg the candidates (of each neighbourhood or ring) get a coarse
+/// gain first and only the screen_keep best an exact one; the next SP is the best exact gain.
 /// `region` (optional, min/max corners) restricts candidates to a model part (Sec. 3.4.7).
 NbsDecision decideNextScan(const raycast::StateGrid& static_model, const pk::Grid2D& traversable,
                            const Eigen::Vector2d& current_xy, const raycast::ScannerModel& scanner,

@@ -57,4 +57,12 @@ StaticEstimateStats estimateStaticScans(const raycast::StateGrid& dynamic, rayca
                                         const std::vector<Eigen::Vector3d>& scanner_origins, double min_range_m,
                                         double max_range_m, const StaticEstimateOptions& options = {});
 
+/// The model the NBS gain is counted in when the LiDAR's free space is trusted (beyond the thesis,
+/// its Sec. 5.1 asks for a better empty-voxel estimate): `static_model` with every voxel that is
+/// Unknown there but Free in `dynamic` made Free. A gain ray then passes through air the LiDAR saw
+/// empty and counts only voxels that may still hold a surface the terrestrial scanner has not
+/// covered (Occupied in the LiDAR model but not yet in the static one, or unknown to both).
+/// Both grids must share one geometry (std::invalid_argument otherwise).
+raycast::StateGrid gainModel(const raycast::StateGrid& static_model, const raycast::StateGrid& dynamic);
+
 }  // namespace ess::nbs

@@ -36,6 +36,9 @@ struct OfflineParams {
   double scan_duration_s = 180;     ///< simulated duration of one terrestrial scan, s
   nbs::IntegrateOptions lidar;      ///< dynamic-model integration (operator filter, eraser)
   bool static_carve_unknown = false; ///< see nbs::StaticEstimateOptions and params/ess.ini
+  double lidar_spacing_m = 1.0;     ///< m, LiDAR scans while driving, one per this much path (0: at SPs only)
+  bool gain_lidar_free = true;      ///< [nbs] count the gain in nbs::gainModel (LiDAR-free air passed)
+  bool nbs_division = false;        ///< Sec. 3.4.7 variant 2: NBS parts one after another ([pk] parts_x/y)
 };
 
 /// Reads [offline] and [nbs] (and [pk], [scanner.terrestrial]) of an INI file.
@@ -51,6 +54,7 @@ struct ScanRecord {
   std::size_t terrestrial_points = 0, lidar_points = 0;
   double S_terrestrial = 0, SM_terrestrial = 0, S_lidar = 0, SM_lidar = 0;
   std::string scan_file;      ///< relative to the run directory
+  int part = -1;              ///< NBS model part the SP was chosen in (nbs_division), -1 none
 };
 
 struct OfflineResult {
