@@ -262,8 +262,20 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
       const auto& n = vs.at("nopk");
       const std::size_t k = std::min(v.size(), n.size());
       if (!k) continue;
-      md << "- Ang comb " << comb << ": `" << name << "` ends at S_M " << fmt(at(v, k)) << " vs `nopk` " << fmt(at(n, k))
-         << " after " << k << " scans (" << (at(v, k) > at(n, k) ? "prior knowledge expedites coverage" : "no gain from prior knowledge") << ").\n";
+      // Expediting is about the whole curve: its mean over the scans, and the scans ahead.
+      double mv = 0, mn = 0;
+      int ahead = 0;
+      for (std::size_t i = 1; i <= k; ++i) {
+        mv += at(v, i);
+        mn += at(n, i);
+        ahead += at(v, i) > at(n, i);
+      }
+      mv /= static_cast<double>(k);
+      mn /= static_cast<double>(k);
+      md << "- Ang comb " << comb << ": `" << name << "` has a mean S_M over the " << k << " scans of " << fmt(mv)
+         << " vs `nopk` " << fmt(mn) << ", is ahead at " << ahead << " of " << k << " scans and ends at " << fmt(at(v, k))
+         << " vs " << fmt(at(n, k)) << " ("
+         << (mv > mn ? "prior knowledge expedites coverage" : "no gain from prior knowledge") << ").\n";
     }
     if (vs.count("frontier")) {
       const auto& f = vs.at("frontier");
