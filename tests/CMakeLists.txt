@@ -23,3 +23,17 @@ ess_add_gtest(test_nbs_models SOURCES ess/test_nbs_models.cpp DEPS ess::ess ess:
 ess_add_gtest(test_apps_offline SOURCES apps/test_ess_offline.cpp
   DEPS ess::io ess::common LABELS integration TIMEOUT 900)
 add_dependencies(test_apps_offline ess-offline ess-world)
+# LCM processes (issue 6): messages, bridge, nodes in-process over memq://, apps in a private netns.
+ess_add_gtest(test_lcm_bridge SOURCES lcm/test_bridge.cpp DEPS ess::bridge LABELS unit)
+ess_add_gtest(test_lcm_nodes SOURCES lcm/test_nodes.cpp DEPS ess::nodes LABELS unit)
+target_include_directories(test_lcm_nodes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+ess_add_gtest(test_lcm_processes SOURCES lcm/test_processes.cpp DEPS ess::nodes ess::io LABELS integration TIMEOUT 300)
+target_include_directories(test_lcm_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(test_lcm_processes ess-launch ess-husky ess-leica ess-renderer)
+if(TARGET ess::render)
+  ess_add_gtest(test_lcm_render SOURCES lcm/test_render.cpp DEPS ess::render ess::nodes LABELS integration)
+  target_include_directories(test_lcm_render PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
+ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
+target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer)

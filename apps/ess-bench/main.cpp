@@ -5,6 +5,7 @@
 #include "ess/io/fs.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/world_generate.hpp"
+#include "bench_lcm.hpp"
 #include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
 #include "bench_raycast.hpp"
@@ -43,6 +44,8 @@ Benchmarks:
   static_estimate     approximated static model update for 3 SPs on the factory: seconds per SP
   terrestrial_scan    one 0.1-deg terrestrial scan on the factory mesh (Embree, 1 core) vs OctoMap castRay
   lidar_render        OS0-128 scans (2048 x 128) per second on the factory mesh (Embree, 1 core)
+  lcm_throughput      OS0-128 LiDAR-scan messages/s through LCM udpm on loopback without loss (private netns)
+  lidar_render_egl    OS0-128 scans/s by EGL depth rendering (CFBORender) on the factory, vs Embree
 )";
 
 struct Context {
@@ -95,6 +98,8 @@ const std::map<std::string, Bench>& registry() {
       {"static_estimate", [](const Context& c) { return ess::bench::benchStaticEstimate(c.source_dir); }},
       {"terrestrial_scan", [](const Context& c) { return ess::bench::benchTerrestrialScan(c.source_dir); }},
       {"lidar_render", [](const Context& c) { return ess::bench::benchLidarScan(c.source_dir); }},
+      {"lcm_throughput", [](const Context& c) { return ess::bench::benchLcmThroughput(c.source_dir); }},
+      {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
   };
   return r;
 }

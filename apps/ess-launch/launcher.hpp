@@ -1,0 +1,54 @@
+#pragma once
+// ess-launch's sheriff: starts the processes a deployment file names (and only those), in order
+// of their dependencies, with their arguments and environment; logs each one's stdout/stderr with
+// timestamps to its own file; respawns a crashed process with back-off up to a limit; restarts a
+// process whose heartbeat falls silent; runs lcm-logger for the run; and stops everything (stop
+// signal, grace time, SIGKILL of the process group) on SIGINT/SIGTERM. Nothing that arrives over
+// LCM can make it run anything: it only reads heartbeat_t to watch liveness.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace ess::launch {
+
+struct ProcessSpec {
+  std::string name;                          ///< section name, also ESS_PROCESS_NAME
+  std::string command;                       ///< executable (absolute, or relative to the root)
+  std::vector<std::string> args;
+  std::map<std::string, std::string> env;    ///< added to the launcher's environment
+  std::vector<std::string> depends;          ///< started (and ready) before this one
+  bool respawn = true;                       ///< restart when it exits or dies
+  double respawn_delay_s = 1.0;              ///< first back-off; doubles per restart
+  double respawn_delay_max_s = 30.0;         ///< back-off cap
+  int max_restarts = 5;                      ///< then it stays down (the deployment goes on)
+  double stable_s = 60.0;                    ///< running this long resets the back-off
+  int stop_signal = 15;                      ///< SIGTERM
+  double grace_s = 5.0;                      ///< after the stop signal, then SIGKILL
+  bool heartbeat = true;                     ///< expects heartbeat_t from ESS_PROCESS_NAME
+  double heartbeat_timeout_s = 5.0;          ///< silent longer (after the first): restart
+  double startup_timeout_s = 30.0;           ///< first heartbeat within this: else restart
+};
+
+struct Deployment {
+  std::string name;
+  std::string source;                        ///< the file
+  std::string root;                          ///< $(root): paths relative to it
+  std::string run_dir;
+  std::string lcm_url;
+  bool logger = true;
+  std::string logger_channels = ".*";
+  std::vector<ProcessSpec> processes;        ///< in start order (dependencies first)
+};
+
+/// Reads a deployment file; `vars` adds or overrides [vars] ($(name) in command/args/env).
+/// Throws ess::ParseError naming the file, section and key.
+Deployment readDeployment(const std::string& path, const std::map<std::string, std::string>& vars,
+                          const std::string& run_dir_override);
+
+/// Runs the deployment until SIGINT/SIGTERM (or `for_s` > 0 wall seconds). Returns 0 after a
+/// clean stop, 3 when a process was given up (max_restarts) before the stop.
+int run(const Deployment& d, double for_s);
+
+}  // namespace ess::launch

@@ -1,0 +1,71 @@
+// ess-launch: starts and watches the processes of a deployment file (params/deploy/*.ini).
+#include "ess/common/cli.hpp"
+#include "ess/common/error.hpp"
+#include "launcher.hpp"
+
+#include <iostream>
+
+namespace {
+const char* kUsage = R"(usage: ess-launch DEPLOY.ini [--run-dir DIR] [--set NAME=VALUE ...] [--for-s T] [--dry-run]
+
+Starts the processes DEPLOY.ini names, and only those (params/deploy/sim.ini: the simulated
+platform; field.ini: the robot), in the order of their dependencies, each with its arguments and
+environment (plus LCM_DEFAULT_URL, ESS_PROCESS_NAME, ESS_RUN_DIR), in its own process group.
+Each process's stdout and stderr go, line by line with UTC timestamps, to RUN_DIR/logs/<name>.log;
+lcm-logger records the run to RUN_DIR/lcm.log (replay: lcm-logplayer RUN_DIR/lcm.log). A process
+that exits or dies is restarted after a back-off that doubles up to a cap, at most max_restarts
+times; one whose heartbeat (HEARTBEAT, heartbeat_t) stays silent is stopped and restarted.
+SIGINT/SIGTERM stop everything in reverse order: the stop signal, the grace time, then SIGKILL of
+the process group; processes also die with the launcher (PR_SET_PDEATHSIG). Nothing arriving over
+LCM can make ess-launch run a command. docs/deploy.md describes the file.
+Options:
+  --run-dir DIR      the run directory (default $(root)/runs/<name>-<date-time>)
+  --set NAME=VALUE   set $(NAME) (overrides [vars]); repeatable as --set=A=1,B=2
+  --for-s T          stop everything after T wall seconds (default: until SIGINT/SIGTERM)
+  --dry-run          print the resolved processes and exit
+Exit status: 0 clean stop, 3 a process was given up (max_restarts reached), 1 error, 2 usage.
+)";
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    ess::Args a(argc, argv, 1, {"help", "dry-run"}, {"run-dir", "set", "for-s"});
+    if (a.flag("help")) { std::cout << kUsage; return 0; }
+    if (a.positional().size() != 1) throw ess::UsageError("expected one DEPLOY.ini");
+    std::map<std::string, std::string> vars;
+    std::string sets = a.get("set", "");
+    for (std::size_t i = 0; !sets.empty() && i <= sets.size();) {
+      const auto comma = sets.find(',', i);
+      const std::string kv = sets.substr(i, comma == std::string::npos ? std::string::npos : comma - i);
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) throw ess::UsageError("--set expects NAME=VALUE, got '" + kv + "'");
+      vars[kv.substr(0, eq)] = kv.substr(eq + 1);
+      if (comma == std::string::npos) break;
+      i = comma + 1;
+    }
+    const auto d = ess::launch::readDeployment(a.positional()[0], vars, a.get("run-dir", ""));
+    if (a.flag("dry-run")) {
+      std::cout << "deployment " << d.name << "\nrun_dir " << d.run_dir << "\nlcm_url " << d.lcm_url << "\nlogger "
+                << (d.logger ? "on" : "off") << "\n";
+      for (const auto& p : d.processes) {
+        std::cout << p.name << ": " << p.command;
+        for (const auto& x : p.args) std::cout << " " << x;
+        for (const auto& [k, v] : p.env) std::cout << " [" << k << "=" << v << "]";
+        if (!p.depends.empty()) {
+          std::cout << " (after";
+          for (const auto& x : p.depends) std::cout << " " << x;
+          std::cout << ")";
+        }
+        std::cout << "\n";
+      }
+      return 0;
+    }
+    return ess::launch::run(d, a.number("for-s", 0.0));
+  } catch (const ess::UsageError& e) {
+    std::cerr << "ess-launch: " << e.what() << "\n" << kUsage;
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "ess-launch: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,5 @@
+ess_add_app(renderer SOURCES main.cpp map_picture.cpp DEPS ess::nodes ess::io ess::common opencv_core opencv_imgproc opencv_imgcodecs)
+if(TARGET ess::render)
+  target_link_libraries(ess-renderer PRIVATE ess::render)
+  target_compile_definitions(ess-renderer PRIVATE ESS_RENDERER_CAMERA)
+endif()

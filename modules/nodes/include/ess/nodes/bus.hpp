@@ -1,0 +1,155 @@
+#pragma once
+// A process's view of LCM: typed subscriptions that decode safely (a malformed message is logged
+// and counted, never a crash), validated publishing, the heartbeat, and the simulation clock as
+// followed by a participant.
+
+#include "ess/bridge/codec.hpp"
+#include "ess/common/log.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace ess::nodes {
+
+class Bus {
+ public:
+  Bus(lcm::LCM& lcm, std::string process) : lcm_(lcm), process_(std::move(process)) {}
+  ~Bus() {
+    for (auto* s : subs_) lcm_.unsubscribe(s);
+  }
+  Bus(const Bus&) = delete;
+  Bus& operator=(const Bus&) = delete;
+
+  lcm::LCM& lcm() { return lcm_; }
+  const std::string& process() const { return process_; }
+
+  /// Calls `f` with every well-formed T arriving on `channel`; logs and counts the others.
+  template <typename T>
+  void subscribe(const std::string& channel, std::function<void(const T&)> f) {
+    auto h = std::make_unique<Handler>();
+    h->bus = this;
+    h->fn = [f = std::move(f), this](const lcm::ReceiveBuffer* rb, const std::string& ch) {
+      T msg;
+      std::string err;
+      if (!bridge::decode(rb->data, rb->data_size, msg, err)) {
+        ++rejected_;
+        ess::log::error(process_, ": rejected a message on ", ch, ": ", err);
+        return;
+      }
+      f(msg);
+    };
+    subs_.push_back(lcm_.subscribeFunction(channel, &Bus::dispatch, h.get()));
+    handlers_.push_back(std::move(h));
+  }
+
+  /// Encodes (validating first) and publishes; false (and a logged error) when `msg` is invalid.
+  template <typename T>
+  bool publish(const std::string& channel, const T& msg) {
+    try {
+      const auto buf = bridge::encode(msg);
+      return lcm_.publish(channel, buf.data(), static_cast<unsigned>(buf.size())) == 0;
+    } catch (const std::exception& e) {
+      ess::log::error(process_, ": not publishing on ", channel, ": ", e.what());
+      return false;
+    }
+  }
+
+  /// Handles every message already waiting (non-blocking); returns how many.
+  int drain() {
+    int n = 0;
+    while (lcm_.handleTimeout(0) > 0) ++n;
+    return n;
+  }
+
+  std::size_t rejected() const { return rejected_; }
+
+ private:
+  struct Handler {
+    Bus* bus = nullptr;
+    std::function<void(const lcm::ReceiveBuffer*, const std::string&)> fn;
+  };
+  static void dispatch(const lcm::ReceiveBuffer* rb, const std::string& ch, Handler* h) { h->fn(rb, ch); }
+
+  lcm::LCM& lcm_;
+  std::string process_;
+  std::vector<lcm::Subscription*> subs_;
+  std::vector<std::unique_ptr<Handler>> handlers_;
+  std::size_t rejected_ = 0;
+};
+
+/// The wall clock in microseconds since the epoch.
+inline std::int64_t wallMicros() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+/// Publishes heartbeat_t on HEARTBEAT every `period_s` of wall time (poll() often).
+class Heartbeat {
+ public:
+  Heartbeat(Bus& bus, std::string name, double period_s = 1.0);
+  /// Publishes when the period has passed since the last one (or `force`).
+  void poll(std::int64_t sim_utime, const std::string& status, bool force = false);
+
+ private:
+  Bus& bus_;
+  std::string name_;
+  std::int64_t period_us_, last_us_ = 0, seq_ = 0;
+};
+
+/// A participant's view of the simulation clock: calls on_tick(utime, step_us) for every tick
+/// (ticks that go back in time are ignored), then, in lockstep mode, acknowledges it on SIM_ACK.
+class SimTime {
+ public:
+  using TickFn = std::function<void(std::int64_t utime, std::int64_t step_us)>;
+  SimTime(Bus& bus, TickFn on_tick);
+  bool started() const { return started_; }
+  std::int64_t nowUs() const { return now_us_; }
+  std::int64_t ticks() const { return ticks_; }
+
+ private:
+  Bus& bus_;
+  TickFn on_tick_;
+  bool started_ = false;
+  std::int64_t now_us_ = 0, ticks_ = 0;
+};
+
+/// The simulation clock (one process publishes it; everyone follows).
+struct SimClockConfig {
+  double rate = 1.0;              ///< simulated s per wall s; 0: as fast as possible
+  std::int64_t step_us = 10000;   ///< tick period, simulated microseconds (default 10 ms)
+  bool lockstep = false;          ///< wait for every participant's ack before the next tick
+  std::vector<std::string> participants;  ///< the processes that ack (lockstep)
+  std::int64_t start_utime = 0;   ///< simulated time of the first tick
+  double ack_timeout_s = 10.0;    ///< wall seconds to wait for the acks before warning and going on
+  void checkValid() const;
+};
+
+class SimClock {
+ public:
+  SimClock(Bus& bus, SimClockConfig cfg);
+  /// Publishes the next tick (at nowUs()), then advances nowUs() by step_us.
+  void publishTick();
+  /// All participants have acknowledged the last tick (always true when not lockstep).
+  bool acked() const;
+  /// The simulated time the next tick will carry.
+  std::int64_t nowUs() const { return next_us_; }
+  std::int64_t ticks() const { return tick_; }
+  /// Runs until `keep_going()` is false or the simulated time reaches end_utime (< 0: forever):
+  /// paces ticks by the rate (or as fast as possible / as fast as the acks come) and handles
+  /// incoming messages between them. `between` is called after each tick (heartbeat etc.).
+  void run(const std::function<bool()>& keep_going, std::int64_t end_utime = -1,
+           const std::function<void()>& between = {});
+
+ private:
+  Bus& bus_;
+  SimClockConfig cfg_;
+  std::int64_t next_us_, tick_ = 0, last_tick_ = -1;
+  std::vector<std::string> acked_;
+};
+
+}  // namespace ess::nodes

@@ -1,0 +1,86 @@
+#pragma once
+// ess-leica's node: the terrestrial-scanner trigger (thesis Sec. 2.3, 3.5.2, 5.1). On
+// SCAN_REQUEST it accepts (or refuses with a reason on SCAN_FAILED: busy, moving, no pose, a bad
+// name), reports progress on SCAN_PROGRESS as the head turns through its sectors over the
+// configured duration of simulated time, then acquires the scan at the pose where the scanner
+// stands, writes it atomically (temporary file, fsync, rename) with its pose and checksum, and
+// only then publishes SCAN_DONE. Moving during the scan fails it.
+
+#include "ess/io/scan_io.hpp"
+#include "ess/nodes/bus.hpp"
+#include "ess/sim/scan_sim.hpp"
+
+#include <Eigen/Geometry>
+#include <map>
+#include <optional>
+#include <string>
+
+namespace ess::nodes {
+
+/// Where the points come from: the simulation here, the BLK360's SDK on the robot.
+class ScanBackend {
+ public:
+  virtual ~ScanBackend() = default;
+  /// The scan from `sensor_pose_world` (world-frame points). Throws on failure.
+  virtual io::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) = 0;
+  virtual std::string name() const = 0;
+};
+
+/// The Embree scanner simulation on the ground-truth mesh.
+class SimScanBackend : public ScanBackend {
+ public:
+  SimScanBackend(const sim::MeshScene& scene, sim::ScanSpec spec) : scene_(scene), spec_(std::move(spec)) {}
+  io::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) override;
+  std::string name() const override { return "sim:" + spec_.model.name; }
+
+ private:
+  const sim::MeshScene& scene_;
+  sim::ScanSpec spec_;
+};
+
+struct LeicaConfig {
+  double duration_s = 180.0;       ///< simulated scan duration (BLK360: about 3 min)
+  int sectors = 12;                ///< progress steps: 12 sectors of 30 deg (Sec. 2.3)
+  double sensor_height_m = 1.0;    ///< scanner origin above the base's floor point
+  std::string out_dir = "scans";   ///< where scan files go (created)
+  std::string format = "ply";      ///< ply or pcd
+  double moving_v_mps = 0.01;      ///< faster than this (or turning) counts as moving
+  double moving_w_radps = 0.01;
+  std::uint64_t seed = 1;          ///< noise seed; request k uses seed + request_id
+  void checkValid() const;
+};
+
+class LeicaNode {
+ public:
+  /// Removes stale temporary files of a killed writer in out_dir.
+  LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend);
+  bool busy() const { return job_.has_value(); }
+  std::size_t done() const { return done_; }
+  std::size_t refused() const { return refused_; }
+
+ private:
+  struct Job {
+    std::int64_t request_id = 0;
+    std::string path;
+    std::int64_t start_us = 0, end_us = 0;
+    int sectors_done = 0;
+    Eigen::Isometry3d sensor_pose{Eigen::Isometry3d::Identity()};
+  };
+  void onRequest(const ess_msgs::scan_request_t& r);
+  void onTick(std::int64_t utime, std::int64_t step_us);
+  void fail(std::int64_t request_id, std::int8_t code, const std::string& reason);
+  void progress(const Job& j, std::int8_t state, std::int64_t utime);
+  void finish(std::int64_t utime);
+  bool moving() const;
+
+  Bus& bus_;
+  LeicaConfig cfg_;
+  ScanBackend& backend_;
+  SimTime time_;
+  std::optional<Eigen::Isometry3d> base_pose_;
+  std::optional<ess_msgs::controller_state_t> base_state_;
+  std::optional<Job> job_;
+  std::size_t done_ = 0, refused_ = 0;
+};
+
+}  // namespace ess::nodes

@@ -1,0 +1,44 @@
+#pragma once
+// The OS0-like LiDAR rendered from a pose: Embree ray tracing of the world mesh into a range
+// image (bridge::RangeImage). Pure computation.
+
+#include "ess/bridge/types.hpp"
+#include "ess/common/rng.hpp"
+#include "ess/sim/scan_sim.hpp"
+
+#include <vector>
+
+namespace ess::nodes {
+
+/// A LiDAR producing range images from a pose (Embree here, EGL depth rendering in ess::render).
+class LidarSource {
+ public:
+  virtual ~LidarSource() = default;
+  virtual void render(const Eigen::Isometry3d& sensor_pose_world, bridge::RangeImage& out) = 0;
+  virtual int rows() const = 0;
+  virtual int cols() const = 0;
+};
+
+class EmbreeLidar : public LidarSource {
+ public:
+  /// `spec`: a full-circle LiDAR (h_fov 360), e.g. sim::ScanSpec::os0_128(); `noise`: add the
+  /// spec's range noise (seeded).
+  EmbreeLidar(const sim::MeshScene& scene, sim::ScanSpec spec, bool noise, std::uint64_t seed);
+  int rows() const override { return rows_; }
+  int cols() const override { return cols_; }
+  const std::vector<float>& elevations() const { return elev_; }
+  /// Renders into `out` (buffers reused).
+  void render(const Eigen::Isometry3d& sensor_pose_world, bridge::RangeImage& out) override;
+
+ private:
+  const sim::MeshScene& scene_;
+  sim::ScanSpec spec_;
+  bool noise_;
+  Rng rng_;
+  int rows_ = 0, cols_ = 0;
+  std::vector<Eigen::Vector3f> dirs_;
+  std::vector<float> elev_;
+  std::vector<double> range_;
+};
+
+}  // namespace ess::nodes

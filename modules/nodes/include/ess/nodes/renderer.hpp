@@ -1,0 +1,54 @@
+#pragma once
+// ess-renderer's node: from GROUND_TRUTH_POSE it publishes LIDAR_SCAN every lidar_period_us of
+// simulated time (Embree range image), CAMERA_IMAGE every camera_period_us (when a camera is
+// given), and calls the map-picture hook every map_period_us.
+
+#include "ess/nodes/bus.hpp"
+#include "ess/nodes/lidar_render.hpp"
+
+#include <functional>
+#include <optional>
+
+namespace ess::nodes {
+
+/// A camera producing images from a pose (the CFBORender camera, or a fake in tests).
+class CameraSource {
+ public:
+  virtual ~CameraSource() = default;
+  /// The image seen from the camera at `camera_pose_world` (x right, y down, z forward).
+  virtual bridge::CameraImage render(const Eigen::Isometry3d& camera_pose_world) = 0;
+};
+
+struct RendererConfig {
+  std::int64_t lidar_period_us = 100000;   ///< 10 Hz
+  double lidar_height_m = 0.8;             ///< LiDAR origin above the base's floor point
+  std::int64_t camera_period_us = 0;       ///< 0: no camera
+  Eigen::Isometry3d camera_in_base{Eigen::Isometry3d::Identity()};  ///< camera -> base_link
+  bool camera_png = false;                 ///< PNG-compress the images
+  std::int64_t map_period_us = 0;          ///< 0: no picture
+  float range_unit_m = 0.001f;
+};
+
+class RendererNode {
+ public:
+  using MapHook = std::function<void(std::int64_t utime, const Eigen::Isometry3d& base_pose)>;
+  RendererNode(Bus& bus, RendererConfig cfg, LidarSource& lidar, CameraSource* camera = nullptr, MapHook map = {});
+  std::size_t scans() const { return scans_; }
+  std::size_t images() const { return images_; }
+
+ private:
+  void onTick(std::int64_t utime, std::int64_t step_us);
+
+  Bus& bus_;
+  RendererConfig cfg_;
+  LidarSource& lidar_;
+  CameraSource* camera_;
+  MapHook map_;
+  SimTime time_;
+  std::optional<Eigen::Isometry3d> pose_;
+  std::int64_t next_lidar_ = -1, next_cam_ = -1, next_map_ = -1;
+  std::size_t scans_ = 0, images_ = 0;
+  bridge::RangeImage image_;
+};
+
+}  // namespace ess::nodes

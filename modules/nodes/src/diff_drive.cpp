@@ -1,0 +1,184 @@
+#include "ess/nodes/diff_drive.hpp"
+
+#include <mrpt/kinematics/CVehicleSimul_DiffDriven.h>
+#include "ess/common/rng.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace ess::nodes {
+namespace {
+
+double pointSegment(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double l2 = ab.squaredNorm();
+  const double t = l2 > 0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+bool insideConvex(const Eigen::Vector2d& p, const world::Polygon2& poly) {
+  if (poly.size() < 3) return false;
+  int sign = 0;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Eigen::Vector2d a = poly[i], b = poly[(i + 1) % poly.size()];
+    const double c = (b - a).x() * (p - a).y() - (b - a).y() * (p - a).x();
+    const int s = c > 0 ? 1 : (c < 0 ? -1 : 0);
+    if (s == 0) continue;
+    if (sign == 0) sign = s;
+    else if (s != sign) return false;
+  }
+  return true;
+}
+
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+}  // namespace
+
+CollisionMap CollisionMap::fromScene(const world::Scene& scene, double max_obstacle_z_m) {
+  CollisionMap m = box(scene.hall.x_min_m, scene.hall.x_max_m, scene.hall.y_min_m, scene.hall.y_max_m);
+  const double h = 0.5 * scene.hall.pillar_size_m;
+  for (std::size_t i = 0; i < scene.hall.pillars.size(); ++i) {
+    const auto& c = scene.hall.pillars[i];
+    m.addPolygon({c + Eigen::Vector2d(-h, -h), c + Eigen::Vector2d(h, -h), c + Eigen::Vector2d(h, h), c + Eigen::Vector2d(-h, h)},
+                 "pillar " + std::to_string(i));
+  }
+  for (const auto& o : scene.objects)
+    if (o.bounds.min.z() < max_obstacle_z_m) m.addPolygon(o.footprint, o.name);
+  return m;
+}
+
+CollisionMap CollisionMap::box(double x_min_m, double x_max_m, double y_min_m, double y_max_m) {
+  CollisionMap m;
+  m.x_min_ = x_min_m;
+  m.x_max_ = x_max_m;
+  m.y_min_ = y_min_m;
+  m.y_max_ = y_max_m;
+  return m;
+}
+
+void CollisionMap::addPolygon(const world::Polygon2& convex, const std::string& name) {
+  polys_.push_back(convex);
+  names_.push_back(name);
+}
+
+std::string CollisionMap::collision(const Eigen::Vector2d& p, double r) const {
+  if (p.x() - r < x_min_ || p.x() + r > x_max_ || p.y() - r < y_min_ || p.y() + r > y_max_) return "wall";
+  for (std::size_t i = 0; i < polys_.size(); ++i) {
+    const auto& poly = polys_[i];
+    if (poly.empty()) continue;
+    if (insideConvex(p, poly)) return names_[i];
+    for (std::size_t k = 0; k < poly.size(); ++k)
+      if (pointSegment(p, poly[k], poly[(k + 1) % poly.size()]) < r) return names_[i];
+  }
+  return {};
+}
+
+void DiffDriveConfig::checkValid() const {
+  auto pos = [](double v, const char* n) {
+    if (!(v > 0) || !std::isfinite(v)) throw std::invalid_argument(std::string("DiffDriveConfig: ") + n + " must be positive");
+  };
+  pos(max_v_mps, "max_v_mps");
+  pos(max_w_radps, "max_w_radps");
+  pos(max_acc_mps2, "max_acc_mps2");
+  pos(max_wacc_radps2, "max_wacc_radps2");
+  pos(robot_radius_m, "robot_radius_m");
+  pos(wheel_base_m, "wheel_base_m");
+  if (odo_xy_std_mps < 0 || odo_yaw_std_radps < 0 || !std::isfinite(odo_scale_error) || !std::isfinite(odo_yaw_scale_error)) throw std::invalid_argument("DiffDriveConfig: negative odometry sigma");
+}
+
+struct DiffDriveBase::Impl {
+  mrpt::kinematics::CVehicleSimul_DiffDriven sim;
+  Rng rng{1};
+};
+
+DiffDriveBase::DiffDriveBase(const DiffDriveConfig& cfg, CollisionMap map, const Eigen::Vector3d& start)
+    : impl_(std::make_unique<Impl>()), cfg_(cfg), map_(std::move(map)) {
+  cfg_.checkValid();
+  if (auto c = map_.collision(start.head<2>(), cfg_.robot_radius_m); !c.empty())
+    throw std::invalid_argument("DiffDriveBase: the start pose collides with " + c);
+  auto& s = impl_->sim;
+  s.setDelayModelParams(0.0, 0.0);  // our own acceleration ramp, MRPT integrates exactly
+  s.setCurrentGTPose(mrpt::math::TPose2D(start.x(), start.y(), start.z()));
+  s.setCurrentOdometricPose(mrpt::math::TPose2D(start.x(), start.y(), start.z()));
+  s.setOdometryErrors(false);  // drift is ours (seeded, scaled by dt): MRPT's is per firmware step
+  impl_->rng = Rng(cfg_.seed);
+  state_.gt_pose = start;
+  state_.odo_pose = start;
+}
+
+DiffDriveBase::~DiffDriveBase() = default;
+
+void DiffDriveBase::command(double v, double w) {
+  if (!std::isfinite(v) || !std::isfinite(w)) v = w = 0.0;
+  cmd_v_ = std::clamp(v, -cfg_.max_v_mps, cfg_.max_v_mps);
+  cmd_w_ = std::clamp(w, -cfg_.max_w_radps, cfg_.max_w_radps);
+}
+
+void DiffDriveBase::step(double dt) {
+  if (!(dt > 0)) return;
+  double tv = cmd_v_, tw = cmd_w_;
+  if (state_.collided) {
+    // The base stands at its last free pose. A command is obeyed again once it leads away from
+    // the obstacle (turning in place always does: the disc does not turn into anything).
+    const double yaw = state_.gt_pose.z();
+    const Eigen::Vector2d probe = state_.gt_pose.head<2>() + 0.05 * (tv >= 0 ? 1.0 : -1.0) * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+    if (tv != 0.0 && !map_.collision(probe, cfg_.robot_radius_m).empty()) tv = tw = 0.0;
+    if (tv != 0.0 || tw != 0.0) {
+      state_.collided = false;
+      state_.collision.clear();
+    }
+  }
+  // Ramp: the largest fraction of the change the acceleration limits allow, applied to both so
+  // that the curvature is that of the command.
+  const double dv = tv - state_.v_mps, dw = tw - state_.w_radps;
+  double k = 1.0;
+  if (std::abs(dv) > cfg_.max_acc_mps2 * dt) k = std::min(k, cfg_.max_acc_mps2 * dt / std::abs(dv));
+  if (std::abs(dw) > cfg_.max_wacc_radps2 * dt) k = std::min(k, cfg_.max_wacc_radps2 * dt / std::abs(dw));
+  const double v0 = state_.v_mps, w0 = state_.w_radps;
+  const double v1 = v0 + k * dv, w1 = w0 + k * dw;
+  // Integrate with the mean velocity over the step (exact for a linear ramp of (v, w) on a
+  // straight line, and on an arc when the ratio is constant).
+  auto& s = impl_->sim;
+  const auto gt0 = s.getCurrentGTPose();
+  s.movementCommand(0.5 * (v0 + v1), 0.5 * (w0 + w1));
+  // MRPT runs whole firmware periods (0.5 ms) and overshoots each call: aim at the absolute
+  // time so that the error does not accumulate (it stays below one period).
+  const double adv = state_.time_s + dt - s.getTime();
+  if (adv > 0) s.simulateOneTimeStep(adv);
+  const auto gt1 = s.getCurrentGTPose();
+  const Eigen::Vector2d p1(gt1.x, gt1.y);
+  if (auto c = map_.collision(p1, cfg_.robot_radius_m); !c.empty()) {
+    s.setCurrentGTPose(gt0);
+    s.movementCommand(0.0, 0.0);
+    state_.v_mps = state_.w_radps = 0.0;
+    state_.collided = true;
+    state_.collision = c;
+    cmd_v_ = cmd_w_ = 0.0;
+  } else {
+    state_.v_mps = v1;
+    state_.w_radps = w1;
+    // Wheel odometry: the true motion over the step seen through a wheel-scale error (bias)
+    // and white noise (sigma per sqrt(s)), integrated by dead reckoning.
+    const double dyaw_true = std::atan2(std::sin(gt1.phi - gt0.phi), std::cos(gt1.phi - gt0.phi));
+    const double ds_true = std::hypot(gt1.x - gt0.x, gt1.y - gt0.y) * ((v0 + v1) >= 0 ? 1.0 : -1.0);
+    double ds = ds_true, dyaw = dyaw_true;
+    if (cfg_.odometry_errors) {
+      auto& rng = impl_->rng;
+      ds = ds_true * (1.0 + cfg_.odo_scale_error) + cfg_.odo_xy_std_mps * std::sqrt(dt) * rng.normal() * (std::abs(ds_true) > 0 ? 1.0 : 0.0);
+      dyaw = dyaw_true * (1.0 + cfg_.odo_yaw_scale_error) + cfg_.odo_yaw_bias_radps * dt * (std::abs(ds_true) + std::abs(dyaw_true) > 0 ? 1.0 : 0.0) +
+             cfg_.odo_yaw_std_radps * std::sqrt(dt) * rng.normal() * (std::abs(ds_true) + std::abs(dyaw_true) > 0 ? 1.0 : 0.0);
+    }
+    const double mid = state_.odo_pose.z() + 0.5 * dyaw;
+    state_.odo_pose.x() += ds * std::cos(mid);
+    state_.odo_pose.y() += ds * std::sin(mid);
+    state_.odo_pose.z() = wrap(state_.odo_pose.z() + dyaw);
+    state_.left_m += ds - 0.5 * cfg_.wheel_base_m * dyaw;
+    state_.right_m += ds + 0.5 * cfg_.wheel_base_m * dyaw;
+  }
+  state_.time_s += dt;
+  const auto g = s.getCurrentGTPose();
+  state_.gt_pose = Eigen::Vector3d(g.x, g.y, g.phi);
+}
+
+}  // namespace ess::nodes

@@ -1,0 +1,168 @@
+#include "ess/nodes/leica.hpp"
+
+#include "ess/bridge/convert.hpp"
+#include "ess/msgs/channels.hpp"
+
+#include <ess_msgs/controller_state_t.hpp>
+#include <ess_msgs/pose_cov_t.hpp>
+#include <ess_msgs/scan_done_t.hpp>
+#include <ess_msgs/scan_failed_t.hpp>
+#include <ess_msgs/scan_progress_t.hpp>
+#include <ess_msgs/scan_request_t.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+namespace ess::nodes {
+
+io::ScanData SimScanBackend::acquire(const Eigen::Isometry3d& pose, std::uint64_t seed) {
+  auto s = sim::simulateScan(scene_, spec_, pose, seed);
+  io::ScanData d;
+  d.points_world = std::move(s.points_world);
+  d.labels = std::move(s.labels);
+  d.sensor_pose_world = pose;
+  d.meta["sensor"] = spec_.model.name;
+  d.meta["h_res_deg"] = std::to_string(spec_.model.h_res_deg);
+  d.meta["v_res_deg"] = std::to_string(spec_.model.v_res_deg);
+  d.meta["rays"] = std::to_string(s.num_rays);
+  return d;
+}
+
+void LeicaConfig::checkValid() const {
+  if (!(duration_s >= 0) || !std::isfinite(duration_s)) throw std::invalid_argument("LeicaConfig: duration_s must be >= 0");
+  if (sectors < 1) throw std::invalid_argument("LeicaConfig: sectors must be >= 1");
+  if (format != "ply" && format != "pcd") throw std::invalid_argument("LeicaConfig: format must be ply or pcd");
+  if (out_dir.empty()) throw std::invalid_argument("LeicaConfig: empty out_dir");
+}
+
+LeicaNode::LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend)
+    : bus_(bus), cfg_(std::move(cfg)), backend_(backend), time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }) {
+  cfg_.checkValid();
+  namespace fs = std::filesystem;
+  fs::create_directories(cfg_.out_dir);
+  cfg_.out_dir = fs::absolute(cfg_.out_dir).lexically_normal().string();
+  // A writer killed between its temporary file and the rename leaves "<name>.<ext>.tmp-<pid>".
+  for (const auto& e : fs::directory_iterator(cfg_.out_dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.find(".tmp-") != std::string::npos && e.is_regular_file()) {
+      std::error_code ec;
+      fs::remove(e.path(), ec);
+      ess::log::warn(bus_.process(), ": removed the stale temporary file ", e.path().string());
+    }
+  }
+  bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kGroundTruthPose, [this](const ess_msgs::pose_cov_t& m) {
+    base_pose_ = bridge::fromLcm(m)->pose;
+  });
+  bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
+    base_state_ = m;
+    if (job_ && moving()) {
+      const auto id = job_->request_id;
+      job_.reset();
+      fail(id, ess_msgs::scan_failed_t::MOVING, "the robot moved during the scan");
+    }
+  });
+  bus_.subscribe<ess_msgs::scan_request_t>(msgs::kScanRequest, [this](const ess_msgs::scan_request_t& r) { onRequest(r); });
+}
+
+bool LeicaNode::moving() const {
+  return base_state_ && (std::abs(base_state_->v_mps) > cfg_.moving_v_mps || std::abs(base_state_->w_radps) > cfg_.moving_w_radps);
+}
+
+void LeicaNode::fail(std::int64_t id, std::int8_t code, const std::string& reason) {
+  ++refused_;
+  ess::log::warn(bus_.process(), ": scan ", id, " refused/failed: ", reason);
+  ess_msgs::scan_failed_t f;
+  f.version = f.kVersion;
+  f.utime = time_.nowUs();
+  f.request_id = id;
+  f.code = code;
+  f.reason = reason;
+  bus_.publish(msgs::kScanFailed, f);
+}
+
+void LeicaNode::progress(const Job& j, std::int8_t state, std::int64_t utime) {
+  ess_msgs::scan_progress_t p;
+  p.version = p.kVersion;
+  p.utime = utime;
+  p.request_id = j.request_id;
+  p.state = state;
+  p.sector = j.sectors_done;
+  p.num_sectors = cfg_.sectors;
+  p.fraction = static_cast<float>(j.sectors_done) / static_cast<float>(cfg_.sectors);
+  p.remaining_us = std::max<std::int64_t>(0, j.end_us - utime);
+  bus_.publish(msgs::kScanProgress, p);
+}
+
+void LeicaNode::onRequest(const ess_msgs::scan_request_t& r) {
+  using F = ess_msgs::scan_failed_t;
+  if (job_) return fail(r.request_id, F::BUSY, "already scanning (request " + std::to_string(job_->request_id) + ")");
+  if (!time_.started()) return fail(r.request_id, F::NO_POSE, "no simulation clock yet");
+  if (!base_pose_) return fail(r.request_id, F::NO_POSE, "no pose of the robot yet");
+  if (moving()) return fail(r.request_id, F::MOVING, "the robot is moving");
+  const std::string stem = r.name.empty() ? "scan_" + std::to_string(r.request_id) : r.name;
+  const std::string path = cfg_.out_dir + "/" + stem + "." + cfg_.format;
+  if (std::filesystem::exists(path)) return fail(r.request_id, F::BAD_REQUEST, path + " exists already");
+  Job j;
+  j.request_id = r.request_id;
+  j.path = path;
+  j.start_us = time_.nowUs();
+  j.end_us = j.start_us + static_cast<std::int64_t>(std::llround(cfg_.duration_s * 1e6));
+  j.sensor_pose = *base_pose_ * Eigen::Translation3d(0, 0, cfg_.sensor_height_m);
+  ess::log::info(bus_.process(), ": scan ", j.request_id, " accepted -> ", path);
+  progress(j, ess_msgs::scan_progress_t::STATE_ACCEPTED, j.start_us);
+  job_ = j;
+  if (cfg_.duration_s == 0) finish(j.start_us);
+}
+
+void LeicaNode::onTick(std::int64_t utime, std::int64_t) {
+  if (!job_) return;
+  const double span = static_cast<double>(job_->end_us - job_->start_us);
+  const int due = span <= 0 ? cfg_.sectors
+                            : std::min(cfg_.sectors, static_cast<int>(std::floor(static_cast<double>(utime - job_->start_us) / span * cfg_.sectors)));
+  if (due > job_->sectors_done && due < cfg_.sectors) {
+    job_->sectors_done = due;
+    progress(*job_, ess_msgs::scan_progress_t::STATE_SCANNING, utime);
+  }
+  if (utime >= job_->end_us) finish(utime);
+}
+
+void LeicaNode::finish(std::int64_t utime) {
+  Job j = *job_;
+  j.sectors_done = cfg_.sectors;
+  progress(j, ess_msgs::scan_progress_t::STATE_WRITING, utime);
+  io::ScanData d;
+  try {
+    d = backend_.acquire(j.sensor_pose, cfg_.seed + static_cast<std::uint64_t>(j.request_id));
+  } catch (const std::exception& e) {
+    job_.reset();
+    return fail(j.request_id, ess_msgs::scan_failed_t::SIM_FAILED, std::string("acquisition failed: ") + e.what());
+  }
+  d.sensor_pose_world = j.sensor_pose;
+  const std::string sum = bridge::scanChecksum(d);
+  d.meta["checksum"] = sum;
+  d.meta["request_id"] = std::to_string(j.request_id);
+  d.meta["utime"] = std::to_string(utime);
+  d.meta["backend"] = backend_.name();
+  try {
+    io::writeScan(j.path, d);  // temporary file, fsync, rename
+  } catch (const std::exception& e) {
+    job_.reset();
+    return fail(j.request_id, ess_msgs::scan_failed_t::WRITE_FAILED, std::string("write failed: ") + e.what());
+  }
+  job_.reset();
+  ++done_;
+  ess_msgs::scan_done_t m;
+  m.version = m.kVersion;
+  m.utime = utime;
+  m.request_id = j.request_id;
+  m.path = j.path;
+  m.num_points = static_cast<std::int64_t>(d.points_world.size());
+  m.checksum = sum;
+  bridge::poseToArrays(j.sensor_pose, m.sensor_position, m.sensor_orientation);
+  m.duration_us = j.end_us - j.start_us;
+  ess::log::info(bus_.process(), ": scan ", j.request_id, " done: ", m.num_points, " points -> ", j.path);
+  bus_.publish(msgs::kScanDone, m);
+}
+
+}  // namespace ess::nodes

@@ -1,0 +1,39 @@
+#include "ess/nodes/renderer.hpp"
+
+#include "ess/bridge/convert.hpp"
+#include "ess/msgs/channels.hpp"
+
+namespace ess::nodes {
+
+RendererNode::RendererNode(Bus& bus, RendererConfig cfg, LidarSource& lidar, CameraSource* camera, MapHook map)
+    : bus_(bus), cfg_(std::move(cfg)), lidar_(lidar), camera_(camera), map_(std::move(map)),
+      time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }) {
+  bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kGroundTruthPose, [this](const ess_msgs::pose_cov_t& m) {
+    pose_ = bridge::fromLcm(m)->pose;
+  });
+}
+
+void RendererNode::onTick(std::int64_t utime, std::int64_t) {
+  if (!pose_) return;
+  if (next_lidar_ < 0) next_lidar_ = next_cam_ = next_map_ = utime;
+  if (cfg_.lidar_period_us > 0 && utime >= next_lidar_) {
+    next_lidar_ += cfg_.lidar_period_us * ((utime - next_lidar_) / cfg_.lidar_period_us + 1);
+    lidar_.render(*pose_ * Eigen::Translation3d(0, 0, cfg_.lidar_height_m), image_);
+    image_.utime = utime;
+    image_.seq = static_cast<std::int64_t>(scans_);
+    if (bus_.publish(msgs::kLidarScan, bridge::toLcm(image_, cfg_.range_unit_m))) ++scans_;
+  }
+  if (camera_ && cfg_.camera_period_us > 0 && utime >= next_cam_) {
+    next_cam_ += cfg_.camera_period_us * ((utime - next_cam_) / cfg_.camera_period_us + 1);
+    auto im = camera_->render(*pose_ * cfg_.camera_in_base);
+    im.utime = utime;
+    im.seq = static_cast<std::int64_t>(images_);
+    if (bus_.publish(msgs::kCameraImage, bridge::toLcm(im, cfg_.camera_png))) ++images_;
+  }
+  if (map_ && cfg_.map_period_us > 0 && utime >= next_map_) {
+    next_map_ += cfg_.map_period_us * ((utime - next_map_) / cfg_.map_period_us + 1);
+    map_(utime, *pose_);
+  }
+}
+
+}  // namespace ess::nodes

@@ -1,0 +1,340 @@
+// The processes' classes driven in-process over memq://: the Husky's kinematics against the
+// closed form and its stop on collision, the Leica trigger's refusals and scans, the renderer,
+// and the lockstep clock.
+#include "ess/bridge/convert.hpp"
+#include "ess/msgs/channels.hpp"
+#include "ess/nodes/husky.hpp"
+#include "ess/nodes/leica.hpp"
+#include "ess/nodes/renderer.hpp"
+#include "scene_util.hpp"
+#include "test_util.hpp"
+
+#include <ess_msgs/controller_state_t.hpp>
+#include <ess_msgs/lidar_scan_t.hpp>
+#include <ess_msgs/scan_done_t.hpp>
+#include <ess_msgs/scan_failed_t.hpp>
+#include <ess_msgs/scan_progress_t.hpp>
+#include <ess_msgs/scan_request_t.hpp>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+using namespace ess;
+
+namespace {
+
+struct Rig {
+  lcm::LCM lcm{"memq://"};
+  nodes::Bus bus{lcm, "test"};
+  nodes::SimClock clock;
+  explicit Rig(nodes::SimClockConfig c = {}) : clock(bus, c) {}
+  void tick(int n = 1) {
+    for (int i = 0; i < n; ++i) {
+      clock.publishTick();
+      bus.drain();
+    }
+  }
+  void cmd(double v, double w, std::int64_t timeout_us = 0) {
+    bridge::VelocityCommand c;
+    c.utime = clock.nowUs();
+    c.v_mps = v;
+    c.w_radps = w;
+    c.timeout_us = timeout_us;
+    bus.publish(msgs::kCmdVel, bridge::toLcm(c));
+    bus.drain();
+  }
+};
+
+nodes::HuskyConfig exactHusky(Eigen::Vector3d start = Eigen::Vector3d::Zero()) {
+  nodes::HuskyConfig h;
+  h.base.odometry_errors = false;
+  h.start_pose = start;
+  h.cmd_timeout_us = 1'000'000'000;
+  return h;
+}
+
+}  // namespace
+
+TEST(HuskyTest, StraightMatchesClosedForm) {
+  Rig rig;
+  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::box(-50, 50, -50, 50));
+  rig.tick();
+  rig.cmd(0.8, 0.0);
+  rig.tick(300);  // 3 s at 10 ms
+  // Ramp at 3 m/s^2 to 0.8 m/s (0.2667 s), then constant: x = v T - v^2 / (2 a).
+  const double T = 3.0, v = 0.8, a = 3.0;
+  const auto& s = husky.base().state();
+  EXPECT_NEAR(s.gt_pose.x(), v * T - v * v / (2 * a), 0.01);
+  EXPECT_NEAR(s.gt_pose.y(), 0.0, 1e-6);
+  EXPECT_NEAR(s.v_mps, v, 1e-9);
+}
+
+TEST(HuskyTest, ArcMatchesClosedForm) {
+  Rig rig;
+  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::box(-50, 50, -50, 50));
+  rig.tick();
+  const double v = 0.5, w = 0.25, T = 4.0;  // radius 2 m
+  rig.cmd(v, w);
+  rig.tick(400);
+  // v and w ramp together (constant curvature): arc length s = v T - v^2 / (2 a_eff), a_eff the
+  // tighter of 3 m/s^2 and 6 rad/s^2 * v / w.
+  const double a = std::min(3.0, 6.0 * v / w), sarc = v * T - v * v / (2 * a), R = v / w, th = sarc / R;
+  const auto& s = husky.base().state();
+  EXPECT_NEAR(s.gt_pose.x(), R * std::sin(th), 0.01);
+  EXPECT_NEAR(s.gt_pose.y(), R * (1 - std::cos(th)), 0.01);
+  EXPECT_NEAR(s.gt_pose.z(), th, 0.005);
+}
+
+TEST(HuskyTest, LimitsAndCommandTimeout) {
+  Rig rig;
+  auto cfg = exactHusky();
+  cfg.cmd_timeout_us = 600'000;
+  nodes::HuskySim husky(rig.bus, cfg, nodes::CollisionMap::box(-50, 50, -50, 50));
+  rig.tick();
+  rig.cmd(5.0, 0.0);  // above the 1 m/s limit
+  rig.tick(50);
+  EXPECT_NEAR(husky.base().state().v_mps, 1.0, 1e-9);
+  rig.tick(50);  // no command for 1 s > 0.6 s: decelerates to a stop (1/3 s)
+  EXPECT_NEAR(husky.base().state().v_mps, 0.0, 1e-9);
+}
+
+TEST(HuskyTest, StopsAndReportsOnCollision) {
+  Rig rig;
+  const auto scene = test::smallHall();
+  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
+  std::optional<ess_msgs::controller_state_t> state;
+  rig.bus.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [&](const ess_msgs::controller_state_t& m) { state = m; });
+  rig.tick();
+  rig.cmd(1.0, 0.0);
+  rig.tick(600);  // would reach x = 6 m; the box starts at x = 3
+  const auto& s = husky.base().state();
+  EXPECT_TRUE(s.collided);
+  EXPECT_EQ(s.collision, "box");
+  EXPECT_LT(s.gt_pose.x(), 3.0 - 0.45 + 1e-6);
+  EXPECT_GT(s.gt_pose.x(), 3.0 - 0.45 - 0.02);
+  EXPECT_EQ(s.v_mps, 0.0);
+  ASSERT_TRUE(state);
+  EXPECT_TRUE(state->collided);
+  EXPECT_NE(state->detail.find("box"), std::string::npos);
+  EXPECT_EQ(husky.collisions(), 1u);
+  // Backing away clears it.
+  rig.cmd(-0.5, 0.0);
+  rig.tick(100);
+  EXPECT_FALSE(husky.base().state().collided);
+  EXPECT_LT(husky.base().state().gt_pose.x(), 2.2);
+}
+
+TEST(HuskyTest, OdometryDriftsButIsSeeded) {
+  auto run = [](std::uint64_t seed) {
+    Rig rig;
+    auto cfg = exactHusky();
+    cfg.base.odometry_errors = true;
+    cfg.base.seed = seed;
+    nodes::HuskySim husky(rig.bus, cfg, nodes::CollisionMap::box(-50, 50, -50, 50));
+    rig.tick();
+    rig.cmd(1.0, 0.1);
+    rig.tick(500);
+    return std::make_pair(husky.base().state().gt_pose, husky.base().state().odo_pose);
+  };
+  const auto a = run(3), b = run(3);
+  EXPECT_TRUE(a.second.isApprox(b.second, 1e-12));
+  EXPECT_GT((a.first - a.second).head<2>().norm(), 1e-4);  // drift
+  EXPECT_LT((a.first - a.second).head<2>().norm(), 0.5);
+}
+
+namespace {
+struct LeicaRig : Rig {
+  world::Scene scene = test::smallHall();
+  sim::MeshScene mesh = sim::MeshScene::fromScene(scene);
+  test::TempDir dir;
+  nodes::SimScanBackend backend{mesh, sim::ScanSpec::terrestrial(2.0)};
+  nodes::HuskySim husky;
+  nodes::LeicaNode leica;
+  std::vector<ess_msgs::scan_failed_t> failed;
+  std::vector<ess_msgs::scan_done_t> done;
+  std::vector<ess_msgs::scan_progress_t> progress;
+  static nodes::LeicaConfig cfg(const std::string& out) {
+    nodes::LeicaConfig c;
+    c.duration_s = 2.0;
+    c.out_dir = out;
+    return c;
+  }
+  LeicaRig()
+      : husky(bus, exactHusky(), nodes::CollisionMap::fromScene(scene)), leica(bus, cfg(dir / "scans"), backend) {
+    bus.subscribe<ess_msgs::scan_failed_t>(msgs::kScanFailed, [this](const ess_msgs::scan_failed_t& m) { failed.push_back(m); });
+    bus.subscribe<ess_msgs::scan_done_t>(msgs::kScanDone, [this](const ess_msgs::scan_done_t& m) { done.push_back(m); });
+    bus.subscribe<ess_msgs::scan_progress_t>(msgs::kScanProgress, [this](const ess_msgs::scan_progress_t& m) { progress.push_back(m); });
+  }
+  void request(std::int64_t id, const std::string& name = "") {
+    ess_msgs::scan_request_t r;
+    r.version = r.kVersion;
+    r.utime = clock.nowUs();
+    r.request_id = id;
+    r.requester = "test";
+    r.name = name;
+    bus.publish(msgs::kScanRequest, r);
+    bus.drain();
+  }
+};
+}  // namespace
+
+TEST(LeicaTest, ScansAfterTheDurationAndWritesPoseAndChecksum) {
+  LeicaRig rig;
+  rig.tick(5);
+  rig.request(7);
+  EXPECT_TRUE(rig.leica.busy());
+  rig.tick(150);  // 1.5 s < 2 s
+  EXPECT_TRUE(rig.done.empty());
+  EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/scan_7.ply"));
+  rig.tick(60);
+  ASSERT_EQ(rig.done.size(), 1u);
+  const auto& d = rig.done[0];
+  EXPECT_EQ(d.request_id, 7);
+  EXPECT_EQ(d.duration_us, 2'000'000);
+  ASSERT_TRUE(std::filesystem::exists(d.path));
+  const auto scan = io::readScan(d.path);
+  EXPECT_EQ(static_cast<std::int64_t>(scan.points_world.size()), d.num_points);
+  EXPECT_GT(d.num_points, 1000);
+  EXPECT_EQ(bridge::scanChecksum(scan), d.checksum);
+  EXPECT_EQ(scan.meta.at("checksum"), d.checksum);
+  EXPECT_NEAR(scan.sensor_pose_world.translation().z(), 1.0, 1e-9);
+  // Progress: accepted, 11 sector steps, writing.
+  ASSERT_GE(rig.progress.size(), 12u);
+  EXPECT_EQ(rig.progress.front().state, +ess_msgs::scan_progress_t::STATE_ACCEPTED);
+  EXPECT_EQ(rig.progress.back().state, +ess_msgs::scan_progress_t::STATE_WRITING);
+  EXPECT_EQ(rig.progress.back().sector, 12);
+  EXPECT_FALSE(rig.leica.busy());
+}
+
+TEST(LeicaTest, RefusesWhileScanningMovingOrWithoutPose) {
+  LeicaRig rig;
+  rig.request(1);  // no clock, no pose yet
+  ASSERT_EQ(rig.failed.size(), 1u);
+  EXPECT_EQ(rig.failed[0].code, +ess_msgs::scan_failed_t::NO_POSE);
+  rig.tick(3);
+  rig.request(2);
+  rig.request(3);  // busy
+  ASSERT_EQ(rig.failed.size(), 2u);
+  EXPECT_EQ(rig.failed[1].code, +ess_msgs::scan_failed_t::BUSY);
+  EXPECT_NE(rig.failed[1].reason.find("already scanning"), std::string::npos);
+  rig.tick(210);
+  ASSERT_EQ(rig.done.size(), 1u);
+  {
+    ess_msgs::scan_request_t r;  // published raw (Bus::publish validates): rejected at decode
+    r.version = r.kVersion;
+    r.utime = 0;
+    r.request_id = 4;
+    r.name = "../../etc/x";
+    const int n = r.getEncodedSize();
+    std::vector<std::uint8_t> buf(static_cast<std::size_t>(n));
+    r.encode(buf.data(), 0, n);
+    rig.lcm.publish(msgs::kScanRequest, buf.data(), static_cast<unsigned>(n));
+    rig.bus.drain();
+    EXPECT_GE(rig.bus.rejected(), 1u);
+  }
+  rig.request(2, "scan_2");  // exists already
+  ASSERT_EQ(rig.failed.size(), 3u);
+  EXPECT_EQ(rig.failed[2].code, +ess_msgs::scan_failed_t::BAD_REQUEST);
+  // Moving.
+  rig.cmd(0.5, 0.0);
+  rig.tick(30);
+  rig.request(5);
+  ASSERT_EQ(rig.failed.size(), 4u);
+  EXPECT_EQ(rig.failed[3].code, +ess_msgs::scan_failed_t::MOVING);
+}
+
+TEST(LeicaTest, MovingDuringTheScanFailsIt) {
+  LeicaRig rig;
+  rig.tick(3);
+  rig.request(9);
+  rig.tick(20);
+  rig.cmd(0.3, 0.0);
+  rig.tick(20);
+  ASSERT_EQ(rig.failed.size(), 1u);
+  EXPECT_EQ(rig.failed[0].code, +ess_msgs::scan_failed_t::MOVING);
+  EXPECT_FALSE(rig.leica.busy());
+  rig.tick(300);
+  EXPECT_TRUE(rig.done.empty());
+  EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/scan_9.ply"));
+}
+
+TEST(RendererTest, PublishesLidarAtTenHertzOfSimTime) {
+  Rig rig;
+  const auto scene = test::smallHall();
+  const auto mesh = sim::MeshScene::fromScene(scene);
+  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
+  nodes::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(2.0, 2.0), false, 1);
+  nodes::RendererNode renderer(rig.bus, nodes::RendererConfig{}, lidar);
+  std::vector<bridge::RangeImage> got;
+  rig.bus.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [&](const ess_msgs::lidar_scan_t& m) {
+    auto r = bridge::fromLcm(m);
+    ASSERT_TRUE(r) << r.error;
+    got.push_back(*r);
+  });
+  rig.tick(101);  // 1.0 s at 10 ms; the first tick brings the pose, scans at 0.01, 0.11, ..., 0.91 s
+  EXPECT_EQ(got.size(), 10u);
+  ASSERT_FALSE(got.empty());
+  const auto& r = got.back();
+  EXPECT_EQ(r.cols, 180);
+  // The horizontal beam toward +x (azimuth 0) hits the box face at x = 3 from the origin.
+  const int row0 = static_cast<int>(std::min_element(r.elevation_rad.begin(), r.elevation_rad.end(),
+                                                     [](float a, float b) { return std::abs(a) < std::abs(b); }) -
+                                    r.elevation_rad.begin());
+  const int col0 = r.cols / 2;  // azimuth0 = -pi
+  EXPECT_NEAR(r.range_m[static_cast<std::size_t>(row0) * r.cols + col0], 3.0, 0.002);
+  EXPECT_NEAR(r.sensor_pose_world.translation().z(), 0.8, 1e-9);
+}
+
+TEST(SimClockTest, LockstepWaitsForEveryParticipant) {
+  Rig rig;
+  nodes::SimClockConfig c;
+  c.lockstep = true;
+  c.participants = {"a", "b"};
+  nodes::SimClock clock(rig.bus, c);
+  lcm::LCM other("memq://");  // not connected: memq is per LCM instance
+  nodes::Bus a(rig.lcm, "a"), b(rig.lcm, "b");
+  int ta = 0, tb = 0;
+  nodes::SimTime sa(a, [&](std::int64_t, std::int64_t) { ++ta; });
+  clock.publishTick();
+  rig.bus.drain();
+  EXPECT_EQ(ta, 1);
+  EXPECT_FALSE(clock.acked());  // b is missing
+  nodes::SimTime sb(b, [&](std::int64_t, std::int64_t) { ++tb; });
+  clock.publishTick();
+  rig.bus.drain();
+  EXPECT_TRUE(clock.acked());
+  EXPECT_EQ(tb, 1);
+  EXPECT_EQ(sa.nowUs(), 10000);
+}
+
+TEST(SimClockTest, RateAndAsFastAsPossible) {
+  for (double rate : {10.0, 0.0}) {
+    lcm::LCM lcm("memq://");
+    nodes::Bus bus(lcm, "clock");
+    nodes::SimClockConfig c;
+    c.rate = rate;
+    c.step_us = 10000;
+    nodes::SimClock clock(bus, c);
+    std::int64_t last = -1;
+    int ticks = 0;
+    nodes::SimTime t(bus, [&](std::int64_t u, std::int64_t) {
+      last = u;
+      ++ticks;
+    });
+    const auto t0 = std::chrono::steady_clock::now();
+    clock.run([] { return true; }, 500000);  // until 0.5 s of simulated time
+    bus.drain();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(ticks, 51) << "rate " << rate;
+    EXPECT_EQ(last, 500000);
+    if (rate > 0) {
+      EXPECT_GT(wall, 0.045);  // 0.5 s at 10x: 50 ms of wall time
+      EXPECT_LT(wall, 1.0);
+    } else {
+      EXPECT_LT(wall, 0.5);
+    }
+  }
+}
