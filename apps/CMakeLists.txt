@@ -1,6 +1,7 @@
 add_subdirectory(ess-world)
 add_subdirectory(ess-plan)
 add_subdirectory(ess-offline)
+add_subdirectory(ess-check)
 add_subdirectory(ess-bench)
 add_subdirectory(ess-husky)
 add_subdirectory(ess-leica)

@@ -8,6 +8,7 @@ find_package(mrpt-poses REQUIRED)
 find_package(embree 3 REQUIRED)
 find_package(apriltag REQUIRED)
 find_package(Threads REQUIRED)
+find_package(nanoflann REQUIRED)  # header-only kd-tree of modules/check (libnanoflann-dev)
 
 # OctoMap ships variables, not targets: wrap them.
 if(NOT TARGET ess_octomap)

@@ -5,6 +5,7 @@
 #include "ess/io/fs.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/world_generate.hpp"
+#include "bench_check.hpp"
 #include "bench_lcm.hpp"
 #include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
@@ -46,6 +47,7 @@ Benchmarks:
   lidar_render        OS0-128 scans (2048 x 128) per second on the factory mesh (Embree, 1 core)
   lcm_throughput      OS0-128 LiDAR-scan messages/s through LCM udpm on loopback without loss (private netns)
   lidar_render_egl    OS0-128 scans/s by EGL depth rendering (CFBORender) on the factory, vs Embree
+  check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
 )";
 
 struct Context {
@@ -98,6 +100,7 @@ const std::map<std::string, Bench>& registry() {
       {"static_estimate", [](const Context& c) { return ess::bench::benchStaticEstimate(c.source_dir); }},
       {"terrestrial_scan", [](const Context& c) { return ess::bench::benchTerrestrialScan(c.source_dir); }},
       {"lidar_render", [](const Context& c) { return ess::bench::benchLidarScan(c.source_dir); }},
+      {"check_factory", [](const Context& c) { return ess::bench::benchCheckFactory(c.source_dir, c.scratch_dir); }},
       {"lcm_throughput", [](const Context& c) { return ess::bench::benchLcmThroughput(c.source_dir); }},
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
   };

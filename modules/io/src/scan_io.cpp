@@ -3,6 +3,9 @@
 #include "ess/common/error.hpp"
 #include "ess/io/fs.hpp"
 
+#include <sys/stat.h>
+
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -137,29 +140,123 @@ Eigen::Isometry3d poseFrom(const double t[3], double qw, double qx, double qy, d
   return p;
 }
 
-// Decodes `n` records of `rec` bytes from `data` into the scan.
-void decodeRecords(const std::string& path, const char* data, std::size_t n, std::size_t rec, const Field& fx,
-                   const Field& fy, const Field& fz, const Field& fl, ScanData& scan) {
-  scan.points_world.resize(n);
-  scan.labels.resize(n);
-  const bool fast = fx.type == Ty::F32 && fy.type == Ty::F32 && fz.type == Ty::F32 && fx.offset == 0 &&
-                    fy.offset == 4 && fz.offset == 8 && fl.offset == 12 && fl.type == Ty::I32 && rec == 16;
-  for (std::size_t i = 0; i < n; ++i) {
-    const char* r = data + i * rec;
-    Eigen::Vector3f p;
-    std::int32_t label = -1;
-    if (fast) {
-      std::memcpy(p.data(), r, 12);
-      std::memcpy(&label, r + 12, 4);
-    } else {
-      p = Eigen::Vector3f(static_cast<float>(decode(r + fx.offset, fx.type)),
-                          static_cast<float>(decode(r + fy.offset, fy.type)),
-                          static_cast<float>(decode(r + fz.offset, fz.type)));
-      if (fl.offset >= 0) label = static_cast<std::int32_t>(decode(r + fl.offset, fl.type));
+// An open scan file: the header (and whatever data followed it in the same reads) in `head`, the
+// rest still in the file. One buffered read for the header, then large reads straight into the
+// decoder's chunk buffer: no per-point stream calls, and the file is never held whole.
+class ScanFile {
+ public:
+  explicit ScanFile(const std::string& path) : path_(path), f_(std::fopen(path.c_str(), "rb")) {
+    if (!f_) throw IoError(path + ": cannot open");
+    struct stat st {};
+    if (::fstat(fileno(f_), &st) == 0 && S_ISREG(st.st_mode)) {
+      size_ = static_cast<std::size_t>(st.st_size);
+    } else {  // a pipe or a device: read it all, its size is what it gives
+      while (more(std::size_t(1) << 20)) {
+      }
+      size_ = head_.size();
     }
-    if (!p.allFinite()) throw ParseError(path, 0, "point " + std::to_string(i) + " is not finite");
-    scan.points_world[i] = p;
-    scan.labels[i] = label;
+  }
+  ~ScanFile() { std::fclose(f_); }
+  ScanFile(const ScanFile&) = delete;
+  ScanFile& operator=(const ScanFile&) = delete;
+
+  /// Reads until `head` holds a complete header line whose first word is `last` (PLY: end_header,
+  /// PCD: DATA; lines starting with '#' are PCD comments when `hash_comments`), or the whole file.
+  void readHeader(const char* last, bool hash_comments) {
+    std::size_t scanned = 0;  // start of the first line not yet looked at
+    for (std::size_t chunk = 64 * 1024;; chunk *= 2) {
+      for (;;) {
+        const auto nl = head_.find('\n', scanned);
+        const bool at_end = nl == std::string::npos;
+        if (at_end && head_.size() < size_) break;  // incomplete line: read more
+        const std::size_t end = at_end ? head_.size() : nl;
+        if (scanned >= end && at_end) return;  // the whole file is in
+        if (!(hash_comments && head_[scanned] == '#')) {
+          std::size_t a = scanned;
+          while (a < end && std::isspace(static_cast<unsigned char>(head_[a]))) ++a;
+          std::size_t b = a;
+          while (b < end && !std::isspace(static_cast<unsigned char>(head_[b]))) ++b;
+          if (head_.compare(a, b - a, last) == 0) return;
+        }
+        if (at_end) return;
+        scanned = nl + 1;
+      }
+      if (!more(chunk)) return;
+    }
+  }
+  const std::string& head() const { return head_; }
+  /// Bytes of the file from `offset` on.
+  std::size_t availableFrom(std::size_t offset) const { return size_ > offset ? size_ - offset : 0; }
+  /// Positions the data stream at `offset` (within `head`).
+  void startData(std::size_t offset) { data_pos_ = std::min(offset, head_.size()); }
+  /// The next `n` data bytes into `dst`; false when the file ends first.
+  bool take(char* dst, std::size_t n) {
+    const std::size_t from_head = std::min(n, head_.size() - data_pos_);
+    std::memcpy(dst, head_.data() + data_pos_, from_head);
+    data_pos_ += from_head;
+    const std::size_t rest = n - from_head;
+    return rest == 0 || std::fread(dst + from_head, 1, rest, f_) == rest;
+  }
+
+ private:
+  bool more(std::size_t n) {
+    const std::size_t old = head_.size();
+    head_.resize(old + n);
+    const std::size_t got = std::fread(&head_[old], 1, n, f_);
+    head_.resize(old + got);
+    if (std::ferror(f_)) throw IoError(path_ + ": read error");
+    return got > 0;
+  }
+
+  std::string path_;
+  std::FILE* f_;
+  std::string head_;
+  std::size_t size_ = 0, data_pos_ = 0;
+};
+
+// Where a scan's vertex records are and what they hold (the header's findings).
+struct Layout {
+  std::size_t data_offset = 0, count = 0, rec = 0;
+  Field fx, fy, fz, fl;
+};
+
+// Decodes the `count` records of `rec` bytes at data_offset, chunk by chunk, and gives each point
+// (with its label when `with_labels`, else -1) to `sink(i, p, label)`. Non-finite points throw.
+template <class Sink>
+void decodeRecords(const std::string& path, ScanFile& file, const Layout& l, bool with_labels, Sink&& sink) {
+  const std::size_t avail = file.availableFrom(l.data_offset);
+  if (l.rec == 0 || l.count > avail / l.rec)
+    throw ParseError(path, 0, "truncated: " + std::to_string(l.count) + " points need " +
+                                  std::to_string(l.count * l.rec) + " bytes of data, the file has " + std::to_string(avail));
+  const Field &fx = l.fx, &fy = l.fy, &fz = l.fz, &fl = l.fl;
+  const std::size_t rec = l.rec;
+  const bool fast = fx.type == Ty::F32 && fy.type == Ty::F32 && fz.type == Ty::F32 && fx.offset == 0 &&
+                    fy.offset == 4 && fz.offset == 8 && (!with_labels || (fl.offset == 12 && fl.type == Ty::I32));
+  const bool labels = with_labels && fl.offset >= 0;
+  file.startData(l.data_offset);
+  const std::size_t per_chunk = std::max<std::size_t>(1, (std::size_t(1) << 20) / rec);
+  std::vector<char> buf(std::min(l.count, per_chunk) * rec);
+  for (std::size_t first = 0; first < l.count; first += per_chunk) {
+    const std::size_t k = std::min(per_chunk, l.count - first);
+    if (!file.take(buf.data(), k * rec))
+      throw ParseError(path, 0, "truncated: the data ended after fewer than " + std::to_string(first + k) + " of " +
+                                    std::to_string(l.count) + " points (the file shrank while read)");
+    const char* r = buf.data();
+    for (std::size_t i = 0; i < k; ++i, r += rec) {
+      Eigen::Vector3f p;
+      std::int32_t label = -1;
+      if (fast) {
+        std::memcpy(p.data(), r, 12);
+        if (labels) std::memcpy(&label, r + 12, 4);
+      } else {
+        p = Eigen::Vector3f(static_cast<float>(decode(r + fx.offset, fx.type)),
+                            static_cast<float>(decode(r + fy.offset, fy.type)),
+                            static_cast<float>(decode(r + fz.offset, fz.type)));
+        if (labels) label = static_cast<std::int32_t>(decode(r + fl.offset, fl.type));
+      }
+      if (!p.allFinite()) throw ParseError(path, 0, "point " + std::to_string(first + i) + " is not finite");
+      sink(first + i, p, label);
+    }
   }
 }
 
@@ -169,9 +266,10 @@ std::size_t parseCount(const std::string& tok, const std::string& path, int line
   return static_cast<std::size_t>(std::stoull(tok));
 }
 
-ScanData readPly(const std::string& path, const std::string& buf) {
-  ScanData scan;
-  Header h{buf};
+// Parses a PLY header (pose and meta into `scan`); the records are left to decodeRecords.
+Layout readPlyHeader(const std::string& path, ScanFile& file, ScanData& scan) {
+  file.readHeader("end_header", false);
+  Header h{file.head()};
   std::string line;
   if (!h.next(line) || line != "ply") throw ParseError(path, 1, "not a PLY file (no 'ply' magic)");
   bool have_pose = false, have_format = false, in_vertex = false, vertex_seen = false, ended = false;
@@ -250,17 +348,13 @@ ScanData readPly(const std::string& path, const std::string& buf) {
   if (comment_points >= 0 && static_cast<std::size_t>(comment_points) != count)
     throw ParseError(path, h.line_no, "'comment points " + std::to_string(comment_points) +
                                           "' disagrees with 'element vertex " + std::to_string(count) + "'");
-  const std::size_t avail = buf.size() - h.pos;
-  if (rec == 0 || count > avail / rec)
-    throw ParseError(path, 0, "truncated: " + std::to_string(count) + " points need " + std::to_string(count * rec) +
-                                  " bytes of data, the file has " + std::to_string(avail));
-  decodeRecords(path, buf.data() + h.pos, count, rec, fx, fy, fz, fl, scan);
-  return scan;
+  return Layout{h.pos, count, rec, fx, fy, fz, fl};
 }
 
-ScanData readPcd(const std::string& path, const std::string& buf) {
-  ScanData scan;
-  Header h{buf};
+// Parses a PCD header (pose and meta into `scan`); the records are left to decodeRecords.
+Layout readPcdHeader(const std::string& path, ScanFile& file, ScanData& scan) {
+  file.readHeader("DATA", true);
+  Header h{file.head()};
   std::string line;
   std::vector<std::string> fields;
   std::vector<int> sizes, counts;
@@ -334,13 +428,11 @@ ScanData readPcd(const std::string& path, const std::string& buf) {
   if (fx.offset < 0 || fy.offset < 0 || fz.offset < 0) throw ParseError(path, h.line_no, "PCD has no x y z fields");
   for (const Field* f : {&fx, &fy, &fz})
     if (f->type != Ty::F32 && f->type != Ty::F64) throw ParseError(path, h.line_no, "PCD x y z must be F 4 or F 8");
-  const std::size_t count = static_cast<std::size_t>(points);
-  const std::size_t avail = buf.size() - h.pos;
-  if (count > avail / rec)
-    throw ParseError(path, 0, "truncated: " + std::to_string(count) + " points need " + std::to_string(count * rec) +
-                                  " bytes of data, the file has " + std::to_string(avail));
-  decodeRecords(path, buf.data() + h.pos, count, rec, fx, fy, fz, fl, scan);
-  return scan;
+  return Layout{h.pos, static_cast<std::size_t>(points), rec, fx, fy, fz, fl};
+}
+
+Layout readHeader(const std::string& path, Ext ext, ScanFile& file, ScanData& scan) {
+  return ext == Ext::Ply ? readPlyHeader(path, file, scan) : readPcdHeader(path, file, scan);
 }
 
 }  // namespace
@@ -402,8 +494,41 @@ void writeScan(const std::string& path, const ScanData& scan) {
 
 ScanData readScan(const std::string& path) {
   const Ext ext = extensionOf(path);
-  const std::string buf = readFile(path);
-  return ext == Ext::Ply ? readPly(path, buf) : readPcd(path, buf);
+  ScanFile file(path);
+  ScanData scan;
+  const Layout l = readHeader(path, ext, file, scan);
+  if (l.rec > 0 && l.count <= file.availableFrom(l.data_offset) / l.rec) {  // else decodeRecords throws
+    scan.points_world.resize(l.count);
+    scan.labels.resize(l.count);
+  }
+  Eigen::Vector3f* pts = scan.points_world.data();
+  std::int32_t* labels = scan.labels.data();
+  decodeRecords(path, file, l, true, [pts, labels](std::size_t i, const Eigen::Vector3f& p, std::int32_t label) {
+    pts[i] = p;
+    labels[i] = label;
+  });
+  return scan;
+}
+
+ScanPoints readScanPoints(const std::string& path, const std::function<bool(const Eigen::Vector3f&)>& keep) {
+  const Ext ext = extensionOf(path);
+  ScanFile file(path);
+  ScanData header;
+  const Layout l = readHeader(path, ext, file, header);
+  ScanPoints out;
+  out.sensor_pose_world = header.sensor_pose_world;
+  out.points_in_file = l.count;
+  const bool fits = l.rec > 0 && l.count <= file.availableFrom(l.data_offset) / l.rec;  // else decodeRecords throws
+  if (!keep) {
+    if (fits) out.points.resize(l.count);
+    Eigen::Vector3f* pts = out.points.data();
+    decodeRecords(path, file, l, false, [pts](std::size_t i, const Eigen::Vector3f& p, std::int32_t) { pts[i] = p; });
+  } else {
+    decodeRecords(path, file, l, false, [&](std::size_t, const Eigen::Vector3f& p, std::int32_t) {
+      if (keep(p)) out.points.push_back(p);
+    });
+  }
+  return out;
 }
 
 }  // namespace ess::io

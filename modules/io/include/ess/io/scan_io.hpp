@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -35,7 +36,23 @@ void writeScan(const std::string& path, const ScanData& scan);
 /// PCD fields are skipped, labels read from object_id or label). The pose is required (PLY
 /// comment sensor_pose, PCD VIEWPOINT). Every malformed file (bad header, missing pose, a point
 /// count that disagrees, truncated data, non-finite points) is an ess::ParseError naming the file;
-/// a missing file or an unknown extension an ess::IoError.
+/// a missing file or an unknown extension an ess::IoError. The file is read in blocks of about 1 MB
+/// straight into the decoder and decoded record by record with memcpy (about 0.2 s for an 86 MB,
+/// 5.4-million-point scan in the page cache, most of it first-touching the output's memory).
 ScanData readScan(const std::string& path);
+
+/// The points of a scan file without its labels or meta (what a consumer that must not see the
+/// simulator's truth, such as the installation check, needs).
+struct ScanPoints {
+  std::vector<Eigen::Vector3f> points;  ///< metres, world frame: all points, or those `keep` accepted
+  std::size_t points_in_file = 0;       ///< the scan's point count (before `keep`)
+  Eigen::Isometry3d sensor_pose_world{Eigen::Isometry3d::Identity()};  ///< sensor -> world
+};
+
+/// Reads a scan like readScan, with the same validation and the same errors (every point is still
+/// checked for being finite, the pose is still required), but never decodes the labels. With
+/// `keep`, only the points it accepts are returned, tested as they are decoded, so a filtering
+/// reader never holds the whole scan; `keep` is called from the calling thread, in file order.
+ScanPoints readScanPoints(const std::string& path, const std::function<bool(const Eigen::Vector3f&)>& keep = {});
 
 }  // namespace ess::io

@@ -1,0 +1,21 @@
+#pragma once
+#include "ess/common/json.hpp"
+
+#include <string>
+
+namespace ess::bench {
+/// The whole installation check (ess-check's job) of the default factory: the 'nine' disturbed
+/// factory (seed 1) scanned at the 25 SPs of the demo mission (0.1-deg terrestrial scans at 1 m,
+/// simulated with Embree and written as PLY into the scratch directory: the setup, not timed), then
+/// reading the 25 scans, the density step and the registration step. Keys check_factory.*:
+/// seconds (the whole job, target 60), read_s, density_s, registration_s, setup_s, scans, points,
+/// accuracy@0.02, sensitivity@0.02, median_xy_error_m, p90_xy_error_m, not_enough_data, peak_rss_mb.
+/// Then the PCL ICP baseline (not in `seconds`) on the first 40 judged objects by name, the same
+/// reference clouds, measured points and start for both: project_icp_s, pcl_icp_s (point-to-point),
+/// pcl_icp_point_to_plane_s, icp_speedup_vs_pcl (= pcl_icp_s / project_icp_s),
+/// icp_speedup_vs_pcl_point_to_plane, pcl_icp_objects, pcl_icp_points, icp_median_xy_diff_m
+/// (project vs PCL), *_median_xy_error_m / *_p90_xy_error_m of each against the ground truth,
+/// *_index_s (building the reference cloud's index, part of the times), icp_align_speedup_vs_pcl*
+/// (without the index), *_mean_iterations, pcl_icp*_at_max_iterations.
+Json benchCheckFactory(const std::string& source_dir, const std::string& scratch_dir);
+}  // namespace ess::bench

@@ -1,0 +1,103 @@
+// ess-check: the installation check (thesis Sec. 3.6.2, 4.3): scans + prior world -> report.
+#include "check_job.hpp"
+
+#include "ess/common/cli.hpp"
+#include "ess/common/error.hpp"
+#include "ess/common/log.hpp"
+#include "ess/io/fs.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+namespace {
+const char* kUsage = R"(usage: ess-check RUN_DIR... --prior WORLD_DIR --out REPORT_DIR [--truth TRUTH]
+                 [--params FILE] [--scans N] [--sp-series K,K,...] [--summary FILE] [--force]
+
+Checks the installation: which objects of the prior world stand where the layout says, which are
+shifted and by how much (Sec. 3.6.2). RUN_DIR is a mission directory with scans/ (ess-offline,
+later the robot): terrestrial scans in the world frame, PLY or PCD with the pose in the header.
+The scans' per-point labels are never used (a real scanner has none). Several RUN_DIRs (missions
+with different numbers of SPs) add the error percentiles against the number of SPs (Fig. 4.18);
+the last one is reported in full. --sp-series 10,15,20 does the same with the first K scans of
+the (last) run.
+
+  --prior WORLD_DIR  world directory of the prior (layout.tsv, world.ini, templates/)
+  --truth TRUTH      ground_truth.csv of 'ess-world disturb', or its directory: adds the confusion
+                     matrices (Tab. 4.1, 4.7), accuracy, sensitivity and the x-y errors
+  --params FILE      default params/check.ini ([check], [report])
+  --scans N          use only the first N scans of each run
+  --summary FILE     merge the check.* keys into FILE (a summary.json) too
+  --force            replace an existing REPORT_DIR
+
+Writes REPORT_DIR (atomically: nothing on failure): report.md and report.html (pictures inline),
+opening with the shifted objects and their offsets, then the confusion tables; objects.csv (one
+row per object: status, offsets, fitness, inliers, seen fraction, density, truth); map_errors.png
+(Fig. 3.11, 4.19), error_scatter.png (Fig. 4.4), density.png (Fig. 4.17), percentiles.png
+(Fig. 4.18, with a series), summary.json (check.accuracy@T, check.sensitivity@T,
+check.median_xy_error_m, check.p90_xy_error_m, check.not_enough_data, timings).
+Exit status: 0 done, 1 error, 2 usage error.
+)";
+
+std::vector<int> parseList(const std::string& s) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  std::string w;
+  while (std::getline(ss, w, ',')) {
+    char* end = nullptr;
+    const long v = std::strtol(w.c_str(), &end, 10);
+    if (w.empty() || *end != '\0' || v < 1) throw ess::UsageError("--sp-series: '" + w + "' is not a positive integer");
+    out.push_back(static_cast<int>(v));
+  }
+  return out;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    ess::Args a(argc, argv, 1, {"help", "force"}, {"prior", "truth", "out", "params", "scans", "sp-series", "summary"});
+    if (a.flag("help")) {
+      std::cout << kUsage;
+      return 0;
+    }
+    if (a.positional().empty()) throw ess::UsageError("expected at least one RUN_DIR");
+    if (!a.has("prior")) throw ess::UsageError("--prior WORLD_DIR is required");
+    if (!a.has("out")) throw ess::UsageError("--out REPORT_DIR is required");
+    ess::checkjob::CheckJobOptions opt;
+    opt.run_dirs = a.positional();
+    opt.prior_dir = a.get("prior", "");
+    opt.truth = a.get("truth", "");
+    opt.out_dir = a.get("out", "");
+    opt.overwrite = a.flag("force");
+    if (a.has("scans")) {
+      opt.max_scans = static_cast<int>(a.integer("scans", 0));
+      if (opt.max_scans < 1) throw ess::UsageError("--scans must be >= 1");
+    }
+    if (a.has("sp-series")) opt.sp_series = parseList(a.get("sp-series", ""));
+    const auto params = ess::checkjob::readCheckParams(a.get("params", ess::defaultParamsPath("check.ini")));
+    const auto r = ess::checkjob::runCheckJob(opt, params, [](const std::string& s) { ess::log::info(s); });
+    const std::string sp = a.get("summary", "");
+    if (!sp.empty()) {
+      ess::Json s = std::filesystem::exists(sp) ? ess::Json::parse(ess::io::readFile(sp)) : ess::Json::object();
+      for (const auto& [k, v] : r.summary.items()) s[k] = v;
+      ess::io::writeFileAtomic(sp, s.dump(2) + "\n");
+    }
+    int shifted = 0, ned = 0;
+    for (const auto& o : r.objects) {
+      ned += o.status != ess::check::ObjectStatus::Ok;
+      shifted += o.status == ess::check::ObjectStatus::Ok && ess::check::isShifted(o.dx_m, o.dy_m, params.report_threshold_m);
+    }
+    std::printf("check: %zu objects, %d shifted (> %.3g m), %d not enough data; density %.1f s, registration %.1f s, "
+                "total %.1f s; report in %s/report.md\n",
+                r.objects.size(), shifted, params.report_threshold_m, ned, r.density_s, r.registration_s, r.total_s,
+                opt.out_dir.c_str());
+    return 0;
+  } catch (const ess::UsageError& e) {
+    std::fprintf(stderr, "ess-check: %s\n(run 'ess-check --help' for usage)\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ess-check: error: %s\n", e.what());
+    return 1;
+  }
+}

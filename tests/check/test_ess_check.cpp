@@ -1,0 +1,165 @@
+// End-to-end tests of ess-check on the cell world: simulated scans of a disturbed copy, bad inputs.
+#include "ess/common/json.hpp"
+#include "ess/io/fs.hpp"
+#include "ess/io/scan_io.hpp"
+#include "ess/io/world_io.hpp"
+#include "ess/sim/mesh_scene.hpp"
+#include "ess/sim/scan_sim.hpp"
+#include "ess/world/scene.hpp"
+#include "../test_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace fs = std::filesystem;
+using ess::test::runTool;
+using ess::test::TempDir;
+
+namespace {
+std::string src(const std::string& p) { return std::string(ESS_SOURCE_DIR) + "/" + p; }
+
+// A run directory of terrestrial scans (0.25 deg) of the cell world with `moved` shifted by
+// (dx, dy), and its ground_truth.csv.
+void makeRun(const TempDir& t, const std::string& moved, double dx, double dy) {
+  auto w = ess::io::loadWorld(src("datasets/worlds/cell"));
+  std::ofstream gt(t / "ground_truth.csv");
+  gt << "name,dx_m,dy_m,dz_m,dyaw_rad,shifted\n";
+  bool found = false;
+  for (auto& o : w.layout.objects) {
+    const bool m = o.name == moved;
+    found |= m;
+    if (m) o.xyz += Eigen::Vector3d(dx, dy, 0);
+    gt << o.name << "," << (m ? dx : 0.0) << "," << (m ? dy : 0.0) << ",0,0," << (m ? "yes" : "no") << "\n";
+  }
+  ASSERT_TRUE(found) << moved;
+  const auto truth = ess::world::buildScene(w.hall, w.layout, w.templates, w.layout_path);
+  const auto mesh = ess::sim::MeshScene::fromScene(truth);
+  const auto spec = ess::sim::ScanSpec::terrestrial(0.25, 1.0);
+  fs::create_directories(t / "run/scans");
+  const std::vector<Eigen::Vector2d> sps = {{-5.95, -4.45}, {5.5, -4.3}, {5.5, 4.0}, {-5.5, 3.5}, {-2.5, -2.8}, {2.8, 2.4}};
+  int k = 0;
+  for (const auto& sp : sps) {
+    bool free = true;
+    for (const auto& o : truth.objects) {
+      const auto [lo, hi] = ess::world::polygonBounds(o.footprint);
+      free &= !(sp.x() > lo.x() - 0.5 && sp.x() < hi.x() + 0.5 && sp.y() > lo.y() - 0.5 && sp.y() < hi.y() + 0.5);
+    }
+    if (!free) continue;
+    const auto pose = spec.sensorPose(sp.x(), sp.y());
+    const auto s = ess::sim::simulateScan(mesh, spec, pose, 100 + static_cast<std::uint64_t>(k));
+    char name[32];
+    std::snprintf(name, sizeof name, "run/scans/scan_%02d.ply", ++k);
+    ess::io::writeScan(t / name, s.points_world, s.labels, pose);
+  }
+  ASSERT_GE(k, 3);
+}
+}  // namespace
+
+TEST(EssCheck, HelpAndUsage) {
+  TempDir t;
+  const auto h = runTool("ess-check", "--help", t);
+  EXPECT_EQ(h.status, 0);
+  EXPECT_NE(h.out.find("usage: ess-check"), std::string::npos);
+  EXPECT_EQ(runTool("ess-check", "", t).status, 2);
+  EXPECT_EQ(runTool("ess-check", "x --out y", t).status, 2);  // no --prior
+  EXPECT_EQ(runTool("ess-check", "x --prior y --out z --bogus 1", t).status, 2);
+}
+
+TEST(EssCheck, CellWorldEndToEnd) {
+  TempDir t;
+  makeRun(t, "car_body_holder", 0.08, -0.05);
+  const std::string out = t / "report", summary = t / "summary.json";
+  ess::test::writeText(summary, "{\n  \"other.key\": 1\n}\n");
+  const auto r = runTool("ess-check", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --truth " +
+                                          (t / "ground_truth.csv") + " --params " + src("params/check.ini") +
+                                          " --out " + out + " --summary " + summary,
+                         t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f : {"report.md", "report.html", "objects.csv", "map_errors.png", "error_scatter.png", "density.png",
+                        "summary.json"})
+    EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
+  const std::string md = ess::io::readFile(out + "/report.md");
+  // The report opens with the shifted objects: the moved one, with its offsets.
+  const auto first = md.find("## Shifted objects"), next = md.find("## ", first + 3);
+  ASSERT_NE(first, std::string::npos);
+  const std::string section = md.substr(first, next - first);
+  EXPECT_NE(section.find("| car_body_holder |"), std::string::npos) << section;
+  EXPECT_NE(section.find("+0.080"), std::string::npos) << section;
+  EXPECT_NE(section.find("-0.050"), std::string::npos) << section;
+  EXPECT_NE(md.find("TN FP / FN TP"), std::string::npos);
+  const std::string html = ess::io::readFile(out + "/report.html");
+  EXPECT_NE(html.find("data:image/png;base64,"), std::string::npos);
+  const auto s = ess::Json::parse(ess::io::readFile(summary));
+  EXPECT_NE(s.find("other.key"), nullptr);  // merged, not replaced
+  for (const char* k : {"check.accuracy@0.005", "check.accuracy@0.01", "check.accuracy@0.02", "check.accuracy@0.05",
+                        "check.sensitivity@0.02", "check.median_xy_error_m", "check.p90_xy_error_m", "check.not_enough_data"})
+    EXPECT_NE(s.find(k), nullptr) << k;
+  EXPECT_EQ(s.find("check.sensitivity@0.02")->number(), 1.0);
+  EXPECT_GE(s.find("check.accuracy@0.02")->number(), 0.9);
+  EXPECT_LT(s.find("check.median_xy_error_m")->number(), 0.003);
+  // objects.csv: a header and one row per object.
+  std::ifstream in(out + "/objects.csv");
+  int rows = 0;
+  for (std::string l; std::getline(in, l);) ++rows;
+  EXPECT_EQ(rows, 1 + 28);
+  // An existing report is not overwritten without --force.
+  const auto again = runTool("ess-check", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + out, t);
+  EXPECT_EQ(again.status, 1);
+  // The first-k-scan series adds the percentiles picture.
+  const auto series = runTool("ess-check", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --truth " +
+                                               (t / "ground_truth.csv") + " --sp-series 2 --out " + (t / "series"), t);
+  ASSERT_EQ(series.status, 0) << series.err;
+  EXPECT_TRUE(fs::is_regular_file(t / "series/percentiles.png"));
+}
+
+TEST(EssCheck, BadInputsGiveClearErrorsAndNoOutput) {
+  TempDir t;
+  const std::string cell = src("datasets/worlds/cell");
+  // A scan file that does not parse.
+  fs::create_directories(t / "bad/scans");
+  ess::test::writeText(t / "bad/scans/scan_01.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 10\nproperty float x\n"
+                                                     "property float y\nproperty float z\nend_header\nshort");
+  auto r = runTool("ess-check", (t / "bad") + " --prior " + cell + " --out " + (t / "o1"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("scan_01.ply"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o1"));
+  ess::test::writeText(t / "bad/scans/scan_01.ply", "not a ply at all\n");
+  r = runTool("ess-check", (t / "bad") + " --prior " + cell + " --out " + (t / "o1"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("scan_01.ply"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o1"));
+  // An empty cloud.
+  fs::create_directories(t / "empty/scans");
+  ess::io::writeScan(t / "empty/scans/scan_01.ply", {}, {}, Eigen::Isometry3d::Identity());
+  r = runTool("ess-check", (t / "empty") + " --prior " + cell + " --out " + (t / "o2"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("no measured point"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o2"));
+  // No scans at all.
+  fs::create_directories(t / "none");
+  r = runTool("ess-check", (t / "none") + " --prior " + cell + " --out " + (t / "o3"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("no scans"), std::string::npos) << r.err;
+  // A layout naming a missing template.
+  fs::copy(cell, t / "world", fs::copy_options::recursive);
+  {
+    std::ofstream l(t / "world/layout.tsv", std::ios::app);
+    l << "ghost\t1\t1\t0\t0\t0\t0\tno_such_template\n";
+  }
+  r = runTool("ess-check", (t / "empty") + " --prior " + (t / "world") + " --out " + (t / "o4"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("layout.tsv:30"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o4"));
+  // A bad ground-truth row.
+  ess::test::writeText(t / "gt.csv", "name,dx_m,dy_m,dz_m,dyaw_rad,shifted\nbarrel,abc,0,0,0,no\n");
+  r = runTool("ess-check", (t / "empty") + " --prior " + cell + " --truth " + (t / "gt.csv") + " --out " + (t / "o5"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("gt.csv:2: column dx_m"), std::string::npos) << r.err;
+  // A bad parameter.
+  ess::test::writeText(t / "p.ini", "[check]\nvoxel_m = fast\n");
+  r = runTool("ess-check", (t / "empty") + " --prior " + cell + " --params " + (t / "p.ini") + " --out " + (t / "o6"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("voxel_m"), std::string::npos) << r.err;
+}
