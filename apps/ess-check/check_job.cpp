@@ -7,7 +7,7 @@
 #include "ess/io/scan_io.hpp"
 #include "ess/io/world_io.hpp"
 
-#include <mrpt/config/CConfigFile.h>
+#include "ess/io/ini.hpp"
 
 #include <algorithm>
 #include <cstring>
@@ -26,61 +26,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// Typed reads with errors naming file, section and key.
-class Ini {
- public:
-  explicit Ini(const std::string& path) : path_(checked(path)), f_(path) {}
-  bool has(const std::string& s, const std::string& k) const { return f_.keyExists(s, k); }
-  std::string raw(const std::string& s, const std::string& k) const { return f_.read_string(s, k, "", false); }
-  double number(const std::string& s, const std::string& k, double fb) const {
-    if (!has(s, k)) return fb;
-    const std::string v = raw(s, k);
-    char* end = nullptr;
-    const double x = std::strtod(v.c_str(), &end);
-    if (v.empty() || *end != '\0' || !std::isfinite(x)) fail(s, k, v, "a finite number");
-    return x;
-  }
-  int integer(const std::string& s, const std::string& k, int fb) const {
-    const double x = number(s, k, fb);
-    if (x != std::floor(x)) fail(s, k, raw(s, k), "an integer");
-    return static_cast<int>(x);
-  }
-  bool boolean(const std::string& s, const std::string& k, bool fb) const {
-    if (!has(s, k)) return fb;
-    const std::string v = raw(s, k);
-    if (v == "true" || v == "1" || v == "yes") return true;
-    if (v == "false" || v == "0" || v == "no") return false;
-    fail(s, k, v, "true or false");
-  }
-  std::vector<double> numbers(const std::string& s, const std::string& k, const std::vector<double>& fb) const {
-    if (!has(s, k)) return fb;
-    std::string v = raw(s, k);
-    std::replace(v.begin(), v.end(), ',', ' ');
-    std::istringstream in(v);
-    std::vector<double> out;
-    std::string w;
-    while (in >> w) {
-      char* end = nullptr;
-      const double x = std::strtod(w.c_str(), &end);
-      if (*end != '\0' || !std::isfinite(x)) fail(s, k, raw(s, k), "a list of numbers");
-      out.push_back(x);
-    }
-    if (out.empty()) fail(s, k, raw(s, k), "a non-empty list of numbers");
-    return out;
-  }
-  [[noreturn]] void fail(const std::string& s, const std::string& k, const std::string& v, const std::string& want) const {
-    throw ParseError(path_, 0, "[" + s + "] " + k + " = '" + v + "' is not " + want);
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  static const std::string& checked(const std::string& p) {
-    if (!fs::is_regular_file(p)) throw IoError(p + ": parameter file not found");
-    return p;
-  }
-  std::string path_;
-  mrpt::config::CConfigFile f_;
-};
+using Ini = io::Ini;
 
 // The points of a scan that the builder keeps, filtered as they are decoded (labels, the
 // simulator's truth, are never read; points_in_file counts what the scan held).
@@ -108,9 +54,7 @@ CheckParams readCheckParams(const std::string& path) {
   c.crop_margin_z_m = ini.number(s, "crop_margin_z_m", c.crop_margin_z_m);
   c.icp_reference_density_per_m2 = ini.number(s, "icp_reference_density_per_m2", c.icp_reference_density_per_m2);
   c.density_reference_density_per_m2 = ini.number(s, "density_reference_density_per_m2", c.density_reference_density_per_m2);
-  const int seed = ini.integer(s, "seed", static_cast<int>(c.seed));
-  if (seed < 0) ini.fail(s, "seed", ini.raw(s, "seed"), "a non-negative integer");
-  c.seed = static_cast<std::uint64_t>(seed);
+  c.seed = ini.count(s, "seed", c.seed);
   c.icp_max_iterations = ini.integer(s, "icp_max_iterations", c.icp_max_iterations);
   c.icp_max_correspondence_m = ini.number(s, "icp_max_correspondence_m", c.icp_max_correspondence_m);
   c.icp_min_correspondence_m = ini.number(s, "icp_min_correspondence_m", c.icp_min_correspondence_m);

@@ -59,6 +59,21 @@ class Ini {
     if (v.empty() || end == v.c_str() || *end != '\0' || !std::isfinite(x)) fail(s, k, v, "a finite number");
     return x;
   }
+  /// A non-empty space- or comma-separated list of finite numbers.
+  std::vector<double> numbers(const std::string& s, const std::string& k, const std::vector<double>& fallback) const {
+    if (!has(s, k)) return fallback;
+    std::vector<double> out;
+    for (const auto& w : list(s, k)) {
+      char* end = nullptr;
+      const double x = std::strtod(w.c_str(), &end);
+      if (end == w.c_str() || *end != '\0' || !std::isfinite(x)) fail(s, k, raw(s, k), "a list of numbers");
+      out.push_back(x);
+    }
+    if (out.empty()) fail(s, k, raw(s, k), "a non-empty list of numbers");
+    return out;
+  }
+  /// The value as written ("" when the key is absent).
+  std::string raw(const std::string& s, const std::string& k) const { return string(s, k, ""); }
   long long integer(const std::string& s, const std::string& k, long long fallback) const {
     const double x = number(s, k, static_cast<double>(fallback));
     if (x != std::floor(x)) fail(s, k, file_.read_string(s, k, "", false), "an integer");
