@@ -13,10 +13,6 @@ namespace {
 
 using raycast::VoxelState;
 
-void require(bool ok, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string("nbs: ") + what);
-}
-
 // Per column of the band: 0 unknown, 1 known free, 2 occupied.
 std::vector<std::uint8_t> columnStates(const raycast::StateGrid& g, double z0, double z1) {
   const auto& geo = g.geometry();
@@ -60,21 +56,41 @@ Eigen::Vector2i nearestFree(const pk::Grid2D& g, const Eigen::Vector2i& c, int r
 
 }  // namespace
 
+void declare(params::Schema& s, NbsConfig& c) {
+  s.section("nbs", "Next-Best-Scan (Sec. 3.4.4-3.4.6)");
+  s.number("neighbourhood_m", c.neighbourhood_m, "m", params::positive(), "half-size of the square neighbourhood sampled around the current SP");
+  s.integer("target_samples", c.target_samples, "count", 1, 1000000, "samples per neighbourhood (the step scales with its size)");
+  s.integer("min_candidates", c.min_candidates, "count", 1, 1000000, "fewer valid candidates enlarge the neighbourhood");
+  s.number("enlarge_factor", c.enlarge_factor, "factor", {1, 1e9, true, false}, "neighbourhood growth per enlargement");
+  s.integer("max_enlargements", c.max_enlargements, "count", 0, 100, "enlargements at most");
+  s.count("low_gain", c.low_gain, "voxels",
+          "0 = off (the thesis): a best gain under this also samples the ring of the next enlarged neighbourhood, while "
+          "enlargements remain, so that a robot in a well-scanned corner looks farther (beyond the thesis; Sec. 4.2.3 "
+          "sweep without PK: ESS beats the frontier baseline at 26 of 29 NBS scans with it, 6 of 29 without)");
+  s.number("disturbance_sigma_m", c.disturbance_sigma_m, "m", params::nonNegative(),
+           "sigma of the N(0, sigma^2) disturbance of each sample (the thesis: N(0, 1))");
+  s.integer("retries", c.retries, "count", 1, 1000, "disturbances tried per sample");
+  s.number("min_distance_m", c.min_distance_m, "m", params::nonNegative(), "minimum distance of a candidate from the current SP");
+  s.number("gain_res_deg", c.gain_res_deg, "deg", {0, 45, true, false}, "gain ray resolution (eq. 3.6)");
+  s.number("screen_res_deg", c.screen_res_deg, "deg", params::between(0, 45),
+           "0 = off: screening, every candidate gets a gain at this coarser resolution first and only the screen_keep "
+           "best get the gain at gain_res_deg; the best of those wins");
+  s.integer("screen_keep", c.screen_keep, "count", 1, 1000000, "candidates kept by the screening");
+  s.number("gain_z_min_m", c.gain_z_min_m, "m", params::any(), "unknown voxels count for the gain only in this height band (lower end)");
+  s.number("gain_z_max_m", c.gain_z_max_m, "m", params::any(), "upper end of the gain band");
+  s.count("min_gain", c.min_gain, "voxels", "below this best gain the robot returns to the start (Sec. 3.4.6)");
+  s.check([&c] {
+    if (!(c.gain_z_max_m > c.gain_z_min_m)) throw std::invalid_argument("gain_z_max_m must exceed gain_z_min_m");
+    if (!(c.band_z_max_m > c.band_z_min_m)) throw std::invalid_argument("the footprint band is empty");
+    if (!(c.robot_radius_m >= 0)) throw std::invalid_argument("the robot radius must be >= 0");
+  });
+}
+
 void NbsConfig::checkValid() const {
-  require(neighbourhood_m > 0, "neighbourhood_m must be positive");
-  require(target_samples >= 1, "target_samples must be >= 1");
-  require(min_candidates >= 1, "min_candidates must be >= 1");
-  require(enlarge_factor > 1, "enlarge_factor must exceed 1");
-  require(max_enlargements >= 0, "max_enlargements must be >= 0");
-  require(disturbance_sigma_m >= 0, "disturbance_sigma_m must be >= 0");
-  require(retries >= 1, "retries must be >= 1");
-  require(min_distance_m >= 0, "min_distance_m must be >= 0");
-  require(robot_radius_m >= 0, "robot_radius_m must be >= 0");
-  require(band_z_max_m > band_z_min_m, "band_z_max_m must exceed band_z_min_m");
-  require(gain_res_deg > 0 && gain_res_deg <= 45, "gain_res_deg must be in (0, 45]");
-  require(screen_res_deg >= 0 && screen_res_deg <= 45, "screen_res_deg must be in [0, 45]");
-  require(screen_keep >= 1, "screen_keep must be >= 1");
-  require(gain_z_max_m > gain_z_min_m, "gain_z_max_m must exceed gain_z_min_m");
+  NbsConfig copy = *this;
+  params::Schema s;
+  declare(s, copy);
+  s.validate();
 }
 
 pk::Grid2D traversableGrid(const raycast::StateGrid& dynamic, const NbsConfig& cfg) {

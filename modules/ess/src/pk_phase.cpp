@@ -11,10 +11,6 @@
 namespace ess::pk {
 namespace {
 
-void require(bool ok, const char* what) {
-  if (!ok) throw std::invalid_argument(std::string("pk: ") + what);
-}
-
 Grid2D projectStates(const raycast::StateGrid& grid, double z_min, double z_max) {
   return world::projectLayers(grid.geometry(), grid.data(), static_cast<std::uint8_t>(raycast::VoxelState::Occupied),
                               z_min, z_max);
@@ -36,17 +32,49 @@ PkResult fail(PkResult r, PkStatus s, const std::string& msg) {
 
 }  // namespace
 
+void declare(params::Schema& s, PkConfig& c) {
+  s.section("pk", "Prior-Knowledge phase (Sec. 3.3). Defaults follow the thesis (Tab. 4.6: 15 SPs, first SP at "
+                  "the start, 3D prior model, terrestrial scanner at 1 m) where it gives them.");
+  s.number("projection_z_min_m", c.projection_z_min_m, "m", params::any(), "lowest obstacle height of the 2D projection (Sec. 3.3.1)");
+  s.number("projection_z_max_m", c.projection_z_max_m, "m", params::any(), "highest obstacle height of the 2D projection (the robot's height)");
+  s.number("inflation_margin_m", c.inflation_margin_m, "m", params::nonNegative(),
+           "safety margin added to [robot] footprint_radius_m for the obstacle inflation");
+  s.number("candidate_step_m", c.candidate_step_m, "m", params::positive(), "candidate (SPC) subsampling step");
+  s.number("candidate_offset_m", c.candidate_offset_m, "m", params::nonNegative(),
+           "each sample moves by a uniform random offset in [-offset, offset] per axis");
+  s.integer("candidate_retries", c.candidate_retries, "count", 1, 1000, "offsets tried before a sample is dropped");
+  s.count("seed", c.seed, "integer", "seed of the candidate offsets");
+  s.choice("visibility", c.visibility,
+           {{"2d", VisibilityMode::TwoD}, {"3d_forward", VisibilityMode::ThreeDForward}, {"3d_exact", VisibilityMode::ThreeDExact}},
+           "visibility of a candidate (Sec. 3.3.2-3.3.3); 3d_exact is the terrestrial scanner's voxel-to-SP special "
+           "case (slow on a whole factory)");
+  s.number("forward_res_deg", c.forward_res_deg, "deg", {0, 45, true, false},
+           "direction-set step of 3d_forward (eq. 3.6: 0.1 m voxels at 6 m)");
+  s.choice("circle", c.circle, {{"bresenham", CircleMethod::Bresenham}, {"angle_increment", CircleMethod::AngleIncrement}},
+           "circle of the 2D ray table (eq. 3.1-3.2)");
+  s.number("circle_res_deg", c.circle_res_deg, "deg", {0, 45, true, false}, "angle increment of the 2D circle");
+  s.number("count_z_min_m", c.count_z_min_m, "m", params::any(), "only occupied voxels with centre z in this band count (lower end)");
+  s.number("count_z_max_m", c.count_z_max_m, "m", params::any(), "upper end of the counted band");
+  s.choice("first_sp", c.first_sp, {{"start", FirstSp::Start}, {"best", FirstSp::Best}},
+           "the first SP is the start position or the best candidate");
+  s.integer("max_sps", c.max_sps, "count", 1, 100000, "SPs in all (per part when the model is divided)");
+  s.count("min_contribution", c.min_contribution, "count", "stop when the best candidate adds fewer new cells/voxels");
+  s.integer("parts_x", c.parts_x, "count", 1, 64, "model division into parts_x * parts_y parts (Sec. 3.4.7), along x");
+  s.integer("parts_y", c.parts_y, "count", 1, 64, "model division, along y");
+  s.boolean("two_opt", c.two_opt, "improve the greedy order with 2-opt (beyond the thesis)");
+  s.check([&c] {
+    if (!(c.projection_z_max_m > c.projection_z_min_m))
+      throw std::invalid_argument("projection_z_max_m must exceed projection_z_min_m");
+    if (!(c.count_z_max_m > c.count_z_min_m)) throw std::invalid_argument("count_z_max_m must exceed count_z_min_m");
+    if (!(c.robot_radius_m >= 0)) throw std::invalid_argument("the robot radius must be >= 0");
+  });
+}
+
 void PkConfig::checkValid() const {
-  require(projection_z_max_m > projection_z_min_m, "projection_z_max_m must exceed projection_z_min_m");
-  require(robot_radius_m >= 0 && inflation_margin_m >= 0, "robot_radius_m and inflation_margin_m must be >= 0");
-  require(candidate_step_m > 0, "candidate_step_m must be positive");
-  require(candidate_offset_m >= 0, "candidate_offset_m must be >= 0");
-  require(candidate_retries >= 1, "candidate_retries must be >= 1");
-  require(forward_res_deg > 0 && forward_res_deg <= 45, "forward_res_deg must be in (0, 45]");
-  require(circle_res_deg > 0 && circle_res_deg <= 45, "circle_res_deg must be in (0, 45]");
-  require(max_sps >= 1, "max_sps must be >= 1");
-  require(parts_x >= 1 && parts_y >= 1, "parts_x and parts_y must be >= 1");
-  require(count_z_max_m > count_z_min_m, "count_z_max_m must exceed count_z_min_m");
+  PkConfig copy = *this;
+  params::Schema s;
+  declare(s, copy);
+  s.validate();
   scanner.checkValid();
 }
 

@@ -24,6 +24,19 @@ void ScannerModel::checkValid() const {
   require(std::isfinite(sensor_height_m), "sensor_height_m", "must be finite");
 }
 
+void declare(params::Schema& s, ScannerModel& m) {
+  s.number("h_fov_deg", m.h_fov_deg, "deg", {0, 360, true, false}, "horizontal field of view");
+  s.number("v_fov_deg", m.v_fov_deg, "deg", {0, 360, true, false},
+           "vertical field of view (above 180: from the zenith down, the BLK360's 300)");
+  s.number("h_res_deg", m.h_res_deg, "deg", {0, 45, true, false}, "horizontal angular step of a scan");
+  s.number("v_res_deg", m.v_res_deg, "deg", {0, 45, true, false}, "vertical angular step of a scan");
+  s.number("min_range_m", m.min_range_m, "m", params::nonNegative(), "nearer returns are not measured");
+  s.number("max_range_m", m.max_range_m, "m", params::positive(), "farther returns are not measured");
+  s.check([&m] {
+    if (!(m.max_range_m > m.min_range_m)) throw std::invalid_argument("max_range_m must exceed min_range_m");
+  });
+}
+
 std::pair<double, double> ScannerModel::polarRangeDeg() const {
   if (v_fov_deg <= 180.0) return {90.0 - 0.5 * v_fov_deg, 90.0 + 0.5 * v_fov_deg};
   return {0.0, 0.5 * v_fov_deg};

@@ -2,6 +2,7 @@
 // The Next-Best-Scan phase of ESS (Sec. 3.4.4-3.4.7) and a frontier baseline (Sec. 2.6, Naex):
 // pure decisions over the models; the mission loop that scans and moves lives in the pipeline.
 
+#include "ess/common/params.hpp"
 #include "ess/common/rng.hpp"
 #include "ess/pk/grid2d_ops.hpp"
 #include "ess/raycast/scanner_model.hpp"
@@ -33,8 +34,12 @@ struct NbsConfig {
   std::size_t min_gain = 50;        ///< stop (return to the start) below this gain
   std::uint64_t seed = 1;
 
-  void checkValid() const;
+  void checkValid() const;  ///< the ranges of declare()
 };
+
+/// Declares [nbs]. The footprint radius comes from [robot] and the footprint band from [pk]'s
+/// projection band (set by the caller).
+void declare(params::Schema& s, NbsConfig& c);
 
 /// A position the scanner could be placed at, with its gain.
 struct NbsCandidate {

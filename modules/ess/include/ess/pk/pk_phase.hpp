@@ -2,6 +2,7 @@
 // The Prior-Knowledge phase of ESS (Sec. 3.3): from the digital twin to an ordered list of
 // scanning positions. Pure computation: no files, no clock, no printing.
 
+#include "ess/common/params.hpp"
 #include "ess/common/progress.hpp"
 #include "ess/pk/grid2d_ops.hpp"
 #include "ess/pk/ordering.hpp"
@@ -51,9 +52,13 @@ struct PkConfig {
   // ordering (Sec. 3.3.5)
   bool two_opt = true;
 
-  /// Throws std::invalid_argument naming the parameter.
+  /// Throws std::invalid_argument naming the parameter (the ranges of declare()).
   void checkValid() const;
 };
+
+/// Declares [pk]. The footprint radius ([robot]), the scanner ([scanner.terrestrial] and the
+/// [robot] mount) and the start (the world's, or the plan's options) are set by the caller.
+void declare(params::Schema& s, PkConfig& c);
 
 enum class PkStatus {
   Ok,

@@ -1,6 +1,8 @@
 #pragma once
 // Scanner models and their ray direction sets (eq. 3.3-3.5 of the thesis), precomputed once.
 
+#include "ess/common/params.hpp"
+
 #include <Eigen/Core>
 #include <string>
 #include <vector>
@@ -29,6 +31,11 @@ struct ScannerModel {
   /// Ouster OS0-like LiDAR: 0.3-50 m, 360 x 90 deg.
   static ScannerModel lidar(double h_res_deg = 0.2, double v_res_deg = 0.7, double height_m = 1.0);
 };
+
+/// Declares a scanner's optics in the schema's current section ([scanner.terrestrial] or
+/// [scanner.lidar]): fields of view, angular resolutions, range limits. The height comes from
+/// the robot's mounts ([robot]), not from here.
+void declare(params::Schema& s, ScannerModel& m);
 
 /// Unit directions: theta in [-h_fov/2, h_fov/2) by h_res (the whole circle when h_fov = 360),
 /// phi over polarRangeDeg() by v_res, both ends included; x = sin(phi) cos(theta),
