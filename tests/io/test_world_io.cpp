@@ -83,11 +83,18 @@ TEST(WorldIo, UnreadableTemplateNamesTheMeshFile) {
 TEST(WorldIo, BadIni) {
   test::TempDir d;
   makeWorld(d, "a\t2\t2\t0\t0\t0\t0\tbox\n", "[hall]\nx_min_m = 0\nx_max_m = ten\ny_min_m = 0\ny_max_m = 8\n");
-  expectParseError(d, "world.ini", 0, "x_max_m = 'ten' is not a finite number");
+  expectParseError(d, "world.ini", 3, "x_max_m = 'ten' is not a number");
   makeWorld(d, "a\t2\t2\t0\t0\t0\t0\tbox\n", "[hall]\nx_min_m = 0\ny_min_m = 0\ny_max_m = 8\n");
   expectParseError(d, "world.ini", 0, "lacks the required key 'x_max_m'");
   makeWorld(d, "a\t2\t2\t0\t0\t0\t0\tbox\n", "[hall]\nx_min_m = 0\nx_max_m = 10\ny_min_m = 0\ny_max_m = 8\npillars_x_m = 1 2\npillars_y_m = 1\n");
-  expectParseError(d, "world.ini", 0, "differ in length");
+  expectParseError(d, "world.ini", 2, "differ in length");
+  // Typos and values with units are errors, not silent defaults (a hostile or careless world.ini).
+  makeWorld(d, "a\t2\t2\t0\t0\t0\t0\tbox\n", "[hall]\nx_min_m = 0\nx_max_m = 10\ny_min_m = 0\ny_max_m = 8\nheigth_m = 3\n");
+  expectParseError(d, "world.ini", 6, "unknown key 'heigth_m' in [hall] (did you mean 'height_m'?)");
+  makeWorld(d, "a\t2\t2\t0\t0\t0\t0\tbox\n", "[hall]\nx_min_m = 0\nx_max_m = 10\ny_min_m = 0\ny_max_m = 8\nheight_m = 3 ft\n");
+  expectParseError(d, "world.ini", 6, "height_m = '3 ft' is not a number");
+  makeWorld(d, "a\t2\t2\t0\t0\t0\t0\tbox\n", "[hall]\nx_min_m = 0\nx_max_m = 0x10\ny_min_m = 0\ny_max_m = 8\n");
+  expectParseError(d, "world.ini", 3, "is not a decimal number");
   std::filesystem::remove(d / "world.ini");
   EXPECT_THROW(io::loadWorld(d.str()), IoError);
 }

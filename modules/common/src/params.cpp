@@ -201,10 +201,15 @@ const Entry* Document::find(const std::string& s, const std::string& k) const {
   return nullptr;
 }
 
-std::string Document::where(const std::string& s) const {
+std::pair<std::string, int> Document::where(const std::string& s) const {
   for (const auto& e : entries_)
-    if (e.section == s) return e.file + ":" + std::to_string(e.line);
-  return main_file_;
+    if (e.section == s) return {e.file, e.line};
+  return {main_file_, 0};
+}
+
+void Document::fail(const std::string& section, const std::string& message) const {
+  const auto [file, line] = where(section);
+  throw ParseError(file, line, message);
 }
 
 void Document::useSection(const std::string& s) const {
@@ -492,8 +497,7 @@ void Schema::apply(const Document& doc) const {
     try {
       c.fn();
     } catch (const std::invalid_argument& ex) {
-      const std::string w = doc.where(c.section);
-      throw ParseError(w, 0, "[" + c.section + "] " + ex.what());
+      doc.fail(c.section, "[" + c.section + "] " + ex.what());
     }
   }
 }

@@ -3,11 +3,13 @@
 #include "ess/common/error.hpp"
 #include "ess/io/mesh_io.hpp"
 
-#include <mrpt/config/CConfigFile.h>
+#include "ess/common/params.hpp"
+#include "ess/io/fs.hpp"
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -16,87 +18,82 @@ namespace fs = std::filesystem;
 namespace ess::io {
 namespace {
 
-double requireDouble(const mrpt::config::CConfigFile& ini, const std::string& path,
-                     const std::string& key, double fallback, bool required) {
-  if (!ini.keyExists("hall", key)) {
-    if (required) throw ParseError(path, 0, "[hall] lacks the required key '" + key + "'");
-    return fallback;
-  }
-  const std::string s = ini.read_string("hall", key, "", false);
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || end == s.c_str() || (*end != '\0' && !std::isspace(static_cast<unsigned char>(*end))) || !std::isfinite(v))
-    throw ParseError(path, 0, "[hall] " + key + " = '" + s + "' is not a finite number");
-  return v;
-}
+// world.ini as declared once: reading, the error messages and the written file come from it.
+struct HallFile {
+  world::HallConfig hall;
+  std::vector<double> pillars_x, pillars_y;
+  std::optional<double> start_x, start_y;
+  std::optional<double> x_min, x_max, y_min, y_max;
+};
 
-std::vector<double> readList(const mrpt::config::CConfigFile& ini, const std::string& path, const std::string& key) {
-  std::vector<double> out;
-  if (!ini.keyExists("hall", key)) return out;
-  std::string s = ini.read_string("hall", key, "", false);
-  for (auto& c : s)
-    if (c == ',' || c == ';') c = ' ';
-  std::istringstream in(s);
-  std::string tok;
-  while (in >> tok) {
-    char* end = nullptr;
-    const double v = std::strtod(tok.c_str(), &end);
-    if (end == tok.c_str() || *end != '\0' || !std::isfinite(v))
-      throw ParseError(path, 0, "[hall] " + key + ": '" + tok + "' is not a finite number");
-    out.push_back(v);
-  }
-  return out;
+params::Schema hallSchema(HallFile& f) {
+  params::Schema s;
+  s.section("hall", "The building shell of a world. Objects are in layout.tsv, meshes in templates/.");
+  s.optionalNumber("x_min_m", f.x_min, "m", params::any(), "interior west wall (required)");
+  s.optionalNumber("x_max_m", f.x_max, "m", params::any(), "interior east wall (required)");
+  s.optionalNumber("y_min_m", f.y_min, "m", params::any(), "interior south wall (required)");
+  s.optionalNumber("y_max_m", f.y_max, "m", params::any(), "interior north wall (required)");
+  s.number("height_m", f.hall.height_m, "m", params::positive(), "roof height");
+  s.number("pillar_size_m", f.hall.pillar_size_m, "m", params::positive(), "edge of the square pillars");
+  s.numbers("pillars_x_m", f.pillars_x, "m", params::any(), "pillar centres' x (a list as long as pillars_y_m)");
+  s.numbers("pillars_y_m", f.pillars_y, "m", params::any(), "pillar centres' y");
+  s.optionalNumber("start_x_m", f.start_x, "m", params::any(), "robot start position x (unset: x_min_m + 2.05, grid cell 20)");
+  s.optionalNumber("start_y_m", f.start_y, "m", params::any(), "robot start position y (unset: y_min_m + 2.05)");
+  return s;
 }
 
 }  // namespace
 
 world::HallConfig readHallIni(const std::string& path) {
   if (!fs::is_regular_file(path)) throw IoError(path + ": missing (a world needs world.ini)");
-  mrpt::config::CConfigFile ini(path);
-  if (!ini.sectionExists("hall")) throw ParseError(path, 0, "no [hall] section");
-  world::HallConfig h;
-  h.x_min_m = requireDouble(ini, path, "x_min_m", h.x_min_m, true);
-  h.x_max_m = requireDouble(ini, path, "x_max_m", h.x_max_m, true);
-  h.y_min_m = requireDouble(ini, path, "y_min_m", h.y_min_m, true);
-  h.y_max_m = requireDouble(ini, path, "y_max_m", h.y_max_m, true);
-  h.height_m = requireDouble(ini, path, "height_m", h.height_m, false);
-  h.pillar_size_m = requireDouble(ini, path, "pillar_size_m", h.pillar_size_m, false);
-  h.start_xy.x() = requireDouble(ini, path, "start_x_m", h.x_min_m + 2.05, false);
-  h.start_xy.y() = requireDouble(ini, path, "start_y_m", h.y_min_m + 2.05, false);
-  const auto px = readList(ini, path, "pillars_x_m"), py = readList(ini, path, "pillars_y_m");
-  if (px.size() != py.size())
-    throw ParseError(path, 0, "[hall] pillars_x_m and pillars_y_m differ in length");
-  for (std::size_t i = 0; i < px.size(); ++i) h.pillars.emplace_back(px[i], py[i]);
+  HallFile f;
+  const params::Schema schema = hallSchema(f);
+  const params::Document doc = params::Document::parse(readFile(path), path);
+  if (!doc.hasSection("hall")) throw ParseError(path, 0, "no [hall] section");
+  // An empty pillar list is allowed ("pillars_x_m =").
+  for (const char* k : {"pillars_x_m", "pillars_y_m"}) {
+    const auto* e = doc.find("hall", k);
+    if (e && e->value.empty()) e->used = true;
+  }
+  schema.apply(doc);
+  doc.rejectUnused(schema.known());
+  for (const auto* k : {"x_min_m", "x_max_m", "y_min_m", "y_max_m"})
+    if (!doc.find("hall", k)) throw ParseError(path, 0, std::string("[hall] lacks the required key '") + k + "'");
+  world::HallConfig h = f.hall;
+  h.x_min_m = *f.x_min;
+  h.x_max_m = *f.x_max;
+  h.y_min_m = *f.y_min;
+  h.y_max_m = *f.y_max;
+  h.start_xy = {f.start_x.value_or(h.x_min_m + 2.05), f.start_y.value_or(h.y_min_m + 2.05)};
+  if (f.pillars_x.size() != f.pillars_y.size())
+    doc.fail("hall", "[hall] pillars_x_m and pillars_y_m differ in length");
+  h.pillars.clear();
+  for (std::size_t i = 0; i < f.pillars_x.size(); ++i) h.pillars.emplace_back(f.pillars_x[i], f.pillars_y[i]);
   try {
     h.checkValid();
   } catch (const std::invalid_argument& e) {
-    throw ParseError(path, 0, e.what());
+    doc.fail("hall", e.what());
   }
   return h;
 }
 
 void writeHallIni(const std::string& path, const world::HallConfig& h, const std::string& title) {
-  std::ofstream o(path);
-  if (!o) throw IoError(path + ": cannot write");
-  std::ostringstream px, py;
-  for (std::size_t i = 0; i < h.pillars.size(); ++i) {
-    px << (i ? " " : "") << h.pillars[i].x();
-    py << (i ? " " : "") << h.pillars[i].y();
+  HallFile f;
+  const params::Schema schema = hallSchema(f);  // defaults recorded before the values are set
+  f.hall = h;
+  f.x_min = h.x_min_m;
+  f.x_max = h.x_max_m;
+  f.y_min = h.y_min_m;
+  f.y_max = h.y_max_m;
+  f.start_x = h.start_xy.x();
+  f.start_y = h.start_xy.y();
+  f.pillars_x.clear();
+  f.pillars_y.clear();
+  for (const auto& p : h.pillars) {
+    f.pillars_x.push_back(p.x());
+    f.pillars_y.push_back(p.y());
   }
-  o << "# " << title << "\n"
-    << "# The building shell of a world (MRPT INI). Objects are in layout.tsv, meshes in templates/.\n"
-    << "[hall]\n"
-    << "# m, interior west wall (required)\nx_min_m = " << h.x_min_m << "\n"
-    << "# m, interior east wall (required)\nx_max_m = " << h.x_max_m << "\n"
-    << "# m, interior south wall (required)\ny_min_m = " << h.y_min_m << "\n"
-    << "# m, interior north wall (required)\ny_max_m = " << h.y_max_m << "\n"
-    << "# m, roof height (default 10)\nheight_m = " << h.height_m << "\n"
-    << "# m, edge of the square pillars (default 0.5)\npillar_size_m = " << h.pillar_size_m << "\n"
-    << "# m, pillar centres, x then y, space separated lists of equal length (default none)\n"
-    << "pillars_x_m = " << px.str() << "\npillars_y_m = " << py.str() << "\n"
-    << "# m, robot start position (default x_min_m + 2.05, y_min_m + 2.05: grid cell [20, 20])\n"
-    << "start_x_m = " << h.start_xy.x() << "\nstart_y_m = " << h.start_xy.y() << "\n";
-  if (!o) throw IoError(path + ": write failed");
+  writeFileAtomic(path, "# " + title + "\n" + schema.print());
 }
 
 WorldFiles loadWorld(const std::string& dir_in) {

@@ -75,8 +75,10 @@ class Document {
   std::vector<std::string> keys(const std::string& s) const;
   /// The entry or nullptr; marks it used.
   const Entry* find(const std::string& s, const std::string& k) const;
-  /// Where a section starts (its first entry), or the file alone.
-  std::string where(const std::string& s) const;
+  /// Where a section starts (its first entry), or the main file with line 0.
+  std::pair<std::string, int> where(const std::string& s) const;
+  /// A ParseError at the section's first entry.
+  [[noreturn]] void fail(const std::string& section, const std::string& message) const;
   /// Marks every entry of a section used (sections whose keys are data: a marker map's ids).
   void useSection(const std::string& s) const;
   /// Every entry not used by a schema or a reader is an error naming file:line and the nearest
