@@ -1,6 +1,7 @@
 #include "ess/common/params.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -24,11 +25,8 @@ bool Range::contains(double v) const {
 std::string formatNumber(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   char buf[64];
-  for (int prec = 1; prec <= 17; ++prec) {
-    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);  // the shortest text that reads back exactly
+  return std::string(buf, r.ptr);
 }
 
 std::string Range::text() const {
@@ -385,7 +383,7 @@ Schema& Schema::numbers(const std::string& key, std::vector<double>& ref, const 
   Field f;
   f.key = key;
   f.unit = unit;
-  f.range = "a list, each " + each.text();
+  f.range = each.text() == "any" ? "a list" : "a list, each " + each.text();
   f.meaning = meaning;
   f.get = [p] {
     std::vector<std::string> w;
