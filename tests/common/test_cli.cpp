@@ -27,3 +27,11 @@ TEST(Args, RejectsUnknownAndMissingValues) {
   EXPECT_THROW(parse({"tool", "--force=1"}), ess::UsageError);
   EXPECT_THROW(parse({"tool", "--seed", "x"}).integer("seed", 0), ess::UsageError);
 }
+
+TEST(Args, KeepsPositionalOrderAndLastValueWins) {
+  const auto a = parse({"tool", "a", "--out", "x", "b", "--out=y", "-3.5", "c"});
+  EXPECT_EQ(a.positional(), (std::vector<std::string>{"a", "b", "-3.5", "c"}));
+  EXPECT_EQ(a.get("out", ""), "y");
+  EXPECT_FALSE(a.flag("force"));
+  EXPECT_EQ(a.get("seed", "none"), "none");
+}
