@@ -41,12 +41,30 @@ world::Mesh visibleSurface(const world::Mesh& m) {
 
 }  // namespace
 
+void declare(params::Schema& s, GenerateOptions& o) {
+  s.section("generate", "Parameters of `ess-world generate`. Command-line flags override them.");
+  s.number("resolution_m", o.resolution_m, "m", params::atLeast(0.005),
+           "voxel edge of the occupancy model and OctoMap (thesis: 0.1 factory, 0.02 cell)");
+  s.number("density_per_m2", o.density_per_m2, "points per m^2", params::positive(),
+           "reference cloud density (10000 = 1 point per cm^2, App. A.3)");
+  s.number("projection_z_min_m", o.projection_z_min_m, "m", params::any(),
+           "lower end of the z band projected into the 2D grid (Sec. 3.3.1; the robot drives over anything lower)");
+  s.number("projection_z_max_m", o.projection_z_max_m, "m", params::any(),
+           "upper end of the projected band (the robot is no taller)");
+  s.count("seed", o.seed, "integer", "seed of the surface sampling");
+  s.boolean("write_cloud_ply", o.write_cloud_ply, "also write the reference cloud as PLY (PCD is always written)");
+  s.boolean("skip_hidden_bottoms", o.skip_hidden_bottoms, "leave out faces that face down onto the floor (never visible)");
+  s.check([&o] {
+    if (!(o.projection_z_max_m > o.projection_z_min_m))
+      throw std::invalid_argument("projection z band is empty (projection_z_max_m must exceed projection_z_min_m)");
+  });
+}
+
 void GenerateOptions::checkValid() const {
-  if (!(resolution_m > 0.0)) throw std::invalid_argument("resolution must be positive (m)");
-  if (resolution_m < 0.005) throw std::invalid_argument("resolution below 0.005 m is not supported");
-  if (!(density_per_m2 > 0.0)) throw std::invalid_argument("density must be positive (points/m^2)");
-  if (!(projection_z_max_m > projection_z_min_m))
-    throw std::invalid_argument("projection z band is empty (z_max must exceed z_min)");
+  GenerateOptions copy = *this;
+  params::Schema s;
+  declare(s, copy);
+  s.validate();
 }
 
 Json generateWorld(const io::WorldFiles& w, const std::string& out_dir, const GenerateOptions& opt,

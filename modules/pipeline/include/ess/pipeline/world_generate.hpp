@@ -2,6 +2,7 @@
 // `ess-world generate`: a world directory -> mesh, reference cloud, voxel model, OctoMap,
 // 2D projection, pictures and manifest.json, written atomically into one output directory.
 
+#include "ess/common/params.hpp"
 #include "ess/common/json.hpp"
 #include "ess/common/progress.hpp"
 #include "ess/io/world_io.hpp"
@@ -22,9 +23,12 @@ struct GenerateOptions {
   bool skip_hidden_bottoms = true;     ///< do not sample downward faces resting on the floor
   bool overwrite = false;              ///< replace an existing output directory
 
-  /// Throws std::invalid_argument for a non-positive resolution or density, an empty z band.
+  /// Throws std::invalid_argument for a value out of its declared range, an empty z band.
   void checkValid() const;
 };
+
+/// Declares [generate] (params/world.ini).
+void declare(params::Schema& s, GenerateOptions& o);
 
 /// Progress of a named step.
 using StepProgress = std::function<void(const std::string& step, std::size_t done, std::size_t total)>;
