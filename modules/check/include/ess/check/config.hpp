@@ -1,6 +1,9 @@
 #pragma once
 // Parameters of the installation check, one struct, defaults in-class, SI units in the names.
-// params/check.ini documents every key; the INI is parsed at the edge (the app), never here.
+// declare() gives each field's key, unit, range and meaning once (params/check.ini and
+// --print-params come from it); the INI is read at the edge (the job), never here.
+
+#include "ess/common/params.hpp"
 
 #include <cstdint>
 #include <vector>
@@ -67,8 +70,11 @@ struct CheckConfig {
 
   int num_threads = 2;                         ///< worker threads (default 2)
 
-  /// Throws std::invalid_argument naming the first bad field.
+  /// Throws std::invalid_argument naming the first bad field (the ranges of declare()).
   void checkValid() const;
 };
+
+/// Declares [check].
+void declare(params::Schema& s, CheckConfig& c);
 
 }  // namespace ess::check
