@@ -1,4 +1,4 @@
-#include "ess/sim/sensors.hpp"
+#include "ess/sim/sensor_config.hpp"
 
 namespace ess::sim {
 
