@@ -4,6 +4,6 @@
 # are pure (no LCM) and usable alone.
 find_package(mrpt-kinematics REQUIRED)
 ess_add_module(nodes
-  SOURCES src/app.cpp src/bus.cpp src/diff_drive.cpp src/husky.cpp src/leica.cpp src/lidar_render.cpp src/renderer.cpp
+  SOURCES src/app.cpp src/bus.cpp src/diff_drive.cpp src/husky.cpp src/leica.cpp src/lidar_render.cpp src/renderer.cpp src/params.cpp
   PUBLIC_DEPS ess::bridge ess::msgs ess::sim ess::io ess::world ess::common mrpt::config Eigen3::Eigen
   PRIVATE_DEPS mrpt::kinematics)

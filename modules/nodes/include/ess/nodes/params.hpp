@@ -1,0 +1,51 @@
+#pragma once
+// The processes' parameter file (params/deploy/nodes.ini) declared once: [clock], [husky], [leica],
+// [renderer], [camera], and the shared [robot], [scanner.terrestrial], [scanner.lidar] that it
+// includes from params/robot.ini. Every simulated process reads the whole file, so a misspelled
+// key in any section is an error naming FILE:LINE, and --print-params shows every effective value.
+
+#include "ess/common/params.hpp"
+#include "ess/nodes/bus.hpp"
+#include "ess/nodes/husky.hpp"
+#include "ess/nodes/leica.hpp"
+#include "ess/nodes/renderer.hpp"
+#include "ess/sim/sensor_config.hpp"
+
+#include <optional>
+#include <string>
+
+namespace ess::nodes {
+
+enum class LidarBackend { Embree, Egl };
+
+/// [camera]: the camera of the AprilTag markers (CFBORender), looking along the base's +x.
+struct CameraParams {
+  int width = 640, height = 480;  ///< pixels
+  double hfov_deg = 60;           ///< horizontal field of view
+  double x_m = 0.3, y_m = 0.0, z_m = 0.6;  ///< position in the base frame
+  double pitch_deg = 0;           ///< down positive
+  bool gray = false;              ///< mono8 instead of rgb8
+  int supersample = 2;            ///< render at this multiple and average down
+};
+
+struct NodesParams {
+  sim::SensorsConfig sensors;
+  SimClockConfig clock;
+  HuskyConfig husky;
+  std::optional<double> start_x_m, start_y_m;  ///< default: the world's start
+  double start_yaw_rad = 0;
+  LeicaConfig leica;
+  RendererConfig renderer;
+  LidarBackend lidar_backend = LidarBackend::Embree;
+  std::uint64_t renderer_seed = 1;
+  CameraParams camera;
+
+  /// The values [robot] and [scanner.*] give the processes (collision radius, mount heights).
+  void applySensors();
+  /// The start pose: [husky] start_* or the world's start.
+  Eigen::Vector3d startPose(const Eigen::Vector2d& world_start) const;
+};
+
+void declare(params::Schema& s, NodesParams& p);
+
+}  // namespace ess::nodes
