@@ -53,6 +53,16 @@ TEST(EssWorld, HelpOnEveryCommand) {
   EXPECT_EQ(run("generate x --out y --resolution -1", t).status, 2);
 }
 
+// Issue #11 item 6: at 0.2 m the floor voxels' centres (z 0.1) lie in the default projection band
+// [0.1, 0.9]; the 2D map would be all obstacle. The combination is refused with the reason.
+TEST(EssWorld, ResolutionThatPutsTheFloorInTheProjectionBandIsRefused) {
+  TempDir t;
+  const auto r = run("generate " + dataset("cell") + " --out " + (t / "o") + " --resolution 0.2", t);
+  EXPECT_EQ(r.status, 2) << r.out << r.err;  // the command line's --resolution is the bad value
+  EXPECT_NE(r.err.find("floor voxels' centres (z 0.1)"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o"));
+}
+
 TEST(EssWorld, CellWorldGeneratesEndToEnd) {
   TempDir t;
   const std::string out = t / "cell_out";

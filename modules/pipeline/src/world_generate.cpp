@@ -57,6 +57,14 @@ void declare(params::Schema& s, GenerateOptions& o) {
   s.check([&o] {
     if (!(o.projection_z_max_m > o.projection_z_min_m))
       throw std::invalid_argument("projection z band is empty (projection_z_max_m must exceed projection_z_min_m)");
+    // The floor's voxels have their centre at resolution / 2: inside the band they would make the
+    // whole 2D map an obstacle.
+    if (0.5 * o.resolution_m >= o.projection_z_min_m - 1e-9)
+      throw std::invalid_argument("resolution_m = " + params::formatNumber(o.resolution_m) +
+                                  " puts the floor voxels' centres (z " + params::formatNumber(0.5 * o.resolution_m) +
+                                  ") inside the projection band from projection_z_min_m = " +
+                                  params::formatNumber(o.projection_z_min_m) +
+                                  ": use a finer resolution or raise projection_z_min_m");
   });
 }
 
