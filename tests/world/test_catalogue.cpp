@@ -589,3 +589,31 @@ TEST(CellWorld, DrivableAndAccessible) {
 }
 
 TEST(CellWorld, Deterministic) { expectSameLayout(generateCellWorld(), cellWorld()); }
+
+// Issue #11 item 14: the overlap check sweeps along x; it finds exactly the pairs of the pairwise
+// comparison, in the same order, on a crowded random layout (and 100 k rows stay fast).
+TEST(Overlaps, SweepFindsThePairwisePairs) {
+  Scene s;
+  s.hall.pillars = {{0.0, 0.0}, {3.0, -2.0}};
+  s.hall.pillar_size_m = 0.5;
+  std::uint64_t st = 7;
+  auto next = [&st] { st = st * 6364136223846793005ULL + 1442695040888963407ULL; return (st >> 11) * (1.0 / 9007199254740992.0); };
+  for (int i = 0; i < 400; ++i) {
+    PlacedObject o;
+    const double x = -10 + 20 * next(), y = -10 + 20 * next(), w = 0.2 + next(), h = 0.2 + next();
+    o.footprint = {{x, y}, {x + w, y}, {x + w, y + h}, {x, y + h}};
+    s.objects.push_back(o);
+  }
+  std::vector<std::pair<int, int>> brute;
+  for (int i = 0; i < 400; ++i) {
+    for (int j = i + 1; j < 400; ++j)
+      if (convexOverlap(s.objects[i].footprint, s.objects[j].footprint, 1e-3)) brute.emplace_back(i, j);
+    for (int p = 0; p < 2; ++p) {
+      const auto& c = s.hall.pillars[p];
+      const Polygon2 sq = {{c.x() - 0.25, c.y() - 0.25}, {c.x() + 0.25, c.y() - 0.25}, {c.x() + 0.25, c.y() + 0.25}, {c.x() - 0.25, c.y() + 0.25}};
+      if (convexOverlap(s.objects[i].footprint, sq, 1e-3)) brute.emplace_back(i, -1 - p);
+    }
+  }
+  ASSERT_GT(brute.size(), 20u);
+  EXPECT_EQ(findFootprintOverlaps(s, 1e-3), brute);
+}

@@ -93,3 +93,10 @@ TEST(LayoutErrors, DuplicateName) {
   expectError(std::string(kHeader) + "a 1 2 0 0 0 0 closet\nb 1 2 0 0 0 0 closet\na 5 5 0 0 0 0 closet\n", 4,
               "duplicate object name 'a'");
 }
+
+// Issue #11 item 15: a layout exported by a spreadsheet starts with a UTF-8 BOM.
+TEST(Layout, AcceptsAUtf8ByteOrderMark) {
+  const Layout l = parse(std::string("\xEF\xBB\xBF") + kHeader + "a\t1\t2\t0\t0\t0\t0\tbox\n");
+  ASSERT_EQ(l.objects.size(), 1u);
+  EXPECT_EQ(l.objects[0].name, "a");
+}

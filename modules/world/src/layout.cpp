@@ -84,6 +84,7 @@ Layout parseLayout(std::istream& in, const std::string& source) {
   bool header_seen = false;
   while (std::getline(in, raw)) {
     ++line_no;
+    if (line_no == 1 && raw.compare(0, 3, "\xEF\xBB\xBF") == 0) raw.erase(0, 3);  // a UTF-8 BOM (spreadsheet export)
     const std::string line = trim(raw);
     if (line.empty() || line[0] == '#') continue;
     if (!header_seen) {

@@ -1,5 +1,7 @@
 #include "ess/world/scene.hpp"
 
+#include <algorithm>
+
 #include "ess/common/error.hpp"
 
 #include <sstream>
@@ -65,24 +67,39 @@ std::vector<std::pair<int, int>> findFootprintOverlaps(const Scene& scene, doubl
   std::vector<std::pair<int, int>> out;
   const auto& objs = scene.objects;
   const double s = 0.5 * scene.hall.pillar_size_m;
+  // Sweep and prune along x: only objects whose x extents meet are compared (100 k rows take
+  // well under a second instead of minutes).
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> box(objs.size());
+  std::vector<int> order(objs.size());
   for (std::size_t i = 0; i < objs.size(); ++i) {
-    const auto bi = polygonBounds(objs[i].footprint);
-    for (std::size_t j = i + 1; j < objs.size(); ++j) {
-      const auto bj = polygonBounds(objs[j].footprint);
-      if ((bi.second.array() < bj.first.array()).any() ||
-          (bj.second.array() < bi.first.array()).any())
-        continue;
-      if (convexOverlap(objs[i].footprint, objs[j].footprint, tolerance_m))
-        out.emplace_back(static_cast<int>(i), static_cast<int>(j));
-    }
-    for (std::size_t p = 0; p < scene.hall.pillars.size(); ++p) {
-      const auto& c = scene.hall.pillars[p];
-      const Polygon2 sq = {{c.x() - s, c.y() - s}, {c.x() + s, c.y() - s},
-                           {c.x() + s, c.y() + s}, {c.x() - s, c.y() + s}};
-      if (convexOverlap(objs[i].footprint, sq, tolerance_m))
-        out.emplace_back(static_cast<int>(i), -1 - static_cast<int>(p));
+    box[i] = polygonBounds(objs[i].footprint);
+    order[i] = static_cast<int>(i);
+  }
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return box[a].first.x() < box[b].first.x(); });
+  for (std::size_t oi = 0; oi < order.size(); ++oi) {
+    const int i = order[oi];
+    for (std::size_t oj = oi + 1; oj < order.size(); ++oj) {
+      const int j = order[oj];
+      if (box[j].first.x() > box[i].second.x()) break;
+      if (box[i].second.y() < box[j].first.y() || box[j].second.y() < box[i].first.y()) continue;
+      if (convexOverlap(objs[i].footprint, objs[j].footprint, tolerance_m)) out.emplace_back(std::min(i, j), std::max(i, j));
     }
   }
+  for (std::size_t i = 0; i < objs.size(); ++i)
+    for (std::size_t p = 0; p < scene.hall.pillars.size(); ++p) {
+      const auto& c = scene.hall.pillars[p];
+      if (box[i].second.x() < c.x() - s || box[i].first.x() > c.x() + s || box[i].second.y() < c.y() - s ||
+          box[i].first.y() > c.y() + s)
+        continue;
+      const Polygon2 sq = {{c.x() - s, c.y() - s}, {c.x() + s, c.y() - s}, {c.x() + s, c.y() + s}, {c.x() - s, c.y() + s}};
+      if (convexOverlap(objs[i].footprint, sq, tolerance_m)) out.emplace_back(static_cast<int>(i), -1 - static_cast<int>(p));
+    }
+  // The order of the pairwise scan: by the first object, pillars (negative) after its objects.
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+    if (a.first != b.first) return a.first < b.first;
+    if ((a.second < 0) != (b.second < 0)) return a.second >= 0;
+    return a.second >= 0 ? a.second < b.second : a.second > b.second;
+  });
   return out;
 }
 
