@@ -60,9 +60,9 @@ Json benchNbsStep(const std::string& source_dir, const std::string& scratch) {
   dc.preset = world::DisturbPreset::Nine;
   pipeline::disturbWorld(io::loadWorld(source_dir + "/datasets/worlds/factory"), dc, truth, true);
   auto p = pipeline::readOfflineParams(source_dir + "/params/ess.ini");
-  p.strategy = pipeline::Strategy::EssWithPk;
-  p.pk_sps = 15;
-  p.total_scans = 18;  // the 15 PK scans, then three NBS decisions
+  p.mission.strategy = pipeline::Strategy::EssWithPk;
+  p.mission.pk_sps = 15;
+  p.mission.total_scans = 18;  // the 15 PK scans, then three NBS decisions
   p.save_scans = false;
   const auto r = pipeline::runOffline(source_dir + "/datasets/worlds/factory", truth, p, scratch + "/nbs_step_run");
   Json j = Json::object();

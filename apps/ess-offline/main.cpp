@@ -68,12 +68,12 @@ int main(int argc, char** argv) {
     const std::string out = a.get("out", "");
     auto params = ess::pipeline::readOfflineParams(a.get("params", ess::defaultParamsPath("ess.ini")));
     if (a.has("strategy")) {
-      try { params.strategy = ess::pipeline::parseStrategy(a.get("strategy", "")); }
+      try { params.mission.strategy = ess::pipeline::parseStrategy(a.get("strategy", "")); }
       catch (const std::invalid_argument& e) { throw ess::UsageError(e.what()); }
     }
     if (a.has("scans")) {
-      params.total_scans = static_cast<int>(a.integer("scans", 25));
-      if (params.total_scans < 1) throw ess::UsageError("--scans must be >= 1");
+      params.mission.total_scans = static_cast<int>(a.integer("scans", 25));
+      if (params.mission.total_scans < 1) throw ess::UsageError("--scans must be >= 1");
     }
     namespace fs = std::filesystem;
     if (fs::exists(out + "/summary.json") && !a.flag("force"))
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     ess::Json s = ess::Json::object();
     const std::string sp = a.get("summary", "");
     if (!sp.empty() && fs::exists(sp)) s = ess::Json::parse(ess::io::readFile(sp));
-    s["nbs.strategy"] = ess::pipeline::toString(params.strategy);
+    s["nbs.strategy"] = ess::pipeline::toString(params.mission.strategy);
     s["nbs.num_scans"] = static_cast<unsigned long>(r.scans.size());
     s["nbs.path_length_m"] = r.path_length_m;
     s["nbs.mean_decision_s"] = r.mean_decision_s;
@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
     ess::io::writeFileAtomic(out + "/summary.json", s.dump(2) + "\n");
     if (!sp.empty()) ess::io::writeFileAtomic(sp, s.dump(2) + "\n");
     std::printf("mission (%s): %zu scans, path %.1f m, S_M terrestrial %.3f, LiDAR %.3f; results in %s\n",
-                ess::pipeline::toString(params.strategy), r.scans.size(), r.path_length_m,
+                ess::pipeline::toString(params.mission.strategy), r.scans.size(), r.path_length_m,
                 r.scans.empty() ? 0.0 : r.scans.back().SM_terrestrial, r.scans.empty() ? 0.0 : r.scans.back().SM_lidar,
                 out.c_str());
     return 0;

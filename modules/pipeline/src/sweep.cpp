@@ -26,12 +26,12 @@ namespace {
 
 // Keys a [variant.NAME] section may set, applied over the base parameters.
 void applyVariant(const detail::Ini& ini, const std::string& sec, OfflineParams& p) {
-  if (ini.has(sec, "strategy")) p.strategy = static_cast<Strategy>(ini.choice(sec, "strategy", {"ess_pk", "ess_nopk", "frontier"}, 0));
-  p.pk_sps = static_cast<int>(ini.integer(sec, "pk_sps", p.pk_sps));
-  p.total_scans = static_cast<int>(ini.integer(sec, "total_scans", p.total_scans));
+  if (ini.has(sec, "strategy")) p.mission.strategy = static_cast<Strategy>(ini.choice(sec, "strategy", {"ess_pk", "ess_nopk", "frontier"}, 0));
+  p.mission.pk_sps = static_cast<int>(ini.integer(sec, "pk_sps", p.mission.pk_sps));
+  p.mission.total_scans = static_cast<int>(ini.integer(sec, "total_scans", p.mission.total_scans));
   p.terrestrial_res_deg = ini.number(sec, "terrestrial_res_deg", p.terrestrial_res_deg);
   p.save_scans = ini.boolean(sec, "save_scans", p.save_scans);
-  auto& pk = p.plan.pk;
+  auto& pk = p.mission.pk;
   if (ini.has(sec, "visibility")) pk.visibility = static_cast<pk::VisibilityMode>(ini.choice(sec, "visibility", {"2d", "3d_forward", "3d_exact"}, 1));
   if (ini.has(sec, "first_sp")) pk.first_sp = static_cast<pk::FirstSp>(ini.choice(sec, "first_sp", {"start", "best"}, 0));
   pk.parts_x = static_cast<int>(ini.integer(sec, "parts_x", pk.parts_x));
@@ -141,9 +141,9 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
     OfflineParams p = readOfflineParams(base);
     p.ang_comb = r.ang_comb;
     p.sensor_height_m = r.sensor_height_m;
-    p.seed = static_cast<std::uint64_t>(r.seed);
-    p.plan.pk.seed = static_cast<std::uint64_t>(r.seed);
-    if (ini.has("sweep", "total_scans")) p.total_scans = static_cast<int>(ini.integer("sweep", "total_scans", 25));
+    p.mission.seed = static_cast<std::uint64_t>(r.seed);
+    p.mission.pk.seed = static_cast<std::uint64_t>(r.seed);
+    if (ini.has("sweep", "total_scans")) p.mission.total_scans = static_cast<int>(ini.integer("sweep", "total_scans", 25));
     if (ini.has("sweep", "terrestrial_res_deg")) p.terrestrial_res_deg = ini.number("sweep", "terrestrial_res_deg", 0);
     if (ini.has("sweep", "save_scans")) p.save_scans = ini.boolean("sweep", "save_scans", false);
     applyVariant(ini, "variant." + r.variant, p);
@@ -152,7 +152,7 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
     Json j = Json::object();
     j["run"] = r.id;
     j["variant"] = r.variant;
-    j["strategy"] = toString(p.strategy);
+    j["strategy"] = toString(p.mission.strategy);
     j["nbs.num_scans"] = static_cast<unsigned long>(res.scans.size());
     j["nbs.path_length_m"] = res.path_length_m;
     j["nbs.mean_decision_s"] = res.mean_decision_s;

@@ -2,12 +2,14 @@
 // `ess-offline`: one scanning mission without the robot (Sec. 4.2): a point scanner placed
 // exactly at each scanning position, scans simulated by ray tracing the ground-truth mesh, the
 // LiDAR feeding the dynamic model, the static model estimated from it, and the coverage scores
-// after every scan.
+// after every scan. The mission's decisions are mission::MissionCore's; runOffline is its driver
+// (the robot: OfflineRobot) and writes the run directory.
 
 #include "ess/common/json.hpp"
-#include "ess/nbs/dynamic_model.hpp"
-#include "ess/nbs/nbs.hpp"
+#include "ess/mission/mission_core.hpp"
 #include "ess/pipeline/pk_plan.hpp"
+#include "ess/sim/mesh_scene.hpp"
+#include "ess/sim/scan_sim.hpp"
 
 #include <functional>
 #include <string>
@@ -15,34 +17,40 @@
 
 namespace ess::pipeline {
 
-enum class Strategy { EssWithPk, EssWithoutPk, Frontier };
-Strategy parseStrategy(const std::string& s);  ///< "ess_pk", "ess_nopk", "frontier"
-const char* toString(Strategy s);
+using mission::Strategy;
+using mission::parseStrategy;
+using mission::toString;
 
 struct OfflineParams {
-  PlanParams plan;                  ///< [pk] and [scanner.terrestrial] (PK, resolution)
-  nbs::NbsConfig nbs;               ///< [nbs]
-  Strategy strategy = Strategy::EssWithPk;
-  int total_scans = 25;             ///< scans in all (Tab. 4.6 experiments: 25-40)
-  int pk_sps = 15;                  ///< SPs planned in the PK phase (ess_pk)
+  /// [offline], [nbs] and [pk]: the mission itself. runOffline replaces its terrestrial scanner
+  /// and LiDAR range by the simulated scanners' (missionConfigOf).
+  mission::MissionConfig mission;
+  double resolution_m = 0.1;        ///< [pk] voxel edge of the models
   int ang_comb = 0;                 ///< Tab. 4.4: 0, 1 or 2
   double sensor_height_m = 1.0;     ///< both scanners
   double terrestrial_res_deg = 0;   ///< > 0 replaces the Ang comb's terrestrial resolution
   bool save_scans = true;           ///< write each terrestrial scan (PLY with pose)
-  bool return_to_start = true;      ///< on a low gain go back to the start once and go on from there
-  std::uint64_t seed = 1;           ///< scan noise and NBS sampling
-  double time_budget_s = 0;         ///< simulated mission time after which no new scan starts (0: none)
-  double robot_speed_mps = 0.5;     ///< simulated driving speed, m/s (the Husky: up to 1 m/s)
-  double scan_duration_s = 180;     ///< simulated duration of one terrestrial scan, s
-  nbs::IntegrateOptions lidar;      ///< dynamic-model integration (operator filter, eraser)
-  bool static_carve_unknown = false; ///< see nbs::StaticEstimateOptions and params/ess.ini
   double lidar_spacing_m = 1.0;     ///< m, LiDAR scans while driving, one per this much path (0: at SPs only)
-  bool gain_lidar_free = true;      ///< [nbs] count the gain in nbs::gainModel (LiDAR-free air passed)
-  bool nbs_division = false;        ///< Sec. 3.4.7 variant 2: NBS parts one after another ([pk] parts_x/y)
 };
 
 /// Reads [offline] and [nbs] (and [pk], [scanner.terrestrial]) of an INI file.
 OfflineParams readOfflineParams(const std::string& ini_path);
+
+/// The simulated scanners of a mission: the Ang comb's pair (Tab. 4.4) at sensor_height_m, the
+/// terrestrial resolution replaced by terrestrial_res_deg when > 0.
+sim::AngComb offlineScanners(const OfflineParams& params);
+/// params.mission with the scanners' terrestrial model and LiDAR range: what the core is given.
+mission::MissionConfig missionConfigOf(const OfflineParams& params, const sim::AngComb& scanners);
+
+/// The worlds of an offline mission: the truth's mesh the scanners see and its voxel model (for
+/// the scores only), the prior model on the same grid, the start of the prior world.
+struct OfflineWorlds {
+  sim::MeshScene truth_mesh;
+  world::GridGeometry geometry;
+  raycast::StateGrid truth, prior;
+  Eigen::Vector2d start_xy{Eigen::Vector2d::Zero()};
+};
+OfflineWorlds loadOfflineWorlds(const std::string& prior_dir, const std::string& truth_dir, double resolution_m);
 
 struct ScanRecord {
   int index = 0;              ///< 1-based

@@ -1,0 +1,52 @@
+#pragma once
+// The robot of ess-offline (Sec. 4.2): a point scanner placed exactly at each goal. The LiDAR
+// (while driving and at the SPs) and the terrestrial scanner are ray-traced on the truth's mesh
+// with the seeds of ess-offline; after every scan the coverage scores of both scanners' models
+// against the truth (evaluation: the mission core never sees the truth).
+
+#include "ess/mission/mission_core.hpp"
+#include "ess/nbs/dynamic_model.hpp"
+#include "ess/pipeline/offline.hpp"
+#include "ess/sim/mesh_scene.hpp"
+#include "ess/sim/scan_sim.hpp"
+
+#include <cstdint>
+
+namespace ess::pipeline {
+
+class OfflineRobot {
+ public:
+  /// `truth_mesh` and `truth` must outlive the robot. `seed`: the scan noise (the mission seed).
+  OfflineRobot(const sim::MeshScene& truth_mesh, const raycast::StateGrid& truth, const sim::AngComb& scanners,
+               std::uint64_t seed, double lidar_spacing_m);
+
+  /// GoTo / ReturnToStart: the LiDAR along the planned path (one scan every lidar_spacing_m,
+  /// heading along the path) fed to the core, then the goal reached exactly.
+  void drive(const mission::Action& go, mission::MissionCore& core);
+
+  /// The scans of one ScanHere.
+  struct SpScans {
+    ScanRecord record;               ///< the core's SP with the points and the scores
+    sim::SimulatedScan terrestrial;  ///< world frame
+    Eigen::Isometry3d terrestrial_pose{Eigen::Isometry3d::Identity()};
+  };
+  /// ScanHere: the LiDAR scan and the terrestrial scan at the SP, yaw along the last leg; the
+  /// LiDAR fed to the core, the terrestrial scan to the terrestrial model, then the scan reported
+  /// done and scored.
+  SpScans scan(const mission::Action& scan_here, mission::MissionCore& core);
+
+  /// Every terrestrial scan integrated (as the LiDAR's model, without filters).
+  const raycast::StateGrid& terrestrialModel() const { return ter_.grid(); }
+
+ private:
+  const sim::MeshScene& mesh_;
+  const raycast::StateGrid& truth_;
+  sim::AngComb comb_;
+  std::uint64_t seed_;
+  double lidar_spacing_m_;
+  nbs::DynamicModel ter_;
+  nbs::IntegrateOptions ter_opt_;
+  std::uint64_t drive_scans_ = 0;
+};
+
+}  // namespace ess::pipeline

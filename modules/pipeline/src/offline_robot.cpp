@@ -1,0 +1,77 @@
+#include "ess/pipeline/offline_robot.hpp"
+
+#include "ess/nbs/coverage.hpp"
+
+#include <cmath>
+
+namespace ess::pipeline {
+
+namespace {
+// Scan noise seeds of ess-offline: per SP scan index (LiDAR 2k, terrestrial 2k + 1) and per scan
+// while driving.
+constexpr std::uint64_t kSeedStride = 1000003ULL;
+constexpr std::uint64_t kDriveSeedOffset = 1000000ULL;
+}  // namespace
+
+OfflineRobot::OfflineRobot(const sim::MeshScene& truth_mesh, const raycast::StateGrid& truth,
+                           const sim::AngComb& scanners, std::uint64_t seed, double lidar_spacing_m)
+    : mesh_(truth_mesh), truth_(truth), comb_(scanners), seed_(seed), lidar_spacing_m_(lidar_spacing_m),
+      ter_(truth.geometry()) {
+  ter_opt_.operator_filter = false;
+  ter_opt_.eraser_period = 0;
+  ter_opt_.max_range_m = comb_.terrestrial.model.max_range_m;
+}
+
+// The LiDAR also sees while the robot drives (10 Hz in the field): one scan every
+// lidar_spacing_m of the leg, heading along it, integrated into the dynamic model.
+void OfflineRobot::drive(const mission::Action& go, mission::MissionCore& core) {
+  const auto& cells = go.path.cells;
+  if (lidar_spacing_m_ > 0 && cells.size() >= 2) {
+    double since = 0;
+    for (std::size_t k = 1; k + 1 < cells.size(); ++k) {
+      since += (cells[k] - cells[k - 1]).cast<double>().norm() * go.path.resolution_m;
+      if (since < lidar_spacing_m_) continue;
+      since = 0;
+      const Eigen::Vector2d& xy = go.path.xy[k];
+      const Eigen::Vector2d d = go.path.xy[k + 1] - go.path.xy[k - 1];
+      const auto pose = comb_.lidar.sensorPose(xy.x(), xy.y(), std::atan2(d.y(), d.x()));
+      ++drive_scans_;
+      const auto scan = sim::simulateScan(mesh_, comb_.lidar, pose, seed_ * kSeedStride + kDriveSeedOffset + 7 * drive_scans_);
+      core.onLidarScan(pose, scan.points_world);
+    }
+  }
+  core.onGoalReached(go.xy);  // placed exactly
+}
+
+OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::MissionCore& core) {
+  const std::uint64_t index = core.scans().size() + 1;
+  const auto lpose = comb_.lidar.sensorPose(at.xy.x(), at.xy.y(), at.yaw_rad);
+  SpScans s;
+  s.terrestrial_pose = comb_.terrestrial.sensorPose(at.xy.x(), at.xy.y(), at.yaw_rad);
+  const auto lscan = sim::simulateScan(mesh_, comb_.lidar, lpose, seed_ * kSeedStride + 2 * index);
+  s.terrestrial = sim::simulateScan(mesh_, comb_.terrestrial, s.terrestrial_pose, seed_ * kSeedStride + 2 * index + 1);
+  core.onLidarScan(lpose, lscan.points_world);
+  ter_.integrateScan(s.terrestrial_pose, s.terrestrial.points_world, ter_opt_);
+  core.onTerrestrialScanDone();
+
+  const mission::ScanPosition& sp = core.scans().back();
+  ScanRecord& r = s.record;
+  r.index = sp.index;
+  r.phase = mission::toString(sp.phase);
+  r.xy = sp.xy;
+  r.path_m = sp.path_m;
+  r.gain = sp.gain;
+  r.decision_s = sp.decision_s;
+  r.part = sp.part;
+  r.lidar_points = lscan.size();
+  r.terrestrial_points = s.terrestrial.size();
+  const auto ct = nbs::compareModels(truth_, ter_.grid());
+  const auto cl = nbs::compareModels(truth_, core.dynamicModel());
+  r.S_terrestrial = nbs::similarityS(ct);
+  r.SM_terrestrial = nbs::similaritySM(ct);
+  r.S_lidar = nbs::similarityS(cl);
+  r.SM_lidar = nbs::similaritySM(cl);
+  return s;
+}
+
+}  // namespace ess::pipeline
