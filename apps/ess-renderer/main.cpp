@@ -33,7 +33,7 @@ Options:
   --run-dir DIR  the run directory for map.png (default: no picture)
   --params FILE  process parameters, section [renderer], [camera] (default params/deploy/nodes.ini)
   --markers P    a marker file, or a directory of them (*.ini)
-  --sps FILE     scanning positions to draw (ess-plan's sps.csv)
+  --sps FILE     scanning positions to draw (an sps.csv of ess-plan or ess-offline)
   --url URL      LCM URL (default LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
 Exit status: 0 stopped by SIGINT/SIGTERM, 1 error, 2 usage error.
 )";

@@ -1,14 +1,13 @@
 #include "map_picture.hpp"
 
-#include "ess/common/error.hpp"
 #include "ess/io/fs.hpp"
+#include "ess/io/sps_csv.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
-#include <sstream>
 
 namespace ess::renderer {
 
@@ -52,17 +51,8 @@ void MapPicture::update(const std::string& path, double t_s, const Eigen::Isomet
 }
 
 std::vector<Eigen::Vector2d> readSpsCsv(const std::string& path) {
-  std::istringstream in(io::readFile(path));
   std::vector<Eigen::Vector2d> out;
-  std::string line;
-  int n = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty() || !std::isdigit(static_cast<unsigned char>(line[0]))) continue;  // header
-    double order, x, y;
-    if (std::sscanf(line.c_str(), "%lf,%lf,%lf", &order, &x, &y) != 3) throw ParseError(path, n, "expected order,x_m,y_m,...");
-    out.emplace_back(x, y);
-  }
+  for (const auto& row : io::readSpsCsv(path)) out.push_back(row.xy);
   return out;
 }
 

@@ -23,7 +23,8 @@ class MapPicture {
   double ppm_;
 };
 
-/// Reads the x_m, y_m columns (2nd and 3rd) of an ess-plan sps.csv; throws ess::IoError/ParseError.
+/// The positions (x_m, y_m) of an sps.csv (ess-plan or ess-offline, io::readSpsCsv), in order;
+/// throws ess::IoError/ParseError.
 std::vector<Eigen::Vector2d> readSpsCsv(const std::string& path);
 
 }  // namespace ess::renderer

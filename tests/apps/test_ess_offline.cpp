@@ -1,6 +1,7 @@
 // End-to-end tests of ess-offline (one mission without the robot, Sec. 4.2) on the cell world.
 #include "ess/common/json.hpp"
 #include "ess/io/fs.hpp"
+#include "ess/io/sps_csv.hpp"
 #include "ess/io/scan_io.hpp"
 #include "../test_util.hpp"
 
@@ -65,10 +66,11 @@ TEST(EssOffline, MissionOnTheCellWorldWritesEverything) {
   EXPECT_GT(s.find("coverage.S_M_lidar")->number(), 0.1);
   EXPECT_NE(s.find("nbs.mean_decision_s"), nullptr);
   // 4 PK SPs, then NBS; the coverage never drops from scan to scan for the terrestrial model.
-  const auto sps = csv(out + "/sps.csv");
-  ASSERT_EQ(sps.size(), 9u);
-  for (int k = 1; k <= 4; ++k) EXPECT_EQ(sps[k][1], "pk");
-  EXPECT_EQ(sps[5][1], "nbs");
+  const auto sps = ess::io::readSpsCsv(out + "/sps.csv");
+  ASSERT_EQ(sps.size(), 8u);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(sps[k].phase, "pk");
+  EXPECT_EQ(sps[4].phase, "nbs");
+  EXPECT_EQ(sps[0].scan_file, "scans/scan_01.ply");
   const auto m = csv(out + "/metrics.csv");
   ASSERT_EQ(m.size(), 9u);
   for (std::size_t k = 2; k < m.size(); ++k) EXPECT_GE(std::stod(m[k][2]) + 1e-9, std::stod(m[k - 1][2])) << k;
@@ -105,12 +107,11 @@ TEST(EssOffline, ModelDivisionTakesThePartsOneAfterAnother) {
                             {"nbs_division", "true"}, {"parts_x", "2"}, {"parts_y", "2"}, {"min_gain", "400"}}, "p.ini");
   const auto r = runTool("ess-offline", w + " " + w + " --params " + p + " --strategy ess_nopk --out " + (t / "run"), t);
   ASSERT_EQ(r.status, 0) << r.err;
-  const auto rows = csv(t / "run/sps.csv");
-  ASSERT_GE(rows.size(), 4u);
-  ASSERT_EQ(rows[0].back(), "part");
+  const auto rows = ess::io::readSpsCsv(t / "run/sps.csv");
+  ASSERT_GE(rows.size(), 3u);
   std::vector<int> parts;
-  for (std::size_t i = 1; i < rows.size(); ++i)
-    if (rows[i][1] == "nbs" && rows[i].back() != "-1") parts.push_back(std::stoi(rows[i].back()));
+  for (const auto& row : rows)
+    if (row.phase == "nbs" && row.part != -1) parts.push_back(row.part);
   ASSERT_GE(parts.size(), 2u) << r.err;
   std::set<int> finished;
   for (std::size_t i = 1; i < parts.size(); ++i)

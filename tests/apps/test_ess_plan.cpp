@@ -1,6 +1,7 @@
 // End-to-end tests of ess-plan (the PK phase), as a user runs it.
 #include "ess/common/json.hpp"
 #include "ess/io/fs.hpp"
+#include "ess/io/sps_csv.hpp"
 #include "../test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -62,12 +63,19 @@ TEST(EssPlan, PlansTheCellWorld) {
   for (const char* k : {"pk.runtime_s", "pk.path_length_greedy_m"}) EXPECT_NE(s.find(k), nullptr) << k;
   // The first SP is the start of the cell world (-5.95, -4.45).
   std::ifstream csv(out + "/sps.csv");
-  std::string header, first;
+  std::string header;
   std::getline(csv, header);
-  std::getline(csv, first);
-  EXPECT_EQ(header, "order,x_m,y_m,selection_rank,new_elements,cumulative_coverage,is_start");
-  EXPECT_EQ(first.rfind("1,-5.9500,-4.4500,1,", 0), 0u) << first;
-  EXPECT_NE(first.find(",yes"), std::string::npos);
+  EXPECT_EQ(header, "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part,selection_rank,cumulative_coverage,is_start");
+  const auto sps = ess::io::readSpsCsv(out + "/sps.csv");
+  ASSERT_EQ(sps.size(), 6u);
+  EXPECT_EQ(sps[0].index, 1);
+  EXPECT_EQ(sps[0].phase, "pk");
+  EXPECT_NEAR(sps[0].xy.x(), -5.95, 1e-9);
+  EXPECT_NEAR(sps[0].xy.y(), -4.45, 1e-9);
+  EXPECT_EQ(sps[0].selection_rank, 1);
+  EXPECT_EQ(sps[0].is_start, true);
+  EXPECT_FALSE(sps[0].path_m.has_value());
+  EXPECT_GT(sps[0].gain.value_or(0), 0u);
   // A second plan into the same directory needs --force.
   EXPECT_EQ(run("ess-plan", src("datasets/worlds/cell") + " --params " + (t / "ess.ini") + " --out " + out, t).status, 1);
 }

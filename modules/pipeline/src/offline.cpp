@@ -4,6 +4,7 @@
 #include "ess/common/log.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/io/scan_io.hpp"
+#include "ess/io/sps_csv.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/offline_robot.hpp"
 #include "ess/pipeline/pictures.hpp"
@@ -59,20 +60,28 @@ std::string saveScan(const std::string& run_dir, const OfflineRobot::SpScans& s)
   return name;
 }
 
+// sps.csv (the one schema, io::SpsRow) and metrics.csv (the scores after every scan).
 void writeCsvs(const std::string& run_dir, const std::vector<ScanRecord>& scans) {
-  std::ostringstream sps, met;
-  sps << "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part\n";
+  std::vector<io::SpsRow> sps;
+  std::ostringstream met;
   met << "scan,S_terrestrial,S_M_terrestrial,S_lidar,S_M_lidar,terrestrial_points,lidar_points\n";
   char buf[512];
   for (const auto& r : scans) {
-    std::snprintf(buf, sizeof buf, "%d,%s,%.4f,%.4f,%.3f,%zu,%.4f,%s,%d\n", r.index, r.phase.c_str(), r.xy.x(), r.xy.y(),
-                  r.path_m, r.gain, r.decision_s, r.scan_file.c_str(), r.part);
-    sps << buf;
+    io::SpsRow row;
+    row.index = r.index;
+    row.phase = r.phase;
+    row.xy = r.xy;
+    row.path_m = r.path_m;
+    row.gain = r.gain;
+    row.decision_s = r.decision_s;
+    row.scan_file = r.scan_file;
+    row.part = r.part;
+    sps.push_back(row);
     std::snprintf(buf, sizeof buf, "%d,%.6f,%.6f,%.6f,%.6f,%zu,%zu\n", r.index, r.S_terrestrial, r.SM_terrestrial,
                   r.S_lidar, r.SM_lidar, r.terrestrial_points, r.lidar_points);
     met << buf;
   }
-  io::writeFileAtomic(run_dir + "/sps.csv", sps.str());
+  io::writeSpsCsv(run_dir + "/sps.csv", sps);
   io::writeFileAtomic(run_dir + "/metrics.csv", met.str());
 }
 

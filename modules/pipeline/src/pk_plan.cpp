@@ -3,6 +3,7 @@
 #include "ess/common/error.hpp"
 #include "ess/io/cloud_io.hpp"
 #include "ess/io/fs.hpp"
+#include "ess/io/sps_csv.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/pictures.hpp"
 #include "ini.hpp"
@@ -142,15 +143,19 @@ Json runPlan(const PriorModel& prior, const PlanParams& params, const std::strin
   }
 
   // Ordered SPs.
-  std::ostringstream csv;
-  csv << "order,x_m,y_m,selection_rank,new_elements,cumulative_coverage,is_start\n";
+  std::vector<io::SpsRow> rows;
   Json sps = Json::array();
   char buf[256];
   for (const auto& sp : r.sps) {
-    std::snprintf(buf, sizeof buf, "%d,%.4f,%.4f,%d,%zu,%.6f,%s\n", sp.order + 1, sp.xy.x(), sp.xy.y(),
-                  sp.selection_rank + 1, sp.new_elements, sp.cumulative_coverage,
-                  r.candidates[sp.candidate].is_start ? "yes" : "no");
-    csv << buf;
+    io::SpsRow row;
+    row.index = sp.order + 1;
+    row.phase = "pk";
+    row.xy = sp.xy;
+    row.gain = sp.new_elements;
+    row.selection_rank = sp.selection_rank + 1;
+    row.cumulative_coverage = sp.cumulative_coverage;
+    row.is_start = r.candidates[sp.candidate].is_start;
+    rows.push_back(row);
     Json j = Json::object();
     j["order"] = sp.order + 1;
     j["x_m"] = sp.xy.x();
@@ -161,7 +166,7 @@ Json runPlan(const PriorModel& prior, const PlanParams& params, const std::strin
     j["is_start"] = r.candidates[sp.candidate].is_start;
     sps.push_back(j);
   }
-  io::writeFileAtomic(run_dir + "/sps.csv", csv.str());
+  io::writeSpsCsv(run_dir + "/sps.csv", rows);
   Json doc = Json::object();
   doc["format"] = "ess-pk-sps/1";
   doc["sps"] = sps;

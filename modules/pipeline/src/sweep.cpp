@@ -5,6 +5,7 @@
 #include "ess/common/json.hpp"
 #include "ess/common/log.hpp"
 #include "ess/io/fs.hpp"
+#include "ess/io/sps_csv.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/offline.hpp"
 #include "ess/pipeline/pictures.hpp"
@@ -175,11 +176,13 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
   for (const auto& r : runs) {
     const std::string dir = out + "/" + r.id;
     const auto m = readCsv(dir + "/metrics.csv");
-    const auto sp = readCsv(dir + "/sps.csv");
+    const auto sp = io::readSpsCsv(dir + "/sps.csv");
     auto& curve = curves[{r.variant, r.ang_comb}];
-    for (std::size_t i = 1; i < m.size() && i < sp.size(); ++i) {
+    for (std::size_t i = 1; i < m.size() && i <= sp.size(); ++i) {
+      const io::SpsRow& s = sp[i - 1];
       csv << r.id << "," << r.variant << "," << fs::path(r.world).filename().string() << "," << r.disturbance << "," << r.ang_comb
-          << "," << r.sensor_height_m << "," << r.seed << "," << m[i][0] << "," << sp[i][1] << "," << sp[i][4] << "," << m[i][1]
+          << "," << r.sensor_height_m << "," << r.seed << "," << m[i][0] << "," << s.phase << ","
+          << (s.path_m ? fmt(*s.path_m) : std::string()) << "," << m[i][1]
           << "," << m[i][2] << "," << m[i][3] << "," << m[i][4] << "\n";
       if (curve.size() < i) curve.emplace_back(0.0, 0);
       curve[i - 1].first += std::stod(m[i][2]);
