@@ -41,3 +41,7 @@ endif()
 ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
 target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer)
+# The mission core (issue 10): its protocol (pure), and driven by hand on the cell world.
+ess_add_gtest(test_mission SOURCES mission/test_mission_protocol.cpp DEPS ess::mission LABELS unit)
+ess_add_gtest(test_mission_offline SOURCES mission/test_mission.cpp
+  DEPS ess::mission ess::pipeline ess::io LABELS integration TIMEOUT 300)

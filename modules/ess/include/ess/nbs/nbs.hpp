@@ -1,6 +1,6 @@
 #pragma once
 // The Next-Best-Scan phase of ESS (Sec. 3.4.4-3.4.7) and a frontier baseline (Sec. 2.6, Naex):
-// pure decisions over the models; the mission loop that scans and moves lives in the pipeline.
+// pure decisions over the models; the mission that scans and moves is ess::mission::MissionCore.
 
 #include "ess/common/rng.hpp"
 #include "ess/pk/grid2d_ops.hpp"

@@ -1,0 +1,162 @@
+// MissionCore driven step by step on the cell world (Sec. 4.2 setting): a fake robot that reaches
+// every goal exactly gives the SPs, scans and scores of ess-offline's runOffline; a robot that
+// fails some goals gets them skipped, with the reason, and the mission still ends.
+#include "ess/io/world_io.hpp"
+#include "ess/mission/mission_core.hpp"
+#include "ess/pipeline/offline.hpp"
+#include "ess/pipeline/offline_robot.hpp"
+#include "ess/pipeline/world_disturb.hpp"
+#include "../test_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <ostream>
+
+namespace ess::mission {
+// Test names and messages show the strategy's name.
+void PrintTo(Strategy s, std::ostream* os) { *os << toString(s); }
+}  // namespace ess::mission
+
+using ess::mission::Action;
+using ess::mission::MissionCore;
+using ess::pipeline::OfflineParams;
+using ess::pipeline::OfflineRobot;
+using ess::test::TempDir;
+
+namespace {
+
+const std::string kCell = std::string(ESS_SOURCE_DIR) + "/datasets/worlds/cell";
+
+// params/ess.ini, coarse: cheap scanners (Ang comb 2, terrestrial 1 deg), a few scans.
+OfflineParams quickParams(ess::mission::Strategy strategy, int total_scans, int pk_sps) {
+  OfflineParams p = ess::pipeline::readOfflineParams(std::string(ESS_SOURCE_DIR) + "/params/ess.ini");
+  p.ang_comb = 2;
+  p.terrestrial_res_deg = 1.0;
+  p.save_scans = false;
+  p.mission.strategy = strategy;
+  p.mission.total_scans = total_scans;
+  p.mission.pk_sps = pk_sps;
+  return p;
+}
+
+// The cell world with the "nine" disturbance: the truth the scanners see.
+std::string disturbedCell(const TempDir& t) {
+  ess::world::DisturbConfig dc;
+  dc.preset = ess::world::DisturbPreset::Nine;
+  ess::pipeline::disturbWorld(ess::io::loadWorld(kCell), dc, t / "truth", true);
+  return t / "truth";
+}
+
+// A mission driven by hand. `fail(n, action)` decides whether the n-th goal (1-based) fails.
+struct SteppedMission {
+  std::vector<ess::pipeline::ScanRecord> scans;
+  std::vector<Action> actions;
+  std::vector<Eigen::Vector2d> failed_goals;
+};
+SteppedMission stepMission(MissionCore& core, OfflineRobot& robot, const std::function<bool(int)>& fail = {}) {
+  SteppedMission m;
+  int goals = 0;
+  for (int step = 0; step < 1000; ++step) {
+    const Action a = core.next();
+    m.actions.push_back(a);
+    if (a.kind == Action::Kind::Done) return m;
+    if (a.kind == Action::Kind::ScanHere) {
+      m.scans.push_back(robot.scan(a, core).record);
+      continue;
+    }
+    if (fail && fail(++goals)) {
+      // Stuck halfway along the planned path.
+      const Eigen::Vector2d stuck = a.path.xy[a.path.xy.size() / 2];
+      core.onGoalFailed("blocked by a pallet", stuck);
+      EXPECT_EQ(core.position(), stuck);
+      m.failed_goals.push_back(a.xy);
+      continue;
+    }
+    robot.drive(a, core);
+  }
+  ADD_FAILURE() << "the mission did not end";
+  return m;
+}
+
+class SteppedMatchesOffline : public ::testing::TestWithParam<ess::mission::Strategy> {};
+
+}  // namespace
+
+TEST_P(SteppedMatchesOffline, SameSpsScansAndScores) {
+  TempDir t;
+  const std::string truth = disturbedCell(t);
+  const OfflineParams P = quickParams(GetParam(), 5, 3);
+  const auto offline = ess::pipeline::runOffline(kCell, truth, P, t / "run");
+
+  const auto w = ess::pipeline::loadOfflineWorlds(kCell, truth, P.resolution_m);
+  const auto comb = ess::pipeline::offlineScanners(P);
+  MissionCore core(w.prior, w.start_xy, ess::pipeline::missionConfigOf(P, comb));
+  OfflineRobot robot(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m);
+  const auto stepped = stepMission(core, robot);
+
+  ASSERT_EQ(stepped.scans.size(), offline.scans.size());
+  ASSERT_EQ(stepped.scans.size(), 5u);
+  for (std::size_t k = 0; k < stepped.scans.size(); ++k) {
+    const auto &a = stepped.scans[k], &b = offline.scans[k];
+    SCOPED_TRACE("scan " + std::to_string(k + 1));
+    EXPECT_EQ(a.index, b.index);
+    EXPECT_EQ(a.phase, b.phase);
+    EXPECT_EQ(a.xy, b.xy);
+    EXPECT_EQ(a.path_m, b.path_m);
+    EXPECT_EQ(a.gain, b.gain);
+    EXPECT_EQ(a.part, b.part);
+    EXPECT_EQ(a.lidar_points, b.lidar_points);
+    EXPECT_EQ(a.terrestrial_points, b.terrestrial_points);
+    EXPECT_EQ(a.S_terrestrial, b.S_terrestrial);
+    EXPECT_EQ(a.SM_terrestrial, b.SM_terrestrial);
+    EXPECT_EQ(a.S_lidar, b.S_lidar);
+    EXPECT_EQ(a.SM_lidar, b.SM_lidar);
+  }
+  EXPECT_EQ(core.pathLength(), offline.path_length_m);
+  EXPECT_EQ(core.stopReason(), offline.stop_reason);
+  EXPECT_EQ(core.stopReason(), "scan budget reached");
+  EXPECT_TRUE(core.skipped().empty());
+  // The mission ends at the start, then keeps answering Done.
+  EXPECT_EQ(stepped.actions[stepped.actions.size() - 2].kind, Action::Kind::ReturnToStart);
+  EXPECT_EQ(core.position(), w.start_xy);
+  EXPECT_EQ(core.next().kind, Action::Kind::Done);
+  const char* first = GetParam() == ess::mission::Strategy::EssWithPk ? "pk" : "start";
+  EXPECT_EQ(stepped.scans.front().phase, first);
+}
+
+INSTANTIATE_TEST_SUITE_P(Strategies, SteppedMatchesOffline,
+                         ::testing::Values(ess::mission::Strategy::EssWithPk, ess::mission::Strategy::EssWithoutPk,
+                                           ess::mission::Strategy::Frontier),
+                         [](const auto& info) { return std::string(ess::mission::toString(info.param)); });
+
+TEST(MissionCoreGoals, FailedGoalsAreSkippedAndTheMissionEnds) {
+  TempDir t;
+  const std::string truth = disturbedCell(t);
+  const OfflineParams P = quickParams(ess::mission::Strategy::EssWithPk, 5, 3);
+  const auto w = ess::pipeline::loadOfflineWorlds(kCell, truth, P.resolution_m);
+  const auto comb = ess::pipeline::offlineScanners(P);
+  MissionCore core(w.prior, w.start_xy, ess::pipeline::missionConfigOf(P, comb));
+  OfflineRobot robot(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m);
+  // The 2nd goal (a PK SP) and the 4th (after the PK phase: an NBS SP) fail.
+  const auto m = stepMission(core, robot, [](int goal) { return goal == 2 || goal == 4; });
+
+  ASSERT_EQ(m.failed_goals.size(), 2u);
+  ASSERT_EQ(core.skipped().size(), 2u);
+  EXPECT_EQ(core.skipped()[0].sp.phase, ess::mission::SpPhase::Pk);
+  EXPECT_EQ(core.skipped()[0].sp.xy, core.pkPlan()[1].xy);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(core.skipped()[k].reason, "blocked by a pallet");
+    EXPECT_EQ(core.skipped()[k].sp.xy, m.failed_goals[k]);
+    EXPECT_EQ(core.skipped()[k].sp.index, 0);
+  }
+  // No scan at a failed goal; the scans are numbered 1..n in order; the budget is still spent.
+  for (const auto& s : core.scans())
+    for (const auto& g : m.failed_goals) EXPECT_GT((s.xy - g).norm(), 1e-6) << s.index;
+  ASSERT_EQ(core.scans().size(), 5u);
+  for (std::size_t k = 0; k < core.scans().size(); ++k) EXPECT_EQ(core.scans()[k].index, static_cast<int>(k) + 1);
+  EXPECT_EQ(m.actions.back().kind, Action::Kind::Done);
+  EXPECT_EQ(m.actions.back().reason, "scan budget reached");
+  EXPECT_TRUE(core.done());
+  EXPECT_EQ(core.position(), w.start_xy);
+}
