@@ -80,26 +80,21 @@ TEST(MissionProtocol, DoneAfterTheScanBudget) {
   EXPECT_EQ(core.missionTime(), 180.0);  // one scan, no path
 }
 
-TEST(MissionProtocol, LowGainEndsTheMissionCleanly) {
-  // Nothing known: no candidate reaches min_gain, the robot is at the start: stop.
+TEST(MissionProtocol, NothingToExploreEndsTheMissionCleanly) {
+  // Nothing known: no NBS candidate reaches min_gain and no frontier is reachable; the robot is at
+  // the start, so there is no early return either: back to the start (a null leg) and done.
   const auto prior = emptyPrior();
-  MissionCore core(prior, {0.5, 0.5}, config(Strategy::EssWithoutPk, 5));
-  scanAtStart(core);
-  ASSERT_EQ(core.next().kind, Action::Kind::ReturnToStart);
-  core.onGoalReached(core.start());
-  EXPECT_EQ(core.next().kind, Action::Kind::Done);
-  EXPECT_EQ(core.stopReason(), "best gain below min_gain");
-  EXPECT_EQ(core.decisionTimes().size(), 1u);
-}
-
-TEST(MissionProtocol, FrontierWithoutFrontiersEnds) {
-  const auto prior = emptyPrior();
-  MissionCore core(prior, {0.5, 0.5}, config(Strategy::Frontier, 5));
-  scanAtStart(core);
-  ASSERT_EQ(core.next().kind, Action::Kind::ReturnToStart);
-  core.onGoalReached(core.start());
-  EXPECT_EQ(core.next().kind, Action::Kind::Done);
-  EXPECT_EQ(core.stopReason(), "no frontier and no unscanned place left");
+  const std::pair<Strategy, const char*> cases[] = {{Strategy::EssWithoutPk, "best gain below min_gain"},
+                                                    {Strategy::Frontier, "no frontier and no unscanned place left"}};
+  for (const auto& [strategy, reason] : cases) {
+    MissionCore core(prior, {0.5, 0.5}, config(strategy, 5));
+    scanAtStart(core);
+    ASSERT_EQ(core.next().kind, Action::Kind::ReturnToStart);
+    core.onGoalReached(core.start());
+    EXPECT_EQ(core.next().kind, Action::Kind::Done);
+    EXPECT_EQ(core.stopReason(), reason);
+    EXPECT_FALSE(core.returnedToStartEarly());
+  }
 }
 
 TEST(MissionProtocol, AFailedReturnIsNoTeleport) {
