@@ -6,7 +6,7 @@ ess_add_gtest(test_world SOURCES world/test_mesh.cpp world/test_layout.cpp world
   DEPS ess::world LABELS unit)
 ess_add_gtest(test_world_catalogue SOURCES world/test_catalogue.cpp
   DEPS ess::world LABELS unit)
-ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_grid_io.cpp io/test_world_io.cpp
+ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_grid_io.cpp io/test_world_io.cpp io/test_sps_csv.cpp
   DEPS ess::io ess::world ess::octomap LABELS integration)
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")
@@ -41,3 +41,7 @@ endif()
 ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
 target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer)
+# The mission core (issue 10): its protocol (pure), and driven by hand on the cell world.
+ess_add_gtest(test_mission SOURCES mission/test_mission_protocol.cpp DEPS ess::mission LABELS unit)
+ess_add_gtest(test_mission_offline SOURCES mission/test_mission.cpp
+  DEPS ess::mission ess::pipeline ess::io LABELS integration TIMEOUT 300)

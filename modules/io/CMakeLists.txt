@@ -2,5 +2,6 @@
 # scans, INI parameter files (ess/io/ini.hpp).
 ess_add_module(io
   SOURCES src/mesh_io.cpp src/cloud_io.cpp src/grid_io.cpp src/world_io.cpp src/fs.cpp src/scan_io.cpp src/params_file.cpp
+          src/sps_csv.cpp
   PUBLIC_DEPS ess::world ess::common mrpt::config
   PRIVATE_DEPS ess::octomap)
