@@ -7,6 +7,8 @@
 #include <fstream>
 #include <random>
 #include <string>
+#include <tuple>
+#include <vector>
 
 namespace ess::test {
 
@@ -52,6 +54,32 @@ inline ToolRun runTool(const std::string& tool, const std::string& args, const T
   const std::string cmd = std::string(ESS_BIN_DIR) + "/" + tool + " " + args + " >" + o + " 2>" + e + " </dev/null";
   const int rc = std::system(cmd.c_str());
   return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(o), slurp(e)};
+}
+
+/// A parameter file `dir`/`name` that includes `source` (a params/*.ini of the repository, its own
+/// @include lines made absolute) and overrides the given [section] keys: what a user does to try
+/// other values without editing the committed file.
+inline std::string paramsOverriding(const std::string& source, const std::string& dir, const std::string& name,
+                                    const std::vector<std::tuple<std::string, std::string, std::string>>& overrides) {
+  std::string text = slurp(source), base;
+  const std::string src_dir = std::filesystem::path(source).parent_path().string();
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("@include ", 0) == 0 && line[9] != '/') line = "@include " + src_dir + "/" + line.substr(9);
+    base += line + "\n";
+  }
+  const std::string base_path = dir + "/" + name + ".base";
+  writeText(base_path, base);
+  std::string top = "@include " + base_path + "\n";
+  std::string section;
+  for (const auto& [sec, key, value] : overrides) {
+    if (sec != section) top += "[" + sec + "]\n";
+    section = sec;
+    top += key + " = " + value + "\n";
+  }
+  const std::string path = dir + "/" + name;
+  writeText(path, top);
+  return path;
 }
 
 }  // namespace ess::test

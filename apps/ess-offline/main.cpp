@@ -4,6 +4,8 @@
 #include "ess/common/log.hpp"
 #include "ess/common/progress.hpp"
 #include "ess/io/fs.hpp"
+#include "ess/io/params_file.hpp"
+#include "ess/pipeline/ess_params.hpp"
 #include "ess/pipeline/offline.hpp"
 #include "ess/pipeline/sweep.hpp"
 
@@ -36,7 +38,9 @@ part with nbs_division, Sec. 3.4.7), or the frontier baseline's goal. Writes RUN
   mission_path.png    path and SPs over the 2D projection; coverage.png: S, S_M per scan
   summary.json        nbs.num_scans, nbs.path_length_m, coverage.S_M_terrestrial,
                       coverage.S_M_lidar, nbs.mean_decision_s, ...
-Options: --params FILE (default params/ess.ini: [pk], [nbs], [offline]), --strategy and --scans
+Options: --params FILE (default params/ess.ini: [pk], [nbs], [offline], and params/robot.ini's
+[robot], [scanner.terrestrial], [scanner.lidar]; an unknown key is an error naming FILE:LINE),
+--print-params prints the effective parameters and exits, --strategy and --scans
 override [offline], --summary FILE merges the keys into FILE too, --force reuses RUN_DIR.
 Exit status: 0 done, 1 error, 2 usage error.
 )";
@@ -61,12 +65,14 @@ int sweepMain(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     if (argc >= 2 && std::string(argv[1]) == "sweep") return sweepMain(argc, argv);
-    ess::Args a(argc, argv, 1, {"help", "force"}, {"out", "params", "strategy", "scans", "summary"});
+    ess::Args a(argc, argv, 1, {"help", "force", "print-params"}, {"out", "params", "strategy", "scans", "summary"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
+    const std::string params_file = a.get("params", ess::defaultParamsPath("ess.ini"));
+    if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::pipeline::EssParams>(params_file); return 0; }
     if (a.positional().size() != 2) throw ess::UsageError("expected PRIOR_WORLD and TRUTH_WORLD");
     if (!a.has("out")) throw ess::UsageError("--out RUN_DIR is required");
     const std::string out = a.get("out", "");
-    auto params = ess::pipeline::readOfflineParams(a.get("params", ess::defaultParamsPath("ess.ini")));
+    auto params = ess::pipeline::readOfflineParams(params_file);
     if (a.has("strategy")) {
       try { params.mission.strategy = ess::pipeline::parseStrategy(a.get("strategy", "")); }
       catch (const std::invalid_argument& e) { throw ess::UsageError(e.what()); }

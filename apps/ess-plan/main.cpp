@@ -3,6 +3,8 @@
 #include "ess/common/error.hpp"
 #include "ess/common/log.hpp"
 #include "ess/common/progress.hpp"
+#include "ess/io/params_file.hpp"
+#include "ess/pipeline/ess_params.hpp"
 #include "ess/pipeline/pk_plan.hpp"
 
 #include <cstdio>
@@ -25,7 +27,10 @@ world.ini, templates/; voxelized at [pk] resolution_m) or an OctoMap .bt, and wr
                          pk.path_length_greedy_m, pk.path_length_2opt_m, pk.runtime_s, pk.status
   plan.log               the log of the run
 Options:
-  --params FILE   parameters (default params/ess.ini; every key documented there)
+  --params FILE   parameters (default params/ess.ini, which includes params/robot.ini; every key
+                  documented there; an unknown key is an error naming FILE:LINE)
+  --print-params  print the effective parameters (the file's format, with units, defaults,
+                  ranges and meanings) and exit
   --summary FILE  merge the pk.* keys into FILE instead of RUN_DIR/summary.json
   --force         write into RUN_DIR even if it holds a previous plan
 Exit status: 0 planned, 3 planning failed with a reason (pk.status in summary.json: empty_model,
@@ -35,12 +40,14 @@ start_outside, start_occupied, start_unreachable, no_candidates), 1 input error,
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "force"}, {"out", "params", "summary"});
+    ess::Args a(argc, argv, 1, {"help", "force", "print-params"}, {"out", "params", "summary"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
+    const std::string params_file = a.get("params", ess::defaultParamsPath("ess.ini"));
+    if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::pipeline::EssParams>(params_file); return 0; }
     if (a.positional().size() != 1) throw ess::UsageError("expected one PRIOR (world directory or .bt)");
     if (!a.has("out")) throw ess::UsageError("--out RUN_DIR is required");
     const std::string out = a.get("out", "");
-    const auto params = ess::pipeline::readPlanParams(a.get("params", ess::defaultParamsPath("ess.ini")));
+    const auto params = ess::pipeline::readPlanParams(params_file);
     const auto prior = ess::pipeline::loadPrior(a.positional()[0], params.resolution_m);
     namespace fs = std::filesystem;
     if (fs::exists(out + "/sps.csv") && !a.flag("force"))

@@ -19,17 +19,23 @@ using ess::test::TempDir;
 namespace {
 std::string src(const std::string& p) { return std::string(ESS_SOURCE_DIR) + "/" + p; }
 
-// params/ess.ini with [offline] keys replaced (quick runs: a coarse terrestrial scanner).
+// params/ess.ini with keys overridden (quick runs: a coarse terrestrial scanner). The keys are
+// [offline]'s, except terrestrial_res_deg (both resolutions of [scanner.terrestrial]) and those
+// named "section/key".
 std::string params(const TempDir& t, const std::vector<std::pair<std::string, std::string>>& kv, const std::string& name) {
-  std::string text = ess::io::readFile(src("params/ess.ini"));
+  std::vector<std::tuple<std::string, std::string, std::string>> o;
   for (const auto& [k, v] : kv) {
-    const std::regex line("(^|\\n)" + k + " = [^\\n]*");
-    EXPECT_TRUE(std::regex_search(text, line)) << k;
-    text = std::regex_replace(text, line, "$1" + k + " = " + v);
+    if (k == "terrestrial_res_deg") {
+      o.emplace_back("scanner.terrestrial", "h_res_deg", v);
+      o.emplace_back("scanner.terrestrial", "v_res_deg", v);
+    } else if (k.find('/') != std::string::npos) {
+      o.emplace_back(k.substr(0, k.find('/')), k.substr(k.find('/') + 1), v);
+    } else {
+      o.emplace_back("offline", k, v);
+    }
   }
-  const std::string p = t / name;
-  ess::test::writeText(p, text);
-  return p;
+  std::stable_sort(o.begin(), o.end(), [](const auto& a, const auto& b) { return std::get<0>(a) < std::get<0>(b); });
+  return ess::test::paramsOverriding(src("params/ess.ini"), t.str(), name, o);
 }
 
 std::vector<std::vector<std::string>> csv(const std::string& path) {
@@ -104,7 +110,7 @@ TEST(EssOffline, ModelDivisionTakesThePartsOneAfterAnother) {
   TempDir t;
   const std::string w = src("datasets/worlds/cell");
   const auto p = params(t, {{"terrestrial_res_deg", "1.0"}, {"total_scans", "10"}, {"save_scans", "false"},
-                            {"nbs_division", "true"}, {"parts_x", "2"}, {"parts_y", "2"}, {"min_gain", "400"}}, "p.ini");
+                            {"nbs_division", "true"}, {"pk/parts_x", "2"}, {"pk/parts_y", "2"}, {"nbs/min_gain", "400"}}, "p.ini");
   const auto r = runTool("ess-offline", w + " " + w + " --params " + p + " --strategy ess_nopk --out " + (t / "run"), t);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto rows = ess::io::readSpsCsv(t / "run/sps.csv");
@@ -145,13 +151,14 @@ TEST(EssOffline, BadInputIsAClearError) {
   auto b = runTool("ess-offline", w + " " + (t / "missing_world") + " --params " + params(t, kQuick, "p.ini") + " --out " + (t / "b"), t);
   EXPECT_EQ(b.status, 1);
   EXPECT_NE(b.err.find("missing_world"), std::string::npos) << b.err;
-  auto c = runTool("ess-offline", w + " " + w + " --params " + params(t, {{"max_range_m", "-5"}}, "neg.ini") + " --out " + (t / "c"), t);
+  auto c = runTool("ess-offline", w + " " + w + " --params " + params(t, {{"scanner.terrestrial/max_range_m", "-5"}}, "neg.ini") + " --out " + (t / "c"), t);
   EXPECT_EQ(c.status, 1);
   EXPECT_NE(c.err.find("neg.ini"), std::string::npos) << c.err;
   EXPECT_NE(c.err.find("range"), std::string::npos) << c.err;
   auto d = runTool("ess-offline", w + " " + w + " --params " + params(t, {{"ang_comb", "7"}}, "comb.ini") + " --out " + (t / "d"), t);
   EXPECT_EQ(d.status, 1);
-  EXPECT_NE(d.err.find("ang_comb must be 0, 1 or 2"), std::string::npos) << d.err;
+  // The Ang comb is the experiment matrices' word; a parameter file sets [scanner.*] itself.
+  EXPECT_NE(d.err.find("comb.ini:3: unknown key 'ang_comb' in [offline]"), std::string::npos) << d.err;
 }
 
 TEST(EssOfflineSweep, RunsResumesAndSummarizes) {
@@ -160,7 +167,7 @@ TEST(EssOfflineSweep, RunsResumesAndSummarizes) {
   const std::string matrix = t / "m.ini";
   ess::test::writeText(matrix, "[sweep]\nparams = " + base + "\nworlds = " + src("datasets/worlds/cell") +
                                    "\ndisturbances = small\nang_combs = 0\nseeds = 3\nvariants = nopk pk\n"
-                                   "total_scans = 3\nsave_scans = false\n"
+                                   "total_scans = 3\nsave_scans = false\nterrestrial_res_deg = 1.0\n"
                                    "[variant.nopk]\nstrategy = ess_nopk\n[variant.pk]\nstrategy = ess_pk\npk_sps = 2\n");
   const std::string out = t / "sweep";
   const auto a = runTool("ess-offline", "sweep " + matrix + " --out " + out, t);
@@ -188,7 +195,7 @@ TEST(EssOfflineSweep, BadMatricesAreClearErrors) {
   ess::test::writeText(m1, "[sweep]\nworlds = /no/such/world\nvariants = a\n[variant.a]\nstrategy = ess_pk\n");
   const auto a = runTool("ess-offline", "sweep " + m1 + " --out " + (t / "o"), t);
   EXPECT_EQ(a.status, 1);
-  EXPECT_NE(a.err.find("missing.ini: [sweep] worlds: '/no/such/world' is not a world directory"), std::string::npos) << a.err;
+  EXPECT_NE(a.err.find("missing.ini:2: [sweep] worlds: '/no/such/world' is not a world directory"), std::string::npos) << a.err;
   const std::string m2 = t / "novariant.ini";
   ess::test::writeText(m2, "[sweep]\nworlds = " + src("datasets/worlds/cell") + "\nvariants = a b\n[variant.a]\nstrategy = ess_pk\n");
   const auto b = runTool("ess-offline", "sweep " + m2 + " --out " + (t / "o"), t);

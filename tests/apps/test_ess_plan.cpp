@@ -21,19 +21,11 @@ ess::test::ToolRun run(const std::string& tool, const std::string& args, const T
 }
 std::string src(const std::string& p) { return std::string(ESS_SOURCE_DIR) + "/" + p; }
 
-// params/ess.ini with some keys replaced or added to [pk].
+// params/ess.ini with some [pk] keys overridden.
 std::string paramsWith(const TempDir& t, const std::vector<std::pair<std::string, std::string>>& kv) {
-  std::string text = ess::io::readFile(src("params/ess.ini"));
-  for (const auto& [k, v] : kv) {
-    const std::regex line("(^|\\n)(# )?" + k + " = [^\\n]*");
-    if (std::regex_search(text, line))
-      text = std::regex_replace(text, line, "$1" + k + " = " + v, std::regex_constants::format_first_only);
-    else
-      text = std::regex_replace(text, std::regex("\\[pk\\]"), "[pk]\n" + k + " = " + v, std::regex_constants::format_first_only);
-  }
-  const std::string p = t / "ess.ini";
-  ess::test::writeText(p, text);
-  return p;
+  std::vector<std::tuple<std::string, std::string, std::string>> o;
+  for (const auto& [k, v] : kv) o.emplace_back("pk", k, v);
+  return ess::test::paramsOverriding(src("params/ess.ini"), t.str(), "ess.ini", o);
 }
 }  // namespace
 
@@ -98,7 +90,7 @@ TEST(EssPlan, BadParamsNameTheFileAndKey) {
   const auto a = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"candidate_step_m", "one"}}) +
                                      " --out " + (t / "p"), t);
   EXPECT_EQ(a.status, 1);
-  EXPECT_NE(a.err.find("ess.ini: [pk] candidate_step_m = 'one' is not a finite number"), std::string::npos) << a.err;
+  EXPECT_NE(a.err.find("ess.ini:3: [pk] candidate_step_m = 'one' is not a number"), std::string::npos) << a.err;
   const auto b = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"visibility", "4d"}}) +
                                      " --out " + (t / "p"), t);
   EXPECT_EQ(b.status, 1);
@@ -106,7 +98,7 @@ TEST(EssPlan, BadParamsNameTheFileAndKey) {
   const auto c = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"candidate_step_m", "-1"}}) +
                                      " --out " + (t / "p"), t);
   EXPECT_EQ(c.status, 1);
-  EXPECT_NE(c.err.find("candidate_step_m must be positive"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("ess.ini:3: [pk] candidate_step_m = '-1' is out of range (> 0)"), std::string::npos) << c.err;
   EXPECT_FALSE(fs::exists(t / "p"));
 }
 

@@ -31,8 +31,8 @@ const std::string kCell = std::string(ESS_SOURCE_DIR) + "/datasets/worlds/cell";
 // params/ess.ini, coarse: cheap scanners (Ang comb 2, terrestrial 1 deg), a few scans.
 OfflineParams quickParams(ess::mission::Strategy strategy, int total_scans, int pk_sps) {
   OfflineParams p = ess::pipeline::readOfflineParams(std::string(ESS_SOURCE_DIR) + "/params/ess.ini");
-  p.ang_comb = 2;
-  p.terrestrial_res_deg = 1.0;
+  ess::sim::applyAngComb(p.sensors, 2);
+  p.sensors.terrestrial.h_res_deg = p.sensors.terrestrial.v_res_deg = 1.0;
   p.save_scans = false;
   p.mission.strategy = strategy;
   p.mission.total_scans = total_scans;

@@ -238,8 +238,9 @@ void Document::rejectUnused(const std::map<std::string, std::vector<std::string>
 
 Schema& Schema::section(const std::string& name, const std::string& comment) {
   section_ = name;
-  if (std::none_of(section_comments_.begin(), section_comments_.end(), [&](const auto& p) { return p.first == name; }))
-    section_comments_.emplace_back(name, comment);
+  auto it = std::find_if(section_comments_.begin(), section_comments_.end(), [&](const auto& p) { return p.first == name; });
+  if (it == section_comments_.end()) section_comments_.emplace_back(name, comment);
+  else if (it->second.empty()) it->second = comment;
   return *this;
 }
 
@@ -546,7 +547,7 @@ std::string Schema::print() const {
       if (f.section != s) continue;
       std::string head = f.unit;
       head += ", default " + (f.default_text.empty() ? std::string("empty") : f.default_text);
-      if (f.range != "any") head += ", " + f.range;
+      if (f.range != "any" && f.unit != "bool") head += ", " + f.range;
       comment(out, head + ": " + f.meaning);
       const std::string v = f.get();
       if (f.optional && v.empty()) out << "# " << f.key << " =\n";

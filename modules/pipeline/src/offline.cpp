@@ -21,8 +21,10 @@ namespace fs = std::filesystem;
 namespace ess::pipeline {
 
 sim::AngComb offlineScanners(const OfflineParams& P) {
-  sim::AngComb comb = sim::angComb(P.ang_comb, P.sensor_height_m);
-  if (P.terrestrial_res_deg > 0) comb.terrestrial.model.h_res_deg = comb.terrestrial.model.v_res_deg = P.terrestrial_res_deg;
+  sim::AngComb comb;
+  comb.index = -1;
+  comb.terrestrial = sim::terrestrialSpec(P.sensors);
+  comb.lidar = sim::lidarSpec(P.sensors);
   return comb;
 }
 

@@ -19,57 +19,6 @@ namespace fs = std::filesystem;
 
 namespace ess::pipeline {
 
-PlanParams readPlanParams(const std::string& path) {
-  const detail::Ini ini(path);
-  if (!ini.hasSection("pk")) throw ParseError(path, 0, "no [pk] section");
-  PlanParams p;
-  auto& c = p.pk;
-  const std::string s = "pk";
-  p.resolution_m = ini.number(s, "resolution_m", p.resolution_m);
-  c.projection_z_min_m = ini.number(s, "projection_z_min_m", c.projection_z_min_m);
-  c.projection_z_max_m = ini.number(s, "projection_z_max_m", c.projection_z_max_m);
-  c.robot_radius_m = ini.number(s, "robot_radius_m", c.robot_radius_m);
-  c.inflation_margin_m = ini.number(s, "inflation_margin_m", c.inflation_margin_m);
-  c.candidate_step_m = ini.number(s, "candidate_step_m", c.candidate_step_m);
-  c.candidate_offset_m = ini.number(s, "candidate_offset_m", c.candidate_offset_m);
-  c.candidate_retries = static_cast<int>(ini.integer(s, "candidate_retries", c.candidate_retries));
-  c.seed = ini.count(s, "seed", c.seed);
-  if (ini.has(s, "start_x_m") != ini.has(s, "start_y_m"))
-    throw ParseError(path, 0, "[pk] start_x_m and start_y_m must be given together");
-  if (ini.has(s, "start_x_m")) {
-    c.start_xy = {ini.number(s, "start_x_m", 0), ini.number(s, "start_y_m", 0)};
-    p.start_from_params = true;
-  }
-  c.visibility = static_cast<pk::VisibilityMode>(ini.choice(s, "visibility", {"2d", "3d_forward", "3d_exact"}, 1));
-  c.forward_res_deg = ini.number(s, "forward_res_deg", c.forward_res_deg);
-  c.circle = static_cast<pk::CircleMethod>(ini.choice(s, "circle", {"bresenham", "angle_increment"}, 1));
-  c.circle_res_deg = ini.number(s, "circle_res_deg", c.circle_res_deg);
-  c.count_z_min_m = ini.number(s, "count_z_min_m", c.count_z_min_m);
-  c.count_z_max_m = ini.number(s, "count_z_max_m", c.count_z_max_m);
-  c.first_sp = static_cast<pk::FirstSp>(ini.choice(s, "first_sp", {"start", "best"}, 0));
-  c.max_sps = static_cast<int>(ini.integer(s, "max_sps", c.max_sps));
-  c.min_contribution = ini.count(s, "min_contribution", c.min_contribution);
-  c.parts_x = static_cast<int>(ini.integer(s, "parts_x", c.parts_x));
-  c.parts_y = static_cast<int>(ini.integer(s, "parts_y", c.parts_y));
-  c.two_opt = ini.boolean(s, "two_opt", c.two_opt);
-  const std::string t = "scanner.terrestrial";
-  auto& m = c.scanner;
-  m.h_fov_deg = ini.number(t, "h_fov_deg", m.h_fov_deg);
-  m.v_fov_deg = ini.number(t, "v_fov_deg", m.v_fov_deg);
-  m.h_res_deg = ini.number(t, "h_res_deg", m.h_res_deg);
-  m.v_res_deg = ini.number(t, "v_res_deg", m.v_res_deg);
-  m.min_range_m = ini.number(t, "min_range_m", m.min_range_m);
-  m.max_range_m = ini.number(t, "max_range_m", m.max_range_m);
-  m.sensor_height_m = ini.number(t, "sensor_height_m", m.sensor_height_m);
-  if (!(p.resolution_m > 0)) ini.fail(s, "resolution_m", std::to_string(p.resolution_m), "a positive length");
-  try {
-    c.checkValid();
-  } catch (const std::invalid_argument& e) {
-    throw ParseError(path, 0, e.what());
-  }
-  return p;
-}
-
 PriorModel loadPrior(const std::string& path, double resolution_m) {
   PriorModel m;
   m.source = path;

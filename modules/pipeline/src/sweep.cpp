@@ -10,7 +10,8 @@
 #include "ess/pipeline/offline.hpp"
 #include "ess/pipeline/pictures.hpp"
 #include "ess/pipeline/world_disturb.hpp"
-#include "ini.hpp"
+#include "ess/io/params_file.hpp"
+#include "ess/pipeline/ess_params.hpp"
 
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include <algorithm>
 #include <functional>
 #include <map>
+#include <optional>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -25,18 +27,55 @@ namespace fs = std::filesystem;
 namespace ess::pipeline {
 namespace {
 
-// Keys a [variant.NAME] section may set, applied over the base parameters.
-void applyVariant(const detail::Ini& ini, const std::string& sec, OfflineParams& p) {
-  if (ini.has(sec, "strategy")) p.mission.strategy = static_cast<Strategy>(ini.choice(sec, "strategy", {"ess_pk", "ess_nopk", "frontier"}, 0));
-  p.mission.pk_sps = static_cast<int>(ini.integer(sec, "pk_sps", p.mission.pk_sps));
-  p.mission.total_scans = static_cast<int>(ini.integer(sec, "total_scans", p.mission.total_scans));
-  p.terrestrial_res_deg = ini.number(sec, "terrestrial_res_deg", p.terrestrial_res_deg);
-  p.save_scans = ini.boolean(sec, "save_scans", p.save_scans);
-  auto& pk = p.mission.pk;
-  if (ini.has(sec, "visibility")) pk.visibility = static_cast<pk::VisibilityMode>(ini.choice(sec, "visibility", {"2d", "3d_forward", "3d_exact"}, 1));
-  if (ini.has(sec, "first_sp")) pk.first_sp = static_cast<pk::FirstSp>(ini.choice(sec, "first_sp", {"start", "best"}, 0));
-  pk.parts_x = static_cast<int>(ini.integer(sec, "parts_x", pk.parts_x));
-  pk.parts_y = static_cast<int>(ini.integer(sec, "parts_y", pk.parts_y));
+// What a matrix's [sweep] section and its [variant.NAME] sections may set, declared once. Keys
+// left out keep the base parameters' values; an unknown key is an error naming FILE:LINE.
+struct Overrides {
+  std::optional<double> total_scans, terrestrial_res_deg, pk_sps, parts_x, parts_y;
+  std::string strategy, visibility, first_sp, save_scans;
+};
+
+params::Schema overrideSchema(const std::string& section, Overrides& o, bool variant) {
+  params::Schema s;
+  s.section(section);
+  s.optionalNumber("total_scans", o.total_scans, "count", params::atLeast(1), "scans per mission");
+  s.optionalNumber("terrestrial_res_deg", o.terrestrial_res_deg, "deg", params::positive(),
+                   "the terrestrial scanner's resolution both ways, instead of the Ang comb's");
+  s.text("save_scans", o.save_scans, "true | false: save the terrestrial scans");
+  if (variant) {
+    s.text("strategy", o.strategy, "ess_pk | ess_nopk | frontier");
+    s.optionalNumber("pk_sps", o.pk_sps, "count", params::atLeast(1), "SPs of the PK phase");
+    s.text("visibility", o.visibility, "2d | 3d_forward | 3d_exact");
+    s.text("first_sp", o.first_sp, "start | best");
+    s.optionalNumber("parts_x", o.parts_x, "count", params::between(1, 64), "model division along x");
+    s.optionalNumber("parts_y", o.parts_y, "count", params::between(1, 64), "model division along y");
+  }
+  return s;
+}
+
+// Applies the overrides through the base file's own declarations, so that their ranges and
+// names hold in matrices too.
+void applyOverrides(const params::Document& doc, const std::string& section, EssParams& p) {
+  params::Schema full;
+  declare(full, p);
+  auto set = [&](const char* sec, const char* key, const std::string& key_in_matrix) {
+    const params::Entry* e = doc.find(section, key_in_matrix);
+    if (!e) return;
+    try {
+      full.field(sec, key)->set(e->value);
+    } catch (const std::invalid_argument& ex) {
+      throw ParseError(e->file, e->line, "[" + section + "] " + key_in_matrix + " = '" + e->value + "' " + ex.what());
+    }
+  };
+  set("offline", "total_scans", "total_scans");
+  set("offline", "save_scans", "save_scans");
+  set("offline", "strategy", "strategy");
+  set("offline", "pk_sps", "pk_sps");
+  set("pk", "visibility", "visibility");
+  set("pk", "first_sp", "first_sp");
+  set("pk", "parts_x", "parts_x");
+  set("pk", "parts_y", "parts_y");
+  set("scanner.terrestrial", "h_res_deg", "terrestrial_res_deg");
+  set("scanner.terrestrial", "v_res_deg", "terrestrial_res_deg");
 }
 
 std::string fmt(double v, int prec = 3) {
@@ -65,31 +104,61 @@ std::string resolve(const std::string& matrix, const std::string& p) {
   return fs::exists(cand) ? fs::weakly_canonical(cand).string() : p;
 }
 
+// [sweep]: the matrix.
+struct MatrixSpec {
+  std::string params;
+  std::vector<std::string> worlds, disturbances{"medium"}, ang_combs{"0"}, heights{"1.0"}, seeds{"1"}, variants;
+  Overrides overrides;
+};
+
+params::Schema matrixSchema(MatrixSpec& m) {
+  params::Schema s = overrideSchema("sweep", m.overrides, false);
+  s.section("sweep");
+  s.text("params", m.params, "the base parameter file (default params/ess.ini)");
+  s.words("worlds", m.worlds, "prior world directories (the truth is each one disturbed by each preset and seed)");
+  s.words("disturbances", m.disturbances, "disturbance presets (small, medium, big, nine)");
+  s.words("ang_combs", m.ang_combs, "Ang combs of Tab. 4.4 (0, 1, 2)");
+  s.words("sensor_heights_m", m.heights, "heights of both scanners, m");
+  s.words("seeds", m.seeds, "seeds");
+  s.words("variants", m.variants, "the [variant.NAME] sections to run");
+  return s;
+}
+
+// Reads a matrix: [sweep] and its [variant.NAME] sections, every key checked.
+params::Document readMatrix(const std::string& path, MatrixSpec& m) {
+  const params::Document doc = io::readParamsFile(path);
+  if (!doc.hasSection("sweep")) throw ParseError(path, 0, "no [sweep] section");
+  const params::Schema s = matrixSchema(m);
+  s.apply(doc);
+  auto known = s.known();
+  for (const auto& v : m.variants) {
+    Overrides o;
+    const params::Schema vs = overrideSchema("variant." + v, o, true);
+    for (const auto& e : doc.entries())
+      if (e.section == "variant." + v && vs.field(e.section, e.key)) e.used = true;
+    known["variant." + v] = vs.known()["variant." + v];
+    if (!doc.hasSection("variant." + v)) doc.fail("sweep", "[sweep] variants: no section [variant." + v + "]");
+  }
+  doc.rejectUnused(known);
+  return doc;
+}
+
 }  // namespace
 
 std::vector<SweepRun> expandSweep(const std::string& path) {
-  const detail::Ini ini(path);
-  if (!ini.hasSection("sweep")) throw ParseError(path, 0, "no [sweep] section");
-  const std::string s = "sweep";
-  auto words = [&](const char* k, const char* fallback) {
-    auto v = ini.list(s, k);
-    if (v.empty() && fallback) v = {fallback};
-    return v;
-  };
-  auto worlds = words("worlds", nullptr);
+  MatrixSpec m;
+  const params::Document doc = readMatrix(path, m);
+  auto worlds = m.worlds;
   for (auto& w : worlds) w = resolve(path, w);
-  if (worlds.empty()) throw ParseError(path, 0, "[sweep] worlds is empty");
+  if (worlds.empty()) doc.fail("sweep", "[sweep] worlds is empty");
   for (const auto& w : worlds)
-    if (!fs::is_directory(w)) throw ParseError(path, 0, "[sweep] worlds: '" + w + "' is not a world directory");
-  const auto dists = words("disturbances", "medium");
+    if (!fs::is_directory(w)) doc.fail("sweep", "[sweep] worlds: '" + w + "' is not a world directory");
+  const auto& dists = m.disturbances;
   for (const auto& d : dists) {
-    try { world::parseDisturbPreset(d); } catch (const std::invalid_argument& e) { throw ParseError(path, 0, std::string("[sweep] disturbances: ") + e.what()); }
+    try { world::parseDisturbPreset(d); } catch (const std::invalid_argument& e) { doc.fail("sweep", std::string("[sweep] disturbances: ") + e.what()); }
   }
-  const auto combs = words("ang_combs", "0"), heights = words("sensor_heights_m", "1.0"), seeds = words("seeds", "1");
-  const auto variants = words("variants", nullptr);
-  if (variants.empty()) throw ParseError(path, 0, "[sweep] variants is empty");
-  for (const auto& v : variants)
-    if (!ini.hasSection("variant." + v)) throw ParseError(path, 0, "[sweep] variants: no section [variant." + v + "]");
+  const auto &combs = m.ang_combs, &heights = m.heights, &seeds = m.seeds, &variants = m.variants;
+  if (variants.empty()) doc.fail("sweep", "[sweep] variants is empty");
   std::vector<SweepRun> runs;
   for (const auto& w : worlds)
     for (const auto& d : dists)
@@ -106,9 +175,9 @@ std::vector<SweepRun> expandSweep(const std::string& path) {
                 r.sensor_height_m = std::stod(h);
                 r.seed = std::stoi(sd);
               } catch (...) {
-                throw ParseError(path, 0, "[sweep] ang_combs, sensor_heights_m and seeds must be numbers");
+                doc.fail("sweep", "[sweep] ang_combs, sensor_heights_m and seeds must be numbers");
               }
-              if (r.ang_comb < 0 || r.ang_comb > 2) throw ParseError(path, 0, "[sweep] ang_combs must be 0, 1 or 2");
+              if (r.ang_comb < 0 || r.ang_comb > 2) doc.fail("sweep", "[sweep] ang_combs must be 0, 1 or 2");
               r.id = fs::path(w).filename().string() + "_" + d + "_comb" + c + "_h" + h + "_s" + sd + "_" + v;
               runs.push_back(r);
             }
@@ -118,9 +187,9 @@ std::vector<SweepRun> expandSweep(const std::string& path) {
 SweepSummary runSweep(const std::string& matrix, const std::string& out,
                       const std::function<void(std::size_t, std::size_t, const std::string&)>& progress) {
   const auto runs = expandSweep(matrix);
-  const detail::Ini ini(matrix);
-  const std::string base =
-      ini.has("sweep", "params") ? resolve(matrix, ini.string("sweep", "params", "")) : defaultParamsPath("ess.ini");
+  MatrixSpec m;
+  const params::Document doc = readMatrix(matrix, m);
+  const std::string base = !m.params.empty() ? resolve(matrix, m.params) : defaultParamsPath("ess.ini");
   fs::create_directories(out + "/worlds");
   SweepSummary S;
   S.runs = runs.size();
@@ -139,15 +208,14 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
       dc.seed = static_cast<std::uint64_t>(r.seed);
       disturbWorld(io::loadWorld(r.world), dc, truth, true);
     }
-    OfflineParams p = readOfflineParams(base);
-    p.ang_comb = r.ang_comb;
-    p.sensor_height_m = r.sensor_height_m;
-    p.mission.seed = static_cast<std::uint64_t>(r.seed);
-    p.mission.pk.seed = static_cast<std::uint64_t>(r.seed);
-    if (ini.has("sweep", "total_scans")) p.mission.total_scans = static_cast<int>(ini.integer("sweep", "total_scans", 25));
-    if (ini.has("sweep", "terrestrial_res_deg")) p.terrestrial_res_deg = ini.number("sweep", "terrestrial_res_deg", 0);
-    if (ini.has("sweep", "save_scans")) p.save_scans = ini.boolean("sweep", "save_scans", false);
-    applyVariant(ini, "variant." + r.variant, p);
+    EssParams ep = readEssParams(base);
+    sim::applyAngComb(ep.sensors, r.ang_comb);
+    ep.sensors.robot.terrestrial_height_m = ep.sensors.robot.lidar_height_m = r.sensor_height_m;
+    ep.mission.seed = static_cast<std::uint64_t>(r.seed);
+    ep.mission.pk.seed = static_cast<std::uint64_t>(r.seed);
+    applyOverrides(doc, "sweep", ep);
+    applyOverrides(doc, "variant." + r.variant, ep);
+    const OfflineParams p = ep.offline();
     if (fs::exists(dir)) fs::remove_all(dir);  // an unfinished run starts again
     const auto res = runOffline(r.world, truth, p, dir);
     Json j = Json::object();

@@ -10,6 +10,7 @@
 #include "ess/pipeline/pk_plan.hpp"
 #include "ess/sim/mesh_scene.hpp"
 #include "ess/sim/scan_sim.hpp"
+#include "ess/sim/sensor_config.hpp"
 
 #include <functional>
 #include <string>
@@ -26,9 +27,7 @@ struct OfflineParams {
   /// and LiDAR range by the simulated scanners' (missionConfigOf).
   mission::MissionConfig mission;
   double resolution_m = 0.1;        ///< [pk] voxel edge of the models
-  int ang_comb = 0;                 ///< Tab. 4.4: 0, 1 or 2
-  double sensor_height_m = 1.0;     ///< both scanners
-  double terrestrial_res_deg = 0;   ///< > 0 replaces the Ang comb's terrestrial resolution
+  sim::SensorsConfig sensors;       ///< [robot], [scanner.terrestrial], [scanner.lidar]: the simulated scanners
   bool save_scans = true;           ///< write each terrestrial scan (PLY with pose)
   double lidar_spacing_m = 1.0;     ///< m, LiDAR scans while driving, one per this much path (0: at SPs only)
 };
@@ -36,8 +35,8 @@ struct OfflineParams {
 /// Reads [offline] and [nbs] (and [pk], [scanner.terrestrial]) of an INI file.
 OfflineParams readOfflineParams(const std::string& ini_path);
 
-/// The simulated scanners of a mission: the Ang comb's pair (Tab. 4.4) at sensor_height_m, the
-/// terrestrial resolution replaced by terrestrial_res_deg when > 0.
+/// The simulated scanners of a mission: [scanner.terrestrial] and [scanner.lidar] at the [robot]
+/// mounts (index -1: not necessarily one of Tab. 4.4's Ang combs).
 sim::AngComb offlineScanners(const OfflineParams& params);
 /// params.mission with the scanners' terrestrial model and LiDAR range: what the core is given.
 mission::MissionConfig missionConfigOf(const OfflineParams& params, const sim::AngComb& scanners);
