@@ -1,1 +1,1 @@
-ess_add_app(launch SOURCES main.cpp launcher.cpp DEPS ess::nodes ess::msgs ess::common)
+ess_add_app(launch SOURCES main.cpp DEPS ess::launch ess::common)

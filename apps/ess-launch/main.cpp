@@ -1,7 +1,8 @@
 // ess-launch: starts and watches the processes of a deployment file (params/deploy/*.ini).
 #include "ess/common/cli.hpp"
 #include "ess/common/error.hpp"
-#include "launcher.hpp"
+#include "ess/launch/deployment.hpp"
+#include "ess/launch/supervisor.hpp"
 
 #include <iostream>
 
@@ -32,32 +33,10 @@ int main(int argc, char** argv) {
     ess::Args a(argc, argv, 1, {"help", "dry-run"}, {"run-dir", "set", "for-s"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
     if (a.positional().size() != 1) throw ess::UsageError("expected one DEPLOY.ini");
-    std::map<std::string, std::string> vars;
-    std::string sets = a.get("set", "");
-    for (std::size_t i = 0; !sets.empty() && i <= sets.size();) {
-      const auto comma = sets.find(',', i);
-      const std::string kv = sets.substr(i, comma == std::string::npos ? std::string::npos : comma - i);
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos || eq == 0) throw ess::UsageError("--set expects NAME=VALUE, got '" + kv + "'");
-      vars[kv.substr(0, eq)] = kv.substr(eq + 1);
-      if (comma == std::string::npos) break;
-      i = comma + 1;
-    }
+    const auto vars = ess::launch::parseVarOverrides(a.get("set", ""));
     const auto d = ess::launch::readDeployment(a.positional()[0], vars, a.get("run-dir", ""));
     if (a.flag("dry-run")) {
-      std::cout << "deployment " << d.name << "\nrun_dir " << d.run_dir << "\nlcm_url " << d.lcm_url << "\nlogger "
-                << (d.logger ? "on" : "off") << "\n";
-      for (const auto& p : d.processes) {
-        std::cout << p.name << ": " << p.command;
-        for (const auto& x : p.args) std::cout << " " << x;
-        for (const auto& [k, v] : p.env) std::cout << " [" << k << "=" << v << "]";
-        if (!p.depends.empty()) {
-          std::cout << " (after";
-          for (const auto& x : p.depends) std::cout << " " << x;
-          std::cout << ")";
-        }
-        std::cout << "\n";
-      }
+      ess::launch::describe(d, std::cout);
       return 0;
     }
     return ess::launch::run(d, a.number("for-s", 0.0));

@@ -1,13 +1,10 @@
 #pragma once
-// ess-launch's sheriff: starts the processes a deployment file names (and only those), in order
-// of their dependencies, with their arguments and environment; logs each one's stdout/stderr with
-// timestamps to its own file; respawns a crashed process with back-off up to a limit; restarts a
-// process whose heartbeat falls silent; runs lcm-logger for the run; and stops everything (stop
-// signal, grace time, SIGKILL of the process group) on SIGINT/SIGTERM. Nothing that arrives over
-// LCM can make it run anything: it only reads heartbeat_t to watch liveness.
+// The deployment model of ess-launch: the processes a deployment file (params/deploy/*.ini,
+// docs/deploy.md) names, resolved ($(vars) expanded, paths made absolute) and in start order.
 
 #include <cstdint>
 #include <map>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -47,8 +44,10 @@ struct Deployment {
 Deployment readDeployment(const std::string& path, const std::map<std::string, std::string>& vars,
                           const std::string& run_dir_override);
 
-/// Runs the deployment until SIGINT/SIGTERM (or `for_s` > 0 wall seconds). Returns 0 after a
-/// clean stop, 3 when a process was given up (max_restarts) before the stop.
-int run(const Deployment& d, double for_s);
+/// "A=1,B=2" (the --set option) as variables. Throws ess::UsageError on a word without NAME=.
+std::map<std::string, std::string> parseVarOverrides(const std::string& sets);
+
+/// The resolved deployment as ess-launch --dry-run prints it.
+void describe(const Deployment& d, std::ostream& out);
 
 }  // namespace ess::launch

@@ -1,0 +1,48 @@
+#pragma once
+// One supervised child process: its spec, its state in the supervisor, fork/exec into its own
+// process group, and its stdout/stderr written line by line with UTC timestamps to its log file.
+
+#include "ess/launch/deployment.hpp"
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <fstream>
+#include <string>
+
+namespace ess::launch::detail {
+
+using Clock = std::chrono::steady_clock;
+inline double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+/// The wall clock as 2024-01-31T12:00:00.123Z.
+std::string stamp();
+
+enum class State { Waiting, Running, Backoff, Stopping, GaveUp, Stopped };
+
+struct Proc {
+  ProcessSpec spec;
+  State state = State::Waiting;
+  pid_t pid = -1;
+  int out_fd = -1, err_fd = -1;
+  std::string out_buf, err_buf;
+  std::ofstream log;
+  int restarts = 0;
+  double delay_s = 0;
+  Clock::time_point started{}, next_start{}, stop_sent{}, last_beat{};
+  bool beat_seen = false, stop_requested = false, restart_after_stop = false;
+};
+
+/// Forks and executes p.spec in its own process group (killed with the launcher, stdin from
+/// /dev/null, stdout/stderr to pipes), with the launcher's environment plus LCM_DEFAULT_URL,
+/// ESS_PROCESS_NAME, ESS_RUN_DIR and p.spec.env; opens run_dir/logs/<name>.log. Sets p Running.
+void spawn(Proc& p, const std::string& lcm_url, const std::string& run_dir);
+
+/// `sig` to p's process group (or p alone when the group is gone).
+void signalGroup(const Proc& p, int sig);
+
+/// Moves what p's pipes hold to its log, complete lines only unless `final` (then everything and
+/// the pipes are closed).
+void drainPipes(Proc& p, bool final);
+
+}  // namespace ess::launch::detail

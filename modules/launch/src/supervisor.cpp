@@ -1,0 +1,244 @@
+#include "ess/launch/supervisor.hpp"
+
+#include "process.hpp"
+
+#include "ess/common/error.hpp"
+#include "ess/msgs/channels.hpp"
+#include "ess/nodes/bus.hpp"
+
+#include <ess_msgs/heartbeat_t.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <poll.h>
+#include <sys/wait.h>
+#include <vector>
+
+namespace ess::launch {
+namespace fs = std::filesystem;
+
+namespace {
+using namespace detail;
+
+std::atomic<int> g_signal{0};
+void onSignal(int s) { g_signal = s; }
+
+class Sheriff {
+ public:
+  Sheriff(const Deployment& d) : d_(d), lcm_(d.lcm_url), bus_(lcm_, "ess-launch") {
+    fs::create_directories(d_.run_dir + "/logs");
+    log_.open(d_.run_dir + "/logs/ess-launch.log", std::ios::app);
+    if (d_.logger) {
+      ProcessSpec l;
+      l.name = "lcm-logger";
+      l.command = "lcm-logger";
+      l.args = {"-q", "-f", "--lcm-url=" + d_.lcm_url, "--channel=" + d_.logger_channels, d_.run_dir + "/lcm.log"};
+      l.heartbeat = false;
+      l.respawn = true;
+      l.stop_signal = SIGINT;
+      l.grace_s = 3;
+      procs_.push_back(Proc{});
+      procs_.back().spec = l;
+    }
+    for (const auto& p : d_.processes) {
+      procs_.push_back(Proc{});
+      procs_.back().spec = p;
+    }
+    if (!lcm_.good()) throw IoError("LCM " + d_.lcm_url + ": cannot start (heartbeats)");
+    bus_.subscribe<ess_msgs::heartbeat_t>(msgs::kHeartbeat, [this](const ess_msgs::heartbeat_t& h) {
+      for (auto& p : procs_)
+        if (p.spec.name == h.process && p.state == State::Running && h.pid == p.pid) {
+          if (!p.beat_seen) say("", p.spec.name + ": first heartbeat");
+          p.beat_seen = true;
+          p.last_beat = Clock::now();
+        }
+    });
+  }
+
+  int run(double for_s) {
+    const auto t0 = Clock::now();
+    say("", "deployment " + d_.name + " (" + d_.source + "), run directory " + d_.run_dir + ", LCM " + d_.lcm_url);
+    while (g_signal == 0 && (for_s <= 0 || since(t0) < for_s)) {
+      step();
+      pump(100);
+    }
+    if (g_signal) say("", std::string("signal ") + strsignal(g_signal) + ": stopping everything");
+    stopAll();
+    say("", "stopped");
+    return gave_up_ ? kGaveUp : 0;
+  }
+
+ private:
+  void say(const std::string& who, const std::string& msg) {
+    const std::string line = stamp() + " ess-launch: " + (who.empty() ? "" : who + ": ") + msg;
+    log_ << line << "\n";
+    log_.flush();
+    std::fprintf(stderr, "%s\n", line.c_str());
+  }
+
+  bool ready(const std::string& name) const {
+    for (const auto& p : procs_)
+      if (p.spec.name == name) return p.state == State::Running && (!p.spec.heartbeat || p.beat_seen);
+    return false;
+  }
+
+  void start(Proc& p) {
+    spawn(p, d_.lcm_url, d_.run_dir);
+    std::string cmd = p.spec.command;
+    for (const auto& a : p.spec.args) cmd += " " + a;
+    say(p.spec.name, "started pid " + std::to_string(p.pid) + ": " + cmd);
+  }
+
+  void requestStop(Proc& p, const std::string& why, bool restart) {
+    if (p.state != State::Running) return;
+    say(p.spec.name, why + ": sending " + strsignal(p.spec.stop_signal));
+    signalGroup(p, p.spec.stop_signal);
+    p.state = State::Stopping;
+    p.stop_sent = Clock::now();
+    p.restart_after_stop = restart;
+  }
+
+  void onExit(Proc& p, int status) {
+    drainPipes(p, true);
+    std::string how = WIFEXITED(status) ? "exited with status " + std::to_string(WEXITSTATUS(status))
+                                        : std::string("killed by ") + strsignal(WTERMSIG(status));
+    // The group may hold children of the process: end them too.
+    kill(-p.pid, SIGKILL);
+    p.pid = -1;
+    const bool was_stopping = p.state == State::Stopping;
+    const bool restart = !stopping_all_ && (!was_stopping || p.restart_after_stop) && p.spec.respawn;
+    if (stopping_all_ || (was_stopping && !p.restart_after_stop)) {
+      p.state = State::Stopped;
+      say(p.spec.name, how);
+      return;
+    }
+    if (!restart) {
+      p.state = State::Stopped;
+      say(p.spec.name, how + " (no respawn)");
+      return;
+    }
+    if (p.restarts >= p.spec.max_restarts) {
+      p.state = State::GaveUp;
+      gave_up_ = true;
+      say(p.spec.name, how + "; restarted " + std::to_string(p.restarts) + " times already: giving up");
+      return;
+    }
+    if (since(p.started) >= p.spec.stable_s) p.delay_s = 0;
+    p.delay_s = p.delay_s <= 0 ? p.spec.respawn_delay_s : std::min(p.spec.respawn_delay_max_s, 2 * p.delay_s);
+    ++p.restarts;
+    p.state = State::Backoff;
+    p.next_start = Clock::now() + std::chrono::microseconds(static_cast<long long>(p.delay_s * 1e6));
+    char b[64];
+    std::snprintf(b, sizeof b, "; restart %d/%d in %.1f s", p.restarts, p.spec.max_restarts, p.delay_s);
+    say(p.spec.name, how + b);
+  }
+
+  void step() {
+    int status = 0;
+    pid_t pid;
+    while ((pid = waitpid(-1, &status, WNOHANG)) > 0)
+      for (auto& p : procs_)
+        if (p.pid == pid) onExit(p, status);
+    for (auto& p : procs_) {
+      switch (p.state) {
+        case State::Waiting:
+          if (std::all_of(p.spec.depends.begin(), p.spec.depends.end(), [&](const std::string& n) { return ready(n); })) start(p);
+          break;
+        case State::Backoff:
+          if (Clock::now() >= p.next_start) start(p);
+          break;
+        case State::Running:
+          if (p.spec.heartbeat) {
+            if (!p.beat_seen && since(p.started) > p.spec.startup_timeout_s)
+              requestStop(p, "no heartbeat within " + std::to_string(p.spec.startup_timeout_s) + " s", true);
+            else if (p.beat_seen && since(p.last_beat) > p.spec.heartbeat_timeout_s)
+              requestStop(p, "heartbeat silent for " + std::to_string(since(p.last_beat)) + " s", true);
+          }
+          break;
+        case State::Stopping:
+          if (since(p.stop_sent) > p.spec.grace_s) {
+            say(p.spec.name, "still running after the grace time: SIGKILL");
+            signalGroup(p, SIGKILL);
+            p.stop_sent = Clock::now() + std::chrono::hours(1);  // once
+          }
+          break;
+        default:
+          break;
+      }
+    }
+  }
+
+  void pump(int timeout_ms) {
+    std::vector<pollfd> fds;
+    const int lfd = lcm_.getFileno();
+    fds.push_back({lfd, POLLIN, 0});
+    for (auto& p : procs_) {
+      if (p.out_fd >= 0) fds.push_back({p.out_fd, POLLIN, 0});
+      if (p.err_fd >= 0) fds.push_back({p.err_fd, POLLIN, 0});
+    }
+    const int n = poll(fds.data(), fds.size(), timeout_ms);
+    if (n <= 0) return;
+    if (fds[0].revents & POLLIN) lcm_.handleTimeout(0);
+    for (auto& p : procs_) drainPipes(p, false);
+  }
+
+  void stopAll() {
+    stopping_all_ = true;
+    // Reverse start order; the logger (first) last.
+    for (auto it = procs_.rbegin(); it != procs_.rend(); ++it) {
+      Proc& p = *it;
+      if (p.state == State::Running) {
+        say(p.spec.name, std::string("stopping: ") + strsignal(p.spec.stop_signal));
+        signalGroup(p, p.spec.stop_signal);
+        p.state = State::Stopping;
+        p.stop_sent = Clock::now();
+      } else if (p.state != State::Stopping) {
+        p.state = State::Stopped;
+        continue;
+      }
+      while (p.pid > 0) {
+        int status = 0;
+        const pid_t r = waitpid(p.pid, &status, WNOHANG);
+        if (r == p.pid) {
+          onExit(p, status);
+          break;
+        }
+        if (since(p.stop_sent) > p.spec.grace_s) {
+          say(p.spec.name, "still running after the grace time: SIGKILL");
+          signalGroup(p, SIGKILL);
+          p.stop_sent = Clock::now() + std::chrono::hours(1);
+        }
+        pump(20);
+      }
+    }
+    // Reap anything left (none expected).
+    while (waitpid(-1, nullptr, WNOHANG) > 0) {}
+  }
+
+  const Deployment& d_;
+  lcm::LCM lcm_;
+  nodes::Bus bus_;
+  std::vector<Proc> procs_;
+  std::ofstream log_;
+  bool stopping_all_ = false, gave_up_ = false;
+};
+
+}  // namespace
+
+int run(const Deployment& d, double for_s) {
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+  Sheriff s(d);
+  return s.run(for_s);
+}
+
+}  // namespace ess::launch
