@@ -43,3 +43,12 @@ target_include_directories(test_launch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
 target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer)
+# Layering: no module's public header includes a header private to a module (modules/*/src/).
+add_test(NAME public_headers_include_no_private_header
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckPublicHeaders.cmake)
+set_tests_properties(public_headers_include_no_private_header PROPERTIES LABELS unit)
+# Layering: ess::render is an algorithm module below the processes: it never uses ess::nodes.
+add_test(NAME render_does_not_use_nodes
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMODULE=render -DFORBIDDEN=nodes
+          -P ${PROJECT_SOURCE_DIR}/cmake/CheckModuleDoesNotUse.cmake)
+set_tests_properties(render_does_not_use_nodes PROPERTIES LABELS unit)

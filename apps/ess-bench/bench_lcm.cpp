@@ -2,8 +2,8 @@
 
 #include "ess/bridge/codec.hpp"
 #include "ess/bridge/convert.hpp"
+#include "ess/sensors/embree_lidar.hpp"
 #include "ess/io/world_io.hpp"
-#include "ess/nodes/lidar_render.hpp"
 #include "ess/render/camera.hpp"
 
 #include <lcm/lcm-cpp.hpp>
@@ -135,7 +135,7 @@ Json lidarRenderEgl(const std::string& source_dir) {
   render::EglDepthLidar egl(scene, spec, views, width);
   const double build_s = seconds(t_build, Clock::now());
   const sim::MeshScene mesh = sim::MeshScene::fromScene(scene);
-  nodes::EmbreeLidar embree(mesh, spec, false, 1);
+  sensors::EmbreeLidar embree(mesh, spec, false, 1);
   // Poses along the aisle by the start position.
   std::vector<Eigen::Isometry3d> poses;
   for (int k = 0; k < 10; ++k) {

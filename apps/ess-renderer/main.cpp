@@ -6,6 +6,7 @@
 #include "ess/common/log.hpp"
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/app.hpp"
+#include "ess/sensors/embree_lidar.hpp"
 #include "map_picture.hpp"
 
 #include <filesystem>
@@ -58,14 +59,14 @@ int main(int argc, char** argv) {
     // [renderer] lidar_backend: embree (ray tracing, the default) or egl (depth rendering, for a
     // machine with a GPU; no range noise).
     const int backend = ini.choice("renderer", "lidar_backend", {"embree", "egl"}, 0);
-    std::unique_ptr<ess::nodes::LidarSource> lidar_ptr;
+    std::unique_ptr<ess::sensors::LidarSource> lidar_ptr;
 #ifdef ESS_RENDERER_CAMERA
     if (backend == 1) lidar_ptr = std::make_unique<ess::render::EglDepthLidar>(scene, spec);
 #else
     if (backend == 1) throw ess::IoError("this build has no EGL rendering (MRPT opengl missing)");
 #endif
-    if (!lidar_ptr) lidar_ptr = std::make_unique<ess::nodes::EmbreeLidar>(mesh, spec, noise, ini.count("renderer", "seed", 1));
-    ess::nodes::LidarSource& lidar = *lidar_ptr;
+    if (!lidar_ptr) lidar_ptr = std::make_unique<ess::sensors::EmbreeLidar>(mesh, spec, noise, ini.count("renderer", "seed", 1));
+    ess::sensors::LidarSource& lidar = *lidar_ptr;
     std::unique_ptr<ess::renderer::MapPicture> map;
     std::string map_path;
     if (a.has("run-dir") && cfg.map_period_us > 0) {
@@ -74,7 +75,7 @@ int main(int argc, char** argv) {
       map = std::make_unique<ess::renderer::MapPicture>(scene, a.has("sps") ? ess::renderer::readSpsCsv(a.get("sps", ""))
                                                                             : std::vector<Eigen::Vector2d>{});
     }
-    ess::nodes::CameraSource* camera = nullptr;
+    ess::sensors::CameraSource* camera = nullptr;
 #ifdef ESS_RENDERER_CAMERA
     std::unique_ptr<ess::render::FboCamera> cam;
     if (cfg.camera_period_us > 0) {

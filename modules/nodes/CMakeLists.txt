@@ -1,9 +1,9 @@
 # The processes' classes (thin mains in apps/ess-* wire them): the simulated Husky base, the
 # terrestrial-scanner trigger, the renderer, the simulation clock, the heartbeat and the bus
-# helpers. Tests drive them in-process over memq://. The diff-drive model and the LiDAR renderer
-# are pure (no LCM) and usable alone.
+# helpers. Tests drive them in-process over memq://. The diff-drive model is pure (no LCM) and
+# usable alone; the sensors the renderer drives are in ess::sensors.
 find_package(mrpt-kinematics REQUIRED)
 ess_add_module(nodes
-  SOURCES src/app.cpp src/bus.cpp src/diff_drive.cpp src/husky.cpp src/leica.cpp src/lidar_render.cpp src/renderer.cpp
-  PUBLIC_DEPS ess::bridge ess::msgs ess::sim ess::io ess::world ess::common mrpt::config Eigen3::Eigen
+  SOURCES src/app.cpp src/bus.cpp src/diff_drive.cpp src/husky.cpp src/leica.cpp src/renderer.cpp
+  PUBLIC_DEPS ess::sensors ess::bridge ess::msgs ess::sim ess::io ess::world ess::common mrpt::config Eigen3::Eigen
   PRIVATE_DEPS mrpt::kinematics)

@@ -4,5 +4,5 @@
 find_package(mrpt-opengl REQUIRED)
 ess_add_module(render
   SOURCES src/gl.cpp src/markers.cpp
-  PUBLIC_DEPS ess::nodes ess::bridge ess::sim ess::world Eigen3::Eigen
+  PUBLIC_DEPS ess::sensors ess::io ess::sim ess::world Eigen3::Eigen
   PRIVATE_DEPS mrpt::opengl mrpt::img apriltag::apriltag apriltag::apriltag-utils opencv_core opencv_imgproc)

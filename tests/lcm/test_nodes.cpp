@@ -6,6 +6,7 @@
 #include "ess/nodes/husky.hpp"
 #include "ess/nodes/leica.hpp"
 #include "ess/nodes/renderer.hpp"
+#include "ess/sensors/embree_lidar.hpp"
 #include "scene_util.hpp"
 #include "test_util.hpp"
 
@@ -266,7 +267,7 @@ TEST(RendererTest, PublishesLidarAtTenHertzOfSimTime) {
   const auto scene = test::smallHall();
   const auto mesh = sim::MeshScene::fromScene(scene);
   nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
-  nodes::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(2.0, 2.0), false, 1);
+  sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(2.0, 2.0), false, 1);
   nodes::RendererNode renderer(rig.bus, nodes::RendererConfig{}, lidar);
   std::vector<bridge::RangeImage> got;
   rig.bus.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [&](const ess_msgs::lidar_scan_t& m) {

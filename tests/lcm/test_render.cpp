@@ -3,7 +3,8 @@
 #include "ess/bridge/convert.hpp"
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/husky.hpp"
-#include "ess/nodes/lidar_render.hpp"
+#include "ess/nodes/renderer.hpp"
+#include "ess/sensors/embree_lidar.hpp"
 #include "ess/render/camera.hpp"
 #include "scene_util.hpp"
 
@@ -70,7 +71,7 @@ TEST(RenderTest, EglDepthLidarAgreesWithEmbree) {
   const auto scene = test::smallHall(true);
   const auto mesh = sim::MeshScene::fromScene(scene);
   const auto spec = sim::ScanSpec::lidar(1.0, 2.0);
-  nodes::EmbreeLidar embree(mesh, spec, false, 1);
+  sensors::EmbreeLidar embree(mesh, spec, false, 1);
   render::EglDepthLidar egl(scene, spec, 6, 512);
   ASSERT_EQ(embree.rows(), egl.rows());
   ASSERT_EQ(embree.cols(), egl.cols());
@@ -110,7 +111,7 @@ TEST(RenderTest, RendererNodePublishesCameraImagesWithDetectableTags) {
   nodes::HuskyConfig hc;
   hc.base.odometry_errors = false;
   nodes::HuskySim husky(bus, hc, nodes::CollisionMap::fromScene(scene));  // at (0, 0), yaw 0
-  nodes::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(4.0, 4.0), false, 1);
+  sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(4.0, 4.0), false, 1);
   render::Marker m;
   m.id = 42;
   m.pose = render::wallMarkerPose(2.5, 0.2, 0.7, 180.0);

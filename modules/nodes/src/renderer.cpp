@@ -5,7 +5,8 @@
 
 namespace ess::nodes {
 
-RendererNode::RendererNode(Bus& bus, RendererConfig cfg, LidarSource& lidar, CameraSource* camera, MapHook map)
+RendererNode::RendererNode(Bus& bus, RendererConfig cfg, sensors::LidarSource& lidar, sensors::CameraSource* camera,
+                           MapHook map)
     : bus_(bus), cfg_(std::move(cfg)), lidar_(lidar), camera_(camera), map_(std::move(map)),
       time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }) {
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kGroundTruthPose, [this](const ess_msgs::pose_cov_t& m) {

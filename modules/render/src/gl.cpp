@@ -67,7 +67,7 @@ Eigen::Isometry3d forwardCamera(double x, double y, double z, double pitch_deg) 
   return p;
 }
 
-CameraConfig readCameraConfig(const nodes::Ini& ini) {
+CameraConfig readCameraConfig(const io::Ini& ini) {
   CameraConfig c;
   const std::string s = "camera";
   c.width = static_cast<int>(ini.count(s, "width", 640));
@@ -143,9 +143,9 @@ FboCamera::FboCamera(const world::Scene& scene, const std::vector<Marker>& marke
 
 FboCamera::~FboCamera() = default;
 
-bridge::CameraImage FboCamera::render(const Eigen::Isometry3d& pose) { return render(pose, nullptr); }
+sensors::CameraImage FboCamera::render(const Eigen::Isometry3d& pose) { return render(pose, nullptr); }
 
-bridge::CameraImage FboCamera::render(const Eigen::Isometry3d& pose, std::vector<float>* depth) {
+sensors::CameraImage FboCamera::render(const Eigen::Isometry3d& pose, std::vector<float>* depth) {
   auto& gl = impl_->world.impl().gl;
   // MRPT's 6-DOF camera pose is that of the vision frame (x right, y down, z forward).
   impl_->fbo.getCamera(gl).setPose(toMrpt(pose));
@@ -161,7 +161,7 @@ bridge::CameraImage FboCamera::render(const Eigen::Isometry3d& pose, std::vector
   } else {
     rgb = big;
   }
-  bridge::CameraImage out;
+  sensors::CameraImage out;
   out.width = cfg_.width;
   out.height = cfg_.height;
   out.channels = cfg_.gray ? 1 : 3;
@@ -263,7 +263,7 @@ EglDepthLidar::EglDepthLidar(const world::Scene& scene, sim::ScanSpec spec, int 
 
 EglDepthLidar::~EglDepthLidar() = default;
 
-void EglDepthLidar::render(const Eigen::Isometry3d& pose, bridge::RangeImage& out) {
+void EglDepthLidar::render(const Eigen::Isometry3d& pose, sensors::RangeImage& out) {
   auto& I = *impl_;
   auto& gl = I.world.impl().gl;
   auto& cam = I.fbo.getCamera(gl);

@@ -1,7 +1,7 @@
 #include "ess/render/markers.hpp"
 
 #include "ess/common/error.hpp"
-#include "ess/nodes/ini.hpp"
+#include "ess/io/ini.hpp"
 
 extern "C" {
 #include <apriltag/apriltag.h>
@@ -32,7 +32,7 @@ Eigen::Isometry3d wallMarkerPose(double x, double y, double z, double yaw_deg) {
 }
 
 std::vector<Marker> readMarkerFile(const std::string& path) {
-  const nodes::Ini ini(path);
+  const io::Ini ini(path);
   std::vector<Marker> out;
   for (const auto& s : ini.sections()) {
     Marker m;

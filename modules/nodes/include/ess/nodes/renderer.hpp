@@ -4,20 +4,12 @@
 // given), and calls the map-picture hook every map_period_us.
 
 #include "ess/nodes/bus.hpp"
-#include "ess/nodes/lidar_render.hpp"
+#include "ess/sensors/sources.hpp"
 
 #include <functional>
 #include <optional>
 
 namespace ess::nodes {
-
-/// A camera producing images from a pose (the CFBORender camera, or a fake in tests).
-class CameraSource {
- public:
-  virtual ~CameraSource() = default;
-  /// The image seen from the camera at `camera_pose_world` (x right, y down, z forward).
-  virtual bridge::CameraImage render(const Eigen::Isometry3d& camera_pose_world) = 0;
-};
 
 struct RendererConfig {
   std::int64_t lidar_period_us = 100000;   ///< 10 Hz
@@ -32,7 +24,7 @@ struct RendererConfig {
 class RendererNode {
  public:
   using MapHook = std::function<void(std::int64_t utime, const Eigen::Isometry3d& base_pose)>;
-  RendererNode(Bus& bus, RendererConfig cfg, LidarSource& lidar, CameraSource* camera = nullptr, MapHook map = {});
+  RendererNode(Bus& bus, RendererConfig cfg, sensors::LidarSource& lidar, sensors::CameraSource* camera = nullptr, MapHook map = {});
   std::size_t scans() const { return scans_; }
   std::size_t images() const { return images_; }
 
@@ -41,14 +33,14 @@ class RendererNode {
 
   Bus& bus_;
   RendererConfig cfg_;
-  LidarSource& lidar_;
-  CameraSource* camera_;
+  sensors::LidarSource& lidar_;
+  sensors::CameraSource* camera_;
   MapHook map_;
   SimTime time_;
   std::optional<Eigen::Isometry3d> pose_;
   std::int64_t next_lidar_ = -1, next_cam_ = -1, next_map_ = -1;
   std::size_t scans_ = 0, images_ = 0;
-  bridge::RangeImage image_;
+  sensors::RangeImage image_;
 };
 
 }  // namespace ess::nodes

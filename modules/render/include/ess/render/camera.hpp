@@ -3,10 +3,8 @@
 // without a GPU): a pinhole camera that sees the AprilTag markers, and a depth-rendering LiDAR
 // (depth sub-views sampled at the beam pattern, as MVSim does). MRPT types stay in the sources.
 
-#include "ess/bridge/types.hpp"
-#include "ess/nodes/ini.hpp"
-#include "ess/nodes/lidar_render.hpp"
-#include "ess/nodes/renderer.hpp"
+#include "ess/io/ini.hpp"
+#include "ess/sensors/sources.hpp"
 #include "ess/render/markers.hpp"
 #include "ess/sim/scan_sim.hpp"
 #include "ess/world/scene.hpp"
@@ -28,7 +26,7 @@ struct CameraConfig {
 };
 
 /// [camera] width, height, hfov_deg, x_m, y_m, z_m, pitch_deg (the camera looks along the base's +x).
-CameraConfig readCameraConfig(const nodes::Ini& ini);
+CameraConfig readCameraConfig(const io::Ini& ini);
 /// The camera -> base rotation of a camera looking along the base's +x, pitched down by `pitch`.
 Eigen::Isometry3d forwardCamera(double x_m, double y_m, double z_m, double pitch_deg);
 
@@ -47,13 +45,13 @@ class GlWorld {
 };
 
 /// A pinhole camera rendering the GL world.
-class FboCamera : public nodes::CameraSource {
+class FboCamera : public sensors::CameraSource {
  public:
   FboCamera(const world::Scene& scene, const std::vector<Marker>& markers, const CameraConfig& cfg);
   ~FboCamera() override;
-  bridge::CameraImage render(const Eigen::Isometry3d& camera_pose_world) override;
+  sensors::CameraImage render(const Eigen::Isometry3d& camera_pose_world) override;
   /// Also the depth (metres along +z, 0 = nothing), row-major.
-  bridge::CameraImage render(const Eigen::Isometry3d& camera_pose_world, std::vector<float>* depth);
+  sensors::CameraImage render(const Eigen::Isometry3d& camera_pose_world, std::vector<float>* depth);
   const CameraConfig& config() const { return cfg_; }
 
  private:
@@ -67,13 +65,13 @@ class FboCamera : public nodes::CameraSource {
 /// The depth buffer read back through MRPT on Mesa loses precision with range (~1e-4 * z^2 /
 /// near): each view is rendered twice, with a near and a far clip plane, and the near pass wins
 /// where it sees something.
-class EglDepthLidar : public nodes::LidarSource {
+class EglDepthLidar : public sensors::LidarSource {
  public:
   EglDepthLidar(const world::Scene& scene, sim::ScanSpec spec, int views = 6, int view_width_px = 512);
   ~EglDepthLidar() override;
   int rows() const override { return rows_; }
   int cols() const override { return cols_; }
-  void render(const Eigen::Isometry3d& sensor_pose_world, bridge::RangeImage& out) override;
+  void render(const Eigen::Isometry3d& sensor_pose_world, sensors::RangeImage& out) override;
 
  private:
   struct Impl;

@@ -1,11 +1,11 @@
-#include "ess/nodes/lidar_render.hpp"
+#include "ess/sensors/embree_lidar.hpp"
 
 #include "ess/raycast/scanner_model.hpp"
 
 #include <cmath>
 #include <stdexcept>
 
-namespace ess::nodes {
+namespace ess::sensors {
 
 EmbreeLidar::EmbreeLidar(const sim::MeshScene& scene, sim::ScanSpec spec, bool noise, std::uint64_t seed)
     : scene_(scene), spec_(std::move(spec)), noise_(noise), rng_(seed) {
@@ -18,7 +18,7 @@ EmbreeLidar::EmbreeLidar(const sim::MeshScene& scene, sim::ScanSpec spec, bool n
   range_.resize(dirs_.size());
 }
 
-void EmbreeLidar::render(const Eigen::Isometry3d& pose, bridge::RangeImage& out) {
+void EmbreeLidar::render(const Eigen::Isometry3d& pose, RangeImage& out) {
   scene_.intersectFan(pose.translation(), pose.linear(), dirs_.data(), dirs_.size(), 0.0, spec_.model.max_range_m, range_.data(), nullptr);
   out.sensor = spec_.model.name;
   out.sensor_pose_world = pose;
@@ -40,4 +40,4 @@ void EmbreeLidar::render(const Eigen::Isometry3d& pose, bridge::RangeImage& out)
   }
 }
 
-}  // namespace ess::nodes
+}  // namespace ess::sensors

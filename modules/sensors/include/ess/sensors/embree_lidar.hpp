@@ -1,23 +1,14 @@
 #pragma once
 // The OS0-like LiDAR rendered from a pose: Embree ray tracing of the world mesh into a range
-// image (bridge::RangeImage). Pure computation.
+// image (RangeImage). Pure computation.
 
-#include "ess/bridge/types.hpp"
+#include "ess/sensors/sources.hpp"
 #include "ess/common/rng.hpp"
 #include "ess/sim/scan_sim.hpp"
 
 #include <vector>
 
-namespace ess::nodes {
-
-/// A LiDAR producing range images from a pose (Embree here, EGL depth rendering in ess::render).
-class LidarSource {
- public:
-  virtual ~LidarSource() = default;
-  virtual void render(const Eigen::Isometry3d& sensor_pose_world, bridge::RangeImage& out) = 0;
-  virtual int rows() const = 0;
-  virtual int cols() const = 0;
-};
+namespace ess::sensors {
 
 class EmbreeLidar : public LidarSource {
  public:
@@ -28,7 +19,7 @@ class EmbreeLidar : public LidarSource {
   int cols() const override { return cols_; }
   const std::vector<float>& elevations() const { return elev_; }
   /// Renders into `out` (buffers reused).
-  void render(const Eigen::Isometry3d& sensor_pose_world, bridge::RangeImage& out) override;
+  void render(const Eigen::Isometry3d& sensor_pose_world, RangeImage& out) override;
 
  private:
   const sim::MeshScene& scene_;
@@ -41,4 +32,4 @@ class EmbreeLidar : public LidarSource {
   std::vector<double> range_;
 };
 
-}  // namespace ess::nodes
+}  // namespace ess::sensors
