@@ -1,4 +1,4 @@
-ess_add_app(renderer SOURCES main.cpp map_picture.cpp DEPS ess::nodes ess::io ess::common opencv_core opencv_imgproc opencv_imgcodecs)
+ess_add_app(renderer SOURCES main.cpp DEPS ess::nodes ess::io ess::common)
 if(TARGET ess::render)
   target_link_libraries(ess-renderer PRIVATE ess::render)
   target_compile_definitions(ess-renderer PRIVATE ESS_RENDERER_CAMERA)

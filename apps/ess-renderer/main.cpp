@@ -7,7 +7,7 @@
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/app.hpp"
 #include "ess/sensors/embree_lidar.hpp"
-#include "map_picture.hpp"
+#include "ess/nodes/map_picture.hpp"
 
 #include <filesystem>
 #include <iostream>
@@ -67,12 +67,12 @@ int main(int argc, char** argv) {
 #endif
     if (!lidar_ptr) lidar_ptr = std::make_unique<ess::sensors::EmbreeLidar>(mesh, spec, noise, ini.count("renderer", "seed", 1));
     ess::sensors::LidarSource& lidar = *lidar_ptr;
-    std::unique_ptr<ess::renderer::MapPicture> map;
+    std::unique_ptr<ess::nodes::MapPicture> map;
     std::string map_path;
     if (a.has("run-dir") && cfg.map_period_us > 0) {
       std::filesystem::create_directories(a.get("run-dir", ""));
       map_path = a.get("run-dir", "") + "/map.png";
-      map = std::make_unique<ess::renderer::MapPicture>(scene, a.has("sps") ? ess::renderer::readSpsCsv(a.get("sps", ""))
+      map = std::make_unique<ess::nodes::MapPicture>(scene, a.has("sps") ? ess::nodes::readSpsCsv(a.get("sps", ""))
                                                                             : std::vector<Eigen::Vector2d>{});
     }
     ess::sensors::CameraSource* camera = nullptr;

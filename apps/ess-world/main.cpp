@@ -1,22 +1,10 @@
 // ess-world: build, check and disturb factory worlds (layout + templates -> models).
 #include "ess/common/cli.hpp"
-#include "ess/common/error.hpp"
-#include "ess/common/json.hpp"
-#include "ess/common/log.hpp"
-#include "ess/common/progress.hpp"
-#include "ess/io/fs.hpp"
-#include "ess/io/world_io.hpp"
-#include "ess/pipeline/world_disturb.hpp"
-#include "ess/pipeline/world_generate.hpp"
-#include "ess/world/factory_layout.hpp"
-#include "ess/world/templates.hpp"
+#include "ess/pipeline/world_jobs.hpp"
 
-#include <chrono>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
-#include <map>
-#include <memory>
+#include <stdexcept>
 
 namespace {
 
@@ -54,12 +42,6 @@ Outputs are written atomically: on failure no partial directory is left behind.
 Exit status: 0 success, 1 error in the input or while writing, 2 usage error.
 )";
 
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
 std::string requireOne(const ess::Args& a, const char* what) {
   if (a.positional().size() != 1) throw ess::UsageError(std::string("expected one ") + what);
   return a.positional()[0];
@@ -85,41 +67,7 @@ int cmdGenerate(int argc, char** argv) {
   if (a.flag("no-ply")) opt.write_cloud_ply = false;
   opt.overwrite = a.flag("force");
   try { opt.checkValid(); } catch (const std::invalid_argument& e) { throw ess::UsageError(e.what()); }
-  const auto t0 = Clock::now();
-  const auto w = ess::io::loadWorld(dir);
-  for (const auto& warn : w.warnings) ess::log::warn(warn);
-  std::map<std::string, std::unique_ptr<ess::ProgressBar>> bars;
-  const auto manifest = ess::pipeline::generateWorld(
-      w, out, opt, [&](const std::string& step, std::size_t d, std::size_t t) {
-        auto& b = bars[step];
-        if (!b) b = std::make_unique<ess::ProgressBar>(step);
-        (*b)(d, t);
-      });
-  const auto& c = *manifest.find("counts");
-  std::printf("world %s at %.3g m: %.0f objects from %.0f templates, %.0f triangles\n", dir.c_str(),
-              opt.resolution_m, c.find("objects")->number(), c.find("templates")->number(),
-              c.find("triangles")->number());
-  std::printf("  reference cloud: %.0f points over %.1f m^2\n", c.find("reference_points")->number(),
-              c.find("reference_area_m2")->number());
-  std::printf("  voxel model: %.0f occupied voxels (%.0f in OctoMap world.bt)\n",
-              c.find("occupied_voxels")->number(), c.find("octomap_voxels")->number());
-  std::printf("  2D projection: %.0f occupied cells; footprint overlaps: %.0f\n",
-              c.find("projection_occupied_cells")->number(), c.find("footprint_overlaps")->number());
-  const double seconds = secondsSince(t0);
-  std::printf("  done in %.1f s; outputs in %s (picture: %s/projection.png)\n", seconds, out.c_str(), out.c_str());
-  if (a.has("summary")) {
-    ess::Json s = ess::Json::object();
-    s["world.dir"] = dir;
-    s["world.output_dir"] = out;
-    s["world.resolution_m"] = opt.resolution_m;
-    for (const char* k : {"objects", "templates", "triangles", "reference_points", "occupied_voxels",
-                          "projection_occupied_cells", "footprint_overlaps"})
-      s[std::string("world.") + k] = c.find(k)->number();
-    s["world.hall_size_m"] = *manifest.find("hall")->find("size_m");
-    s["world.generate_seconds"] = seconds;
-    ess::io::writeFileAtomic(a.get("summary", ""), s.dump(2) + "\n");
-  }
-  return 0;
+  return ess::pipeline::generateWorldJob(dir, out, opt, a.get("summary", ""));
 }
 
 int cmdDisturb(int argc, char** argv) {
@@ -131,61 +79,28 @@ int cmdDisturb(int argc, char** argv) {
   try { cfg.preset = ess::world::parseDisturbPreset(a.get("preset", "")); }
   catch (const std::invalid_argument& e) { throw ess::UsageError(e.what()); }
   cfg.seed = static_cast<std::uint64_t>(a.integer("seed", 1));
-  const auto w = ess::io::loadWorld(dir);
-  const auto s = ess::pipeline::disturbWorld(w, cfg, out, a.flag("force"));
-  std::printf("disturbed %s (%s, seed %llu): %zu of %zu objects shifted (max %.3f m), %zu could not be placed\n",
-              dir.c_str(), ess::world::toString(cfg.preset).c_str(), static_cast<unsigned long long>(cfg.seed),
-              s.num_shifted, s.num_objects, s.max_offset_m, s.num_failed);
-  std::printf("  world in %s, ground truth in %s/ground_truth.csv\n", out.c_str(), out.c_str());
-  return 0;
+  return ess::pipeline::disturbWorldJob(dir, cfg, out, a.flag("force"));
 }
 
 int cmdCheck(int argc, char** argv) {
   ess::Args a(argc, argv, 2, {"help"}, {});
   if (a.flag("help")) { std::cout << kUsage; return 0; }
-  const std::string dir = requireOne(a, "WORLD_DIR");
-  const auto w = ess::io::loadWorld(dir);
-  for (const auto& warn : w.warnings) ess::log::warn(warn);
-  const auto scene = ess::world::buildScene(w.hall, w.layout, w.templates, w.layout_path);
-  const auto overlaps = ess::world::findFootprintOverlaps(scene);
-  for (const auto& [i, j] : overlaps)
-    std::printf("%s:%d: '%s' overlaps %s\n", w.layout_path.c_str(), w.layout.objects[i].line,
-                scene.objects[i].name.c_str(), j >= 0 ? ("'" + scene.objects[j].name + "'").c_str() : "a pillar");
-  std::printf("%s: %zu objects, %zu templates, %zu triangles, %zu overlaps\n", dir.c_str(), scene.objects.size(),
-              w.templates.size(), scene.numTriangles(), overlaps.size());
-  return overlaps.empty() ? 0 : 1;
+  return ess::pipeline::checkWorldJob(requireOne(a, "WORLD_DIR"));
 }
 
 int cmdBuiltin(int argc, char** argv) {
   ess::Args a(argc, argv, 2, {"help", "force"}, {"out"});
   if (a.flag("help")) { std::cout << kUsage; return 0; }
   const std::string name = requireOne(a, "NAME (factory or cell)"), out = requireOut(a);
-  ess::world::GeneratedWorld g;
-  if (name == "factory") g = ess::world::generateFactoryWorld();
-  else if (name == "cell") g = ess::world::generateCellWorld();
-  else throw ess::UsageError("unknown built-in world '" + name + "' (factory or cell)");
-  ess::io::StagingDir stage(out, a.flag("force"));
-  {
-    std::ofstream o(stage.file("layout.tsv"));
-    ess::world::writeLayout(o, g.layout);
-    if (!o) throw ess::IoError(stage.file("layout.tsv") + ": write failed");
-  }
-  ess::io::writeHallIni(stage.file("world.ini"), g.hall, "built-in world '" + name + "' (ess-world builtin)");
-  ess::io::writeTemplates(stage.file("templates"), ess::world::buildTemplateCatalogue());
-  stage.commit();
-  std::printf("wrote built-in world '%s' (%zu objects) to %s\n", name.c_str(), g.layout.objects.size(), out.c_str());
-  return 0;
+  if (!ess::pipeline::isBuiltinWorld(name)) throw ess::UsageError("unknown built-in world '" + name + "' (factory or cell)");
+  return ess::pipeline::builtinWorldJob(name, out, a.flag("force"));
 }
 
 int cmdTemplates(int argc, char** argv) {
   ess::Args a(argc, argv, 2, {"help"}, {"out"});
   if (a.flag("help")) { std::cout << kUsage; return 0; }
   if (!a.positional().empty()) throw ess::UsageError("templates takes no positional argument");
-  const std::string out = requireOut(a);
-  const auto cat = ess::world::buildTemplateCatalogue();
-  ess::io::writeTemplates(out, cat);
-  std::printf("wrote %zu templates to %s\n", cat.size(), out.c_str());
-  return 0;
+  return ess::pipeline::templatesJob(requireOut(a));
 }
 
 }  // namespace

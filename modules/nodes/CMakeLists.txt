@@ -1,9 +1,9 @@
 # The processes' classes (thin mains in apps/ess-* wire them): the simulated Husky base, the
-# terrestrial-scanner trigger, the renderer, the simulation clock, the heartbeat and the bus
+# terrestrial-scanner trigger, the renderer (and its map picture), the simulation clock, the heartbeat and the bus
 # helpers. Tests drive them in-process over memq://. The diff-drive model is pure (no LCM) and
 # usable alone; the sensors the renderer drives are in ess::sensors.
 find_package(mrpt-kinematics REQUIRED)
 ess_add_module(nodes
-  SOURCES src/app.cpp src/bus.cpp src/diff_drive.cpp src/husky.cpp src/leica.cpp src/renderer.cpp
+  SOURCES src/app.cpp src/bus.cpp src/diff_drive.cpp src/husky.cpp src/leica.cpp src/renderer.cpp src/map_picture.cpp
   PUBLIC_DEPS ess::sensors ess::bridge ess::msgs ess::sim ess::io ess::world ess::common mrpt::config Eigen3::Eigen
-  PRIVATE_DEPS mrpt::kinematics)
+  PRIVATE_DEPS mrpt::kinematics opencv_core opencv_imgproc opencv_imgcodecs)

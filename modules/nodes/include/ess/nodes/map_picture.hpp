@@ -1,6 +1,6 @@
 #pragma once
 // The GUI-less view of a simulated run: the hall's footprints, the SPs, the robot's trail and
-// pose, drawn into a PNG (replaced atomically).
+// pose, drawn into a PNG (replaced atomically): ess-renderer's map-picture hook.
 
 #include "ess/world/scene.hpp"
 
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace ess::renderer {
+namespace ess::nodes {
 
 class MapPicture {
  public:
@@ -26,4 +26,4 @@ class MapPicture {
 /// Reads the x_m, y_m columns (2nd and 3rd) of an ess-plan sps.csv; throws ess::IoError/ParseError.
 std::vector<Eigen::Vector2d> readSpsCsv(const std::string& path);
 
-}  // namespace ess::renderer
+}  // namespace ess::nodes

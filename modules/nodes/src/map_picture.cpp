@@ -1,4 +1,4 @@
-#include "map_picture.hpp"
+#include "ess/nodes/map_picture.hpp"
 
 #include "ess/common/error.hpp"
 #include "ess/io/fs.hpp"
@@ -10,7 +10,7 @@
 #include <cstdio>
 #include <sstream>
 
-namespace ess::renderer {
+namespace ess::nodes {
 
 MapPicture::MapPicture(const world::Scene& scene, std::vector<Eigen::Vector2d> sps, double px_per_m)
     : scene_(scene), sps_(std::move(sps)), ppm_(px_per_m) {}
@@ -66,4 +66,4 @@ std::vector<Eigen::Vector2d> readSpsCsv(const std::string& path) {
   return out;
 }
 
-}  // namespace ess::renderer
+}  // namespace ess::nodes
