@@ -1,6 +1,6 @@
 # Files: meshes (OBJ/PLY), clouds (PCD/PLY), grids (.bt, RLE grid, PGM map), world directories,
 # scans, INI parameter files (ess/io/ini.hpp).
 ess_add_module(io
-  SOURCES src/mesh_io.cpp src/cloud_io.cpp src/grid_io.cpp src/world_io.cpp src/fs.cpp src/scan_io.cpp
+  SOURCES src/mesh_io.cpp src/cloud_io.cpp src/grid_io.cpp src/world_io.cpp src/fs.cpp src/scan_io.cpp src/codec.cpp src/ply_codec.cpp src/pcd_codec.cpp
   PUBLIC_DEPS ess::world ess::common mrpt::config
   PRIVATE_DEPS ess::octomap)

@@ -1,7 +1,7 @@
 #include "ess/io/mesh_io.hpp"
 
 #include "ess/common/error.hpp"
-#include "ply.hpp"
+#include "ply_codec.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -68,32 +68,30 @@ world::Mesh readObj(const std::string& path) {
 }
 
 world::Mesh readPlyMesh(const std::string& path) {
-  std::vector<detail::PlyElement> els;
+  detail::DataFile file(path);
+  const auto h = detail::readPlyHeader(file);
   world::Mesh m;
   int vx = -1, vy = -1, vz = -1, fi = -1;
   std::size_t vertex_el = static_cast<std::size_t>(-1), face_el = static_cast<std::size_t>(-1);
-  bool inited = false;
-  detail::readPly(path, els, [&](std::size_t e, std::size_t, const std::vector<double>& vals) {
-    if (!inited) {
-      for (std::size_t i = 0; i < els.size(); ++i) {
-        if (els[i].name == "vertex") {
-          vertex_el = i;
-          vx = els[i].find("x"); vy = els[i].find("y"); vz = els[i].find("z");
-          if (vx < 0 || vy < 0 || vz < 0) throw ParseError(path, 0, "PLY vertex lacks x, y or z");
-        } else if (els[i].name == "face") {
-          face_el = i;
-          fi = els[i].find("vertex_indices");
-          if (fi < 0) fi = els[i].find("vertex_index");
-          if (fi < 0) throw ParseError(path, 0, "PLY face lacks vertex_indices");
-        }
-      }
-      inited = true;
+  const auto& els = h.elements;
+  for (std::size_t i = 0; i < els.size(); ++i) {
+    if (els[i].name == "vertex") {
+      vertex_el = i;
+      vx = els[i].find("x"); vy = els[i].find("y"); vz = els[i].find("z");
+      if (vx < 0 || vy < 0 || vz < 0) throw ParseError(path, els[i].line, "PLY vertex lacks x, y or z");
+    } else if (els[i].name == "face") {
+      face_el = i;
+      fi = els[i].find("vertex_indices");
+      if (fi < 0) fi = els[i].find("vertex_index");
+      if (fi < 0) throw ParseError(path, els[i].line, "PLY face lacks vertex_indices");
     }
+  }
+  detail::readPlyItems(file, h, [&](std::size_t e, std::size_t, const std::vector<double>& vals) {
     // Values are flattened: compute the offset of each property (lists expand).
     auto offsetOf = [&](std::size_t el, int prop) {
       std::size_t off = 0;
       for (int p = 0; p < prop; ++p) {
-        if (els[el].props[p].count_type.empty()) ++off;
+        if (!els[el].props[p].isList()) ++off;
         else off += 1 + static_cast<std::size_t>(vals[off]);
       }
       return off;
@@ -146,31 +144,24 @@ void writeObj(const std::string& path, const world::Mesh& mesh, const std::strin
 }
 
 void writePly(const std::string& path, const world::Mesh& mesh, const std::vector<std::int32_t>* labels) {
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) throw IoError(path + ": cannot write");
-  std::fprintf(f,
-               "ply\nformat binary_little_endian 1.0\ncomment ess world mesh, metres\n"
-               "element vertex %zu\nproperty float x\nproperty float y\nproperty float z\n"
-               "element face %zu\nproperty list uchar int vertex_indices\n%s"
-               "end_header\n",
-               mesh.vertices.size(), mesh.faces.size(), labels ? "property int object_id\n" : "");
-  std::vector<float> vbuf;
-  vbuf.reserve(mesh.vertices.size() * 3);
-  for (const auto& v : mesh.vertices)
-    vbuf.insert(vbuf.end(), {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())});
-  std::fwrite(vbuf.data(), sizeof(float), vbuf.size(), f);
-  std::vector<char> fbuf;
-  const std::size_t rec = 1 + 12 + (labels ? 4 : 0);
-  fbuf.resize(rec * mesh.faces.size());
-  for (std::size_t i = 0; i < mesh.faces.size(); ++i) {
-    char* p = fbuf.data() + i * rec;
-    p[0] = 3;
-    std::memcpy(p + 1, mesh.faces[i].data(), 12);
-    if (labels) std::memcpy(p + 13, &(*labels)[i], 4);
+  detail::PlyElementDecl faces{"face", mesh.faces.size(), {"list uchar int vertex_indices"}};
+  if (labels) faces.properties.push_back("int object_id");
+  std::string out = detail::plyHeader({"ess world mesh, metres"},
+                                      {{"vertex", mesh.vertices.size(), {"float x", "float y", "float z"}}, faces});
+  const std::size_t vrec = 12, frec = 1 + 12 + (labels ? 4 : 0);
+  std::size_t at = out.size();
+  out.resize(at + vrec * mesh.vertices.size() + frec * mesh.faces.size());
+  for (const auto& v : mesh.vertices) {
+    const float xyz[3] = {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
+    std::memcpy(&out[at], xyz, vrec);
+    at += vrec;
   }
-  std::fwrite(fbuf.data(), 1, fbuf.size(), f);
-  const bool ok = std::ferror(f) == 0;
-  if (std::fclose(f) != 0 || !ok) throw IoError(path + ": write failed");
+  for (std::size_t i = 0; i < mesh.faces.size(); ++i, at += frec) {
+    out[at] = 3;
+    std::memcpy(&out[at + 1], mesh.faces[i].data(), 12);
+    if (labels) std::memcpy(&out[at + 13], &(*labels)[i], 4);
+  }
+  detail::writeWhole(path, out);
 }
 
 }  // namespace ess::io
