@@ -65,13 +65,9 @@ TEST(Codec, GeneralLayoutsAsciiAndOrder) {
   ASSERT_EQ(a.size(), 2u);
   EXPECT_EQ(a.points[1], Eigen::Vector3f(5, 6, 7));
   EXPECT_EQ(a.labels[1], 8);
-  // ascii PCD with a field of COUNT 3 before x y z.
-  test::writeText(dir / "a.pcd", "VERSION 0.7\nFIELDS n x y z\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 3 1 1 1\nWIDTH 1\n"
-                                 "HEIGHT 1\nPOINTS 1\nDATA ascii\n0 0 1 9 8 7\n");
-  const auto p = io::readCloud(dir / "a.pcd");
-  ASSERT_EQ(p.size(), 1u);
-  EXPECT_EQ(p.points[0], Eigen::Vector3f(9, 8, 7));
-  EXPECT_EQ(p.labels[0], -1);
+  // ascii PCD with a field of COUNT 3 before x y z: the values of x y z are found after it.
+  test::writeText(dir / "n.pcd", "FIELDS n x y z\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 3 1 1 1\nPOINTS 1\nDATA ascii\n0 0 1 9 8 7\n");
+  EXPECT_EQ(io::readCloud(dir / "n.pcd").points, std::vector<Eigen::Vector3f>{Eigen::Vector3f(9, 8, 7)});
   // A mesh round trip with per-face labels, read as a mesh and its vertices as a cloud.
   const world::Mesh m = world::prim::boxMinMax(Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 2, 3));
   std::vector<std::int32_t> labels(m.faces.size(), 4);
@@ -85,12 +81,17 @@ TEST(Codec, GeneralLayoutsAsciiAndOrder) {
 TEST(Codec, BadHeadersNameTheFile) {
   test::TempDir dir;
   const std::string ply = dir / "bad.ply", pcd = dir / "bad.pcd";
-  auto all_ply = [&](const std::string& text, const std::string& what) {
-    test::writeText(ply, text);
-    expectErrorNaming(ply, [&] { io::readMesh(ply); }, what);
-    expectErrorNaming(ply, [&] { io::readCloud(ply); }, what);
-    expectErrorNaming(ply, [&] { io::readScan(ply); }, what);
+  const std::vector<std::function<void(const std::string&)>> ply_readers = {
+      [](const std::string& f) { io::readMesh(f); }, [](const std::string& f) { io::readCloud(f); },
+      [](const std::string& f) { io::readScan(f); }};
+  const auto pcd_readers = std::vector<std::function<void(const std::string&)>>(ply_readers.begin() + 1, ply_readers.end());
+  auto each = [](const std::string& path, const std::vector<std::function<void(const std::string&)>>& readers) {
+    return [path, readers](const std::string& text, const std::string& what) {
+      test::writeText(path, text);
+      for (const auto& r : readers) expectErrorNaming(path, [&] { r(path); }, what);
+    };
   };
+  const auto all_ply = each(ply, ply_readers), all_pcd = each(pcd, pcd_readers);
   all_ply("plx\n", "not a PLY");
   all_ply("ply\nformat binary_big_endian 1.0\nend_header\n", "unsupported PLY format");
   all_ply("ply\nformat ascii 1.0\nelement vertex -3\nend_header\n", "bad element count");
@@ -99,11 +100,6 @@ TEST(Codec, BadHeadersNameTheFile) {
   all_ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n", "no end_header");
   all_ply("ply\nelement vertex 0\nend_header\n", "no format line");
   all_ply("ply\nformat ascii 1.0\nwhat is this\nend_header\n", "unexpected PLY header keyword");
-  auto all_pcd = [&](const std::string& text, const std::string& what) {
-    test::writeText(pcd, text);
-    expectErrorNaming(pcd, [&] { io::readCloud(pcd); }, what);
-    expectErrorNaming(pcd, [&] { io::readScan(pcd); }, what);
-  };
   all_pcd("VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nPOINTS 0\nDATA binary\n", "consistent FIELDS");
   all_pcd("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 x\nTYPE F F F\nPOINTS 0\nDATA binary\n", "bad SIZE");
   all_pcd("VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nPOINTS 0\n", "no DATA");

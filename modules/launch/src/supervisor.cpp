@@ -4,12 +4,12 @@
 
 #include "ess/common/error.hpp"
 #include "ess/msgs/channels.hpp"
+#include "ess/nodes/app.hpp"
 #include "ess/nodes/bus.hpp"
 
 #include <ess_msgs/heartbeat_t.hpp>
 
 #include <algorithm>
-#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
@@ -24,9 +24,6 @@ namespace fs = std::filesystem;
 
 namespace {
 using namespace detail;
-
-std::atomic<int> g_signal{0};
-void onSignal(int s) { g_signal = s; }
 
 class Sheriff {
  public:
@@ -63,11 +60,11 @@ class Sheriff {
   int run(double for_s) {
     const auto t0 = Clock::now();
     say("", "deployment " + d_.name + " (" + d_.source + "), run directory " + d_.run_dir + ", LCM " + d_.lcm_url);
-    while (g_signal == 0 && (for_s <= 0 || since(t0) < for_s)) {
+    while (!nodes::stopRequested() && (for_s <= 0 || since(t0) < for_s)) {
       step();
       pump(100);
     }
-    if (g_signal) say("", std::string("signal ") + strsignal(g_signal) + ": stopping everything");
+    if (nodes::stopRequested()) say("", std::string("signal ") + strsignal(nodes::stopSignal()) + ": stopping everything");
     stopAll();
     say("", "stopped");
     return gave_up_ ? kGaveUp : 0;
@@ -231,12 +228,7 @@ class Sheriff {
 }  // namespace
 
 int run(const Deployment& d, double for_s) {
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  std::signal(SIGPIPE, SIG_IGN);
+  nodes::installStopSignals();  // SIGINT/SIGTERM stop everything; SIGPIPE ignored
   Sheriff s(d);
   return s.run(for_s);
 }

@@ -9,8 +9,8 @@
 
 namespace ess::nodes {
 namespace {
-std::atomic<bool> g_stop{false};
-void onSignal(int) { g_stop = true; }
+std::atomic<int> g_stop{0};
+void onSignal(int s) { g_stop = s; }
 constexpr double kDeg = M_PI / 180.0;
 }  // namespace
 
@@ -23,7 +23,8 @@ void installStopSignals() {
   std::signal(SIGPIPE, SIG_IGN);
 }
 
-bool stopRequested() { return g_stop.load(); }
+bool stopRequested() { return g_stop.load() != 0; }
+int stopSignal() { return g_stop.load(); }
 
 world::Scene loadScene(const std::string& world_dir) {
   const auto w = io::loadWorld(world_dir);

@@ -17,6 +17,8 @@ namespace ess::nodes {
 /// SIGINT/SIGTERM set the stop flag (the loop ends, the process exits 0).
 void installStopSignals();
 bool stopRequested();
+/// The signal that requested the stop (0: none yet).
+int stopSignal();
 
 /// io::loadWorld + world::buildScene.
 world::Scene loadScene(const std::string& world_dir);
