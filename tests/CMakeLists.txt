@@ -7,6 +7,7 @@ ess_add_gtest(test_world SOURCES world/test_mesh.cpp world/test_layout.cpp world
 ess_add_gtest(test_world_catalogue SOURCES world/test_catalogue.cpp
   DEPS ess::world LABELS unit)
 ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_grid_io.cpp io/test_world_io.cpp io/test_sps_csv.cpp
+  io/test_codec.cpp
   DEPS ess::io ess::world ess::octomap LABELS integration)
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")
@@ -38,6 +39,8 @@ if(TARGET ess::render)
   ess_add_gtest(test_lcm_render SOURCES lcm/test_render.cpp DEPS ess::render ess::nodes LABELS integration)
   target_include_directories(test_lcm_render PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
+ess_add_gtest(test_launch SOURCES launch/test_launch.cpp DEPS ess::launch ess::common LABELS unit)
+target_include_directories(test_launch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
 target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer)
@@ -45,3 +48,12 @@ add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer)
 ess_add_gtest(test_mission SOURCES mission/test_mission_protocol.cpp DEPS ess::mission LABELS unit)
 ess_add_gtest(test_mission_offline SOURCES mission/test_mission.cpp
   DEPS ess::mission ess::pipeline ess::io LABELS integration TIMEOUT 300)
+# Layering: no module's public header includes a header private to a module (modules/*/src/).
+add_test(NAME public_headers_include_no_private_header
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckPublicHeaders.cmake)
+set_tests_properties(public_headers_include_no_private_header PROPERTIES LABELS unit)
+# Layering: ess::render is an algorithm module below the processes: it never uses ess::nodes.
+add_test(NAME render_does_not_use_nodes
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMODULE=render -DFORBIDDEN=nodes
+          -P ${PROJECT_SOURCE_DIR}/cmake/CheckModuleDoesNotUse.cmake)
+set_tests_properties(render_does_not_use_nodes PROPERTIES LABELS unit)

@@ -1,4 +1,4 @@
-#include "map_picture.hpp"
+#include "ess/nodes/map_picture.hpp"
 
 #include "ess/io/fs.hpp"
 #include "ess/io/sps_csv.hpp"
@@ -9,7 +9,7 @@
 #include <cmath>
 #include <cstdio>
 
-namespace ess::renderer {
+namespace ess::nodes {
 
 MapPicture::MapPicture(const world::Scene& scene, std::vector<Eigen::Vector2d> sps, double px_per_m)
     : scene_(scene), sps_(std::move(sps)), ppm_(px_per_m) {}
@@ -56,4 +56,4 @@ std::vector<Eigen::Vector2d> readSpsCsv(const std::string& path) {
   return out;
 }
 
-}  // namespace ess::renderer
+}  // namespace ess::nodes

@@ -1,6 +1,6 @@
 #pragma once
 // The GUI-less view of a simulated run: the hall's footprints, the SPs, the robot's trail and
-// pose, drawn into a PNG (replaced atomically).
+// pose, drawn into a PNG (replaced atomically): ess-renderer's map-picture hook.
 
 #include "ess/world/scene.hpp"
 
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace ess::renderer {
+namespace ess::nodes {
 
 class MapPicture {
  public:
@@ -27,4 +27,4 @@ class MapPicture {
 /// throws ess::IoError/ParseError.
 std::vector<Eigen::Vector2d> readSpsCsv(const std::string& path);
 
-}  // namespace ess::renderer
+}  // namespace ess::nodes
