@@ -252,9 +252,12 @@ TEST(LaunchNetnsTest, BacksOffGivesUpAndItsChildrenDieWithIt) {
                     "[crasher]\ncommand = sh\nargs = -c 'echo boom; exit 3'\nheartbeat = false\n"
                     "respawn_delay_s = 0.1\nrespawn_delay_max_s = 0.4\nmax_restarts = 3\n");
     const pid_t l = spawn({kBin + "/ess-launch", dir / "d.ini", "--run-dir", dir / "run"}, dir / "launch.out");
-    // 0.1 + 0.2 + 0.4 s of back-off, then given up.
-    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-    const std::string log = test::slurp(dir / "run/logs/ess-launch.log");
+    // 0.1 + 0.2 + 0.4 s of back-off, then given up: waited for (up to 20 s on a loaded machine).
+    std::string log;
+    for (int i = 0; i < 200 && log.find("giving up") == std::string::npos; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      log = test::slurp(dir / "run/logs/ess-launch.log");
+    }
     r.check(log.find("crasher: exited with status 3; restart 1/3 in 0.1 s") != std::string::npos, "no first back-off:\n" + log);
     r.check(log.find("restart 3/3 in 0.4 s") != std::string::npos, "the back-off did not double up to its cap:\n" + log);
     r.check(log.find("giving up") != std::string::npos, "not given up after max_restarts:\n" + log);
