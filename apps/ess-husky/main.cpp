@@ -4,6 +4,7 @@
 #include "ess/common/error.hpp"
 #include "ess/common/log.hpp"
 #include "ess/msgs/channels.hpp"
+#include "ess/io/params_file.hpp"
 #include "ess/nodes/app.hpp"
 
 #include <iostream>
@@ -28,12 +29,15 @@ Exit status: 0 stopped, 1 error (bad world or parameters, LCM not available), 2 
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "clock"}, {"params", "url", "until-s"});
+    ess::Args a(argc, argv, 1, {"help", "clock", "print-params"}, {"params", "url", "until-s"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
+    const std::string params_file = a.get("params", ess::defaultParamsPath("deploy/nodes.ini"));
+    if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::nodes::NodesParams>(params_file); return 0; }
     if (a.positional().size() != 1) throw ess::UsageError("expected one WORLD_DIR");
-    const ess::nodes::Ini ini(a.get("params", ess::defaultParamsPath("deploy/nodes.ini")));
+    const auto P = ess::nodes::readNodesParams(params_file);
     const auto scene = ess::nodes::loadScene(a.positional()[0]);
-    const auto cfg = ess::nodes::readHuskyConfig(ini, scene);
+    auto cfg = P.husky;
+    cfg.start_pose = P.startPose(scene.hall.start_xy);
     const std::string url = a.get("url", ess::msgs::lcmUrl());
     lcm::LCM lcm(url);
     if (!lcm.good()) throw ess::IoError("LCM " + url + ": cannot start");
@@ -48,7 +52,7 @@ int main(int argc, char** argv) {
       return ess::log::cat("x=", s.gt_pose.x(), " y=", s.gt_pose.y(), s.collided ? " collided" : "");
     };
     if (a.flag("clock")) {
-      ess::nodes::SimClock clock(bus, ess::nodes::readClockConfig(ini));
+      ess::nodes::SimClock clock(bus, P.clock);
       const double until = a.number("until-s", -1.0);
       clock.run([] { return !ess::nodes::stopRequested(); }, until < 0 ? -1 : static_cast<std::int64_t>(until * 1e6),
                 [&] { hb.poll(clock.nowUs(), status()); });

@@ -4,6 +4,7 @@
 #include "ess/common/error.hpp"
 #include "ess/common/log.hpp"
 #include "ess/msgs/channels.hpp"
+#include "ess/io/params_file.hpp"
 #include "ess/nodes/app.hpp"
 
 #include <ess_msgs/scan_done_t.hpp>
@@ -67,14 +68,16 @@ int request(const ess::Args& a) {
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help"}, {"params", "url", "out", "name", "id", "timeout-s"});
+    ess::Args a(argc, argv, 1, {"help", "print-params"}, {"params", "url", "out", "name", "id", "timeout-s"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
+    const std::string params_file = a.get("params", ess::defaultParamsPath("deploy/nodes.ini"));
+    if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::nodes::NodesParams>(params_file); return 0; }
     if (a.positional().size() == 1 && a.positional()[0] == "request") return request(a);
     if (a.positional().size() != 1) throw ess::UsageError("expected one WORLD_DIR");
     if (!a.has("out")) throw ess::UsageError("--out DIR is required");
-    const ess::nodes::Ini ini(a.get("params", ess::defaultParamsPath("deploy/nodes.ini")));
-    ess::sim::ScanSpec spec;
-    auto cfg = ess::nodes::readLeicaConfig(ini, spec);
+    const auto P = ess::nodes::readNodesParams(params_file);
+    const ess::sim::ScanSpec spec = ess::sim::terrestrialSpec(P.sensors);
+    auto cfg = P.leica;
     cfg.out_dir = a.get("out", "");
     const auto scene = ess::nodes::loadScene(a.positional()[0]);
     const auto mesh = ess::sim::MeshScene::fromScene(scene);

@@ -5,6 +5,7 @@
 #include "ess/common/error.hpp"
 #include "ess/common/log.hpp"
 #include "ess/msgs/channels.hpp"
+#include "ess/io/params_file.hpp"
 #include "ess/nodes/app.hpp"
 #include "ess/sensors/embree_lidar.hpp"
 #include "ess/nodes/map_picture.hpp"
@@ -42,13 +43,14 @@ Exit status: 0 stopped by SIGINT/SIGTERM, 1 error, 2 usage error.
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help"}, {"params", "url", "run-dir", "markers", "sps"});
+    ess::Args a(argc, argv, 1, {"help", "print-params"}, {"params", "url", "run-dir", "markers", "sps"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
+    const std::string params_file = a.get("params", ess::defaultParamsPath("deploy/nodes.ini"));
+    if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::nodes::NodesParams>(params_file); return 0; }
     if (a.positional().size() != 1) throw ess::UsageError("expected one WORLD_DIR");
-    const ess::nodes::Ini ini(a.get("params", ess::defaultParamsPath("deploy/nodes.ini")));
-    ess::sim::ScanSpec spec;
-    bool noise = true;
-    auto cfg = ess::nodes::readRendererConfig(ini, spec, noise);
+    const auto P = ess::nodes::readNodesParams(params_file);
+    const ess::sim::ScanSpec spec = ess::sim::lidarSpec(P.sensors);
+    auto cfg = P.renderer;
     const auto scene = ess::nodes::loadScene(a.positional()[0]);
     const auto mesh = ess::sim::MeshScene::fromScene(scene);
     const std::string url = a.get("url", ess::msgs::lcmUrl());
@@ -58,14 +60,14 @@ int main(int argc, char** argv) {
     ess::nodes::Bus bus(lcm, name);
     // [renderer] lidar_backend: embree (ray tracing, the default) or egl (depth rendering, for a
     // machine with a GPU; no range noise).
-    const int backend = ini.choice("renderer", "lidar_backend", {"embree", "egl"}, 0);
+    const bool egl = P.lidar_backend == ess::nodes::LidarBackend::Egl;
     std::unique_ptr<ess::sensors::LidarSource> lidar_ptr;
 #ifdef ESS_RENDERER_CAMERA
-    if (backend == 1) lidar_ptr = std::make_unique<ess::render::EglDepthLidar>(scene, spec);
+    if (egl) lidar_ptr = std::make_unique<ess::render::EglDepthLidar>(scene, spec);
 #else
-    if (backend == 1) throw ess::IoError("this build has no EGL rendering (MRPT opengl missing)");
+    if (egl) throw ess::IoError("this build has no EGL rendering (MRPT opengl missing)");
 #endif
-    if (!lidar_ptr) lidar_ptr = std::make_unique<ess::sensors::EmbreeLidar>(mesh, spec, noise, ini.count("renderer", "seed", 1));
+    if (!lidar_ptr) lidar_ptr = std::make_unique<ess::sensors::EmbreeLidar>(mesh, spec, P.sensors.lidar_noise, P.renderer_seed);
     ess::sensors::LidarSource& lidar = *lidar_ptr;
     std::unique_ptr<ess::nodes::MapPicture> map;
     std::string map_path;
@@ -88,7 +90,14 @@ int main(int argc, char** argv) {
       }
       const auto markers = mpath.empty() ? std::vector<ess::render::Marker>{} : ess::render::readMarkers(mpath);
       ess::log::info(name, ": camera with ", markers.size(), " markers", mpath.empty() ? "" : " from " + mpath);
-      auto cc = ess::render::readCameraConfig(ini);
+      const auto& pc = P.camera;
+      ess::render::CameraConfig cc;
+      cc.width = pc.width;
+      cc.height = pc.height;
+      cc.hfov_deg = pc.hfov_deg;
+      cc.camera_in_base = ess::render::forwardCamera(pc.x_m, pc.y_m, pc.z_m, pc.pitch_deg);
+      cc.gray = pc.gray;
+      cc.supersample = pc.supersample;
       cfg.camera_in_base = cc.camera_in_base;
       try {
         cam = std::make_unique<ess::render::FboCamera>(scene, markers, cc);

@@ -115,22 +115,17 @@ std::vector<pid_t> membersOf(const std::set<pid_t>& groups) {
 
 /// The test's process parameters: fast clock, short light scans, a light LiDAR.
 std::string writeNodesIni(const test::TempDir& dir, double rate) {
-  std::string ini = test::slurp(kSrc + "/params/deploy/nodes.ini");
-  auto set = [&ini](const std::string& key, const std::string& value) {
-    ini = std::regex_replace(ini, std::regex("\n" + key + " = [^\n]*"), "\n" + key + " = " + value);
-  };
-  set("rate", std::to_string(rate));
-  set("duration_s", "2");
-  set("res_deg", "1.0");
-  set("lidar", "lidar");
-  set("lidar_h_res_deg", "1.0");
-  set("lidar_v_res_deg", "2.0");
-  set("map_period_s", "1");
-  set("odometry_errors", "false");
-  set("camera_period_ms", "500");
-  const std::string p = dir / "nodes.ini";
-  test::writeText(p, ini);
-  return p;
+  return test::paramsOverriding(kSrc + "/params/deploy/nodes.ini", dir.str(), "nodes.ini",
+                                {{"clock", "rate", std::to_string(rate)},
+                                 {"husky", "odometry_errors", "false"},
+                                 {"leica", "duration_s", "2"},
+                                 {"renderer", "map_period_s", "1"},
+                                 {"renderer", "camera_period_ms", "500"},
+                                 {"scanner.lidar", "pattern", "grid"},
+                                 {"scanner.lidar", "h_res_deg", "1.0"},
+                                 {"scanner.lidar", "v_res_deg", "2.0"},
+                                 {"scanner.terrestrial", "h_res_deg", "1.0"},
+                                 {"scanner.terrestrial", "v_res_deg", "1.0"}});
 }
 
 std::string writeDeploy(const test::TempDir& dir) {
@@ -273,11 +268,9 @@ TEST(LaunchNetnsTest, BacksOffGivesUpAndItsChildrenDieWithIt) {
 TEST(SimClockNetnsTest, LockstepRunsAreIdentical) {
   ESS_IN_NETNS([](test::Report& r) {
     test::TempDir dir;
-    std::string ini = test::slurp(kSrc + "/params/deploy/nodes.ini");
-    ini = std::regex_replace(ini, std::regex("\nrate = [^\n]*"), "\nrate = 0");
-    ini = std::regex_replace(ini, std::regex("\nlockstep = [^\n]*"), "\nlockstep = true");
-    ini = std::regex_replace(ini, std::regex("\nparticipants = [^\n]*"), "\nparticipants = husky test");
-    test::writeText(dir / "nodes.ini", ini);  // odometry drift on: seeded, so also identical
+    // Odometry drift on: seeded, so also identical.
+    test::paramsOverriding(kSrc + "/params/deploy/nodes.ini", dir.str(), "nodes.ini",
+                           {{"clock", "rate", "0"}, {"clock", "lockstep", "true"}, {"clock", "participants", "husky test"}});
     auto once = [&](std::vector<std::array<double, 5>>& trace) {
       lcm::LCM lcm;
       nodes::Bus bus(lcm, "test");
@@ -376,10 +369,9 @@ TEST(EndToEndNetnsTest, DrivesScansFindsTheFileAndTheLogReplays) {
 TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
   ESS_IN_NETNS([](test::Report& r) {
     test::TempDir dir;
-    std::string ini = test::slurp(kSrc + "/params/deploy/nodes.ini");
-    ini = std::regex_replace(ini, std::regex("\nduration_s = [^\n]*"), "\nduration_s = 0.05");
-    ini = std::regex_replace(ini, std::regex("\nres_deg = [^\n]*"), "\nres_deg = 0.2");
-    test::writeText(dir / "nodes.ini", ini);
+    test::paramsOverriding(kSrc + "/params/deploy/nodes.ini", dir.str(), "nodes.ini",
+                           {{"leica", "duration_s", "0.05"}, {"scanner.terrestrial", "h_res_deg", "0.2"},
+                            {"scanner.terrestrial", "v_res_deg", "0.2"}});
     const std::string out = dir / "scans";
     lcm::LCM lcm;
     nodes::Bus bus(lcm, "test");

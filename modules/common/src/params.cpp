@@ -551,7 +551,7 @@ std::string Schema::print() const {
       comment(out, head + ": " + f.meaning);
       const std::string v = f.get();
       if (f.optional && v.empty()) out << "# " << f.key << " =\n";
-      else out << f.key << " = " << v << "\n";
+      else out << f.key << (v.empty() ? " =" : " = " + v) << "\n";
     }
   }
   return out.str();

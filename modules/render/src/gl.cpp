@@ -67,19 +67,6 @@ Eigen::Isometry3d forwardCamera(double x, double y, double z, double pitch_deg) 
   return p;
 }
 
-CameraConfig readCameraConfig(const io::Ini& ini) {
-  CameraConfig c;
-  const std::string s = "camera";
-  c.width = static_cast<int>(ini.count(s, "width", 640));
-  c.height = static_cast<int>(ini.count(s, "height", 480));
-  c.hfov_deg = ini.number(s, "hfov_deg", c.hfov_deg);
-  if (c.width < 16 || c.height < 16 || !(c.hfov_deg > 1 && c.hfov_deg < 170)) ini.fail(s, "width/height/hfov_deg", "", "a sane camera");
-  c.camera_in_base = forwardCamera(ini.number(s, "x_m", 0.3), ini.number(s, "y_m", 0.0), ini.number(s, "z_m", 0.6), ini.number(s, "pitch_deg", 0.0));
-  c.gray = ini.boolean(s, "gray", false);
-  c.supersample = static_cast<int>(ini.count(s, "supersample", 2));
-  return c;
-}
-
 struct GlWorld::Impl {
   mrpt::opengl::COpenGLScene gl;
 };

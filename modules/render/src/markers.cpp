@@ -1,7 +1,8 @@
 #include "ess/render/markers.hpp"
 
 #include "ess/common/error.hpp"
-#include "ess/io/ini.hpp"
+#include "ess/common/params.hpp"
+#include "ess/io/params_file.hpp"
 
 extern "C" {
 #include <apriltag/apriltag.h>
@@ -13,6 +14,7 @@ extern "C" {
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <stdexcept>
 
@@ -31,23 +33,54 @@ Eigen::Isometry3d wallMarkerPose(double x, double y, double z, double yaw_deg) {
   return p;
 }
 
+namespace {
+
+// One marker section, declared once (its keys, units, ranges).
+struct MarkerEntry {
+  std::string family = "tag36h11";
+  int id = -1;
+  double size_m = 0.16;
+  double x_m = 0, y_m = 0, z_m = 1.0, yaw_deg = 0, pitch_deg = 0;
+};
+
+params::Schema markerSchema(const std::string& section, MarkerEntry& m) {
+  params::Schema s;
+  s.section(section);
+  s.choice("family", m.family, {{"tag36h11", std::string("tag36h11")}}, "the tag family (tag36h11 only)");
+  s.integer("id", m.id, "id", 0, 586, "tag36h11 id, unique per hall");
+  s.number("size_m", m.size_m, "m", params::positive(), "edge of the black square (AprilTag's tag size)");
+  s.number("x_m", m.x_m, "m", params::any(), "centre of the tag, world x");
+  s.number("y_m", m.y_m, "m", params::any(), "centre of the tag, world y");
+  s.number("z_m", m.z_m, "m", params::any(), "centre of the tag, world z");
+  s.number("yaw_deg", m.yaw_deg, "deg", params::any(), "direction the printed face looks at (its normal in the x-y plane)");
+  s.number("pitch_deg", m.pitch_deg, "deg", params::between(-90, 90), "tilt of the face, up positive");
+  return s;
+}
+
+}  // namespace
+
 std::vector<Marker> readMarkerFile(const std::string& path) {
-  const io::Ini ini(path);
+  const params::Document doc = io::readParamsFile(path);
   std::vector<Marker> out;
-  for (const auto& s : ini.sections()) {
+  std::map<std::string, std::vector<std::string>> known;
+  std::map<int, std::string> ids;
+  for (const auto& s : doc.sections()) {
+    MarkerEntry e;
+    const params::Schema schema = markerSchema(s, e);
+    schema.apply(doc);
+    known[s] = schema.known()[s];
+    if (!doc.find(s, "id")) doc.fail(s, "[" + s + "] lacks its tag id");
+    if (!ids.emplace(e.id, s).second) doc.fail(s, "[" + s + "] id " + std::to_string(e.id) + " is also [" + ids[e.id] + "]'s");
     Marker m;
     m.name = s;
-    if (ini.string(s, "family", "tag36h11") != "tag36h11") ini.fail(s, "family", ini.string(s, "family", ""), "tag36h11");
-    const long long id = ini.integer(s, "id", -1);
-    if (id < 0 || id > 586) ini.fail(s, "id", std::to_string(id), "a tag36h11 id (0..586)");
-    m.id = static_cast<int>(id);
-    m.size_m = ini.number(s, "size_m", m.size_m);
-    if (!(m.size_m > 0)) ini.fail(s, "size_m", std::to_string(m.size_m), "positive");
-    m.pose = wallMarkerPose(ini.number(s, "x_m", 0), ini.number(s, "y_m", 0), ini.number(s, "z_m", 1.0), ini.number(s, "yaw_deg", 0));
-    const double pitch = ini.number(s, "pitch_deg", 0.0) * M_PI / 180.0;
+    m.id = e.id;
+    m.size_m = e.size_m;
+    m.pose = wallMarkerPose(e.x_m, e.y_m, e.z_m, e.yaw_deg);
+    const double pitch = e.pitch_deg * M_PI / 180.0;
     m.pose.linear() = m.pose.linear() * Eigen::AngleAxisd(-pitch, Eigen::Vector3d::UnitX()).toRotationMatrix();
     out.push_back(m);
   }
+  doc.rejectUnused(known);
   return out;
 }
 

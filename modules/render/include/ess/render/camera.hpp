@@ -3,7 +3,6 @@
 // without a GPU): a pinhole camera that sees the AprilTag markers, and a depth-rendering LiDAR
 // (depth sub-views sampled at the beam pattern, as MVSim does). MRPT types stay in the sources.
 
-#include "ess/io/ini.hpp"
 #include "ess/sensors/sources.hpp"
 #include "ess/render/markers.hpp"
 #include "ess/sim/scan_sim.hpp"
@@ -25,8 +24,6 @@ struct CameraConfig {
   double cy() const { return 0.5 * height; }
 };
 
-/// [camera] width, height, hfov_deg, x_m, y_m, z_m, pitch_deg (the camera looks along the base's +x).
-CameraConfig readCameraConfig(const io::Ini& ini);
 /// The camera -> base rotation of a camera looking along the base's +x, pitched down by `pitch`.
 Eigen::Isometry3d forwardCamera(double x_m, double y_m, double z_m, double pitch_deg);
 
