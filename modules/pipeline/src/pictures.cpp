@@ -1,6 +1,7 @@
 #include "ess/pipeline/pictures.hpp"
 
 #include "ess/common/error.hpp"
+#include "ess/draw/text.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -49,7 +50,7 @@ void drawProjectionPicture(const std::string& path, const world::Grid2D& grid, c
   const auto start = toPx(scene.hall.start_xy);
   cv::circle(img, start, 6, cv::Scalar(0, 0, 230), 2, cv::LINE_AA);
   cv::putText(img, "start", start + cv::Point(8, -6), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 230), 1, cv::LINE_AA);
-  cv::putText(img, title, {margin_side, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  draw::drawTitle(img, title, {margin_side, 26}, 0.6);
   // Scale bar: 5 m.
   const int bar = static_cast<int>(std::lround(5.0 / grid.resolution * scale));
   const int by = H - margin_bottom + 25;
@@ -147,7 +148,7 @@ void drawPkOutput(const std::string& path, const pk::PkResult& r, const pk::BitS
     cv::putText(cv_.img, n, p + cv::Point(9, -7), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
     cv::putText(cv_.img, n, p + cv::Point(9, -7), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
-  cv::putText(cv_.img, title, {20, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  draw::drawTitle(cv_.img, title, {20, 26}, 0.6);
   const int by = cv_.img.rows - 45;
   scaleBar(cv_.img, 20, by, g.resolution, scale);
   int lx = 20 + static_cast<int>(5.0 / g.resolution * scale) + 60;
@@ -183,7 +184,7 @@ void drawCandidates(const std::string& path, const pk::PkResult& r, const std::s
         cv::circle(c.img, p, 2, cv::Scalar(30, 30, 220), cv::FILLED, cv::LINE_AA);
       }
     }
-  cv::putText(c.img, title, {20, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  draw::drawTitle(c.img, title, {20, 24}, 0.6);
   cv::putText(c.img, "projection", c.px(0, g.height, 0) + cv::Point(0, -6), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(c.img, "inflated (robot radius + margin), unreachable grey", c.px(0, g.height, 1, gap) + cv::Point(0, -6),
               cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
@@ -234,7 +235,7 @@ void drawVisibility3D(const std::string& path, const world::GridGeometry& geo, c
     const cv::Point q(20 + static_cast<int>((p.u - umin) * s), top + static_cast<int>((p.v - vmin) * s));
     cv::rectangle(img, cv::Rect(q.x, q.y, dot, dot), p.owner < 0 ? cv::Scalar(225, 225, 225) : spColor(p.owner), cv::FILLED);
   }
-  cv::putText(img, title, {20, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  draw::drawTitle(img, title, {20, 26}, 0.6);
   int lx = 20;
   const int by = H - 20;
   for (std::size_t k = 0; k < r.sps.size() && k < 15; ++k) legendItem(img, lx, by, "SP " + std::to_string(k + 1), spColor(static_cast<int>(k)));
@@ -269,7 +270,7 @@ void drawMissionPath(const std::string& path, const world::Grid2D& g, const std:
     cv::putText(c.img, n, p + cv::Point(8, -6), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
     cv::putText(c.img, n, p + cv::Point(8, -6), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
-  cv::putText(c.img, title, {20, 26}, cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  draw::drawTitle(c.img, title, {20, 26}, 0.6);
   const int by = c.img.rows - 20;
   scaleBar(c.img, 20, by, g.resolution, scale);
   int lx = 20 + static_cast<int>(5.0 / g.resolution * scale) + 60;
@@ -321,7 +322,7 @@ void drawSeriesPlot(const std::string& path, const std::vector<std::vector<doubl
       if (k) cv::line(img, P(static_cast<double>(k), series[s][k - 1]), p, col, 2, cv::LINE_AA);
     }
   }
-  cv::putText(img, title, {20, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  draw::drawTitle(img, title, {20, 30}, 0.55);
   cv::putText(img, x_label, {W / 2 - 40, H - B + 45}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   cv::putText(img, y_label, {L, T - 8}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   int lx = L, ly = H - B + 70;
