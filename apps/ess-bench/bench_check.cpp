@@ -1,6 +1,7 @@
 #include "bench_check.hpp"
 
-#include "check_job.hpp"
+#include "ess/check_job/check_job.hpp"
+#include "ess/check_job/check_report.hpp"
 #include "ess/check/classify.hpp"
 #include "ess/io/scan_io.hpp"
 #include "ess/io/world_io.hpp"
@@ -259,20 +260,21 @@ Json benchCheckFactory(const std::string& source_dir, const std::string& scratch
   const auto params = checkjob::readCheckParams(source_dir + "/params/check.ini");
   const auto r = checkjob::runCheckJob(opt, params, {}, false);
   const auto t2 = Clock::now();
+  const Json summary = checkjob::summaryJson(r);
 
   Json j = Json::object();
   j["check_factory.seconds"] = seconds(t1, t2);
   j["check_factory.target_seconds"] = 60.0;
-  j["check_factory.read_s"] = r.read_s;
-  j["check_factory.density_s"] = r.density_s;
-  j["check_factory.registration_s"] = r.registration_s;
+  j["check_factory.read_s"] = r.timings.read_s;
+  j["check_factory.density_s"] = r.timings.density_s;
+  j["check_factory.registration_s"] = r.timings.registration_s;
   j["check_factory.setup_s"] = seconds(t0, t1);
   j["check_factory.scans"] = 25;
   j["check_factory.points"] = static_cast<unsigned long>(points);
   j["check_factory.objects"] = static_cast<unsigned long>(r.objects.size());
   for (const char* k : {"check.accuracy@0.02", "check.sensitivity@0.02", "check.median_xy_error_m", "check.p90_xy_error_m",
                         "check.not_enough_data"})
-    if (const Json* v = r.summary.find(k)) j[std::string("check_factory.") + (k + 6)] = *v;
+    if (const Json* v = summary.find(k)) j[std::string("check_factory.") + (k + 6)] = *v;
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   const double peak_rss_mb = static_cast<double>(u.ru_maxrss) / 1024.0;  // before the baseline's own memory

@@ -1,5 +1,6 @@
 // ess-check: the installation check (thesis Sec. 3.6.2, 4.3): scans + prior world -> report.
-#include "check_job.hpp"
+#include "ess/check_job/check_job.hpp"
+#include "ess/check_job/check_report.hpp"
 
 #include "ess/common/cli.hpp"
 #include "ess/common/error.hpp"
@@ -25,7 +26,10 @@ the (last) run.
 
   --prior WORLD_DIR  world directory of the prior (layout.tsv, world.ini, templates/)
   --truth TRUTH      ground_truth.csv of 'ess-world disturb', or its directory: adds the confusion
-                     matrices (Tab. 4.1, 4.7), accuracy, sensitivity and the x-y errors
+                     matrices (Tab. 4.1, 4.7), accuracy, sensitivity and the x-y errors, and the
+                     density is computed on the objects at their true poses (the test model,
+                     Sec. 4.1.2; check.density_model "truth", else "prior"). Only these evaluation
+                     figures use the truth: the poses and classes are estimated without it
   --params FILE      default params/check.ini ([check], [report])
   --scans N          use only the first N scans of each run
   --summary FILE     merge the check.* keys into FILE (a summary.json) too
@@ -36,7 +40,9 @@ opening with the shifted objects and their offsets, then the confusion tables; o
 row per object: status, offsets, fitness, inliers, seen fraction, density, truth); map_errors.png
 (Fig. 3.11, 4.19), error_scatter.png (Fig. 4.4), density.png (Fig. 4.17), percentiles.png
 (Fig. 4.18, with a series), summary.json (check.accuracy@T, check.sensitivity@T,
-check.median_xy_error_m, check.p90_xy_error_m, check.not_enough_data, timings).
+check.median_xy_error_m, check.p90_xy_error_m, check.not_enough_data, check.density_model, timings).
+The thesis's figures (Tab. 4.7, Fig. 4.23) are added when the prior is the built-in factory (its
+layout, wherever it lies) and the truth's disturbance is 'nine' or 'small'.
 Exit status: 0 done, 1 error, 2 usage error.
 )";
 
@@ -51,6 +57,21 @@ std::vector<int> parseList(const std::string& s) {
     out.push_back(static_cast<int>(v));
   }
   return out;
+}
+
+// Merges the check.* keys into an existing summary.json (or a new one).
+void mergeSummary(const std::string& path, const ess::Json& keys) {
+  ess::Json s = std::filesystem::exists(path) ? ess::Json::parse(ess::io::readFile(path)) : ess::Json::object();
+  for (const auto& [k, v] : keys.items()) s[k] = v;
+  ess::io::writeFileAtomic(path, s.dump(2) + "\n");
+}
+
+void printLine(const ess::checkjob::CheckJobResult& r, const std::string& out_dir) {
+  std::printf("check: %zu objects, %d shifted (> %.3g m), %d not enough data; density (%s model) %.1f s, registration "
+              "%.1f s, total %.1f s; report in %s/report.md\n",
+              r.objects.size(), r.shifted_at_report_threshold, r.params.report_threshold_m, r.not_enough_data,
+              ess::checkjob::toString(r.density_model), r.timings.density_s, r.timings.registration_s, r.timings.total_s,
+              out_dir.c_str());
 }
 }  // namespace
 
@@ -77,21 +98,8 @@ int main(int argc, char** argv) {
     if (a.has("sp-series")) opt.sp_series = parseList(a.get("sp-series", ""));
     const auto params = ess::checkjob::readCheckParams(a.get("params", ess::defaultParamsPath("check.ini")));
     const auto r = ess::checkjob::runCheckJob(opt, params, [](const std::string& s) { ess::log::info(s); });
-    const std::string sp = a.get("summary", "");
-    if (!sp.empty()) {
-      ess::Json s = std::filesystem::exists(sp) ? ess::Json::parse(ess::io::readFile(sp)) : ess::Json::object();
-      for (const auto& [k, v] : r.summary.items()) s[k] = v;
-      ess::io::writeFileAtomic(sp, s.dump(2) + "\n");
-    }
-    int shifted = 0, ned = 0;
-    for (const auto& o : r.objects) {
-      ned += o.status != ess::check::ObjectStatus::Ok;
-      shifted += o.status == ess::check::ObjectStatus::Ok && ess::check::isShifted(o.dx_m, o.dy_m, params.report_threshold_m);
-    }
-    std::printf("check: %zu objects, %d shifted (> %.3g m), %d not enough data; density %.1f s, registration %.1f s, "
-                "total %.1f s; report in %s/report.md\n",
-                r.objects.size(), shifted, params.report_threshold_m, ned, r.density_s, r.registration_s, r.total_s,
-                opt.out_dir.c_str());
+    if (!a.get("summary", "").empty()) mergeSummary(a.get("summary", ""), ess::checkjob::summaryJson(r));
+    printLine(r, opt.out_dir);
     return 0;
   } catch (const ess::UsageError& e) {
     std::fprintf(stderr, "ess-check: %s\n(run 'ess-check --help' for usage)\n", e.what());

@@ -12,6 +12,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 namespace fs = std::filesystem;
 using ess::test::runTool;
@@ -55,6 +56,24 @@ void makeRun(const TempDir& t, const std::string& moved, double dx, double dy) {
   }
   ASSERT_GE(k, 3);
 }
+int countOf(const std::string& s, const std::string& what) {
+  int n = 0;
+  for (auto p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
+  return n;
+}
+
+// The objects.csv row of `name`, split at commas.
+std::vector<std::string> csvRow(const std::string& path, const std::string& name) {
+  std::ifstream in(path);
+  for (std::string l; std::getline(in, l);) {
+    if (l.rfind(name + ",", 0) != 0) continue;
+    std::vector<std::string> f;
+    std::stringstream ss(l);
+    for (std::string w; std::getline(ss, w, ',');) f.push_back(w);
+    return f;
+  }
+  return {};
+}
 }  // namespace
 
 TEST(EssCheck, HelpAndUsage) {
@@ -91,6 +110,10 @@ TEST(EssCheck, CellWorldEndToEnd) {
   EXPECT_NE(md.find("TN FP / FN TP"), std::string::npos);
   const std::string html = ess::io::readFile(out + "/report.html");
   EXPECT_NE(html.find("data:image/png;base64,"), std::string::npos);
+  // Real HTML: no Markdown marks left, the tables as tables.
+  for (const char* mark : {"**", "`", "|---", "!["}) EXPECT_EQ(html.find(mark), std::string::npos) << mark;
+  EXPECT_NE(html.find("<td>car_body_holder</td>"), std::string::npos);
+  EXPECT_EQ(countOf(html, "<table>"), countOf(html, "</table>"));
   const auto s = ess::Json::parse(ess::io::readFile(summary));
   EXPECT_NE(s.find("other.key"), nullptr);  // merged, not replaced
   for (const char* k : {"check.accuracy@0.005", "check.accuracy@0.01", "check.accuracy@0.02", "check.accuracy@0.05",
@@ -162,4 +185,37 @@ TEST(EssCheck, BadInputsGiveClearErrorsAndNoOutput) {
   r = runTool("ess-check", (t / "empty") + " --prior " + cell + " --params " + (t / "p.ini") + " --out " + (t / "o6"), t);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("voxel_m"), std::string::npos) << r.err;
+}
+
+// Sec. 4.1.2: with the truth, the density is computed on the test model (the objects at their true
+// poses), so a shifted object is judged where it stands, not undercovered at its prior place;
+// without the truth (the field case) the prior is the model. The pose estimate is the same.
+TEST(EssCheck, DensityOfAShiftedObjectIsJudgedAtItsTruePose) {
+  TempDir t;
+  makeRun(t, "table", -0.7, 0.0);  // beyond the crop margin: its points lie outside the prior's region
+  const std::string cell = src("datasets/worlds/cell");
+  const auto with = runTool("ess-check", (t / "run") + " --prior " + cell + " --truth " + (t / "ground_truth.csv") +
+                                             " --out " + (t / "with"), t);
+  ASSERT_EQ(with.status, 0) << with.err;
+  const auto without = runTool("ess-check", (t / "run") + " --prior " + cell + " --out " + (t / "without"), t);
+  ASSERT_EQ(without.status, 0) << without.err;
+  const auto sw = ess::Json::parse(ess::io::readFile(t / "with/summary.json"));
+  const auto so = ess::Json::parse(ess::io::readFile(t / "without/summary.json"));
+  EXPECT_EQ(sw.find("check.density_model")->string(), "truth");
+  EXPECT_EQ(so.find("check.density_model")->string(), "prior");
+  const auto rw = csvRow(t / "with/objects.csv", "table"), ro = csvRow(t / "without/objects.csv", "table");
+  ASSERT_GE(rw.size(), 22u);
+  ASSERT_GE(ro.size(), 22u);
+  const double median_true = std::stod(rw[20]), median_prior = std::stod(ro[20]);
+  const double within_true = std::stod(rw[21]), within_prior = std::stod(ro[21]);
+  // At its prior pose the table looks unseen (capped distances); at its true pose it is covered
+  // like the other objects of this sparse run (0.25-deg scans: medians 2-7 cm, 4-28 % within 1 cm).
+  EXPECT_GE(median_prior, 0.09);
+  EXPECT_LT(median_true, 0.7 * median_prior);
+  EXPECT_GT(within_true, 1.8 * within_prior);
+  EXPECT_EQ(sw.find("check.density_shifted_objects")->number(), 1);
+  EXPECT_NEAR(sw.find("check.density_shifted_median_m")->number(), median_true, 1e-6);
+  // The estimate never reads the truth: the same offsets with and without it.
+  for (std::size_t k : {5u, 6u, 10u}) EXPECT_EQ(rw[k], ro[k]) << "column " << k;
+  EXPECT_NE(ess::io::readFile(t / "with/report.md").find("Density model: **truth**"), std::string::npos);
 }

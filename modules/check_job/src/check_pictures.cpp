@@ -1,6 +1,8 @@
-#include "report.hpp"
+// The check report's pictures (Fig. 3.11, 4.4, 4.17, 4.18, 4.19).
+#include "ess/check_job/check_pictures.hpp"
 
 #include "ess/common/error.hpp"
+#include "ess/draw/text.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -12,6 +14,9 @@ namespace ess::checkjob {
 namespace {
 
 const cv::Scalar kBlack(0, 0, 0), kGrey(150, 150, 150), kLight(215, 215, 215);
+// The width a picture needs for its title at `scale` with 20 px margins: map pictures of small
+// worlds are widened to it rather than shrinking their titles.
+int widthFor(const std::string& title, double scale) { return draw::fitText(title, 1 << 20, scale).width_px + 40; }
 
 void text(cv::Mat& img, const std::string& s, cv::Point p, double scale = 0.45, cv::Scalar c = kBlack) {
   cv::putText(img, s, p, cv::FONT_HERSHEY_SIMPLEX, scale, c, 1, cv::LINE_AA);
@@ -76,37 +81,36 @@ void colourBar(cv::Mat& img, cv::Point at, int w, int h, const std::string& lo, 
 
 }  // namespace
 
-void drawErrorMap(const std::string& path, const world::Scene& scene, const std::vector<check::ObjectResult>& res,
-                  const std::map<std::string, check::TruthOffset>* truth, double threshold_m) {
+void drawErrorMap(const std::string& path, const CheckJobResult& r) {
+  const world::Scene& scene = *r.prior;
+  const auto& res = r.objects;
+  const bool truth = r.have_truth;
   MapFrame f{scene.hall, 14.0, 20, 60};
-  const int pw = f.w() + 40, ph = f.h() + 110;
   const char* names[3] = {"x", "y", "yaw"};
   const double scales[3] = {0.02, 0.02, 0.02};
+  const std::string what = truth ? "error (estimate - truth)" : "estimated offset";
+  std::string titles[3];
+  for (int c = 0; c < 3; ++c)
+    titles[c] = std::string(names[c]) + " " + what + (c == 2 ? ", rad" : ", m") + "; squares: shifted" +
+                (truth ? " (truth)" : " (estimate)") + ", grey x: not enough data";
+  const int pw = std::max(f.w() + 40, widthFor(titles[2], 0.5)), ph = f.h() + 110;
   cv::Mat img(ph * 3 + 20, pw, CV_8UC3, cv::Scalar(255, 255, 255));
   for (int c = 0; c < 3; ++c) {
     MapFrame g = f;
     g.y0 = f.y0 + c * ph;
     drawHall(img, g, scene);
-    const std::string what = truth ? "error (estimate - truth)" : "estimated offset";
-    text(img, std::string(names[c]) + " " + what + (c == 2 ? ", rad" : ", m") +
-                  "; squares: shifted" + (truth ? " (truth)" : " (estimate)") + ", grey x: not enough data",
-         {20, g.y0 - 25}, 0.5);
+    draw::drawTitle(img, titles[c], {20, g.y0 - 25}, 0.5);
     for (std::size_t i = 0; i < res.size() && i < scene.objects.size(); ++i) {
-      const auto& r = res[i];
-      const auto& o = scene.objects[i];
-      const cv::Point p = g.px(o.pose.translation().x(), o.pose.translation().y());
-      const check::TruthOffset* t = nullptr;
-      if (truth) {
-        const auto it = truth->find(r.name);
-        if (it != truth->end()) t = &it->second;
-      }
-      if (r.status != check::ObjectStatus::Ok) {
+      const auto& o = res[i];
+      const cv::Point p = g.px(scene.objects[i].pose.translation().x(), scene.objects[i].pose.translation().y());
+      const check::TruthOffset* t = r.truthOf(o.name);
+      if (o.status != check::ObjectStatus::Ok) {
         cv::drawMarker(img, p, kGrey, cv::MARKER_TILTED_CROSS, 10, 2);
         continue;
       }
-      double v = c == 0 ? r.dx_m : c == 1 ? r.dy_m : r.dyaw_rad;
+      double v = c == 0 ? o.dx_m : c == 1 ? o.dy_m : o.dyaw_rad;
       if (t) v -= c == 0 ? t->dx_m : c == 1 ? t->dy_m : t->dyaw_rad;
-      const bool shifted = t ? t->shifted : check::isShifted(r.dx_m, r.dy_m, threshold_m);
+      const bool shifted = t ? t->shifted : r.shifted(o);
       const cv::Scalar col = diverging(v / scales[c]);
       if (shifted) {
         cv::rectangle(img, p - cv::Point(6, 6), p + cv::Point(6, 6), col, cv::FILLED);
@@ -121,8 +125,9 @@ void drawErrorMap(const std::string& path, const world::Scene& scene, const std:
   writePng(path, img);
 }
 
-void drawErrorScatter(const std::string& path, const std::vector<check::ObjectResult>& res,
-                      const std::map<std::string, check::TruthOffset>* truth) {
+void drawErrorScatter(const std::string& path, const CheckJobResult& result) {
+  const auto& res = result.objects;
+  const bool truth = result.have_truth;
   const int W = 1000, H = 560, L = 80, R = 30, T = 60, B = 70;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
   const double ymax = 0.05;
@@ -150,13 +155,10 @@ void drawErrorScatter(const std::string& path, const std::vector<check::ObjectRe
     }
     double ex = r.dx_m, ey = r.dy_m;
     bool shifted = false;
-    if (truth) {
-      const auto it = truth->find(r.name);
-      if (it != truth->end()) {
-        ex -= it->second.dx_m;
-        ey -= it->second.dy_m;
-        shifted = it->second.shifted;
-      }
+    if (const check::TruthOffset* t = result.truthOf(r.name)) {
+      ex -= t->dx_m;
+      ey -= t->dy_m;
+      shifted = t->shifted;
     }
     const cv::Point px = P(static_cast<double>(i) + 0.5, ex), py = P(static_cast<double>(i) + 0.5, ey);
     if (shifted) {
@@ -167,19 +169,27 @@ void drawErrorScatter(const std::string& path, const std::vector<check::ObjectRe
       cv::circle(img, py, 3, cv::Scalar(0, 120, 255), cv::FILLED, cv::LINE_AA);
     }
   }
-  text(img, std::string(truth ? "x-y error (estimate - truth)" : "estimated x-y offset") + " per object, m (clipped at +-5 cm)",
-       {20, 25}, 0.55);
-  text(img, "blue: x, orange: y; squares: shifted" + std::string(truth ? " (truth)" : "") +
-                "; grey x: not enough data; green: +-1 cm, red: +-2 cm",
-       {20, 48}, 0.45);
+  draw::drawTitle(img, std::string(truth ? "x-y error (estimate - truth)" : "estimated x-y offset") +
+                           " per object, m (clipped at +-5 cm)",
+                  {20, 25}, 0.55);
+  draw::drawTitle(img, "blue: x, orange: y; squares: shifted" + std::string(truth ? " (truth)" : "") +
+                           "; grey x: not enough data; green: +-1 cm, red: +-2 cm",
+                  {20, 48}, 0.45);
   text(img, "object index (layout order)", {W / 2 - 100, H - 25}, 0.5);
   writePng(path, img);
 }
 
-void drawDensity(const std::string& path, const world::Scene& scene, const check::DensityResult& d, double cap_m) {
+void drawDensity(const std::string& path, const CheckJobResult& r) {
+  const world::Scene& scene = *r.density_scene;  // footprints where the reference points were
+  const check::DensityResult& d = r.density;
+  const double cap_m = r.params.check.density_max_m;
   MapFrame f{scene.hall, 14.0, 20, 60};
   const int hist_w = 320;
-  const int W = f.w() + 60 + hist_w, H = f.h() + 130;
+  char title[200];
+  std::snprintf(title, sizeof title,
+                "density (%s model): mean distance reference -> nearest measured point per %.2f m cell (capped at %.0f cm)",
+                toString(r.density_model), d.map_cell_m, cap_m * 100);
+  const int W = std::max(f.w() + 60 + hist_w, widthFor(title, 0.5)), H = f.h() + 130;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
   for (int j = 0; j < d.map_height; ++j)
     for (int i = 0; i < d.map_width; ++i) {
@@ -189,10 +199,7 @@ void drawDensity(const std::string& path, const world::Scene& scene, const check
       cv::rectangle(img, f.px(x, y + d.map_cell_m), f.px(x + d.map_cell_m, y) - cv::Point(1, 1), jet(v / cap_m), cv::FILLED);
     }
   drawHall(img, f, scene);
-  char b[160];
-  std::snprintf(b, sizeof b, "density: mean distance reference -> nearest measured point per %.2f m cell (capped at %.0f cm)",
-                d.map_cell_m, cap_m * 100);
-  text(img, b, {20, 30}, 0.5);
+  draw::drawTitle(img, title, {20, 30}, 0.5);
   colourBar(img, {40, f.y0 + f.h() + 25}, 300, 14, "0", "", std::to_string(static_cast<int>(cap_m * 100)) + " cm", false);
   // Histogram.
   const int hx = f.x0 + f.w() + 40, hy = f.y0, hh = f.h();
@@ -213,8 +220,15 @@ void drawDensity(const std::string& path, const world::Scene& scene, const check
   writePng(path, img);
 }
 
-void drawPercentiles(const std::string& path, const std::vector<int>& sps, const std::vector<double>& p50,
-                     const std::vector<double>& p75, const std::vector<double>& p90) {
+void drawPercentiles(const std::string& path, const std::vector<SeriesPoint>& series) {
+  std::vector<int> sps;
+  std::vector<double> p50, p75, p90;
+  for (const auto& s : series) {
+    sps.push_back(s.sps);
+    p50.push_back(s.p50);
+    p75.push_back(s.p75);
+    p90.push_back(s.p90);
+  }
   const int W = 800, H = 520, L = 80, R = 30, T = 60, B = 80;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
   double ymax = 0.01;
@@ -250,36 +264,8 @@ void drawPercentiles(const std::string& path, const std::vector<int>& sps, const
     cv::line(img, {L + 10 + s * 200, H - 30}, {L + 40 + s * 200, H - 30}, cols[s], 3);
     text(img, lab[s], {L + 45 + s * 200, H - 25});
   }
-  text(img, "x-y position error percentiles (m) against the number of SPs (Fig. 4.18)", {20, 30}, 0.55);
+  draw::drawTitle(img, "x-y position error percentiles (m) against the number of SPs (Fig. 4.18)", {20, 30}, 0.55);
   writePng(path, img);
-}
-
-std::string base64(const std::string& in) {
-  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 2 < in.size(); i += 3) {
-    const unsigned v = (static_cast<unsigned char>(in[i]) << 16) | (static_cast<unsigned char>(in[i + 1]) << 8) |
-                       static_cast<unsigned char>(in[i + 2]);
-    out += t[v >> 18];
-    out += t[(v >> 12) & 63];
-    out += t[(v >> 6) & 63];
-    out += t[v & 63];
-  }
-  if (i + 1 == in.size()) {
-    const unsigned v = static_cast<unsigned char>(in[i]) << 16;
-    out += t[v >> 18];
-    out += t[(v >> 12) & 63];
-    out += "==";
-  } else if (i + 2 == in.size()) {
-    const unsigned v = (static_cast<unsigned char>(in[i]) << 16) | (static_cast<unsigned char>(in[i + 1]) << 8);
-    out += t[v >> 18];
-    out += t[(v >> 12) & 63];
-    out += t[(v >> 6) & 63];
-    out += '=';
-  }
-  return out;
 }
 
 }  // namespace ess::checkjob

@@ -1,0 +1,40 @@
+#pragma once
+// The check job's input files: scans of a run, the ground truth of a simulated run, and the true
+// layout that only the evaluation figures (density, Sec. 4.1.2) may use.
+
+#include "ess/check/classify.hpp"
+#include "ess/world/layout.hpp"
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace ess::checkjob {
+
+using TruthMap = std::map<std::string, check::TruthOffset>;
+
+/// ground_truth.csv of ess-world disturb: name,dx_m,dy_m,dz_m,dyaw_rad,shifted. ParseError with
+/// file and line on a bad row; IoError when missing.
+TruthMap readGroundTruth(const std::string& path);
+
+/// The scan files of a run directory (RUN/scans/*.ply|*.pcd, or RUN/*.ply|*.pcd), sorted by name.
+std::vector<std::string> listScans(const std::string& run_dir);
+
+/// The ground truth of --truth: ground_truth.csv itself, or a directory holding it (the disturbed
+/// world of 'ess-world disturb', which also holds its layout.tsv and disturb.json).
+struct TruthInput {
+  std::string csv_path;
+  TruthMap offsets;
+  std::string layout_path;  ///< the disturbed world's layout.tsv ("" when --truth is a CSV)
+  std::string preset;       ///< disturb.json's "preset" ("" when unknown)
+};
+TruthInput readTruthInput(const std::string& truth);
+
+/// The test model of Sec. 4.1.2: the prior layout with every object at its true pose. Poses come
+/// from the disturbed world's layout.tsv when there is one (matched by name), else from the prior
+/// pose moved by the ground-truth offsets (x, y, z added, dyaw added to RZ: the motions 'ess-world
+/// disturb' draws). Objects the truth does not name keep their prior pose; the order (and so the
+/// scene order) is the prior's. For evaluation figures only: never the pose estimation's input.
+world::Layout trueLayout(const world::Layout& prior, const TruthInput& truth);
+
+}  // namespace ess::checkjob

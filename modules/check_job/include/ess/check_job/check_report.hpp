@@ -1,0 +1,40 @@
+#pragma once
+// The check report's files, one writer each: report.md, report.html (one document, two
+// renderers), objects.csv, summary.json (check.* keys), the pictures (check_pictures.hpp).
+
+#include "ess/check_job/check_job.hpp"
+#include "ess/check_job/document.hpp"
+#include "ess/common/json.hpp"
+
+#include <string>
+
+namespace ess::checkjob {
+
+/// The check.* keys of summary.json (ess-check --summary merges them into another file).
+Json summaryJson(const CheckJobResult& r);
+
+/// objects.csv: one row per object (status, offsets, fitness, inliers, seen fraction, density,
+/// truth, errors).
+std::string objectsCsv(const CheckJobResult& r);
+
+/// The report's content: the shifted objects first, then not enough data, the classification
+/// against the truth (Tab. 4.1, 4.7) and the thesis's figures where they apply, density, pictures,
+/// the series, timings. Pictures are named by file (those writeCheckReport draws).
+doc::Document reportDocument(const CheckJobResult& r);
+
+/// The thesis's figures of ThesisReference r.thesis next to this run's (Sec. 4.3); nothing for None.
+void addThesisComparison(doc::Document& d, const CheckJobResult& r);
+
+/// The density of the objects shifted in truth (evaluation only): the median of their per-object
+/// median distances and how many are undercovered (median distance > 1 cm).
+struct ShiftedDensity {
+  int objects = 0, undercovered = 0;
+  double median_m = NAN;
+};
+ShiftedDensity shiftedDensity(const CheckJobResult& r);
+
+/// Every file into `dir` (an existing directory): pictures, objects.csv, report.md, report.html
+/// (pictures inline), summary.json.
+void writeCheckReport(const CheckJobResult& r, const std::string& dir);
+
+}  // namespace ess::checkjob

@@ -1,0 +1,121 @@
+// Input files of the check job: scans, ground truth, the true layout (evaluation only).
+#include "ess/check_job/check_inputs.hpp"
+
+#include "ess/common/error.hpp"
+#include "ess/common/json.hpp"
+#include "ess/io/fs.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace ess::checkjob {
+namespace {
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  std::string w;
+  while (std::getline(ss, w, ',')) f.push_back(w);
+  return f;
+}
+
+// One data row of ground_truth.csv (after the header).
+std::pair<std::string, check::TruthOffset> parseTruthRow(const std::vector<std::string>& f, const std::string& path,
+                                                         int ln) {
+  if (f.size() != 6) throw ParseError(path, ln, "expected 6 columns, found " + std::to_string(f.size()));
+  check::TruthOffset t;
+  double* v[4] = {&t.dx_m, &t.dy_m, &t.dz_m, &t.dyaw_rad};
+  const char* col[4] = {"dx_m", "dy_m", "dz_m", "dyaw_rad"};
+  for (int k = 0; k < 4; ++k) {
+    char* end = nullptr;
+    *v[k] = std::strtod(f[k + 1].c_str(), &end);
+    if (f[k + 1].empty() || *end != '\0' || !std::isfinite(*v[k]))
+      throw ParseError(path, ln, std::string("column ") + col[k] + ": '" + f[k + 1] + "' is not a number");
+  }
+  if (f[5] != "yes" && f[5] != "no") throw ParseError(path, ln, "column shifted: '" + f[5] + "' is not yes or no");
+  t.shifted = f[5] == "yes";
+  if (f[0].empty()) throw ParseError(path, ln, "empty name");
+  return {f[0], t};
+}
+
+}  // namespace
+
+TruthMap readGroundTruth(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot open the ground truth");
+  TruthMap out;
+  std::string line;
+  int ln = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    ++ln;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const auto f = splitCsv(line);
+    if (!header) {
+      if (f.size() < 6 || f[0] != "name" || f[1] != "dx_m" || f[2] != "dy_m")
+        throw ParseError(path, ln, "expected the header name,dx_m,dy_m,dz_m,dyaw_rad,shifted");
+      header = true;
+      continue;
+    }
+    auto row = parseTruthRow(f, path, ln);
+    if (!out.emplace(row).second) throw ParseError(path, ln, "duplicate name '" + row.first + "'");
+  }
+  if (!header) throw ParseError(path, 0, "empty ground truth (no header)");
+  return out;
+}
+
+std::vector<std::string> listScans(const std::string& run_dir) {
+  if (!fs::is_directory(run_dir)) throw IoError(run_dir + ": not a directory");
+  const std::string dir = fs::is_directory(run_dir + "/scans") ? run_dir + "/scans" : run_dir;
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const auto ext = e.path().extension().string();
+    if (ext == ".ply" || ext == ".pcd") out.push_back(e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  if (out.empty()) throw IoError(run_dir + ": no scans (expected scans/*.ply or scans/*.pcd)");
+  return out;
+}
+
+TruthInput readTruthInput(const std::string& truth) {
+  TruthInput t;
+  const bool dir = fs::is_directory(truth);
+  t.csv_path = dir ? truth + "/ground_truth.csv" : truth;
+  t.offsets = readGroundTruth(t.csv_path);
+  if (dir && fs::is_regular_file(truth + "/layout.tsv")) t.layout_path = truth + "/layout.tsv";
+  if (dir && fs::is_regular_file(truth + "/disturb.json"))
+    if (const Json* p = Json::parse(io::readFile(truth + "/disturb.json")).find("preset")) t.preset = p->string();
+  return t;
+}
+
+world::Layout trueLayout(const world::Layout& prior, const TruthInput& truth) {
+  world::Layout out = prior;
+  if (!truth.layout_path.empty()) {
+    std::ifstream in(truth.layout_path);
+    if (!in) throw IoError(truth.layout_path + ": cannot open the true layout");
+    const world::Layout moved = world::parseLayout(in, truth.layout_path);
+    for (auto& o : out.objects) {
+      const int k = moved.find(o.name);
+      if (k < 0) continue;
+      o.xyz = moved.objects[static_cast<std::size_t>(k)].xyz;
+      o.rpy = moved.objects[static_cast<std::size_t>(k)].rpy;
+    }
+    return out;
+  }
+  for (auto& o : out.objects) {
+    const auto it = truth.offsets.find(o.name);
+    if (it == truth.offsets.end()) continue;
+    o.xyz += Eigen::Vector3d(it->second.dx_m, it->second.dy_m, it->second.dz_m);
+    o.rpy.z() += it->second.dyaw_rad;
+  }
+  return out;
+}
+
+}  // namespace ess::checkjob

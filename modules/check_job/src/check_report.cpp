@@ -1,0 +1,279 @@
+// The check report's writers: summary.json, objects.csv, the report document (Markdown, HTML).
+#include "ess/check_job/check_report.hpp"
+#include "format.hpp"
+
+#include "ess/check_job/check_pictures.hpp"
+#include "ess/io/fs.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace ess::checkjob {
+namespace {
+
+using doc::Inline;
+using doc::text;
+using detail::cell;
+using detail::fmt;
+
+Inline matrixCell(const check::Confusion& m) {
+  return cell(std::to_string(m.tn) + " " + std::to_string(m.fp) + " / " + std::to_string(m.fn) + " " + std::to_string(m.tp));
+}
+
+// ---- summary.json -----------------------------------------------------------------------------
+
+void addTruthKeys(Json& s, const CheckJobResult& r) {
+  const auto& cfg = r.params.check;
+  const auto& headline = r.classification[r.report_border_index];
+  for (std::size_t k = 0; k < cfg.thresholds_m.size(); ++k) {
+    const std::string key = fmt("%g", cfg.thresholds_m[k]);
+    s["check.accuracy@" + key] = headline[k].matrix.accuracy();
+    s["check.sensitivity@" + key] = headline[k].matrix.sensitivity();
+  }
+  s["check.border_m"] = cfg.borders_m[r.report_border_index];
+  s["check.median_xy_error_m"] = check::quantile(r.xy_errors, 0.5);
+  s["check.p90_xy_error_m"] = check::quantile(r.xy_errors, 0.9);
+  const ShiftedDensity sd = shiftedDensity(r);
+  s["check.density_shifted_objects"] = sd.objects;
+  s["check.density_shifted_median_m"] = sd.median_m;
+  s["check.density_shifted_undercovered"] = sd.undercovered;
+}
+
+}  // namespace
+
+ShiftedDensity shiftedDensity(const CheckJobResult& r) {
+  ShiftedDensity s;
+  std::vector<double> medians;
+  for (std::size_t i = 0; i < r.objects.size() && i < r.density.per_object.size(); ++i) {
+    const check::TruthOffset* t = r.truthOf(r.objects[i].name);
+    if (!t || !t->shifted) continue;
+    medians.push_back(r.density.per_object[i].median_m);
+    s.undercovered += r.density.per_object[i].median_m > 0.01;
+  }
+  s.objects = static_cast<int>(medians.size());
+  s.median_m = check::quantile(medians, 0.5);
+  return s;
+}
+
+Json summaryJson(const CheckJobResult& r) {
+  Json s = Json::object();
+  s["check.prior"] = r.prior_dir;
+  s["check.run"] = r.run_dir;
+  s["check.scans"] = static_cast<unsigned long>(r.scans);
+  s["check.objects"] = static_cast<unsigned long>(r.objects.size());
+  s["check.not_enough_data"] = r.not_enough_data;
+  s["check.shifted_at_report_threshold"] = r.shifted_at_report_threshold;
+  s["check.measured_points_read"] = static_cast<unsigned long>(r.points_read);
+  s["check.measured_voxels"] = static_cast<unsigned long>(r.measured ? r.measured->size() : 0);
+  s["check.density_model"] = toString(r.density_model);
+  s["check.density_median_m"] = r.density.overall.median_m;
+  s["check.density_within_1cm"] = r.density.overall.within_1cm;
+  if (r.have_truth) addTruthKeys(s, r);
+  s["check.read_s"] = r.timings.read_s;
+  s["check.density_s"] = r.timings.density_s;
+  s["check.registration_s"] = r.timings.registration_s;
+  s["check.runtime_s"] = r.timings.total_s;
+  return s;
+}
+
+// ---- objects.csv ------------------------------------------------------------------------------
+
+std::string objectsCsv(const CheckJobResult& res) {
+  std::ostringstream o;
+  o << "name,template,category,status,reason,dx_m,dy_m,dz_m,droll_rad,dpitch_rad,dyaw_rad,shifted,fitness,rmse_m,"
+       "inliers,crop_points,excluded_points,seen_fraction,xy_constraint,coarse_search,density_median_m,"
+       "density_within_1cm,truth_dx_m,truth_dy_m,truth_dyaw_rad,truth_shifted,error_x_m,error_y_m\n";
+  char b[512];
+  for (std::size_t i = 0; i < res.objects.size(); ++i) {
+    const auto& r = res.objects[i];
+    const auto& d = res.density.per_object[i];
+    const bool ok = r.status == check::ObjectStatus::Ok;
+    std::snprintf(b, sizeof b, "%s,%s,%s,%s,\"%s\",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%s,%.4f,%.6f,%zu,%zu,%zu,%.4f,%.2f,%d,%.6f,%.4f",
+                  r.name.c_str(), r.template_name.c_str(), r.category.c_str(), check::toString(r.status), r.reason.c_str(),
+                  r.dx_m, r.dy_m, r.dz_m, r.droll_rad, r.dpitch_rad, r.dyaw_rad,
+                  !ok ? "unknown" : res.shifted(r) ? "yes" : "no", r.fitness, r.rmse_m, r.inliers, r.crop_points,
+                  r.excluded_points, r.seen_fraction, r.xy_constraint, r.coarse_search ? 1 : 0, d.median_m, d.within_1cm);
+    o << b;
+    if (const check::TruthOffset* t = res.truthOf(r.name)) {
+      std::snprintf(b, sizeof b, ",%.6f,%.6f,%.6f,%s,%.6f,%.6f\n", t->dx_m, t->dy_m, t->dyaw_rad, t->shifted ? "yes" : "no",
+                    ok ? r.dx_m - t->dx_m : NAN, ok ? r.dy_m - t->dy_m : NAN);
+      o << b;
+    } else {
+      o << ",,,,,,\n";
+    }
+  }
+  return o.str();
+}
+
+// ---- the report document ----------------------------------------------------------------------
+namespace {
+
+void addIntro(doc::Document& d, const CheckJobResult& r) {
+  Inline p = {text("Prior world "), doc::code(r.prior_dir), text(", run "), doc::code(r.run_dir),
+              text(" (" + std::to_string(r.scans) + " scans)")};
+  if (r.have_truth) {
+    p.push_back(text(", ground truth "));
+    p.push_back(doc::code(r.truth.csv_path));
+  }
+  p.push_back(text("."));
+  d.paragraph(p);
+}
+
+// Shifted objects first, the largest offset first (Sec. 3.6.2).
+void addShifted(doc::Document& d, const CheckJobResult& r) {
+  d.heading(2, {text("Shifted objects (|dx| or |dy| > " + fmt("%.3g", r.params.report_threshold_m) + " m)")});
+  std::vector<std::size_t> idx;
+  for (std::size_t i = 0; i < r.objects.size(); ++i)
+    if (r.shifted(r.objects[i])) idx.push_back(i);
+  if (idx.empty()) return d.paragraph({text("None.")});
+  const auto& o = r.objects;
+  std::sort(idx.begin(), idx.end(),
+            [&](std::size_t a, std::size_t b) { return std::hypot(o[a].dx_m, o[a].dy_m) > std::hypot(o[b].dx_m, o[b].dy_m); });
+  doc::Table t;
+  for (const char* h : {"object", "template", "dx (m)", "dy (m)", "dz (m)", "dyaw (deg)", "fitness", "seen"}) t.header.push_back(cell(h));
+  if (r.have_truth)
+    for (const char* h : {"true dx (m)", "true dy (m)"}) t.header.push_back(cell(h));
+  t.right.assign(t.header.size(), true);
+  t.right[0] = t.right[1] = false;
+  for (auto i : idx) {
+    const auto& x = o[i];
+    std::vector<Inline> row = {cell(x.name), cell(x.template_name), cell(fmt("%+.3f", x.dx_m)), cell(fmt("%+.3f", x.dy_m)),
+                               cell(fmt("%+.3f", x.dz_m)), cell(fmt("%+.1f", x.dyaw_rad * 180 / M_PI)),
+                               cell(fmt("%.2f", x.fitness)), cell(fmt("%.0f %%", 100 * x.seen_fraction))};
+    if (r.have_truth) {
+      const check::TruthOffset* tr = r.truthOf(x.name);
+      row.push_back(cell(tr ? fmt("%+.3f", tr->dx_m) : ""));
+      row.push_back(cell(tr ? fmt("%+.3f", tr->dy_m) : ""));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  d.table(std::move(t));
+}
+
+void addNotEnoughData(doc::Document& d, const CheckJobResult& r) {
+  d.heading(2, {text("Not enough data (" + std::to_string(r.not_enough_data) + " objects: never reported as in place)")});
+  if (r.not_enough_data == 0) return d.paragraph({text("None.")});
+  doc::Table t{{cell("object"), cell("reason"), cell("crop points"), cell("seen")}, {false, false, true, true}, {}};
+  for (const auto& x : r.objects)
+    if (x.status != check::ObjectStatus::Ok)
+      t.rows.push_back({cell(x.name), cell(x.reason), cell(std::to_string(x.crop_points)), cell(fmt("%.0f %%", 100 * x.seen_fraction))});
+  d.table(std::move(t));
+}
+
+// One table of the [border][threshold] classification, each cell by `value`.
+template <class Value>
+doc::Table borderThresholdTable(const CheckJobResult& r, const std::string& corner, Value value) {
+  const auto& cfg = r.params.check;
+  doc::Table t;
+  t.header.push_back(cell(corner));
+  for (double th : cfg.thresholds_m) t.header.push_back(cell(fmt("%.3g m", th)));
+  t.right.assign(t.header.size(), true);
+  t.right[0] = false;
+  for (std::size_t b = 0; b < cfg.borders_m.size(); ++b) {
+    std::vector<Inline> row = {cell("border " + fmt("%.3g m", cfg.borders_m[b]))};
+    for (const auto& c : r.classification[b]) row.push_back(value(c.matrix));
+    t.rows.push_back(std::move(row));
+  }
+  return t;
+}
+
+void addClassification(doc::Document& d, const CheckJobResult& r) {
+  d.heading(2, {text("Classification against the ground truth")});
+  d.paragraph({text("Matrices are written as TN FP / FN TP (positive = shifted) in the layout of Tab. 4.1 / 4.7; objects "
+                    "with not enough data are left out of the matrices (" + std::to_string(r.not_enough_data) + ").")});
+  d.table(borderThresholdTable(r, "border \\ threshold", matrixCell));
+  d.table(borderThresholdTable(r, "border \\ threshold (accuracy, sensitivity)", [](const check::Confusion& m) {
+    return cell(fmt("%.3f", m.accuracy()) + ", " + fmt("%.3f", m.sensitivity()));
+  }));
+  d.paragraph({text("x-y position error of the judged objects: median " + fmt("%.4f m", check::quantile(r.xy_errors, 0.5)) +
+                    ", 75th percentile " + fmt("%.4f m", check::quantile(r.xy_errors, 0.75)) + ", 90th percentile " +
+                    fmt("%.4f m", check::quantile(r.xy_errors, 0.9)) + ".")});
+  addThesisComparison(d, r);
+}
+
+void addDensity(doc::Document& d, const CheckJobResult& r) {
+  const auto& s = r.density.overall;
+  const auto& cfg = r.params.check;
+  d.heading(2, {text("Density (Fig. 3.10, 4.17)")});
+  const std::string where = r.density_model == DensityModel::Truth
+                                ? "on the objects' surfaces at their true poses (the test model, Sec. 4.1.2)"
+                                : "on the objects' prior surfaces";
+  d.paragraph({text("Reference points (" + std::to_string(s.points) + ", " +
+                    fmt("%.0f", cfg.density_reference_density_per_m2) + " per m^2 " + where +
+                    ") to the nearest measured point: mean " + fmt("%.4f m", s.mean_m) + ", median " +
+                    fmt("%.4f m", s.median_m) + ", 90th percentile " + fmt("%.4f m", s.p90_m) + "; " +
+                    fmt("%.1f %%", 100 * s.within_1cm) + " within 1 cm, " + fmt("%.1f %%", 100 * s.unseen) +
+                    " at or beyond " + fmt("%.2f m", cfg.density_max_m) +
+                    " (unseen, including faces no scanner can see such as bottoms). Density model: "),
+               doc::strong(toString(r.density_model)), text(".")});
+  if (!r.have_truth) return;
+  const ShiftedDensity sd = shiftedDensity(r);
+  d.paragraph({text("The " + std::to_string(sd.objects) + " objects shifted in truth: median of their median distances " +
+                    fmt("%.4f m", sd.median_m) + "; " + std::to_string(sd.undercovered) +
+                    " undercovered (median distance above 1 cm).")});
+}
+
+void addPictures(doc::Document& d, const CheckJobResult& r) {
+  d.heading(2, {text("Pictures")});
+  d.picture("map_errors.png", "Objects over the map coloured by each coordinate's error (Fig. 3.11, 4.19)");
+  d.picture("error_scatter.png", "Error scatter with +-1 and +-2 cm lines (Fig. 4.4)");
+  d.picture("density.png", "Density heat map and histogram (Fig. 4.17)");
+  if (r.havePercentiles()) d.picture("percentiles.png", "Error percentiles against the number of SPs (Fig. 4.18)");
+}
+
+void addSeries(doc::Document& d, const CheckJobResult& r) {
+  if (r.series.empty()) return;
+  d.heading(2, {text("Against the number of SPs")});
+  doc::Table t{{cell("SPs"), cell("median (m)"), cell("p75 (m)"), cell("p90 (m)"), cell("not enough data")}, {}, {}};
+  for (double th : r.params.check.thresholds_m) t.header.push_back(cell("acc@" + fmt("%g", th)));
+  t.right.assign(t.header.size(), true);
+  for (const auto& p : r.series) {
+    std::vector<Inline> row = {cell(std::to_string(p.sps)), cell(fmt("%.4f", p.p50)), cell(fmt("%.4f", p.p75)),
+                               cell(fmt("%.4f", p.p90)), cell(std::to_string(p.not_enough))};
+    for (const auto& c : p.cls) row.push_back(cell(fmt("%.3f", c.matrix.accuracy())));
+    t.rows.push_back(std::move(row));
+  }
+  d.table(std::move(t));
+}
+
+void addTiming(doc::Document& d, const CheckJobResult& r) {
+  const auto& t = r.timings;
+  d.heading(2, {text("Timing")});
+  d.paragraph({text("reading and downsampling the scans " + fmt("%.1f s", t.read_s) + ", density " + fmt("%.1f s", t.density_s) +
+                    ", registration " + fmt("%.1f s", t.registration_s) + ", total " + fmt("%.1f s", t.total_s) +
+                    ". Every object's numbers are in "),
+               doc::code("objects.csv"), text(".")});
+}
+
+}  // namespace
+
+doc::Document reportDocument(const CheckJobResult& r) {
+  doc::Document d;
+  d.title = "Installation check";
+  addIntro(d, r);
+  addShifted(d, r);
+  addNotEnoughData(d, r);
+  if (r.have_truth) addClassification(d, r);
+  addDensity(d, r);
+  addPictures(d, r);
+  addSeries(d, r);
+  addTiming(d, r);
+  return d;
+}
+
+void writeCheckReport(const CheckJobResult& r, const std::string& dir) {
+  drawErrorMap(dir + "/map_errors.png", r);
+  drawErrorScatter(dir + "/error_scatter.png", r);
+  drawDensity(dir + "/density.png", r);
+  if (r.havePercentiles()) drawPercentiles(dir + "/percentiles.png", r.series);
+  io::writeFileAtomic(dir + "/objects.csv", objectsCsv(r));
+  const doc::Document d = reportDocument(r);
+  io::writeFileAtomic(dir + "/report.md", doc::toMarkdown(d));
+  io::writeFileAtomic(dir + "/report.html",
+                      doc::toHtml(d, [&dir](const std::string& file) { return io::readFile(dir + "/" + file); }));
+  io::writeFileAtomic(dir + "/summary.json", summaryJson(r).dump(2) + "\n");
+}
+
+}  // namespace ess::checkjob

@@ -1,0 +1,162 @@
+// The check job's writers on a result made by hand: report.html is real HTML (no Markdown marks,
+// balanced tags), report.md is Markdown; the true layout; when the thesis's figures apply.
+#include "ess/check_job/check_report.hpp"
+#include "ess/world/factory_layout.hpp"
+
+#include <gtest/gtest.h>
+
+#include <regex>
+
+namespace ck = ess::checkjob;
+
+namespace {
+
+ess::check::ObjectResult object(const std::string& name, double dx, double dy) {
+  ess::check::ObjectResult o;
+  o.name = name;
+  o.template_name = "tpl_" + name;
+  o.status = ess::check::ObjectStatus::Ok;
+  o.dx_m = dx;
+  o.dy_m = dy;
+  o.fitness = 0.9;
+  o.seen_fraction = 0.5;
+  return o;
+}
+
+// Two objects (one shifted), one with not enough data (named with characters HTML must escape), with
+// truth, a series and the 'nine' thesis figures.
+ck::CheckJobResult handMadeResult() {
+  ck::CheckJobResult r;
+  r.prior_dir = "datasets/worlds/factory";
+  r.run_dir = "/tmp/run <1>";
+  r.scans = 25;
+  r.objects = {object("lifter_1", 0.12, -0.01), object("kuka_1", 0.001, 0.0), object("a<b>&c", 0, 0)};
+  r.objects[2].status = ess::check::ObjectStatus::NotEnoughData;
+  r.objects[2].reason = "seen 1 % < 4 %";
+  r.not_enough_data = 1;
+  r.shifted_at_report_threshold = 1;
+  r.have_truth = true;
+  r.truth.csv_path = "/tmp/truth/ground_truth.csv";
+  r.truth.offsets = {{"lifter_1", {0.12, -0.01, 0, 0, true}}, {"kuka_1", {0, 0, 0, 0, false}}, {"a<b>&c", {0, 0, 0, 0, false}}};
+  r.density.per_object.resize(3);
+  r.density.per_object[0].median_m = 0.004;
+  r.density_model = ck::DensityModel::Truth;
+  for (double b : r.params.check.borders_m) {
+    r.classification.emplace_back();
+    for (double t : r.params.check.thresholds_m) r.classification.back().push_back(ess::check::classify(r.objects, r.truth.offsets, t, b));
+  }
+  r.report_border_index = 1;
+  r.xy_errors = ess::check::xyErrors(r.objects, r.truth.offsets);
+  r.series = {{10, 0.002, 0.003, 0.01, 1, {}}, {25, 0.001, 0.002, 0.004, 1, {}}};
+  r.thesis = ck::ThesisReference::Nine;
+  return r;
+}
+
+int count(const std::string& s, const std::string& what) {
+  int n = 0;
+  for (auto p = s.find(what); p != std::string::npos; p = s.find(what, p + 1)) ++n;
+  return n;
+}
+
+std::string html() {
+  return ck::doc::toHtml(ck::reportDocument(handMadeResult()), [](const std::string&) { return std::string("\x89PNG"); });
+}
+
+}  // namespace
+
+TEST(CheckReport, HtmlHasNoMarkdownMarks) {
+  const std::string h = html();
+  EXPECT_EQ(h.find("**"), std::string::npos);
+  EXPECT_EQ(h.find('`'), std::string::npos);
+  EXPECT_EQ(h.find("|---"), std::string::npos);
+  EXPECT_EQ(h.find("---:"), std::string::npos);
+  EXPECT_EQ(h.find("!["), std::string::npos);
+  EXPECT_EQ(h.find("\n#"), std::string::npos);
+}
+
+TEST(CheckReport, HtmlIsWellFormedWithCodeStrongTablesAndPictures) {
+  const std::string h = html();
+  EXPECT_EQ(h.rfind("<!DOCTYPE html>", 0), 0u);
+  for (const char* tag : {"html", "head", "body", "table", "thead", "tbody", "tr", "th", "td", "code", "strong", "p", "h2",
+                          "h3", "figure", "figcaption"}) {
+    const int open = count(h, "<" + std::string(tag) + ">") + count(h, "<" + std::string(tag) + " ");
+    EXPECT_EQ(open, count(h, "</" + std::string(tag) + ">")) << tag;
+  }
+  EXPECT_GE(count(h, "<table>"), 4);                          // shifted, not enough data, 2 matrices (+ thesis, series)
+  EXPECT_NE(h.find("<code>datasets/worlds/factory</code>"), std::string::npos);
+  EXPECT_NE(h.find("<strong>this run, 25 SPs</strong>"), std::string::npos);
+  EXPECT_NE(h.find("<td>a&lt;b&gt;&amp;c</td>"), std::string::npos) << "object names are escaped";
+  EXPECT_NE(h.find("/tmp/run &lt;1&gt;"), std::string::npos);
+  EXPECT_EQ(count(h, "<img "), 4);                            // 3 pictures + percentiles
+  EXPECT_NE(h.find("src=\"data:image/png;base64,iVBORw==\""), std::string::npos);
+  // Every <tr> sits in a table, every cell in a row: rows and cells are not interleaved.
+  EXPECT_FALSE(std::regex_search(h, std::regex("</table>\\s*<t[rdh]")));
+}
+
+TEST(CheckReport, MarkdownKeepsItsMarksAndTheShiftedObjectFirst) {
+  const std::string md = ck::doc::toMarkdown(ck::reportDocument(handMadeResult()));
+  EXPECT_EQ(md.rfind("# Installation check\n", 0), 0u);
+  EXPECT_NE(md.find("| lifter_1 | tpl_lifter_1 | +0.120 | -0.010 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("|---|---|---:|"), std::string::npos);
+  EXPECT_NE(md.find("`datasets/worlds/factory`"), std::string::npos);
+  EXPECT_NE(md.find("| **this run, 25 SPs** |"), std::string::npos);
+  EXPECT_NE(md.find("![Density heat map"), std::string::npos);
+  EXPECT_LT(md.find("## Shifted objects"), md.find("## Not enough data"));
+  EXPECT_NE(md.find("Density model: **truth**"), std::string::npos);
+}
+
+TEST(CheckReport, SummaryNamesTheDensityModelAndTheShiftedObjectsDensity) {
+  const auto s = ck::summaryJson(handMadeResult());
+  EXPECT_EQ(s.find("check.density_model")->string(), "truth");
+  EXPECT_EQ(s.find("check.density_shifted_objects")->number(), 1);
+  EXPECT_DOUBLE_EQ(s.find("check.density_shifted_median_m")->number(), 0.004);
+  EXPECT_EQ(s.find("check.density_shifted_undercovered")->number(), 0);
+  auto field = handMadeResult();
+  field.have_truth = false;
+  field.density_model = ck::DensityModel::Prior;
+  const auto f = ck::summaryJson(field);
+  EXPECT_EQ(f.find("check.density_model")->string(), "prior");
+  EXPECT_EQ(f.find("check.accuracy@0.02"), nullptr);
+}
+
+TEST(CheckReport, Base64) {
+  EXPECT_EQ(ck::doc::base64(""), "");
+  EXPECT_EQ(ck::doc::base64("f"), "Zg==");
+  EXPECT_EQ(ck::doc::base64("fo"), "Zm8=");
+  EXPECT_EQ(ck::doc::base64("foo"), "Zm9v");
+  EXPECT_EQ(ck::doc::base64("foobar"), "Zm9vYmFy");
+}
+
+TEST(CheckInputs, TrueLayoutMovesObjectsByTheGroundTruth) {
+  ess::world::Layout prior;
+  prior.objects.resize(2);
+  prior.objects[0].name = "a";
+  prior.objects[0].xyz = {1, 2, 0};
+  prior.objects[1].name = "b";
+  ck::TruthInput t;
+  t.offsets = {{"a", {0.3, -0.2, 0.0, 0.1, true}}};
+  const auto moved = ck::trueLayout(prior, t);
+  ASSERT_EQ(moved.objects.size(), 2u);
+  EXPECT_TRUE(moved.objects[0].xyz.isApprox(Eigen::Vector3d(1.3, 1.8, 0)));
+  EXPECT_DOUBLE_EQ(moved.objects[0].rpy.z(), 0.1);
+  EXPECT_TRUE(moved.objects[1].xyz.isZero());  // no truth row: the prior pose
+}
+
+TEST(CheckInputs, ThesisFiguresOnlyForTheBuiltInFactory) {
+  const auto factory = ess::world::generateFactoryWorld().layout;
+  ck::TruthInput nine;
+  nine.preset = "nine";
+  EXPECT_EQ(ck::thesisReference(factory, &nine), ck::ThesisReference::Nine);
+  EXPECT_EQ(ck::thesisReference(factory, nullptr), ck::ThesisReference::None);
+  ck::TruthInput medium;
+  medium.preset = "medium";
+  EXPECT_EQ(ck::thesisReference(factory, &medium), ck::ThesisReference::None);
+  // Without disturb.json: 9 shifted rows are the 'nine' world.
+  ck::TruthInput rows;
+  for (std::size_t i = 0; i < factory.objects.size(); ++i) rows.offsets[factory.objects[i].name].shifted = i < 9;
+  EXPECT_EQ(ck::thesisReference(factory, &rows), ck::ThesisReference::Nine);
+  // Another layout (one object moved) is not the thesis's factory, whatever its directory is called.
+  auto other = factory;
+  other.objects[5].xyz.x() += 0.5;
+  EXPECT_EQ(ck::thesisReference(other, &nine), ck::ThesisReference::None);
+}
