@@ -50,7 +50,7 @@ ShiftedDensity shiftedDensity(const CheckJobResult& r) {
     const check::TruthOffset* t = r.truthOf(r.objects[i].name);
     if (!t || !t->shifted) continue;
     medians.push_back(r.density.per_object[i].median_m);
-    s.undercovered += r.density.per_object[i].median_m > 0.01;
+    s.undercovered += r.density.per_object[i].median_m >= 0.5 * r.params.check.density_max_m;
   }
   s.objects = static_cast<int>(medians.size());
   s.median_m = check::quantile(medians, 0.5);
@@ -212,7 +212,8 @@ void addDensity(doc::Document& d, const CheckJobResult& r) {
   const ShiftedDensity sd = shiftedDensity(r);
   d.paragraph({text("The " + std::to_string(sd.objects) + " objects shifted in truth: median of their median distances " +
                     fmt("%.4f m", sd.median_m) + "; " + std::to_string(sd.undercovered) +
-                    " undercovered (median distance above 1 cm).")});
+                    " undercovered (median distance at least " + fmt("%.2f m", 0.5 * r.params.check.density_max_m) +
+                    ", half the cap).")});
 }
 
 void addPictures(doc::Document& d, const CheckJobResult& r) {

@@ -26,7 +26,8 @@ doc::Document reportDocument(const CheckJobResult& r);
 void addThesisComparison(doc::Document& d, const CheckJobResult& r);
 
 /// The density of the objects shifted in truth (evaluation only): the median of their per-object
-/// median distances and how many are undercovered (median distance > 1 cm).
+/// median distances and how many look undercovered (median distance at least half the cap
+/// density_max_m: most of the object's reference points have no measured point that near).
 struct ShiftedDensity {
   int objects = 0, undercovered = 0;
   double median_m = NAN;
