@@ -155,6 +155,21 @@ void extraRuns(const CheckJobOptions& opt, const Inputs& in, const CheckParams& 
   }
 }
 
+// True when the estimation's cloud already holds every point the density needs: each object's
+// true box, widened by the density's search bound, lies inside its prior crop region (small moves
+// such as 'nine'). Then the density needs no cloud of its own (saves reading time and memory).
+bool priorRegionHolds(const world::Scene& prior, const world::Scene& truth, const check::CheckConfig& c) {
+  for (std::size_t i = 0; i < prior.objects.size() && i < truth.objects.size(); ++i) {
+    const auto &p = prior.objects[i].bounds, &t = truth.objects[i].bounds;
+    const double m = c.crop_margin_m - c.density_max_m;
+    if ((t.min.head<2>().array() < p.min.head<2>().array() - m).any() ||
+        (t.max.head<2>().array() > p.max.head<2>().array() + m).any() ||
+        t.max.z() + c.density_max_m > p.max.z() + c.crop_margin_z_m)
+      return false;
+  }
+  return true;
+}
+
 // The main run's measured clouds (the estimation's; the density's when it differs), with the
 // first-k-scan series checks on the way.
 struct MainClouds {
@@ -167,7 +182,8 @@ MainClouds readMainRun(const CheckJobOptions& opt, const Inputs& in, const Check
                        const Log& say, std::vector<SeriesPoint>& series) {
   const auto& files = in.scans.back();
   say("main run " + opt.run_dirs.back() + ": " + std::to_string(files.size()) + " scans");
-  const bool own_density = in.density_scene != in.prior;
+  const bool own_density =
+      in.density_scene != in.prior && !priorRegionHolds(*in.prior, *in.density_scene, params.check);
   check::MeasuredCloudBuilder builder(*in.prior, params.check);
   std::unique_ptr<check::MeasuredCloudBuilder> dbuilder;
   if (own_density) dbuilder = std::make_unique<check::MeasuredCloudBuilder>(*in.density_scene, params.check);
