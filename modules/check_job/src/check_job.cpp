@@ -30,7 +30,7 @@ const check::TruthOffset* CheckJobResult::truthOf(const std::string& name) const
 
 namespace {
 
-using detail::fmt;
+using namespace detail;
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }

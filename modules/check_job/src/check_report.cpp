@@ -13,14 +13,9 @@
 namespace ess::checkjob {
 namespace {
 
-using doc::Inline;
-using doc::text;
-using detail::cell;
-using detail::fmt;
+using namespace detail;
 
-Inline matrixCell(const check::Confusion& m) {
-  return cell(std::to_string(m.tn) + " " + std::to_string(m.fp) + " / " + std::to_string(m.fn) + " " + std::to_string(m.tp));
-}
+Inline matrixCell(const check::Confusion& m) { return cell(matrixText(m)); }
 
 // ---- summary.json -----------------------------------------------------------------------------
 

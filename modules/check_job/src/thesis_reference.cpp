@@ -10,10 +10,7 @@
 namespace ess::checkjob {
 namespace {
 
-using doc::Inline;
-using doc::text;
-using detail::cell;
-using detail::fmt;
+using namespace detail;
 
 // The same objects, templates and poses (to 1 mm / 1 mrad: the layout file's precision) as the
 // built-in factory of 'ess-world builtin', whatever directory it was written to.
@@ -50,11 +47,7 @@ void addNine(doc::Document& d, const CheckJobResult& r) {
       {"thesis Naex 2 (Tab. 4.1)", "119 122 / 0 9", "222 19 / 0 9", "241 0 / 0 9", "241 0 / 0 9"}};
   for (const auto& row : rows) t.rows.push_back({cell(row[0]), cell(row[1]), cell(row[2]), cell(row[3]), cell(row[4])});
   std::vector<Inline> mine = {{doc::strong("this run, " + std::to_string(r.scans) + " SPs")}};
-  for (const auto& c : r.classification[r.report_border_index]) {
-    const auto& m = c.matrix;
-    mine.push_back({text(std::to_string(m.tn) + " " + std::to_string(m.fp) + " / " + std::to_string(m.fn) + " " +
-                         std::to_string(m.tp))});
-  }
+  for (const auto& c : r.classification[r.report_border_index]) mine.push_back(cell(matrixText(c.matrix)));
   t.rows.push_back(std::move(mine));
   d.table(std::move(t));
   d.paragraph({text("Thesis accuracy at 0.02 m after 25 SPs: 0.944 (Exp 1), 0.980 (Exp 2); 1.0 only after 40 SPs (Exp 2). "
