@@ -59,3 +59,7 @@ add_test(NAME render_does_not_use_nodes
           -P ${PROJECT_SOURCE_DIR}/cmake/CheckModuleDoesNotUse.cmake)
 set_tests_properties(render_does_not_use_nodes PROPERTIES LABELS unit)
 ess_add_gtest(test_draw SOURCES draw/test_draw.cpp DEPS ess::draw LABELS unit)
+# The configuration layer across the tools (issue 10): committed files, unknown keys, [robot].
+ess_add_gtest(test_params_files SOURCES apps/test_params_files.cpp
+  DEPS ess::pipeline ess::nodes ess::check_job ess::io LABELS integration TIMEOUT 300)
+add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench)

@@ -1,5 +1,8 @@
 // ess-bench: the project's benchmarks. Each runs in a forked child so that its peak memory is its
 // own; results are merged into one JSON file (default build/bench/bench.json).
+#include "ess/check_job/check_params.hpp"
+#include "ess/io/params_file.hpp"
+#include "ess/pipeline/ess_params.hpp"
 #include "ess/common/cli.hpp"
 #include "ess/common/json.hpp"
 #include "ess/io/fs.hpp"
@@ -34,6 +37,8 @@ Runs the benchmarks and merges their keys into FILE (default build/bench/bench.j
 benchmarks not run are kept). Every figure is measured in this run; nothing is hard-coded.
   --source DIR   the repository root (default: the current directory)
   --list         print the benchmark names and exit
+  --print-params print the effective parameters the benchmarks read (DIR/params/ess.ini with
+                 robot.ini, DIR/params/check.ini) and exit
 
 Benchmarks:
   world_factory       generate the default factory at 0.1 m (ess-world generate): seconds, peak RSS
@@ -148,8 +153,15 @@ ess::Json runIsolated(const std::string& name, const Bench& b, const Context& ct
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "list"}, {"only", "out", "source"});
+    ess::Args a(argc, argv, 1, {"help", "list", "print-params"}, {"only", "out", "source"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
+    if (a.flag("print-params")) {
+      const std::string src = a.get("source", ".");
+      std::cout << "# " << src << "/params/ess.ini\n" << ess::io::printParams<ess::pipeline::EssParams>(src + "/params/ess.ini")
+                << "\n# " << src << "/params/check.ini\n"
+                << ess::io::printParams<ess::checkjob::CheckParams>(src + "/params/check.ini");
+      return 0;
+    }
     if (a.flag("list")) { for (const auto& [k, v] : registry()) std::cout << k << "\n"; return 0; }
     Context ctx;
     ctx.source_dir = a.get("source", ".");

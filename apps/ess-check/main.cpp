@@ -1,4 +1,5 @@
 // ess-check: the installation check (thesis Sec. 3.6.2, 4.3): scans + prior world -> report.
+#include "ess/io/params_file.hpp"
 #include "ess/check_job/check_job.hpp"
 #include "ess/check_job/check_report.hpp"
 
@@ -30,7 +31,9 @@ the (last) run.
                      density is computed on the objects at their true poses (the test model,
                      Sec. 4.1.2; check.density_model "truth", else "prior"). Only these evaluation
                      figures use the truth: the poses and classes are estimated without it
-  --params FILE      default params/check.ini ([check], [report])
+  --params FILE      default params/check.ini ([check], [report]); an unknown key is an error
+                     naming FILE:LINE
+  --print-params     print the effective parameters (units, defaults, ranges, meanings) and exit
   --scans N          use only the first N scans of each run
   --summary FILE     merge the check.* keys into FILE (a summary.json) too
   --force            replace an existing REPORT_DIR
@@ -77,9 +80,14 @@ void printLine(const ess::checkjob::CheckJobResult& r, const std::string& out_di
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "force"}, {"prior", "truth", "out", "params", "scans", "sp-series", "summary"});
+    ess::Args a(argc, argv, 1, {"help", "force", "print-params"}, {"prior", "truth", "out", "params", "scans", "sp-series", "summary"});
     if (a.flag("help")) {
       std::cout << kUsage;
+      return 0;
+    }
+    const std::string params_file = a.get("params", ess::defaultParamsPath("check.ini"));
+    if (a.flag("print-params")) {
+      std::cout << ess::io::printParams<ess::checkjob::CheckParams>(params_file);
       return 0;
     }
     if (a.positional().empty()) throw ess::UsageError("expected at least one RUN_DIR");
@@ -96,7 +104,7 @@ int main(int argc, char** argv) {
       if (opt.max_scans < 1) throw ess::UsageError("--scans must be >= 1");
     }
     if (a.has("sp-series")) opt.sp_series = parseList(a.get("sp-series", ""));
-    const auto params = ess::checkjob::readCheckParams(a.get("params", ess::defaultParamsPath("check.ini")));
+    const auto params = ess::checkjob::readCheckParams(params_file);
     const auto r = ess::checkjob::runCheckJob(opt, params, [](const std::string& s) { ess::log::info(s); });
     if (!a.get("summary", "").empty()) mergeSummary(a.get("summary", ""), ess::checkjob::summaryJson(r));
     printLine(r, opt.out_dir);

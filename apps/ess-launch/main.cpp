@@ -24,15 +24,18 @@ Options:
   --set NAME=VALUE   set $(NAME) (overrides [vars]); repeatable as --set=A=1,B=2
   --for-s T          stop everything after T wall seconds (default: until SIGINT/SIGTERM)
   --dry-run          print the resolved processes and exit
+  --print-params     print the file's effective keys (units, defaults, meanings) and exit;
+                     an unknown section or key is an error naming FILE:LINE
 Exit status: 0 clean stop, 3 a process was given up (max_restarts reached), 1 error, 2 usage.
 )";
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "dry-run"}, {"run-dir", "set", "for-s"});
+    ess::Args a(argc, argv, 1, {"help", "dry-run", "print-params"}, {"run-dir", "set", "for-s"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
     if (a.positional().size() != 1) throw ess::UsageError("expected one DEPLOY.ini");
+    if (a.flag("print-params")) { std::cout << ess::launch::printDeployFile(a.positional()[0]); return 0; }
     const auto vars = ess::launch::parseVarOverrides(a.get("set", ""));
     const auto d = ess::launch::readDeployment(a.positional()[0], vars, a.get("run-dir", ""));
     if (a.flag("dry-run")) {

@@ -1,9 +1,11 @@
 // ess-world: build, check and disturb factory worlds (layout + templates -> models).
+#include "ess/common/params.hpp"
 #include "ess/common/cli.hpp"
 #include "ess/pipeline/world_jobs.hpp"
 
 #include <cstdio>
 #include <iostream>
+#include <vector>
 #include <stdexcept>
 
 namespace {
@@ -14,7 +16,9 @@ Commands:
   generate WORLD_DIR --out DIR   Build every model of a world: mesh.ply (per-face object id),
                                  reference_cloud.pcd/.ply (per-point object id), occupancy.grid,
                                  world.bt (OctoMap), projection.pgm/.yaml/.png, manifest.json.
-      --params FILE      read defaults from FILE's [generate] section (see params/world.ini)
+      --params FILE      read defaults from FILE's [generate] section (see params/world.ini; an
+                         unknown key is an error naming FILE:LINE)
+      --print-params     print the effective [generate] values (after the flags) and exit
       --resolution M     voxel edge in metres (default 0.1)
       --density N        reference cloud density, points per m^2 (default 10000 = 1 per cm^2)
       --zmin M --zmax M  2D projection band in metres (default 0.1 and 0.9)
@@ -53,20 +57,28 @@ std::string requireOut(const ess::Args& a) {
 }
 
 int cmdGenerate(int argc, char** argv) {
-  ess::Args a(argc, argv, 2, {"help", "force", "no-ply"},
+  ess::Args a(argc, argv, 2, {"help", "force", "no-ply", "print-params"},
               {"out", "resolution", "density", "zmin", "zmax", "seed", "params", "summary"});
   if (a.flag("help")) { std::cout << kUsage; return 0; }
-  const std::string dir = requireOne(a, "WORLD_DIR"), out = requireOut(a);
   ess::pipeline::GenerateOptions opt;
   if (a.has("params")) opt = ess::pipeline::readGenerateOptions(a.get("params", ""));
   opt.resolution_m = a.number("resolution", opt.resolution_m);
   opt.density_per_m2 = a.number("density", opt.density_per_m2);
   opt.projection_z_min_m = a.number("zmin", opt.projection_z_min_m);
   opt.projection_z_max_m = a.number("zmax", opt.projection_z_max_m);
-  opt.seed = static_cast<std::uint64_t>(a.integer("seed", 1));
+  opt.seed = static_cast<std::uint64_t>(a.integer("seed", static_cast<long long>(opt.seed)));
   if (a.flag("no-ply")) opt.write_cloud_ply = false;
   opt.overwrite = a.flag("force");
   try { opt.checkValid(); } catch (const std::invalid_argument& e) { throw ess::UsageError(e.what()); }
+  if (a.flag("print-params")) {
+    ess::pipeline::GenerateOptions shown;
+    ess::params::Schema s;
+    declare(s, shown);  // the defaults, then the effective values
+    shown = opt;
+    std::cout << s.print();
+    return 0;
+  }
+  const std::string dir = requireOne(a, "WORLD_DIR"), out = requireOut(a);
   return ess::pipeline::generateWorldJob(dir, out, opt, a.get("summary", ""));
 }
 
@@ -111,6 +123,11 @@ int main(int argc, char** argv) {
   if (cmd == "--help" || cmd == "-h" || cmd == "help") { std::fputs(kUsage, stdout); return 0; }
   try {
     if (cmd == "generate") return cmdGenerate(argc, argv);
+    if (cmd == "--print-params") {  // the tool's one parameter file: generate's [generate]
+      std::vector<char*> v{argv[0], const_cast<char*>("generate")};
+      for (int i = 1; i < argc; ++i) v.push_back(argv[i]);
+      return cmdGenerate(static_cast<int>(v.size()), v.data());
+    }
     if (cmd == "disturb") return cmdDisturb(argc, argv);
     if (cmd == "check") return cmdCheck(argc, argv);
     if (cmd == "builtin") return cmdBuiltin(argc, argv);

@@ -4,4 +4,4 @@ ess_add_module(check_job
   SOURCES src/check_params.cpp src/check_inputs.cpp src/check_job.cpp src/check_report.cpp src/thesis_reference.cpp
           src/check_pictures.cpp src/document.cpp
   PUBLIC_DEPS ess::check ess::world ess::common
-  PRIVATE_DEPS ess::io ess::draw mrpt::config opencv_core opencv_imgproc opencv_imgcodecs)
+  PRIVATE_DEPS ess::io ess::draw opencv_core opencv_imgproc opencv_imgcodecs)

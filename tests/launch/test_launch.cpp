@@ -52,6 +52,9 @@ TEST(LaunchDeploymentTest, ErrorsNameTheFileAndKey) {
   fails("[deploy]\nprocesses = a\n[a]\ncommand = $(nope)\n", "$(nope)");
   fails("[deploy]\nprocesses = a\n[a]\ncommand = x\nstop_signal = SIGFOO\n", "stop_signal");
   fails("[deploy]\nprocesses = a\n", "section");
+  // A typo is an error naming the line and the nearest key, never a silent default.
+  fails("[deploy]\nprocesses = a\n[a]\ncommand = x\nrespwn = false\n", "bad.ini:5: unknown key 'respwn' in [a] (did you mean 'respawn'?)");
+  fails("[deploy]\nprocesses = a\n[a]\ncommand = x\n[b]\ncommand = y\n", "bad.ini:6: unknown section [b]");
 }
 
 TEST(LaunchDeploymentTest, VarOverrides) {

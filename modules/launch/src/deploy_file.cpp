@@ -2,13 +2,15 @@
 #include "deployment_detail.hpp"
 
 #include "ess/common/error.hpp"
-#include "ess/io/ini.hpp"
+#include "ess/common/params.hpp"
+#include "ess/io/params_file.hpp"
 #include "ess/msgs/channels.hpp"
 
 #include <csignal>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
+#include <memory>
 #include <set>
 
 namespace ess::launch {
@@ -17,30 +19,75 @@ using detail::expand;
 
 namespace {
 
-int signalByName(const std::string& n, const io::Ini& ini, const std::string& sec) {
-  static const std::map<std::string, int> k = {{"SIGTERM", SIGTERM}, {"SIGINT", SIGINT}, {"SIGKILL", SIGKILL},
-                                               {"SIGHUP", SIGHUP}, {"SIGQUIT", SIGQUIT}, {"SIGUSR1", SIGUSR1}};
-  const auto it = k.find(n);
-  if (it == k.end()) ini.fail(sec, "stop_signal", n, "one of SIGTERM, SIGINT, SIGKILL, SIGHUP, SIGQUIT, SIGUSR1");
-  return it->second;
+// The deploy file declared once: [deploy], [vars] (names are data) and one section per process.
+struct DeploySection {
+  std::string name, root, lcm_url = msgs::kDefaultUrl, logger_channels = ".*";
+  bool logger = true;
+  std::vector<std::string> processes;
+};
+
+params::Schema deploySchema(DeploySection& d) {
+  params::Schema s;
+  s.section("deploy", "The deployment.");
+  s.text("name", d.name, "the deployment's name (default: the file's stem); the run directory is runs/NAME-DATE");
+  s.text("root", d.root, "the repository, relative to the file (default: three levels up, <root>/params/deploy/x.ini)");
+  s.text("lcm_url", d.lcm_url, "LCM URL for every process (LCM_DEFAULT_URL when set wins)");
+  s.boolean("logger", d.logger, "record the run with lcm-logger to $(run_dir)/lcm.log");
+  s.text("logger_channels", d.logger_channels, "regular expression of the channels recorded");
+  s.words("processes", d.processes, "the process sections, in start order (dependencies first)");
+  return s;
+}
+
+struct ProcessSection {
+  std::string command, args, env;
+  bool enabled = true;
+};
+
+params::Schema processSchema(const std::string& name, ProcessSection& f, ProcessSpec& p) {
+  params::Schema s;
+  s.section(name);
+  s.text("command", f.command, "the executable (absolute, or relative to $(root)); $(var) expanded");
+  s.text("args", f.args, "its arguments (words; quotes group); $(var) expanded");
+  s.text("env", f.env, "KEY=VALUE words added to the environment");
+  s.words("depends", p.depends, "processes started (and ready) before this one");
+  s.boolean("enabled", f.enabled, "false leaves the process out");
+  s.boolean("respawn", p.respawn, "restart when it exits or dies");
+  s.number("respawn_delay_s", p.respawn_delay_s, "s", params::nonNegative(), "first back-off; doubles per restart");
+  s.number("respawn_delay_max_s", p.respawn_delay_max_s, "s", params::nonNegative(), "back-off cap");
+  s.integer("max_restarts", p.max_restarts, "count", 0, 1000000, "then it stays down (the deployment goes on)");
+  s.number("stable_s", p.stable_s, "s", params::nonNegative(), "running this long resets the back-off");
+  s.choice("stop_signal", p.stop_signal,
+           {{"SIGTERM", SIGTERM}, {"SIGINT", SIGINT}, {"SIGKILL", SIGKILL}, {"SIGHUP", SIGHUP}, {"SIGQUIT", SIGQUIT},
+            {"SIGUSR1", SIGUSR1}},
+           "the signal that stops it");
+  s.number("grace_s", p.grace_s, "s", params::nonNegative(), "after the stop signal, then SIGKILL");
+  s.boolean("heartbeat", p.heartbeat, "expects heartbeat_t from ESS_PROCESS_NAME");
+  s.number("heartbeat_timeout_s", p.heartbeat_timeout_s, "s", params::positive(), "silent longer (after the first): restart");
+  s.number("startup_timeout_s", p.startup_timeout_s, "s", params::positive(), "first heartbeat within this: else restart");
+  return s;
 }
 
 }  // namespace
 
 Deployment readDeployment(const std::string& path, const std::map<std::string, std::string>& overrides,
                           const std::string& run_dir_override) {
-  const io::Ini ini(path);
+  const params::Document doc = io::readParamsFile(path);
+  auto known = std::map<std::string, std::vector<std::string>>{};
+  DeploySection ds;
+  const params::Schema dschema = deploySchema(ds);
+  dschema.apply(doc);
+  known["deploy"] = dschema.known()["deploy"];
   Deployment d;
   d.source = fs::absolute(path).lexically_normal().string();
-  d.name = ini.string("deploy", "name", fs::path(path).stem().string());
+  d.name = ds.name.empty() ? fs::path(path).stem().string() : ds.name;
   std::map<std::string, std::string> vars;
   // $(root): the repository (the deployment file is <root>/params/deploy/x.ini by default).
-  d.root = ini.string("deploy", "root", "");
-  d.root = d.root.empty() ? fs::path(d.source).parent_path().parent_path().parent_path().string()
-                          : fs::absolute(fs::path(d.source).parent_path() / d.root).lexically_normal().string();
+  d.root = ds.root.empty() ? fs::path(d.source).parent_path().parent_path().parent_path().string()
+                           : fs::absolute(fs::path(d.source).parent_path() / ds.root).lexically_normal().string();
   vars["root"] = d.root;
   vars["deploy_dir"] = fs::path(d.source).parent_path().string();
-  for (const auto& k : ini.keys("vars")) vars[k] = ini.string("vars", k, "");
+  for (const auto& k : doc.keys("vars")) vars[k] = doc.find("vars", k)->value;
+  known["vars"] = doc.keys("vars");
   for (const auto& [k, v] : overrides) vars[k] = v;
   vars["bin"] = vars.count("bin") ? vars["bin"] : d.root + "/build/bin";
   char ts[32];
@@ -54,50 +101,64 @@ Deployment readDeployment(const std::string& path, const std::map<std::string, s
   for (auto& [k, v] : vars) v = expand(v, vars, d.source + " [vars] " + k);
   // LCM_DEFAULT_URL wins (the environment says where the bus is), then the file, then the default.
   const char* env_url = std::getenv("LCM_DEFAULT_URL");
-  d.lcm_url = (env_url && *env_url) ? std::string(env_url) : expand(ini.string("deploy", "lcm_url", msgs::kDefaultUrl), vars, d.source);
-  d.logger = ini.boolean("deploy", "logger", true);
-  d.logger_channels = ini.string("deploy", "logger_channels", ".*");
-  const auto names = ini.list("deploy", "processes");
-  if (names.empty()) ini.fail("deploy", "processes", "", "a list of process sections");
+  d.lcm_url = (env_url && *env_url) ? std::string(env_url) : expand(ds.lcm_url, vars, d.source);
+  d.logger = ds.logger;
+  d.logger_channels = ds.logger_channels;
+  if (ds.processes.empty()) doc.fail("deploy", "[deploy] processes must list the process sections");
   std::set<std::string> seen;
   std::vector<ProcessSpec> specs;
-  for (const auto& n : names) {
-    if (!ini.hasSection(n)) ini.fail("deploy", "processes", n, "the name of a section of the file");
-    if (!seen.insert(n).second) ini.fail("deploy", "processes", n, "listed once");
-    if (!ini.boolean(n, "enabled", true)) continue;
-    const std::string where = d.source + " [" + n + "]";
+  for (const auto& n : ds.processes) {
+    if (n == "deploy" || n == "vars" || !doc.hasSection(n))
+      doc.fail("deploy", "[deploy] processes: '" + n + "' is not the name of a process section of the file");
+    if (!seen.insert(n).second) doc.fail("deploy", "[deploy] processes: '" + n + "' is listed twice");
+    ProcessSection f;
     ProcessSpec p;
     p.name = n;
-    p.command = expand(ini.string(n, "command", ""), vars, where);
-    if (p.command.empty()) ini.fail(n, "command", "", "an executable");
+    const params::Schema ps = processSchema(n, f, p);
+    ps.apply(doc);
+    known[n] = ps.known()[n];
+    if (!f.enabled) continue;
+    const std::string where = d.source + " [" + n + "]";
+    p.command = expand(f.command, vars, where);
+    if (p.command.empty()) doc.fail(n, "[" + n + "] command: an executable is needed");
     if (p.command.find('/') != std::string::npos && fs::path(p.command).is_relative()) p.command = d.root + "/" + p.command;
-    for (const auto& w : detail::splitWords(ini.string(n, "args", ""))) p.args.push_back(expand(w, vars, where));
-    for (const auto& w : detail::splitWords(ini.string(n, "env", ""))) {
+    for (const auto& w : detail::splitWords(f.args)) p.args.push_back(expand(w, vars, where));
+    for (const auto& w : detail::splitWords(f.env)) {
       const auto eq = w.find('=');
-      if (eq == std::string::npos || eq == 0) ini.fail(n, "env", w, "KEY=VALUE words");
+      if (eq == std::string::npos || eq == 0) doc.fail(n, "[" + n + "] env: '" + w + "' is not KEY=VALUE");
       p.env[w.substr(0, eq)] = expand(w.substr(eq + 1), vars, where);
     }
-    p.depends = ini.list(n, "depends");
-    p.respawn = ini.boolean(n, "respawn", p.respawn);
-    p.respawn_delay_s = ini.number(n, "respawn_delay_s", p.respawn_delay_s);
-    p.respawn_delay_max_s = ini.number(n, "respawn_delay_max_s", p.respawn_delay_max_s);
-    p.max_restarts = static_cast<int>(ini.count(n, "max_restarts", static_cast<std::uint64_t>(p.max_restarts)));
-    p.stable_s = ini.number(n, "stable_s", p.stable_s);
-    p.stop_signal = signalByName(ini.string(n, "stop_signal", "SIGTERM"), ini, n);
-    p.grace_s = ini.number(n, "grace_s", p.grace_s);
-    p.heartbeat = ini.boolean(n, "heartbeat", p.heartbeat);
-    p.heartbeat_timeout_s = ini.number(n, "heartbeat_timeout_s", p.heartbeat_timeout_s);
-    p.startup_timeout_s = ini.number(n, "startup_timeout_s", p.startup_timeout_s);
-    if (p.respawn_delay_s < 0 || p.grace_s < 0 || p.heartbeat_timeout_s <= 0 || p.startup_timeout_s <= 0)
-      ini.fail(n, "respawn_delay_s/grace_s/heartbeat_timeout_s", "", "non-negative (timeouts positive)");
     specs.push_back(p);
   }
+  doc.rejectUnused(known);
   // Dependencies first (stable topological order by the listed order); a cycle or an unknown
   // name is an error.
   std::string proc, dep;
-  if (detail::unknownDependency(specs, proc, dep)) ini.fail(proc, "depends", dep, "an enabled process of this deployment");
-  if (!detail::startOrder(specs, d.processes)) ini.fail("deploy", "processes", "", "free of dependency cycles");
+  if (detail::unknownDependency(specs, proc, dep))
+    doc.fail(proc, "[" + proc + "] depends: '" + dep + "' is not an enabled process of this deployment");
+  if (!detail::startOrder(specs, d.processes)) doc.fail("deploy", "[deploy] processes must be free of dependency cycles");
   return d;
+}
+
+std::string printDeployFile(const std::string& path) {
+  const params::Document doc = io::readParamsFile(path);
+  DeploySection ds;
+  params::Schema all = deploySchema(ds);
+  all.apply(doc);
+  std::string vars = "\n[vars]\n# words, $(name) in command/args/env: the deployment's variables (also $(root), $(bin),\n"
+                     "# $(run_dir), $(deploy_dir))\n";
+  for (const auto& k : doc.keys("vars")) vars += k + " = " + doc.find("vars", k)->value + "\n";
+  std::vector<std::unique_ptr<ProcessSection>> fs;
+  std::vector<std::unique_ptr<ProcessSpec>> ps;
+  for (const auto& n : ds.processes) {
+    fs.push_back(std::make_unique<ProcessSection>());
+    ps.push_back(std::make_unique<ProcessSpec>());
+    all.add(processSchema(n, *fs.back(), *ps.back()));
+  }
+  all.apply(doc);
+  const std::string text = all.print();
+  const auto split = text.find("\n[", text.find("[deploy]") + 1);
+  return split == std::string::npos ? text + vars : text.substr(0, split) + vars + text.substr(split);
 }
 
 }  // namespace ess::launch

@@ -6,7 +6,6 @@
 #include "ess/io/sps_csv.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/pictures.hpp"
-#include "ini.hpp"
 
 #include <octomap/OcTree.h>
 

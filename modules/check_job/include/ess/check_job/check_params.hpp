@@ -1,8 +1,9 @@
 #pragma once
-// params/check.ini -> CheckParams. The only place that reads the check's INI (the configuration
-// layer will replace it); everything else gets the struct.
+// params/check.ini -> CheckParams, through the configuration layer (declared once; unknown keys
+// and out-of-range values are errors naming FILE:LINE); everything else gets the struct.
 
 #include "ess/check/config.hpp"
+#include "ess/common/params.hpp"
 
 #include <string>
 
@@ -15,7 +16,10 @@ struct CheckParams {
   double report_border_m = 0.02;     ///< border of the headline accuracy (with ground truth)
 };
 
-/// Reads an INI file; every bad value is an ess::ParseError naming the file, section and key.
+/// Declares [check] and [report].
+void declare(params::Schema& s, CheckParams& p);
+
+/// Reads an INI file; every bad value is an ess::ParseError naming the file, line and key.
 CheckParams readCheckParams(const std::string& path);
 
 }  // namespace ess::checkjob

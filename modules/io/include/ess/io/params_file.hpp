@@ -23,7 +23,7 @@ params::Document loadParams(const std::string& path, const params::Schema& schem
 /// every tool's --print-params writes, and the format of params/*.ini.
 template <class T>
 std::string printParams(const std::string& path) {
-  T value{};
+  T value;
   params::Schema s;
   declare(s, value);
   loadParams(path, s);

@@ -39,6 +39,10 @@ struct Deployment {
   std::vector<ProcessSpec> processes;        ///< in start order (dependencies first)
 };
 
+/// The deployment file's effective values (every key with its unit, default, meaning): what
+/// `ess-launch --print-params` writes.
+std::string printDeployFile(const std::string& path);
+
 /// Reads a deployment file; `vars` adds or overrides [vars] ($(name) in command/args/env).
 /// Throws ess::ParseError naming the file, section and key.
 Deployment readDeployment(const std::string& path, const std::map<std::string, std::string>& vars,
