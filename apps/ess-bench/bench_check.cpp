@@ -274,7 +274,7 @@ Json benchCheckFactory(const std::string& source_dir, const std::string& scratch
   j["check_factory.objects"] = static_cast<unsigned long>(r.objects.size());
   for (const char* k : {"check.accuracy@0.02", "check.sensitivity@0.02", "check.median_xy_error_m", "check.p90_xy_error_m",
                         "check.not_enough_data"})
-    if (const Json* v = summary.find(k)) j[std::string("check_factory.") + (k + 6)] = *v;
+    if (const Json* v = jsonFind(summary, k)) j[std::string("check_factory.") + (k + 6)] = *v;
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   const double peak_rss_mb = static_cast<double>(u.ru_maxrss) / 1024.0;  // before the baseline's own memory

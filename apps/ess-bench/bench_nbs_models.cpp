@@ -177,7 +177,7 @@ Json benchLidarIntegrate(const std::string& source_dir) {
   const double med = median(ms);
   Json j = Json::object();
   j["lidar_integrate.ms"] = med;
-  j["lidar_integrate.ms_per_scan"] = Json(Json::Array(ms.begin(), ms.end()));
+  j["lidar_integrate.ms_per_scan"] = Json(std::vector<double>(ms.begin(), ms.end()));
   j["lidar_integrate.ms_first_scan"] = ms.front();
   j["lidar_integrate.ms_eraser_scan"] = ms.back();
   j["lidar_integrate.eraser_ran_on_10th"] = stats.back().eraser_ran;

@@ -147,7 +147,7 @@ Json benchRaycast(const std::string& source_dir) {
   j["raycast.os0_scan_s_project"] = t_dense_os0 / static_cast<double>(sets[1].origins.size());
   j["raycast.os0_scan_s_octomap"] = t_octo_os0;
   j["raycast.seconds_project"] = t_dense;
-  j["raycast.seconds_project_passes"] = Json(Json::Array{Json(t_dense_1), Json(t_dense_2)});
+  j["raycast.seconds_project_passes"] = Json::array({Json(t_dense_1), Json(t_dense_2)});
   j["raycast.seconds_octomap"] = t_octo;
   j["raycast.fraction_occupied"] = static_cast<double>(kinds[0]) / rays;
   j["raycast.fraction_max_range"] = static_cast<double>(kinds[2]) / rays;

@@ -123,7 +123,7 @@ Json benchTerrestrialScan(const std::string& source_dir) {
   j["terrestrial_scan.bvh_build_s"] = build_s;
   j["terrestrial_scan.direction_set_s"] = dirs_s;  // included in seconds
   j["terrestrial_scan.triangles"] = static_cast<unsigned long>(mesh.numTriangles());
-  j["terrestrial_scan.sensor_position"] = Json(Json::Array{Json(pose.translation().x()), Json(pose.translation().y()),
+  j["terrestrial_scan.sensor_position"] = Json::array({Json(pose.translation().x()), Json(pose.translation().y()),
                                                            Json(pose.translation().z())});
   j["terrestrial_scan.target_seconds"] = 5.0;
   j["terrestrial_scan.octomap_rays_timed"] = static_cast<unsigned long>(subset.size());

@@ -82,11 +82,11 @@ ess::Json benchWorldFactory(const Context& ctx) {
   ess::Json r = ess::Json::object();
   r["world_factory.seconds"] = seconds;
   r["world_factory.peak_rss_mb"] = peakRssMb();
-  const auto& c = *manifest.find("counts");
-  r["world_factory.objects"] = c.find("objects")->number();
-  r["world_factory.triangles"] = c.find("triangles")->number();
-  r["world_factory.reference_points"] = c.find("reference_points")->number();
-  r["world_factory.occupied_voxels"] = c.find("occupied_voxels")->number();
+  const auto& c = manifest.at("counts");
+  r["world_factory.objects"] = c.at("objects").get<double>();
+  r["world_factory.triangles"] = c.at("triangles").get<double>();
+  r["world_factory.reference_points"] = c.at("reference_points").get<double>();
+  r["world_factory.occupied_voxels"] = c.at("occupied_voxels").get<double>();
   r["world_factory.target_seconds"] = 60.0;
   r["world_factory.target_peak_rss_mb"] = 2048.0;
   std::error_code ec;
@@ -196,10 +196,9 @@ int main(int argc, char** argv) {
       }
     }
     // Ratios of figures measured in this file (the same machine, the latest runs).
-    auto num = [&](const char* k) -> const ess::Json* { return merged.find(k); };
-    if (num("pk_factory.runtime_s") && num("pk_factory_octomap.runtime_s"))
+    if (ess::jsonFind(merged, "pk_factory.runtime_s") && ess::jsonFind(merged, "pk_factory_octomap.runtime_s"))
       merged["pk_factory.speedup_vs_octomap"] =
-          num("pk_factory_octomap.runtime_s")->number() / num("pk_factory.runtime_s")->number();
+          ess::jsonNumber(merged, "pk_factory_octomap.runtime_s") / ess::jsonNumber(merged, "pk_factory.runtime_s");
     ess::io::writeFileAtomic(out, merged.dump(2) + "\n");
     std::printf("wrote %s\n", out.c_str());
     return 0;

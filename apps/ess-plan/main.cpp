@@ -58,15 +58,15 @@ int main(int argc, char** argv) {
                    " occupied voxels");
     ess::ProgressBar bar("visibility");
     const auto s = ess::pipeline::runPlan(prior, params, out, bar.fn(), a.get("summary", ""));
-    const std::string status = s.find("pk.status")->string();
+    const std::string status = s.at("pk.status").get<std::string>();
     if (status != "ok") {
-      ess::log::error("ess-plan: planning failed (", status, "): ", s.find("pk.message")->string());
+      ess::log::error("ess-plan: planning failed (", status, "): ", s.at("pk.message").get<std::string>());
       return 3;
     }
-    ess::log::info("ess-plan: ", s.find("pk.num_sps")->number(), " SPs from ", s.find("pk.num_candidates")->number(),
-                   " candidates, predicted coverage ", s.find("pk.predicted_coverage")->number(), ", path ",
-                   s.find("pk.path_length_2opt_m")->number(), " m (greedy ", s.find("pk.path_length_greedy_m")->number(),
-                   " m), ", s.find("pk.runtime_s")->number(), " s");
+    ess::log::info("ess-plan: ", s.at("pk.num_sps").get<double>(), " SPs from ", s.at("pk.num_candidates").get<double>(),
+                   " candidates, predicted coverage ", s.at("pk.predicted_coverage").get<double>(), ", path ",
+                   s.at("pk.path_length_2opt_m").get<double>(), " m (greedy ", s.at("pk.path_length_greedy_m").get<double>(),
+                   " m), ", s.at("pk.runtime_s").get<double>(), " s");
     std::printf("plan in %s (picture: %s/pk_output.png)\n", out.c_str(), out.c_str());
     return 0;
   } catch (const ess::UsageError& e) {

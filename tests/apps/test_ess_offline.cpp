@@ -65,12 +65,12 @@ TEST(EssOffline, MissionOnTheCellWorldWritesEverything) {
                         "coverage.png", "summary.json", "offline.log", "scans/scan_01.ply", "scans/scan_08.ply"})
     EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
   const auto s = ess::Json::parse(ess::io::readFile(out + "/summary.json"));
-  EXPECT_EQ(s.find("nbs.num_scans")->number(), 8);
-  EXPECT_GT(s.find("nbs.path_length_m")->number(), 10);
-  EXPECT_GT(s.find("coverage.S_M_terrestrial")->number(), 0.2);
-  EXPECT_LE(s.find("coverage.S_M_terrestrial")->number(), 1.0);
-  EXPECT_GT(s.find("coverage.S_M_lidar")->number(), 0.1);
-  EXPECT_NE(s.find("nbs.mean_decision_s"), nullptr);
+  EXPECT_EQ(s.at("nbs.num_scans").get<double>(), 8);
+  EXPECT_GT(s.at("nbs.path_length_m").get<double>(), 10);
+  EXPECT_GT(s.at("coverage.S_M_terrestrial").get<double>(), 0.2);
+  EXPECT_LE(s.at("coverage.S_M_terrestrial").get<double>(), 1.0);
+  EXPECT_GT(s.at("coverage.S_M_lidar").get<double>(), 0.1);
+  EXPECT_NE(ess::jsonFind(s, "nbs.mean_decision_s"), nullptr);
   // 4 PK SPs, then NBS; the coverage never drops from scan to scan for the terrestrial model.
   const auto sps = ess::io::readSpsCsv(out + "/sps.csv");
   ASSERT_EQ(sps.size(), 8u);
@@ -99,7 +99,7 @@ TEST(EssOffline, PriorKnowledgeExpeditesCoverage) {
     const auto r = runTool("ess-offline", src("datasets/worlds/cell") + " " + (t / "truth") + " --params " + p + " --strategy " +
                                               strategies[k] + " --out " + out, t);
     ASSERT_EQ(r.status, 0) << r.err;
-    sm[k] = ess::Json::parse(ess::io::readFile(out + "/summary.json")).find("coverage.S_M_terrestrial")->number();
+    sm[k] = ess::Json::parse(ess::io::readFile(out + "/summary.json")).at("coverage.S_M_terrestrial").get<double>();
   }
   EXPECT_GT(sm[0], sm[1]) << "PK " << sm[0] << " vs no PK " << sm[1];
   EXPECT_GT(sm[0], sm[2]) << "ESS with PK " << sm[0] << " vs frontier " << sm[2];
@@ -137,9 +137,9 @@ TEST(EssOffline, TimeBudgetStopsTheMission) {
   const auto r = runTool("ess-offline", w + " " + w + " --params " + p + " --out " + (t / "run"), t);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto s = ess::Json::parse(ess::io::readFile(t / "run/summary.json"));
-  EXPECT_EQ(s.find("nbs.stop_reason")->string(), "time budget");
-  EXPECT_EQ(s.find("nbs.num_scans")->number(), 3);
-  EXPECT_GE(s.find("nbs.mission_time_s")->number(), 300);
+  EXPECT_EQ(s.at("nbs.stop_reason").get<std::string>(), "time budget");
+  EXPECT_EQ(s.at("nbs.num_scans").get<double>(), 3);
+  EXPECT_GE(s.at("nbs.mission_time_s").get<double>(), 300);
 }
 
 TEST(EssOffline, BadInputIsAClearError) {

@@ -47,12 +47,12 @@ TEST(EssPlan, PlansTheCellWorld) {
                         "pk_candidates.png", "pk_visibility_3d.png", "summary.json", "plan.log"})
     EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
   const auto s = ess::Json::parse(ess::io::readFile(out + "/summary.json"));
-  EXPECT_EQ(s.find("pk.status")->string(), "ok");
-  EXPECT_EQ(s.find("pk.num_sps")->number(), 6);
-  EXPECT_GT(s.find("pk.num_candidates")->number(), 20);
-  EXPECT_GT(s.find("pk.predicted_coverage")->number(), 0.3);
-  EXPECT_LE(s.find("pk.path_length_2opt_m")->number(), s.find("pk.path_length_greedy_m")->number() + 1e-9);
-  for (const char* k : {"pk.runtime_s", "pk.path_length_greedy_m"}) EXPECT_NE(s.find(k), nullptr) << k;
+  EXPECT_EQ(s.at("pk.status").get<std::string>(), "ok");
+  EXPECT_EQ(s.at("pk.num_sps").get<double>(), 6);
+  EXPECT_GT(s.at("pk.num_candidates").get<double>(), 20);
+  EXPECT_GT(s.at("pk.predicted_coverage").get<double>(), 0.3);
+  EXPECT_LE(s.at("pk.path_length_2opt_m").get<double>(), s.at("pk.path_length_greedy_m").get<double>() + 1e-9);
+  for (const char* k : {"pk.runtime_s", "pk.path_length_greedy_m"}) EXPECT_NE(ess::jsonFind(s, k), nullptr) << k;
   // The first SP is the start of the cell world (-5.95, -4.45).
   std::ifstream csv(out + "/sps.csv");
   std::string header;
@@ -80,7 +80,7 @@ TEST(EssPlan, FailureIsAReasonCodeInTheSummary) {
                                      paramsWith(t, {{"start_x_m", "0"}, {"start_y_m", "0"}}) + " --out " + out, t);
   EXPECT_EQ(r.status, 3) << r.err;
   const auto s = ess::Json::parse(ess::io::readFile(out + "/summary.json"));
-  const std::string st = s.find("pk.status")->string();
+  const std::string st = s.at("pk.status").get<std::string>();
   EXPECT_TRUE(st == "start_occupied" || st == "start_unreachable") << st;
   EXPECT_NE(r.err.find("planning failed"), std::string::npos);
 }
@@ -111,6 +111,6 @@ TEST(EssPlan, PlansFromAnOctomapFile) {
                                      " --out " + out, t);
   ASSERT_EQ(r.status, 0) << r.err;
   const auto s = ess::Json::parse(ess::io::readFile(out + "/summary.json"));
-  EXPECT_EQ(s.find("pk.num_sps")->number(), 3);
-  EXPECT_EQ(s.find("pk.visibility")->string(), "2d");
+  EXPECT_EQ(s.at("pk.num_sps").get<double>(), 3);
+  EXPECT_EQ(s.at("pk.visibility").get<std::string>(), "2d");
 }

@@ -74,12 +74,12 @@ TEST(EssWorld, CellWorldGeneratesEndToEnd) {
     EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
   const auto m = ess::Json::parse(ess::io::readFile(out + "/manifest.json"));
   const auto& c = *m.find("counts");
-  EXPECT_GE(c.find("objects")->number(), 15);
-  EXPECT_GT(c.find("reference_points")->number(), 1e5);
-  EXPECT_EQ(c.find("octomap_voxels")->number(), c.find("occupied_voxels")->number());
-  EXPECT_EQ(c.find("footprint_overlaps")->number(), 0);
+  EXPECT_GE(c.at("objects").get<double>(), 15);
+  EXPECT_GT(c.at("reference_points").get<double>(), 1e5);
+  EXPECT_EQ(c.at("octomap_voxels").get<double>(), c.at("occupied_voxels").get<double>());
+  EXPECT_EQ(c.at("footprint_overlaps").get<double>(), 0);
   // The reference density is 1 point / cm^2 of sampled surface (within 1 %).
-  EXPECT_NEAR(c.find("reference_points")->number() / c.find("reference_area_m2")->number(), 10000, 100);
+  EXPECT_NEAR(c.at("reference_points").get<double>() / c.at("reference_area_m2").get<double>(), 10000, 100);
   // OctoMap's own tool reads the .bt.
   const std::string conv = "convert_octree " + out + "/world.bt " + (t / "w.ot") + " >/dev/null 2>&1";
   EXPECT_EQ(std::system(conv.c_str()), 0);
@@ -184,24 +184,24 @@ TEST(EssWorldSlow, DefaultFactoryGeneratesAndOpensInOctomapTools) {
   ASSERT_EQ(r.status, 0) << r.err;
   const auto m = ess::Json::parse(ess::io::readFile(out + "/manifest.json"));
   const auto& c = *m.find("counts");
-  EXPECT_GE(c.find("objects")->number(), 250);
-  EXPECT_GE(c.find("templates")->number(), 37);
-  EXPECT_EQ(c.find("footprint_overlaps")->number(), 0);
+  EXPECT_GE(c.at("objects").get<double>(), 250);
+  EXPECT_GE(c.at("templates").get<double>(), 37);
+  EXPECT_EQ(c.at("footprint_overlaps").get<double>(), 0);
   const auto& cats = *m.find("categories");
-  EXPECT_EQ(cats.find("manipulator")->number(), 43);
-  EXPECT_EQ(cats.find("car_body_holder")->number(), 8);
-  EXPECT_EQ(cats.find("type_tag_reader")->number(), 8);
-  EXPECT_EQ(cats.find("lifter")->number(), 4);
-  EXPECT_EQ(cats.find("filtration_station")->number(), 3);
-  EXPECT_EQ(cats.find("conveyor")->number(), 2);
+  EXPECT_EQ(cats.at("manipulator").get<double>(), 43);
+  EXPECT_EQ(cats.at("car_body_holder").get<double>(), 8);
+  EXPECT_EQ(cats.at("type_tag_reader").get<double>(), 8);
+  EXPECT_EQ(cats.at("lifter").get<double>(), 4);
+  EXPECT_EQ(cats.at("filtration_station").get<double>(), 3);
+  EXPECT_EQ(cats.at("conveyor").get<double>(), 2);
   const auto& hall = *m.find("hall");
-  EXPECT_NEAR(hall.find("x_max_m")->number() - hall.find("x_min_m")->number(), 50, 2);
-  EXPECT_NEAR(hall.find("y_max_m")->number() - hall.find("y_min_m")->number(), 34, 2);
-  EXPECT_EQ(hall.find("height_m")->number(), 10);
+  EXPECT_NEAR(hall.at("x_max_m").get<double>() - hall.at("x_min_m").get<double>(), 50, 2);
+  EXPECT_NEAR(hall.at("y_max_m").get<double>() - hall.at("y_min_m").get<double>(), 34, 2);
+  EXPECT_EQ(hall.at("height_m").get<double>(), 10);
   // The shell alone fills the floor and roof layers (501 x 341 each at 0.1 m) and the walls.
-  EXPECT_GT(c.find("shell_voxels")->number(), 2 * 501 * 341 + 2 * (500 + 340) * 99);
+  EXPECT_GT(c.at("shell_voxels").get<double>(), 2 * 501 * 341 + 2 * (500 + 340) * 99);
   const auto s = ess::Json::parse(ess::io::readFile(t / "summary.json"));
-  EXPECT_EQ(s.find("world.objects")->number(), c.find("objects")->number());
+  EXPECT_EQ(s.at("world.objects").get<double>(), c.at("objects").get<double>());
   const std::string conv = "convert_octree " + out + "/world.bt " + (t / "factory.ot") + " >/dev/null 2>&1";
   EXPECT_EQ(std::system(conv.c_str()), 0);
   EXPECT_GT(fs::file_size(t / "factory.ot"), 1000u);

@@ -107,16 +107,16 @@ TEST(CheckReport, MarkdownKeepsItsMarksAndTheShiftedObjectFirst) {
 
 TEST(CheckReport, SummaryNamesTheDensityModelAndTheShiftedObjectsDensity) {
   const auto s = ck::summaryJson(handMadeResult());
-  EXPECT_EQ(s.find("check.density_model")->string(), "truth");
-  EXPECT_EQ(s.find("check.density_shifted_objects")->number(), 1);
-  EXPECT_DOUBLE_EQ(s.find("check.density_shifted_median_m")->number(), 0.004);
-  EXPECT_EQ(s.find("check.density_shifted_undercovered")->number(), 0);
+  EXPECT_EQ(s.at("check.density_model").get<std::string>(), "truth");
+  EXPECT_EQ(s.at("check.density_shifted_objects").get<double>(), 1);
+  EXPECT_DOUBLE_EQ(s.at("check.density_shifted_median_m").get<double>(), 0.004);
+  EXPECT_EQ(s.at("check.density_shifted_undercovered").get<double>(), 0);
   auto field = handMadeResult();
   field.have_truth = false;
   field.density_model = ck::DensityModel::Prior;
   const auto f = ck::summaryJson(field);
-  EXPECT_EQ(f.find("check.density_model")->string(), "prior");
-  EXPECT_EQ(f.find("check.accuracy@0.02"), nullptr);
+  EXPECT_EQ(f.at("check.density_model").get<std::string>(), "prior");
+  EXPECT_EQ(ess::jsonFind(f, "check.accuracy@0.02"), nullptr);
 }
 
 TEST(CheckReport, Base64) {

@@ -115,13 +115,13 @@ TEST(EssCheck, CellWorldEndToEnd) {
   EXPECT_NE(html.find("<td>car_body_holder</td>"), std::string::npos);
   EXPECT_EQ(countOf(html, "<table>"), countOf(html, "</table>"));
   const auto s = ess::Json::parse(ess::io::readFile(summary));
-  EXPECT_NE(s.find("other.key"), nullptr);  // merged, not replaced
+  EXPECT_NE(ess::jsonFind(s, "other.key"), nullptr);  // merged, not replaced
   for (const char* k : {"check.accuracy@0.005", "check.accuracy@0.01", "check.accuracy@0.02", "check.accuracy@0.05",
                         "check.sensitivity@0.02", "check.median_xy_error_m", "check.p90_xy_error_m", "check.not_enough_data"})
-    EXPECT_NE(s.find(k), nullptr) << k;
-  EXPECT_EQ(s.find("check.sensitivity@0.02")->number(), 1.0);
-  EXPECT_GE(s.find("check.accuracy@0.02")->number(), 0.9);
-  EXPECT_LT(s.find("check.median_xy_error_m")->number(), 0.003);
+    EXPECT_NE(ess::jsonFind(s, k), nullptr) << k;
+  EXPECT_EQ(s.at("check.sensitivity@0.02").get<double>(), 1.0);
+  EXPECT_GE(s.at("check.accuracy@0.02").get<double>(), 0.9);
+  EXPECT_LT(s.at("check.median_xy_error_m").get<double>(), 0.003);
   // objects.csv: a header and one row per object.
   std::ifstream in(out + "/objects.csv");
   int rows = 0;
@@ -201,8 +201,8 @@ TEST(EssCheck, DensityOfAShiftedObjectIsJudgedAtItsTruePose) {
   ASSERT_EQ(without.status, 0) << without.err;
   const auto sw = ess::Json::parse(ess::io::readFile(t / "with/summary.json"));
   const auto so = ess::Json::parse(ess::io::readFile(t / "without/summary.json"));
-  EXPECT_EQ(sw.find("check.density_model")->string(), "truth");
-  EXPECT_EQ(so.find("check.density_model")->string(), "prior");
+  EXPECT_EQ(sw.at("check.density_model").get<std::string>(), "truth");
+  EXPECT_EQ(so.at("check.density_model").get<std::string>(), "prior");
   const auto rw = csvRow(t / "with/objects.csv", "table"), ro = csvRow(t / "without/objects.csv", "table");
   ASSERT_GE(rw.size(), 22u);
   ASSERT_GE(ro.size(), 22u);
@@ -213,8 +213,8 @@ TEST(EssCheck, DensityOfAShiftedObjectIsJudgedAtItsTruePose) {
   EXPECT_GE(median_prior, 0.09);
   EXPECT_LT(median_true, 0.7 * median_prior);
   EXPECT_GT(within_true, 1.8 * within_prior);
-  EXPECT_EQ(sw.find("check.density_shifted_objects")->number(), 1);
-  EXPECT_NEAR(sw.find("check.density_shifted_median_m")->number(), median_true, 1e-6);
+  EXPECT_EQ(sw.at("check.density_shifted_objects").get<double>(), 1);
+  EXPECT_NEAR(sw.at("check.density_shifted_median_m").get<double>(), median_true, 1e-6);
   // The estimate never reads the truth: the same offsets with and without it.
   for (std::size_t k : {5u, 6u, 10u}) EXPECT_EQ(rw[k], ro[k]) << "column " << k;
   EXPECT_NE(ess::io::readFile(t / "with/report.md").find("Density model: **truth**"), std::string::npos);

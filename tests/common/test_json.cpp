@@ -24,14 +24,17 @@ TEST(Json, NonFiniteNumbersBecomeNull) {
   EXPECT_EQ(j.dump(-1), R"({"nan":null})");
 }
 
-TEST(Json, ParseRoundTrip) {
+TEST(Json, ParseRoundTripAndLookups) {
   Json j = Json::object();
   j["x"] = 0.125;
   j["nested"]["k"] = "v";
   j["list"].push_back(3);
   const Json back = Json::parse(j.dump(2));
   EXPECT_EQ(back.dump(-1), j.dump(-1));
-  EXPECT_DOUBLE_EQ(back.find("x")->number(), 0.125);
-  EXPECT_THROW(Json::parse("{\"a\": }"), std::runtime_error);
-  EXPECT_THROW(Json::parse("[1, 2] x"), std::runtime_error);
+  EXPECT_DOUBLE_EQ(ess::jsonNumber(back, "x"), 0.125);
+  EXPECT_EQ(ess::jsonNumber(back, "missing", -1), -1);
+  EXPECT_EQ(ess::jsonFind(back, "nested")->at("k").get<std::string>(), "v");
+  EXPECT_EQ(ess::jsonFind(back["list"], "x"), nullptr);
+  EXPECT_THROW(Json::parse("{\"a\": }"), std::exception);
+  EXPECT_THROW(Json::parse("[1, 2] x"), std::exception);
 }

@@ -91,7 +91,7 @@ TruthInput readTruthInput(const std::string& truth) {
   t.offsets = readGroundTruth(t.csv_path);
   if (dir && fs::is_regular_file(truth + "/layout.tsv")) t.layout_path = truth + "/layout.tsv";
   if (dir && fs::is_regular_file(truth + "/disturb.json"))
-    if (const Json* p = Json::parse(io::readFile(truth + "/disturb.json")).find("preset")) t.preset = p->string();
+    if (const auto dj = Json::parse(io::readFile(truth + "/disturb.json")); jsonFind(dj, "preset")) t.preset = dj.at("preset").get<std::string>();
   return t;
 }
 

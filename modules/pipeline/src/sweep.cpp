@@ -257,10 +257,10 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
       curve[i - 1].second += 1;
     }
     const auto j = Json::parse(io::readFile(dir + "/summary.json"));
-    runs_table << "| " << r.id << " | " << j.find("nbs.num_scans")->number() << " | "
-               << fmt(j.find("coverage.S_M_terrestrial") ? j.find("coverage.S_M_terrestrial")->number() : 0) << " | "
-               << fmt(j.find("coverage.S_M_lidar") ? j.find("coverage.S_M_lidar")->number() : 0) << " | "
-               << fmt(j.find("nbs.path_length_m")->number(), 1) << " |\n";
+    runs_table << "| " << r.id << " | " << j.at("nbs.num_scans").get<double>() << " | "
+               << fmt(jsonNumber(j, "coverage.S_M_terrestrial")) << " | "
+               << fmt(jsonNumber(j, "coverage.S_M_lidar")) << " | "
+               << fmt(j.at("nbs.path_length_m").get<double>(), 1) << " |\n";
   }
   S.csv = out + "/results.csv";
   io::writeFileAtomic(S.csv, csv.str());
@@ -288,12 +288,12 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
     std::map<std::string, std::vector<std::pair<double, int>>> acc;
     for (const auto& r : runs) {
       const auto j = Json::parse(io::readFile(out + "/" + r.id + "/summary.json"));
-      const Json* v = j.find("coverage.S_M_terrestrial");
+      const Json* v = jsonFind(j, "coverage.S_M_terrestrial");
       if (!v) continue;
       auto& a = acc[key(r)];
       a.resize(vnames.size(), {0.0, 0});
       const auto k = static_cast<std::size_t>(std::find(vnames.begin(), vnames.end(), r.variant) - vnames.begin());
-      a[k].first += v->number();
+      a[k].first += v->get<double>();
       a[k].second += 1;
     }
     std::vector<std::vector<double>> ser;

@@ -155,7 +155,7 @@ Json generateWorld(const io::WorldFiles& w, const std::string& out_dir, const Ge
   hall["height_m"] = w.hall.height_m;
   hall["size_m"] = vec3({w.hall.x_max_m - w.hall.x_min_m, w.hall.y_max_m - w.hall.y_min_m, w.hall.height_m});
   hall["pillars"] = static_cast<unsigned long>(w.hall.pillars.size());
-  hall["start_xy_m"] = Json(Json::Array{w.hall.start_xy.x(), w.hall.start_xy.y()});
+  hall["start_xy_m"] = Json::array({w.hall.start_xy.x(), w.hall.start_xy.y()});
   Json& counts = m["counts"];
   counts["objects"] = static_cast<unsigned long>(scene.objects.size());
   counts["templates"] = static_cast<unsigned long>(w.templates.size());
@@ -173,7 +173,7 @@ Json generateWorld(const io::WorldFiles& w, const std::string& out_dir, const Ge
   for (const auto& [c, n] : by_cat) cats[c] = static_cast<unsigned long>(n);
   Json& g = m["grid"];
   g["origin_m"] = vec3(geom.origin);
-  g["size"] = Json(Json::Array{geom.size.x(), geom.size.y(), geom.size.z()});
+  g["size"] = Json::array({geom.size.x(), geom.size.y(), geom.size.z()});
   Json& tpl = m["templates"];
   tpl = Json::array();
   for (const auto& [name, t] : w.templates) {

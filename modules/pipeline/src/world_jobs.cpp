@@ -31,16 +31,16 @@ int generateWorldJob(const std::string& dir, const std::string& out, const Gener
     if (!b) b = std::make_unique<ProgressBar>(step);
     (*b)(d, t);
   });
-  const auto& c = *manifest.find("counts");
+  const auto& c = manifest.at("counts");
   std::printf("world %s at %.3g m: %.0f objects from %.0f templates, %.0f triangles\n", dir.c_str(),
-              opt.resolution_m, c.find("objects")->number(), c.find("templates")->number(),
-              c.find("triangles")->number());
-  std::printf("  reference cloud: %.0f points over %.1f m^2\n", c.find("reference_points")->number(),
-              c.find("reference_area_m2")->number());
+              opt.resolution_m, c.at("objects").get<double>(), c.at("templates").get<double>(),
+              c.at("triangles").get<double>());
+  std::printf("  reference cloud: %.0f points over %.1f m^2\n", c.at("reference_points").get<double>(),
+              c.at("reference_area_m2").get<double>());
   std::printf("  voxel model: %.0f occupied voxels (%.0f in OctoMap world.bt)\n",
-              c.find("occupied_voxels")->number(), c.find("octomap_voxels")->number());
+              c.at("occupied_voxels").get<double>(), c.at("octomap_voxels").get<double>());
   std::printf("  2D projection: %.0f occupied cells; footprint overlaps: %.0f\n",
-              c.find("projection_occupied_cells")->number(), c.find("footprint_overlaps")->number());
+              c.at("projection_occupied_cells").get<double>(), c.at("footprint_overlaps").get<double>());
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   std::printf("  done in %.1f s; outputs in %s (picture: %s/projection.png)\n", seconds, out.c_str(), out.c_str());
   if (!summary_path.empty()) {
@@ -50,8 +50,8 @@ int generateWorldJob(const std::string& dir, const std::string& out, const Gener
     s["world.resolution_m"] = opt.resolution_m;
     for (const char* k : {"objects", "templates", "triangles", "reference_points", "occupied_voxels",
                           "projection_occupied_cells", "footprint_overlaps"})
-      s[std::string("world.") + k] = c.find(k)->number();
-    s["world.hall_size_m"] = *manifest.find("hall")->find("size_m");
+      s[std::string("world.") + k] = c.at(k).get<double>();
+    s["world.hall_size_m"] = manifest.at("hall").at("size_m");
     s["world.generate_seconds"] = seconds;
     io::writeFileAtomic(summary_path, s.dump(2) + "\n");
   }
