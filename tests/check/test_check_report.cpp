@@ -142,6 +142,33 @@ TEST(CheckInputs, TrueLayoutMovesObjectsByTheGroundTruth) {
   EXPECT_TRUE(moved.objects[1].xyz.isZero());  // no truth row: the prior pose
 }
 
+// Issue #11 item 7: a ground truth with missing rows (or only its header) gave accuracy 1.0 over
+// 0 objects; now it is an error that says how many and which.
+TEST(CheckInputs, GroundTruthMustNameEveryObjectOfThePriorAndNothingElse) {
+  ess::world::Layout prior;
+  prior.objects.resize(2);
+  prior.objects[0].name = "a";
+  prior.objects[1].name = "b";
+  ck::TruthInput t;
+  t.csv_path = "gt.csv";
+  t.offsets = {{"a", {}}, {"b", {}}};
+  EXPECT_NO_THROW(ck::requireTruthCoversPrior(prior, t));
+  auto message = [&](const ck::TruthInput& x) {
+    try {
+      ck::requireTruthCoversPrior(prior, x);
+    } catch (const ess::ParseError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  ck::TruthInput header_only;
+  header_only.csv_path = "gt.csv";
+  EXPECT_EQ(message(header_only), "gt.csv: 2 of the prior's 2 objects have no row ('a', 'b'): the accuracy would not be over the hall's objects");
+  ck::TruthInput extra = t;
+  extra.offsets["zz"] = {};
+  EXPECT_NE(message(extra).find("1 rows name no object of the prior ('zz')"), std::string::npos);
+}
+
 TEST(CheckInputs, ThesisFiguresOnlyForTheBuiltInFactory) {
   const auto factory = ess::world::generateFactoryWorld().layout;
   ck::TruthInput nine;

@@ -6,6 +6,7 @@
 #include "ess/io/fs.hpp"
 
 #include <algorithm>
+#include <set>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -93,6 +94,29 @@ TruthInput readTruthInput(const std::string& truth) {
   if (dir && fs::is_regular_file(truth + "/disturb.json"))
     if (const auto dj = Json::parse(io::readFile(truth + "/disturb.json")); jsonFind(dj, "preset")) t.preset = dj.at("preset").get<std::string>();
   return t;
+}
+
+void requireTruthCoversPrior(const world::Layout& prior, const TruthInput& truth) {
+  std::vector<std::string> missing, unknown;
+  std::set<std::string> names;
+  for (const auto& o : prior.objects) {
+    names.insert(o.name);
+    if (!truth.offsets.count(o.name)) missing.push_back(o.name);
+  }
+  for (const auto& [name, _] : truth.offsets)
+    if (!names.count(name)) unknown.push_back(name);
+  auto some = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (std::size_t i = 0; i < v.size() && i < 3; ++i) s += (i ? ", '" : "'") + v[i] + "'";
+    return v.size() > 3 ? s + ", ..." : s;
+  };
+  std::string why;
+  if (!missing.empty())
+    why += std::to_string(missing.size()) + " of the prior's " + std::to_string(prior.objects.size()) +
+           " objects have no row (" + some(missing) + ")";
+  if (!unknown.empty())
+    why += (why.empty() ? "" : "; ") + std::to_string(unknown.size()) + " rows name no object of the prior (" + some(unknown) + ")";
+  if (!why.empty()) throw ParseError(truth.csv_path, 0, why + ": the accuracy would not be over the hall's objects");
 }
 
 world::Layout trueLayout(const world::Layout& prior, const TruthInput& truth) {

@@ -122,6 +122,7 @@ Inputs readInputs(const CheckJobOptions& opt, const Log& say) {
   in.have_truth = !opt.truth.empty();
   if (in.have_truth) {
     in.truth = readTruthInput(opt.truth);
+    requireTruthCoversPrior(W.layout, in.truth);
     const world::Layout moved = trueLayout(W.layout, in.truth);
     in.density_scene = std::make_shared<const world::Scene>(world::buildScene(W.hall, moved, W.templates, W.layout_path));
   }

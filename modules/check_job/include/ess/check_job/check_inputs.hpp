@@ -37,4 +37,10 @@ TruthInput readTruthInput(const std::string& truth);
 /// scene order) is the prior's. For evaluation figures only: never the pose estimation's input.
 world::Layout trueLayout(const world::Layout& prior, const TruthInput& truth);
 
+/// A ground truth must name every object of the prior once and nothing else: a missing row
+/// would count as "in place" and make the accuracy a figure over fewer objects than the hall
+/// holds (a header-only file gave accuracy 1.0 over 0 objects). Throws ess::ParseError naming the
+/// file, the count and the first names.
+void requireTruthCoversPrior(const world::Layout& prior, const TruthInput& truth);
+
 }  // namespace ess::checkjob
