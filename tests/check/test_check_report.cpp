@@ -1,11 +1,14 @@
 // The check job's writers on a result made by hand: report.html is real HTML (no Markdown marks,
 // balanced tags), report.md is Markdown; the true layout; when the thesis's figures apply.
 #include "ess/check_job/check_report.hpp"
+#include "ess/check_job/document.hpp"
 #include "ess/world/factory_layout.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <regex>
+#include <sstream>
 
 namespace ck = ess::checkjob;
 
@@ -186,4 +189,30 @@ TEST(CheckInputs, ThesisFiguresOnlyForTheBuiltInFactory) {
   auto other = factory;
   other.objects[5].xyz.x() += 0.5;
   EXPECT_EQ(ck::thesisReference(other, &nine), ck::ThesisReference::None);
+}
+
+// Issue #11 item 13: names with a comma or a quote break no column of objects.csv (RFC 4180),
+// and a '|' in a name splits no cell of the Markdown report.
+TEST(CheckReport, CsvAndTableCellsQuoteNames) {
+  auto r = handMadeResult();
+  r.objects[0].name = "kuka, \"the big\" |one|";  // shifted: it heads the report's first table
+  r.truth.offsets["kuka, \"the big\" |one|"] = r.truth.offsets["lifter_1"];
+  const std::string csv = ck::objectsCsv(r);
+  EXPECT_NE(csv.find("\n\"kuka, \"\"the big\"\" |one|\","), std::string::npos) << csv;
+  std::istringstream in(csv);
+  std::string header, line;
+  std::getline(in, header);
+  const auto columns = std::count(header.begin(), header.end(), ',');
+  while (std::getline(in, line)) {
+    // Commas outside quotes = the header's.
+    long n = 0;
+    bool q = false;
+    for (char c : line) {
+      if (c == '"') q = !q;
+      else if (c == ',' && !q) ++n;
+    }
+    EXPECT_EQ(n, columns) << line;
+  }
+  const std::string md = ck::doc::toMarkdown(ck::reportDocument(r));
+  EXPECT_NE(md.find("\\|one\\|"), std::string::npos);
 }

@@ -75,6 +75,16 @@ Json summaryJson(const CheckJobResult& r) {
 
 // ---- objects.csv ------------------------------------------------------------------------------
 
+namespace {
+// RFC 4180: a field with a comma, a quote or a line break is quoted, its quotes doubled.
+std::string csvField(const std::string& v) {
+  if (v.find_first_of(",\"\r\n") == std::string::npos) return v;
+  std::string q = "\"";
+  for (char c : v) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+}  // namespace
+
 std::string objectsCsv(const CheckJobResult& res) {
   std::ostringstream o;
   o << "name,template,category,status,reason,dx_m,dy_m,dz_m,droll_rad,dpitch_rad,dyaw_rad,shifted,fitness,rmse_m,"
@@ -85,8 +95,9 @@ std::string objectsCsv(const CheckJobResult& res) {
     const auto& r = res.objects[i];
     const auto& d = res.density.per_object[i];
     const bool ok = r.status == check::ObjectStatus::Ok;
-    std::snprintf(b, sizeof b, "%s,%s,%s,%s,\"%s\",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%s,%.4f,%.6f,%zu,%zu,%zu,%.4f,%.2f,%d,%.6f,%.4f",
-                  r.name.c_str(), r.template_name.c_str(), r.category.c_str(), check::toString(r.status), r.reason.c_str(),
+    o << csvField(r.name) << "," << csvField(r.template_name) << "," << csvField(r.category) << ","
+      << check::toString(r.status) << "," << csvField(r.reason);
+    std::snprintf(b, sizeof b, ",%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%s,%.4f,%.6f,%zu,%zu,%zu,%.4f,%.2f,%d,%.6f,%.4f",
                   r.dx_m, r.dy_m, r.dz_m, r.droll_rad, r.dpitch_rad, r.dyaw_rad,
                   !ok ? "unknown" : res.shifted(r) ? "yes" : "no", r.fitness, r.rmse_m, r.inliers, r.crop_points,
                   r.excluded_points, r.seen_fraction, r.xy_constraint, r.coarse_search ? 1 : 0, d.median_m, d.within_1cm);
