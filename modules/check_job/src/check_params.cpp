@@ -13,12 +13,6 @@ void declare(params::Schema& s, CheckParams& p) {
            "border of the headline keys check.accuracy@T and check.sensitivity@T (with a ground truth)");
 }
 
-CheckParams readCheckParams(const std::string& path) {
-  CheckParams p;
-  params::Schema s;
-  declare(s, p);
-  io::loadParams(path, s);
-  return p;
-}
+CheckParams readCheckParams(const std::string& path) { return io::readParams<CheckParams>(path); }
 
 }  // namespace ess::checkjob

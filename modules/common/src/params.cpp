@@ -236,6 +236,17 @@ void Document::rejectUnused(const std::map<std::string, std::vector<std::string>
 // ---------------------------------------------------------------------------------------------
 // Schema
 
+namespace {
+Field makeField(const std::string& key, const std::string& unit, const std::string& range, const std::string& meaning) {
+  Field f;
+  f.key = key;
+  f.unit = unit;
+  f.range = range;
+  f.meaning = meaning;
+  return f;
+}
+}  // namespace
+
 Schema& Schema::section(const std::string& name, const std::string& comment) {
   section_ = name;
   auto it = std::find_if(section_comments_.begin(), section_comments_.end(), [&](const auto& p) { return p.first == name; });
@@ -260,11 +271,7 @@ Schema& Schema::number(const std::string& key, double& ref, const std::string& u
 Schema& Schema::scaled(const std::string& key, double& ref, double scale, const std::string& unit, Range r,
                        const std::string& meaning) {
   double* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = unit;
-  f.range = r.text();
-  f.meaning = meaning;
+  Field f = makeField(key, unit, r.text(), meaning);
   f.get = [p, scale] { return formatNumber(*p / scale); };
   f.set = [p, scale, r](const std::string& v) {
     const double x = parseNumber(v);
@@ -278,11 +285,7 @@ Schema& Schema::scaled(const std::string& key, double& ref, double scale, const 
 Schema& Schema::scaledInt(const std::string& key, std::int64_t& ref, double scale, const std::string& unit, Range r,
                           const std::string& meaning) {
   std::int64_t* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = unit;
-  f.range = r.text();
-  f.meaning = meaning;
+  Field f = makeField(key, unit, r.text(), meaning);
   f.get = [p, scale] { return formatNumber(static_cast<double>(*p) / scale); };
   f.set = [p, scale, r](const std::string& v) {
     const double x = parseNumber(v, false);
@@ -302,11 +305,7 @@ Schema& Schema::integer(const std::string& key, int& ref, const std::string& uni
   lo = std::max<long long>(lo, std::numeric_limits<int>::min());
   hi = std::min<long long>(hi, std::numeric_limits<int>::max());
   int* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = unit;
-  f.range = Range{static_cast<double>(lo), static_cast<double>(hi)}.text();
-  f.meaning = meaning;
+  Field f = makeField(key, unit, Range{static_cast<double>(lo), static_cast<double>(hi)}.text(), meaning);
   f.get = [p] { return std::to_string(*p); };
   f.set = [p, lo, hi](const std::string& v) { *p = static_cast<int>(parseInteger(v, lo, hi)); };
   f.invalid = [p, lo, hi] { return *p >= lo && *p <= hi ? std::string() : "is out of range"; };
@@ -316,11 +315,7 @@ Schema& Schema::integer(const std::string& key, int& ref, const std::string& uni
 Schema& Schema::integer(const std::string& key, long long& ref, const std::string& unit, long long lo, long long hi,
                         const std::string& meaning) {
   long long* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = unit;
-  f.range = Range{static_cast<double>(lo), static_cast<double>(hi)}.text();
-  f.meaning = meaning;
+  Field f = makeField(key, unit, Range{static_cast<double>(lo), static_cast<double>(hi)}.text(), meaning);
   f.get = [p] { return std::to_string(*p); };
   f.set = [p, lo, hi](const std::string& v) { *p = parseInteger(v, lo, hi); };
   f.invalid = [p, lo, hi] { return *p >= lo && *p <= hi ? std::string() : "is out of range"; };
@@ -330,11 +325,7 @@ Schema& Schema::integer(const std::string& key, long long& ref, const std::strin
 Schema& Schema::count(const std::string& key, std::uint64_t& ref, const std::string& unit, const std::string& meaning,
                       std::uint64_t hi) {
   std::uint64_t* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = unit;
-  f.range = hi == std::numeric_limits<std::uint64_t>::max() ? ">= 0" : "[0, " + std::to_string(hi) + "]";
-  f.meaning = meaning;
+  Field f = makeField(key, unit, hi == std::numeric_limits<std::uint64_t>::max() ? ">= 0" : "[0, " + std::to_string(hi) + "]", meaning);
   f.get = [p] { return std::to_string(*p); };
   f.set = [p, hi](const std::string& v) {
     const std::string t = trim(v);
@@ -351,11 +342,7 @@ Schema& Schema::count(const std::string& key, std::uint64_t& ref, const std::str
 
 Schema& Schema::boolean(const std::string& key, bool& ref, const std::string& meaning) {
   bool* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = "bool";
-  f.range = "true | false";
-  f.meaning = meaning;
+  Field f = makeField(key, "bool", "true | false", meaning);
   f.get = [p] { return std::string(*p ? "true" : "false"); };
   f.set = [p](const std::string& v) {
     const std::string t = trim(v);
@@ -368,11 +355,7 @@ Schema& Schema::boolean(const std::string& key, bool& ref, const std::string& me
 
 Schema& Schema::text(const std::string& key, std::string& ref, const std::string& meaning) {
   std::string* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = "text";
-  f.range = "any";
-  f.meaning = meaning;
+  Field f = makeField(key, "text", "any", meaning);
   f.get = [p] { return *p; };
   f.set = [p](const std::string& v) { *p = trim(v); };
   return addField(std::move(f));
@@ -381,11 +364,7 @@ Schema& Schema::text(const std::string& key, std::string& ref, const std::string
 Schema& Schema::numbers(const std::string& key, std::vector<double>& ref, const std::string& unit, Range each,
                         const std::string& meaning) {
   std::vector<double>* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = unit;
-  f.range = each.text() == "any" ? "a list" : "a list, each " + each.text();
-  f.meaning = meaning;
+  Field f = makeField(key, unit, each.text() == "any" ? "a list" : "a list, each " + each.text(), meaning);
   f.get = [p] {
     std::vector<std::string> w;
     for (double x : *p) w.push_back(formatNumber(x));
@@ -412,11 +391,7 @@ Schema& Schema::numbers(const std::string& key, std::vector<double>& ref, const 
 
 Schema& Schema::words(const std::string& key, std::vector<std::string>& ref, const std::string& meaning) {
   std::vector<std::string>* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = "words";
-  f.range = "a list";
-  f.meaning = meaning;
+  Field f = makeField(key, "words", "a list", meaning);
   f.get = [p] { return joinWords(*p); };
   f.set = [p](const std::string& v) { *p = splitWords(v); };
   return addField(std::move(f));
@@ -425,11 +400,7 @@ Schema& Schema::words(const std::string& key, std::vector<std::string>& ref, con
 Schema& Schema::optionalNumber(const std::string& key, std::optional<double>& ref, const std::string& unit, Range r,
                                const std::string& meaning) {
   std::optional<double>* p = &ref;
-  Field f;
-  f.key = key;
-  f.unit = unit;
-  f.range = r.text();
-  f.meaning = meaning;
+  Field f = makeField(key, unit, r.text(), meaning);
   f.optional = true;
   f.default_text = "unset";
   f.get = [p] { return *p ? formatNumber(**p) : std::string(); };
@@ -444,11 +415,7 @@ Schema& Schema::optionalNumber(const std::string& key, std::optional<double>& re
 
 Schema& Schema::choiceImpl(const std::string& key, const std::vector<std::string>& names, const std::string& meaning,
                            std::function<std::string()> get, std::function<void(std::size_t)> set) {
-  Field f;
-  f.key = key;
-  f.unit = "choice";
-  f.range = joinWords(names, " | ");
-  f.meaning = meaning;
+  Field f = makeField(key, "choice", joinWords(names, " | "), meaning);
   f.get = std::move(get);
   f.set = [names, set](const std::string& v) {
     const std::string t = trim(v);

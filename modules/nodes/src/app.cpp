@@ -32,10 +32,7 @@ world::Scene loadScene(const std::string& world_dir) {
 }
 
 NodesParams readNodesParams(const std::string& path) {
-  NodesParams p;
-  params::Schema s;
-  declare(s, p);
-  io::loadParams(path, s);
+  NodesParams p = io::readParams<NodesParams>(path);
   p.applySensors();
   return p;
 }

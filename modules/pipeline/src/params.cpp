@@ -99,13 +99,7 @@ OfflineParams EssParams::offline() const {
   return o;
 }
 
-EssParams readEssParams(const std::string& path) {
-  EssParams p;
-  params::Schema s;
-  declare(s, p);
-  io::loadParams(path, s);
-  return p;
-}
+EssParams readEssParams(const std::string& path) { return io::readParams<EssParams>(path); }
 
 PlanParams readPlanParams(const std::string& path) { return readEssParams(path).plan(); }
 

@@ -18,6 +18,17 @@ params::Document readParamsFile(const std::string& path);
 /// Returns the document (for readers of sections whose keys are data).
 params::Document loadParams(const std::string& path, const params::Schema& schema);
 
+/// A config `T` (anything with a `declare(params::Schema&, T&)`) read from `path`: its defaults,
+/// then the file's values, every key checked.
+template <class T>
+T readParams(const std::string& path) {
+  T value;
+  params::Schema s;
+  declare(s, value);
+  loadParams(path, s);
+  return value;
+}
+
 /// The effective parameters of a config `T` (anything with a `declare(params::Schema&, T&)`)
 /// read from `path`, as an INI file with every key's unit, default, range and meaning: what
 /// every tool's --print-params writes, and the format of params/*.ini.
