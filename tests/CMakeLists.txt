@@ -7,7 +7,7 @@ ess_add_gtest(test_world SOURCES world/test_mesh.cpp world/test_layout.cpp world
 ess_add_gtest(test_world_catalogue SOURCES world/test_catalogue.cpp
   DEPS ess::world LABELS unit)
 ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_grid_io.cpp io/test_world_io.cpp io/test_sps_csv.cpp
-  io/test_codec.cpp
+  io/test_codec.cpp io/test_fs.cpp
   DEPS ess::io ess::world ess::octomap LABELS integration)
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")

@@ -1,7 +1,9 @@
 #pragma once
 // A temporary directory removed at the end of a test.
 
+#include <csignal>
 #include <cstdlib>
+#include <fcntl.h>
 #include <filesystem>
 #include <sstream>
 #include <fstream>
@@ -9,6 +11,9 @@
 #include <string>
 #include <tuple>
 #include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 namespace ess::test {
 
@@ -80,6 +85,77 @@ inline std::string paramsOverriding(const std::string& source, const std::string
   const std::string path = dir + "/" + name;
   writeText(path, top);
   return path;
+}
+
+/// Starts build/bin/`tool` with `args` in the background (stdout and stderr to `log`, default
+/// signal dispositions: a shell's `&` would ignore SIGINT; its own process group); its pid, for
+/// kill() and waitTool().
+inline pid_t startTool(const std::string& tool, const std::vector<std::string>& args, const std::string& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    setpgid(0, 0);
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    signal(SIGINT, SIG_DFL);
+    std::vector<std::string> argv{std::string(ESS_BIN_DIR) + "/" + tool};
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::vector<char*> a;
+    for (auto& s : argv) a.push_back(s.data());
+    a.push_back(nullptr);
+    execv(a[0], a.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+/// Waits for a startTool process; its exit status, or 128 + the signal that ended it, or -1 when it
+/// still ran after `timeout_s` (its process group is then killed).
+inline int waitTool(pid_t pid, double timeout_s = 600) {
+  int status = 0;
+  for (double waited = 0; waitpid(pid, &status, WNOHANG) != pid; waited += 0.02) {
+    if (waited > timeout_s) {
+      kill(-pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      return -1;
+    }
+    usleep(20000);
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/// True when a `*.partial-*` entry (an uncommitted io::StagingDir) lies anywhere below `dir`.
+inline bool hasPartialDir(const std::string& dir) {
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.path().filename().string().find(".partial-") != std::string::npos) return true;
+  return false;
+}
+
+/// runTool under a file-size limit (RLIMIT_FSIZE, SIGXFSZ ignored): every write past
+/// `max_file_bytes` fails with EFBIG, as on a full disk, while smaller files are written.
+inline ToolRun runToolWithFileSizeLimit(const std::string& tool, const std::string& args, const TempDir& scratch,
+                                        std::size_t max_file_bytes) {
+  const std::string o = scratch / "stdout.txt", e = scratch / "stderr.txt";
+  const std::string cmd = "trap '' XFSZ; exec prlimit --fsize=" + std::to_string(max_file_bytes) + " " +
+                          std::string(ESS_BIN_DIR) + "/" + tool + " " + args + " >" + o + " 2>" + e + " </dev/null";
+  const int rc = std::system(("sh -c \"" + cmd + "\"").c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(o), slurp(e)};
+}
+
+/// runTool in a private mount namespace where `full_dir` (created) is a tiny tmpfs that is already
+/// full: any file written there fails with ENOSPC. Status 125 when the namespace or the mount is
+/// impossible (not root): the caller skips.
+inline ToolRun runToolWithFullDir(const std::string& tool, const std::string& args, const TempDir& scratch,
+                                  const std::string& full_dir) {
+  std::filesystem::create_directories(full_dir);
+  const std::string o = scratch / "stdout.txt", e = scratch / "stderr.txt";
+  const std::string inner = "mount --make-rprivate / && mount -t tmpfs -o size=64k tmpfs " + full_dir +
+                            " || exit 125; head -c 1048576 /dev/zero > " + full_dir + "/fill 2>/dev/null; exec " +
+                            std::string(ESS_BIN_DIR) + "/" + tool + " " + args;
+  const std::string cmd = "unshare -m sh -c '" + inner + "' >" + o + " 2>" + e + " </dev/null";
+  const int rc = std::system(cmd.c_str());
+  const int status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return {status == 1 && slurp(e).find("unshare") == 0 ? 125 : status, slurp(o), slurp(e)};
 }
 
 }  // namespace ess::test

@@ -71,3 +71,22 @@ TEST(SpsCsv, BadFilesAreClearErrors) {
   EXPECT_THROW(ess::io::readSpsCsv(t / "bad.csv"), ess::ParseError);
   EXPECT_THROW(ess::io::readSpsCsv(t / "missing.csv"), ess::IoError);
 }
+
+// Issue #11 item 13: text fields holding ',', '"' or a line break are quoted (RFC 4180) and read
+// back as they were.
+TEST(SpsCsv, QuotesFieldsWithCommasAndQuotes) {
+  ess::test::TempDir t;
+  SpsRow r;
+  r.index = 1;
+  r.phase = "pk";
+  r.xy = {1, 2};
+  r.scan_file = "scans/a,b \"c\"\nd.ply";
+  const std::string text = ess::io::formatSpsCsv({r});
+  EXPECT_NE(text.find(",\"scans/a,b \"\"c\"\"\nd.ply\","), std::string::npos) << text;
+  ess::io::writeSpsCsv(t / "sps.csv", {r, r});
+  const auto rows = ess::io::readSpsCsv(t / "sps.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].scan_file, r.scan_file);
+  EXPECT_EQ(rows[1].xy, Eigen::Vector2d(1, 2));
+  EXPECT_EQ(rows[1].part, -1);
+}

@@ -1,6 +1,7 @@
 #include "ess/io/sps_csv.hpp"
 
 #include "ess/common/error.hpp"
+#include "ess/io/csv.hpp"
 #include "ess/io/fs.hpp"
 
 #include <cstdio>
@@ -20,14 +21,6 @@ std::string optional(const std::optional<T>& v, const char* format) {
   char b[64];
   std::snprintf(b, sizeof b, format, *v);
   return b;
-}
-
-std::vector<std::string> splitCommas(const std::string& line) {
-  std::vector<std::string> cols;
-  std::stringstream s(line);
-  for (std::string c; std::getline(s, c, ',');) cols.push_back(c);
-  if (!line.empty() && line.back() == ',') cols.emplace_back();
-  return cols;
 }
 
 // One data line's columns by header name.
@@ -92,9 +85,9 @@ std::string formatSpsCsv(const std::vector<SpsRow>& rows) {
   out << kHeader << "\n";
   char b[128];
   for (const auto& r : rows) {
-    std::snprintf(b, sizeof b, "%d,%s,%.4f,%.4f,", r.index, r.phase.c_str(), r.xy.x(), r.xy.y());
+    std::snprintf(b, sizeof b, "%d,%s,%.4f,%.4f,", r.index, csvField(r.phase).c_str(), r.xy.x(), r.xy.y());
     out << b << optional(r.path_m, "%.3f") << "," << optional(r.gain, "%zu") << "," << optional(r.decision_s, "%.4f")
-        << "," << r.scan_file << "," << r.part << "," << optional(r.selection_rank, "%d") << ","
+        << "," << csvField(r.scan_file) << "," << r.part << "," << optional(r.selection_rank, "%d") << ","
         << optional(r.cumulative_coverage, "%.6f") << "," << (r.is_start ? (*r.is_start ? "yes" : "no") : "") << "\n";
   }
   return out.str();
@@ -103,17 +96,17 @@ std::string formatSpsCsv(const std::vector<SpsRow>& rows) {
 void writeSpsCsv(const std::string& path, const std::vector<SpsRow>& rows) { writeFileAtomic(path, formatSpsCsv(rows)); }
 
 std::vector<SpsRow> readSpsCsv(const std::string& path) {
-  std::istringstream in(readFile(path));
-  std::string line;
-  if (!std::getline(in, line)) throw ParseError(path, 1, "empty file (expected a header row)");
+  std::vector<int> lines;
+  const auto table = readCsvFile(path, &lines);
+  if (table.empty()) throw ParseError(path, 1, "empty file (expected a header row)");
   std::map<std::string, std::size_t> columns;
-  const auto names = splitCommas(line);
+  const auto& names = table[0];
   for (std::size_t k = 0; k < names.size(); ++k) columns[names[k]] = k;
   for (const char* need : {"index", "x_m", "y_m"})
     if (!columns.count(need)) throw ParseError(path, 1, std::string("no column '") + need + "' in the header");
   std::vector<SpsRow> rows;
-  for (int n = 2; std::getline(in, line); ++n)
-    if (!line.empty()) rows.push_back(parseRow(Fields(columns, splitCommas(line), path, n)));
+  for (std::size_t n = 1; n < table.size(); ++n)
+    rows.push_back(parseRow(Fields(columns, table[n], path, lines[n])));
   return rows;
 }
 

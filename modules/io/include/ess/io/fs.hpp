@@ -2,11 +2,15 @@
 // File-system helpers that keep failures from leaving half-written output behind.
 
 #include <string>
+#include <vector>
 
 namespace ess::io {
 
-/// A directory built under a temporary name beside `final_path` and renamed into place by
-/// commit(). Destroyed without commit (an exception, a failure) it is removed with its content.
+/// A directory built under a temporary name beside `final_path` (`<final>.partial-<pid>`) and
+/// renamed into place by commit(). Destroyed without commit (an exception, a failure) it is removed
+/// with its content; so is it on SIGINT/SIGTERM once removeStagingOnSignals() was called. A
+/// `<final>.partial-<pid>` whose process is gone (SIGKILL, power loss) is removed when the next
+/// StagingDir for the same `final_path` is created.
 class StagingDir {
  public:
   /// Throws ess::IoError when `final_path` exists and `overwrite` is false.
@@ -21,13 +25,30 @@ class StagingDir {
   std::string file(const std::string& name) const { return tmp_ + "/" + name; }
   /// Moves the directory to its final name (replacing an old one when overwrite was allowed).
   void commit();
+  /// Moves each entry of the temporary directory into the final directory (created when missing),
+  /// replacing entries of the same name, after removing the entries of `owned` (the names this
+  /// output may hold) that the new output lacks; other entries of the final directory are kept.
+  /// Each move is a rename: nothing is copied, so a full disk cannot fail it half-way.
+  void commitInto(const std::vector<std::string>& owned);
 
  private:
   std::string final_, tmp_;
   bool overwrite_, committed_ = false;
+  int slot_ = -1;  ///< in the signal handler's table
 };
 
-/// Writes `content` to `path` atomically (temporary file, fsync, rename).
+/// Installs SIGINT, SIGTERM and SIGHUP handlers that remove every uncommitted StagingDir and then
+/// let the process die of the signal as before. For the tools that write outputs (ess-world,
+/// ess-plan, ess-offline); processes with their own stop handling do not call it.
+void removeStagingOnSignals();
+
+/// Throws ess::IoError (naming both) when the output path `out` is one of `inputs`, lies inside
+/// one of them or contains one: writing (or --force replacing) there would overwrite or delete an
+/// input. Paths are compared absolute and with symbolic links resolved. Nothing is touched.
+void refuseOutputOverInputs(const std::string& out, const std::vector<std::string>& inputs);
+
+/// Writes `content` to `path` atomically (temporary file, fsync, rename). Throws ess::IoError
+/// naming `path` and the reason (e.g. "No space left on device"); the temporary is removed.
 void writeFileAtomic(const std::string& path, const std::string& content);
 /// Reads a whole file; throws ess::IoError.
 std::string readFile(const std::string& path);
