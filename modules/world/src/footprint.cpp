@@ -69,6 +69,15 @@ bool convexOverlap(const Polygon2& a, const Polygon2& b, double tolerance_m) {
   return std::min(minOverlapAlongEdges(a, b), minOverlapAlongEdges(b, a)) > tolerance_m;
 }
 
+bool insideConvex(const Polygon2& poly, const Eigen::Vector2d& p) {
+  if (poly.size() < 3) return false;
+  for (std::size_t i = 0; i < poly.size(); ++i) {
+    const Eigen::Vector2d e = poly[(i + 1) % poly.size()] - poly[i], d = p - poly[i];
+    if (e.x() * d.y() - e.y() * d.x() < 0) return false;  // right of a counter-clockwise edge
+  }
+  return true;
+}
+
 std::pair<Eigen::Vector2d, Eigen::Vector2d> polygonBounds(const Polygon2& poly) {
   Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = Eigen::Vector2d::Constant(-1e300);
   for (const auto& p : poly) {

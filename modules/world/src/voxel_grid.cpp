@@ -1,7 +1,12 @@
 #include "ess/world/voxel_grid.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <climits>
 #include <cmath>
+#include <cstdio>
+#include <stdexcept>
 
 namespace ess::world {
 namespace {
@@ -74,6 +79,44 @@ GridGeometry GridGeometry::covering(const Aabb& bounds, double resolution) {
   g.origin = lo.cast<double>() * resolution;
   g.size = hi - lo + Eigen::Vector3i::Ones();
   return g;
+}
+
+namespace {
+std::string humanBytes(double b) {
+  const char* units[] = {"B", "kB", "MB", "GB", "TB", "PB", "EB"};
+  int u = 0;
+  while (b >= 1000 && u < 6) {
+    b /= 1000;
+    ++u;
+  }
+  char s[32];
+  std::snprintf(s, sizeof s, "%.3g %s", b, units[u]);
+  return s;
+}
+}  // namespace
+
+GridGeometry checkedCovering(const Aabb& bounds, double resolution, const std::string& parameter, double bytes_per_voxel) {
+  if (bounds.empty()) return GridGeometry::covering(bounds, resolution);
+  double n[3], voxels = 1;
+  bool too_wide = false;
+  for (int a = 0; a < 3; ++a) {
+    n[a] = std::floor(bounds.max[a] / resolution) - std::floor(bounds.min[a] / resolution) + 1;
+    too_wide = too_wide || !(n[a] < static_cast<double>(INT_MAX));
+    voxels *= n[a];
+  }
+  const double need = voxels * bytes_per_voxel;
+  const double have = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  if (too_wide || !(need <= have)) {
+    char b[512];
+    std::snprintf(b, sizeof b,
+                  "%s = %g m over the world's %.6g x %.6g x %.6g m needs a %.0f x %.0f x %.0f voxel grid (%.3g voxels, %s)",
+                  parameter.c_str(), resolution, bounds.max.x() - bounds.min.x(), bounds.max.y() - bounds.min.y(),
+                  bounds.max.z() - bounds.min.z(), n[0], n[1], n[2], voxels, humanBytes(need).c_str());
+    throw std::invalid_argument(std::string(b) + (too_wide ? ", more voxels per axis than a grid index holds"
+                                                           : ", more than this machine's " + humanBytes(have) + " of memory") +
+                                ": use a coarser " + parameter + " (or a smaller world)");
+  }
+  return GridGeometry::covering(bounds, resolution);
 }
 
 std::size_t VoxelGrid::countOccupied() const {

@@ -17,6 +17,8 @@ Polygon2 footprintOf(const Mesh& mesh);
 Polygon2 transformFootprint(const Polygon2& poly, double x, double y, double yaw);
 /// True when two convex polygons overlap by more than `tolerance_m` (separating axis theorem).
 bool convexOverlap(const Polygon2& a, const Polygon2& b, double tolerance_m = 1e-6);
+/// True when `p` lies inside the convex polygon or on its boundary.
+bool insideConvex(const Polygon2& poly, const Eigen::Vector2d& p);
 /// Axis-aligned bounds of a polygon: (min, max).
 std::pair<Eigen::Vector2d, Eigen::Vector2d> polygonBounds(const Polygon2& poly);
 

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace ess::world {
@@ -38,6 +39,13 @@ struct GridGeometry {
     return origin + v.cast<double>() * resolution;
   }
 };
+
+/// GridGeometry::covering for a grid built from user parameters: checks first that the grid fits
+/// (per-axis sizes that an int holds, `bytes_per_voxel` x voxels within this machine's physical
+/// memory) and otherwise throws std::invalid_argument naming `parameter` (e.g. "[pk] resolution_m"),
+/// the bounds and the size the grid would need, instead of failing later with std::bad_alloc.
+GridGeometry checkedCovering(const Aabb& bounds, double resolution, const std::string& parameter,
+                             double bytes_per_voxel = 1.0);
 
 /// A dense occupancy grid: 0 = free/empty, 1 = occupied (surface voxels).
 class VoxelGrid {
