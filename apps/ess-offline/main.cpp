@@ -41,7 +41,12 @@ part with nbs_division, Sec. 3.4.7), or the frontier baseline's goal. Writes RUN
 Options: --params FILE (default params/ess.ini: [pk], [nbs], [offline], and params/robot.ini's
 [robot], [scanner.terrestrial], [scanner.lidar]; an unknown key is an error naming FILE:LINE),
 --print-params prints the effective parameters and exits, --strategy and --scans
-override [offline], --summary FILE merges the keys into FILE too, --force reuses RUN_DIR.
+override [offline], --summary FILE merges the keys into FILE too, --force starts RUN_DIR's
+mission again from scan 1 (the previous outputs are removed first).
+RUN_DIR/mission.status says whether the mission is running, done or failed (with the reason); a
+rerun into a RUN_DIR whose mission was interrupted (SIGINT, killed, a full disk) is refused with
+what it holds: missions are not resumed, --force restarts them. RUN_DIR must not be, contain or
+lie inside PRIOR_WORLD or TRUTH_WORLD.
 Exit status: 0 done, 1 error, 2 usage error.
 )";
 }  // namespace
@@ -82,8 +87,8 @@ int main(int argc, char** argv) {
       if (params.mission.total_scans < 1) throw ess::UsageError("--scans must be >= 1");
     }
     namespace fs = std::filesystem;
-    if (fs::exists(out + "/summary.json") && !a.flag("force"))
-      throw ess::IoError(out + ": holds a previous mission (use --force to overwrite)");
+    ess::io::refuseOutputOverInputs(out, {a.positional()[0], a.positional()[1]});
+    ess::pipeline::prepareOfflineRunDir(out, a.flag("force"));
     fs::create_directories(out);
     ess::log::setFile(out + "/offline.log");
     ess::ProgressBar bar("scans");
@@ -107,8 +112,19 @@ int main(int argc, char** argv) {
       s["coverage.S_terrestrial"] = r.scans.back().S_terrestrial;
       s["coverage.S_lidar"] = r.scans.back().S_lidar;
     }
-    ess::io::writeFileAtomic(out + "/summary.json", s.dump(2) + "\n");
-    if (!sp.empty()) ess::io::writeFileAtomic(sp, s.dump(2) + "\n");
+    // --summary FILE first, RUN_DIR/summary.json last (it marks the mission done): a failure
+    // leaves the mission not done, and says so.
+    auto writeSummary = [&](const std::string& path) {
+      try {
+        ess::io::writeFileAtomic(path, s.dump(2) + "\n");
+      } catch (const std::exception& e) {
+        throw ess::IoError(std::string("cannot write the summary: ") + e.what() + "; the mission's scans and models are in " +
+                           out + ", which is not marked done (rerun with --force)");
+      }
+    };
+    if (!sp.empty()) writeSummary(sp);
+    writeSummary(out + "/summary.json");
+    ess::pipeline::markOfflineDone(out);
     std::printf("mission (%s): %zu scans, path %.1f m, S_M terrestrial %.3f, LiDAR %.3f; results in %s\n",
                 ess::pipeline::toString(params.mission.strategy), r.scans.size(), r.path_length_m,
                 r.scans.empty() ? 0.0 : r.scans.back().SM_terrestrial, r.scans.empty() ? 0.0 : r.scans.back().SM_lidar,

@@ -3,10 +3,12 @@
 #include "ess/common/error.hpp"
 #include "ess/common/log.hpp"
 #include "ess/common/progress.hpp"
+#include "ess/io/fs.hpp"
 #include "ess/io/params_file.hpp"
 #include "ess/pipeline/ess_params.hpp"
 #include "ess/pipeline/pk_plan.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -32,7 +34,9 @@ Options:
   --print-params  print the effective parameters (the file's format, with units, defaults,
                   ranges and meanings) and exit
   --summary FILE  merge the pk.* keys into FILE instead of RUN_DIR/summary.json
-  --force         write into RUN_DIR even if it holds a previous plan
+  --force         replace the previous plan in RUN_DIR (its other files are kept)
+The plan is written beside RUN_DIR and moved into it when complete: a failure (e.g. a full disk)
+or SIGINT leaves RUN_DIR as it was. RUN_DIR must not be, contain or lie inside PRIOR.
 Exit status: 0 planned, 3 planning failed with a reason (pk.status in summary.json: empty_model,
 start_outside, start_occupied, start_unreachable, no_candidates), 1 input error, 2 usage error.
 )";
@@ -48,16 +52,27 @@ int main(int argc, char** argv) {
     if (!a.has("out")) throw ess::UsageError("--out RUN_DIR is required");
     const std::string out = a.get("out", "");
     const auto params = ess::pipeline::readPlanParams(params_file);
+    ess::io::refuseOutputOverInputs(out, {a.positional()[0]});
     const auto prior = ess::pipeline::loadPrior(a.positional()[0], params.resolution_m);
     namespace fs = std::filesystem;
     if (fs::exists(out + "/sps.csv") && !a.flag("force"))
       throw ess::IoError(out + ": holds a previous plan (use --force to overwrite)");
+    ess::io::removeStagingOnSignals();
     fs::create_directories(out);
     ess::log::setFile(out + "/plan.log");
     ess::log::info("ess-plan: prior ", prior.source, ", ", prior.grid->count(ess::raycast::VoxelState::Occupied),
                    " occupied voxels");
+    // The plan is written into <out>.partial-<pid> and moved into RUN_DIR when complete: a failure
+    // (a full disk) leaves RUN_DIR as it was (the previous plan, with --force, included).
+    const std::string summary = a.get("summary", "");
+    std::vector<std::string> owned = ess::pipeline::planOutputs();
+    if (!summary.empty()) owned.erase(std::find(owned.begin(), owned.end(), "summary.json"));
+    ess::io::StagingDir stage(out, true);
+    if (summary.empty() && fs::exists(out + "/summary.json"))  // its other keys are kept (merged)
+      fs::copy_file(out + "/summary.json", stage.file("summary.json"));
     ess::ProgressBar bar("visibility");
-    const auto s = ess::pipeline::runPlan(prior, params, out, bar.fn(), a.get("summary", ""));
+    const auto s = ess::pipeline::runPlan(prior, params, stage.path(), bar.fn(), summary);
+    stage.commitInto(owned);
     const std::string status = s.find("pk.status")->string();
     if (status != "ok") {
       ess::log::error("ess-plan: planning failed (", status, "): ", s.find("pk.message")->string());

@@ -1,6 +1,7 @@
 // ess-world: build, check and disturb factory worlds (layout + templates -> models).
 #include "ess/common/params.hpp"
 #include "ess/common/cli.hpp"
+#include "ess/io/fs.hpp"
 #include "ess/pipeline/world_jobs.hpp"
 
 #include <cstdio>
@@ -34,7 +35,8 @@ Commands:
                          0.10-0.20 m in x, y or both)
       --seed N           random seed (default 1)
       --force            replace DIR if it exists
-  check WORLD_DIR                Parse and place a world; report overlaps; exit 1 on any error.
+  check WORLD_DIR                Parse and place a world; report overlaps and a start inside an
+                                 object or a pillar; exit 1 on any of them.
   builtin NAME --out DIR         Write a built-in world (factory or cell): layout.tsv, world.ini,
                                  templates/ (the procedural templates as OBJ).
       --force            replace DIR if it exists
@@ -42,7 +44,9 @@ Commands:
 
 A world directory holds layout.tsv (Fig. A.3 format: Node name X Y Z RX RY RZ Filename, metres
 and radians), world.ini ([hall] extent, height, pillars, start) and templates/<Filename>.obj|.ply.
-Outputs are written atomically: on failure no partial directory is left behind.
+Outputs are written atomically: on failure or SIGINT/SIGTERM no partial directory is left behind
+(one left by a killed run is removed by the next run for the same DIR). An output DIR that is,
+contains or lies inside the input WORLD_DIR is refused (even with --force).
 Exit status: 0 success, 1 error in the input or while writing, 2 usage error.
 )";
 
@@ -120,6 +124,7 @@ int cmdTemplates(int argc, char** argv) {
 int main(int argc, char** argv) {
   if (argc < 2) { std::fputs(kUsage, stderr); return 2; }
   const std::string cmd = argv[1];
+  ess::io::removeStagingOnSignals();  // SIGINT/SIGTERM leave no <out>.partial-<pid> behind
   if (cmd == "--help" || cmd == "-h" || cmd == "help") { std::fputs(kUsage, stdout); return 0; }
   try {
     if (cmd == "generate") return cmdGenerate(argc, argv);

@@ -11,6 +11,9 @@
 #include <fstream>
 #include <regex>
 #include <set>
+#include <thread>
+
+#include <csignal>
 
 namespace fs = std::filesystem;
 using ess::test::runTool;
@@ -206,4 +209,64 @@ TEST(EssOfflineSweep, BadMatricesAreClearErrors) {
   const auto c = runTool("ess-offline", "sweep " + m3 + " --out " + (t / "o"), t);
   EXPECT_EQ(c.status, 1);
   EXPECT_NE(c.err.find("strategy = 'best' is not one of ess_pk, ess_nopk, frontier"), std::string::npos) << c.err;
+}
+
+// Issue #11 item 10: an interrupted mission (SIGINT after a few scans) says so in its run
+// directory; a rerun refuses with a clear message instead of starting again from scan 1 among the
+// old scans; --force restarts it cleanly (no old scan left).
+TEST(EssOffline, AnInterruptedMissionSaysSoAndForceRestartsCleanly) {
+  TempDir t;
+  const std::string w = src("datasets/worlds/cell"), out = t / "run";
+  const std::string p = params(t, {{"terrestrial_res_deg", "0.5"}, {"total_scans", "12"}, {"pk_sps", "4"}}, "p.ini");
+  const pid_t pid = ess::test::startTool("ess-offline", {w, w, "--params", p, "--out", out}, t / "run.log");
+  for (int i = 0; i < 3000 && !fs::exists(out + "/scans/scan_03.ply"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(fs::exists(out + "/scans/scan_03.ply")) << ess::test::slurp(t / "run.log");
+  kill(pid, SIGINT);
+  EXPECT_EQ(ess::test::waitTool(pid), 128 + SIGINT);
+  ASSERT_FALSE(fs::exists(out + "/summary.json"));
+  const std::string status = ess::io::readFile(out + "/mission.status");
+  EXPECT_EQ(status.find("state = done"), std::string::npos) << status;
+  const auto again = runTool("ess-offline", w + " " + w + " --params " + p + " --out " + out, t);
+  EXPECT_EQ(again.status, 1) << again.err;
+  EXPECT_NE(again.err.find("interrupted"), std::string::npos) << again.err;
+  EXPECT_NE(again.err.find("--force"), std::string::npos) << again.err;
+  EXPECT_TRUE(fs::exists(out + "/scans/scan_03.ply"));  // nothing touched
+  const std::string p2 = params(t, {{"terrestrial_res_deg", "1.0"}, {"total_scans", "2"}, {"pk_sps", "2"}}, "p2.ini");
+  const auto forced = runTool("ess-offline", w + " " + w + " --params " + p2 + " --out " + out + " --force", t);
+  ASSERT_EQ(forced.status, 0) << forced.err;
+  std::set<std::string> scans;
+  for (const auto& e : fs::directory_iterator(out + "/scans")) scans.insert(e.path().filename().string());
+  EXPECT_EQ(scans, (std::set<std::string>{"scan_01.ply", "scan_02.ply"}));
+  EXPECT_NE(ess::io::readFile(out + "/mission.status").find("state = done"), std::string::npos);
+}
+
+// Issue #11 item 10: --summary FILE on a full disk is an error naming FILE and the reason, and
+// the run directory is not marked done (its summary.json is written last).
+TEST(EssOffline, ASummaryOnAFullDiskIsAClearError) {
+  TempDir t;
+  const std::string w = src("datasets/worlds/cell"), out = t / "run";
+  const std::string p = params(t, {{"terrestrial_res_deg", "1.0"}, {"total_scans", "2"}, {"pk_sps", "2"}, {"save_scans", "false"}}, "p.ini");
+  const auto r = ess::test::runToolWithFullDir("ess-offline", w + " " + w + " --params " + p + " --out " + out + " --summary " +
+                                                   (t / "full/s.json"), t, t / "full");
+  if (r.status == 125) GTEST_SKIP() << "cannot mount a tmpfs in a private mount namespace: " << r.err;
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find(t / "full/s.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out + "/summary.json"));
+  EXPECT_EQ(ess::io::readFile(out + "/mission.status").find("state = done"), std::string::npos);
+}
+
+// Issue #11 item 5: the run directory must not be, hold or lie inside a world.
+TEST(EssOffline, AnOutputOverAWorldIsRefused) {
+  TempDir t;
+  const std::string w = t / "w";
+  fs::copy(src("datasets/worlds/cell"), w, fs::copy_options::recursive);
+  for (const std::string& out : {w, w + "/run", t.str()}) {
+    const auto r = runTool("ess-offline", src("datasets/worlds/cell") + " " + w + " --params " + params(t, kQuick, "p.ini") +
+                                              " --out " + out + " --force", t);
+    EXPECT_EQ(r.status, 1) << out << ": " << r.err;
+    EXPECT_NE(r.err.find("input"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(w + "/run"));
+    EXPECT_FALSE(fs::exists(w + "/scans"));
+  }
 }

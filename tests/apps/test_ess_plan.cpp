@@ -114,3 +114,51 @@ TEST(EssPlan, PlansFromAnOctomapFile) {
   EXPECT_EQ(s.find("pk.num_sps")->number(), 3);
   EXPECT_EQ(s.find("pk.visibility")->string(), "2d");
 }
+
+using ess::test::hasPartialDir;
+
+// Issue #11 item 9: on a full disk (here: every file larger than 200 kB fails, as visibility.ply
+// does) the plan leaves nothing behind, a rerun works, and a failed --force keeps the old plan.
+TEST(EssPlan, AFullDiskLeavesNoPartialPlan) {
+  TempDir t;
+  const std::string out = t / "plan", args = src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"max_sps", "6"}});
+  const auto full = ess::test::runToolWithFileSizeLimit("ess-plan", args + " --out " + out, t, 200000);
+  EXPECT_EQ(full.status, 1) << full.err;
+  EXPECT_NE(full.err.find("visibility.ply"), std::string::npos) << full.err;
+  EXPECT_FALSE(fs::exists(out + "/sps.csv"));
+  EXPECT_FALSE(fs::exists(out + "/sps.json"));
+  EXPECT_FALSE(fs::exists(out + "/visibility.ply"));
+  EXPECT_FALSE(hasPartialDir(t.str()));
+  const auto again = run("ess-plan", args + " --out " + out, t);
+  ASSERT_EQ(again.status, 0) << again.err;
+  const std::string sps = ess::io::readFile(out + "/sps.csv");
+  const auto size = fs::file_size(out + "/visibility.ply");
+  // --force on a full disk: the previous plan stays whole.
+  const auto forced = ess::test::runToolWithFileSizeLimit("ess-plan", args + " --out " + out + " --force", t, 200000);
+  EXPECT_EQ(forced.status, 1) << forced.err;
+  EXPECT_EQ(ess::io::readFile(out + "/sps.csv"), sps);
+  EXPECT_EQ(fs::file_size(out + "/visibility.ply"), size);
+  EXPECT_FALSE(hasPartialDir(t.str()));
+  // --force replaces the plan: a 2D plan has no pk_visibility_3d.png, the old one goes.
+  ASSERT_TRUE(fs::exists(out + "/pk_visibility_3d.png"));
+  const auto two_d = run("ess-plan", src("datasets/worlds/cell") + " --params " +
+                                         paramsWith(t, {{"max_sps", "4"}, {"visibility", "2d"}}) + " --out " + out + " --force", t);
+  ASSERT_EQ(two_d.status, 0) << two_d.err;
+  EXPECT_FALSE(fs::exists(out + "/pk_visibility_3d.png"));
+  EXPECT_EQ(ess::io::readSpsCsv(out + "/sps.csv").size(), 4u);
+}
+
+// Issue #11 item 5: the plan is not written over, into or around its prior world.
+TEST(EssPlan, AnOutputOverThePriorIsRefused) {
+  TempDir t;
+  const std::string w = t / "w";
+  fs::copy(src("datasets/worlds/cell"), w, fs::copy_options::recursive);
+  for (const std::string& out : {w, w + "/plan", t.str()}) {
+    const auto r = run("ess-plan", w + " --out " + out + " --force", t);
+    EXPECT_EQ(r.status, 1) << out << ": " << r.err;
+    EXPECT_NE(r.err.find("input"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(w + "/sps.csv"));
+    EXPECT_FALSE(fs::exists(w + "/plan"));
+    EXPECT_TRUE(fs::is_directory(w + "/templates"));
+  }
+}

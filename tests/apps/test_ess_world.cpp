@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <csignal>
 #include <cstdlib>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -205,4 +208,114 @@ TEST(EssWorldSlow, DefaultFactoryGeneratesAndOpensInOctomapTools) {
   const std::string conv = "convert_octree " + out + "/world.bt " + (t / "factory.ot") + " >/dev/null 2>&1";
   EXPECT_EQ(std::system(conv.c_str()), 0);
   EXPECT_GT(fs::file_size(t / "factory.ot"), 1000u);
+}
+
+namespace {
+// A copy of the cell world with world.ini's `key = value` lines replaced (or added to [hall]).
+void cellWithHall(const std::string& dst, const std::vector<std::pair<std::string, std::string>>& kv) {
+  fs::copy(dataset("cell"), dst, fs::copy_options::recursive);
+  std::string ini = ess::io::readFile(dst + "/world.ini");
+  for (const auto& [k, v] : kv) {
+    const auto at = ini.find("\n" + k + " = ");
+    if (at == std::string::npos) {
+      ini += k + " = " + v + "\n";
+    } else {
+      const auto end = ini.find('\n', at + 1);
+      ini = ini.substr(0, at + 1) + k + " = " + v + ini.substr(end);
+    }
+  }
+  ess::test::writeText(dst + "/world.ini", ini);
+}
+}  // namespace
+using ess::test::hasPartialDir;
+
+// Issue #11 item 5: an output that is, contains or lies inside the input is refused, and nothing
+// of the input is deleted (generate W --out W --force used to delete W's templates/).
+TEST(EssWorld, AnOutputOverTheInputIsRefusedAndNothingIsDeleted) {
+  TempDir t;
+  const std::string w = t / "a/w";
+  fs::create_directories(t / "a");
+  fs::copy(dataset("cell"), w, fs::copy_options::recursive);
+  const std::size_t templates = entriesIn(w + "/templates");
+  for (const std::string& out : {w, w + "/out", t / "a"}) {
+    for (const std::string& cmd : {"generate " + w + " --out " + out + " --force",
+                                   "disturb " + w + " --preset small --out " + out + " --force"}) {
+      const auto r = run(cmd, t);
+      EXPECT_EQ(r.status, 1) << cmd << ": " << r.err;
+      EXPECT_NE(r.err.find("input"), std::string::npos) << cmd << ": " << r.err;
+      ASSERT_TRUE(fs::is_directory(w + "/templates")) << cmd;
+      EXPECT_EQ(entriesIn(w + "/templates"), templates) << cmd;
+      EXPECT_TRUE(fs::is_regular_file(w + "/layout.tsv")) << cmd;
+      EXPECT_FALSE(fs::exists(w + "/out")) << cmd;
+      EXPECT_FALSE(fs::exists(w + "/manifest.json")) << cmd;
+    }
+  }
+  EXPECT_EQ(entriesIn(w), 3u);  // layout.tsv, world.ini, templates
+  EXPECT_FALSE(hasPartialDir(t / "a"));
+}
+
+// Issue #11 item 10: SIGINT during generate removes <out>.partial-<pid>; a partial whose process
+// is gone (SIGKILL) is removed by the next run for the same output.
+TEST(EssWorld, AnInterruptedGenerateLeavesNoPartialDirectory) {
+  TempDir t;
+  const std::string out = t / "o";
+  const pid_t pid = ess::test::startTool("ess-world", {"generate", dataset("cell"), "--out", out}, t / "gen.log");
+  bool seen = false;
+  for (int i = 0; i < 500 && !seen; ++i) {
+    seen = hasPartialDir(t.str());
+    if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(seen) << "no partial directory appeared";
+  kill(pid, SIGINT);
+  EXPECT_EQ(ess::test::waitTool(pid), 128 + SIGINT);
+  EXPECT_FALSE(hasPartialDir(t.str())) << ess::test::slurp(t / "gen.log");
+  EXPECT_FALSE(fs::exists(out));
+  // A stale partial of a dead process (pid 2^22 - 1 is above pid_max's default of 2^22... or dead).
+  const std::string stale = out + ".partial-4194303";
+  fs::create_directories(stale + "/sub");
+  ess::test::writeText(stale + "/sub/x", "x");
+  ASSERT_EQ(run("generate " + dataset("cell") + " --out " + out + " --no-ply", t).status, 0);
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_FALSE(hasPartialDir(t.str()));
+}
+
+// Issue #11 item 13: ground_truth.csv quotes a name holding ',' or '"' (RFC 4180).
+TEST(EssWorld, GroundTruthQuotesNamesWithCommas) {
+  TempDir t;
+  corruptCopy(t / "w", 4, "car,body \"holder\"\t0\t0\t0\t0\t0\t0\tcar_body_holder");
+  const auto r = run("disturb " + (t / "w") + " --preset big --out " + (t / "d"), t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string csv = ess::io::readFile(t / "d/ground_truth.csv");
+  EXPECT_NE(csv.find("\n\"car,body \"\"holder\"\"\","), std::string::npos) << csv;
+}
+
+// Issue #11 item 16b: check flags a start inside an object (naming it), in a pillar or outside.
+TEST(EssWorld, CheckFlagsABadStart) {
+  struct Case {
+    const char *x, *y, *needle;
+  };
+  for (const Case c : {Case{"0", "0", "car_body_holder"}, Case{"-7", "5.5", "pillar"}, Case{"30", "0", "outside the hall"}}) {
+    TempDir t;
+    cellWithHall(t / "w", {{"start_x_m", c.x}, {"start_y_m", c.y}});
+    const auto r = run("check " + (t / "w"), t);
+    EXPECT_EQ(r.status, 1) << c.needle << ": " << r.out << r.err;
+    EXPECT_NE((r.out + r.err).find("start"), std::string::npos) << r.out << r.err;
+    EXPECT_NE((r.out + r.err).find(c.needle), std::string::npos) << r.out << r.err;
+  }
+  TempDir t;
+  const auto ok = run("check " + dataset("cell"), t);
+  EXPECT_EQ(ok.status, 0) << ok.out << ok.err;
+}
+
+// Issue #11 item 15: a grid too large for the machine is refused before allocating it, naming
+// the parameter and the size it would need (it used to print only std::bad_alloc).
+TEST(EssWorld, AHugeGridNamesTheParameterAndSize) {
+  TempDir t;
+  cellWithHall(t / "w", {{"x_min_m", "-40000"}, {"x_max_m", "40000"}, {"y_min_m", "-40000"}, {"y_max_m", "40000"}});
+  const auto r = run("generate " + (t / "w") + " --out " + (t / "o"), t);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("resolution"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("voxels"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("bad_alloc"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o"));
 }

@@ -11,10 +11,16 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
+#include <map>
 #include <sstream>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -87,6 +93,44 @@ void writeCsvs(const std::string& run_dir, const std::vector<ScanRecord>& scans)
   io::writeFileAtomic(run_dir + "/metrics.csv", met.str());
 }
 
+// RUN_DIR/mission.status: key = value lines (state, pid, started, reason).
+const char* const kStatus = "mission.status";
+
+void writeStatus(const std::string& run_dir, const std::string& state, const std::string& reason = "") {
+  char started[32];
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  std::strftime(started, sizeof started, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  std::string s = "# ess-offline: the state of the mission in this directory\nstate = " + state +
+                  "\npid = " + std::to_string(::getpid()) + "\nsince = " + started + "\n";
+  if (!reason.empty()) {
+    std::string one_line = reason;
+    std::replace(one_line.begin(), one_line.end(), '\n', ' ');
+    s += "reason = " + one_line + "\n";
+  }
+  io::writeFileAtomic(run_dir + "/" + kStatus, s);
+}
+
+std::map<std::string, std::string> readStatus(const std::string& run_dir) {
+  std::map<std::string, std::string> kv;
+  std::error_code ec;
+  if (!fs::is_regular_file(run_dir + "/" + kStatus, ec)) return kv;
+  std::istringstream in(io::readFile(run_dir + "/" + kStatus));
+  for (std::string line; std::getline(in, line);) {
+    const auto eq = line.find(" = ");
+    if (!line.empty() && line[0] != '#' && eq != std::string::npos) kv[line.substr(0, eq)] = line.substr(eq + 3);
+  }
+  return kv;
+}
+
+std::size_t scansIn(const std::string& run_dir) {
+  std::size_t n = 0;
+  std::error_code ec;
+  for (fs::directory_iterator it(run_dir + "/scans", ec), end; !ec && it != end; it.increment(ec)) ++n;
+  return n;
+}
+
 // The mission path over the truth's projection and the coverage curves (Fig. 4.13).
 void drawPictures(const std::string& run_dir, const OfflineWorlds& w, const OfflineResult& R,
                   const std::vector<std::vector<Eigen::Vector2i>>& legs, const std::string& title) {
@@ -112,16 +156,70 @@ OfflineWorlds loadOfflineWorlds(const std::string& prior_dir, const std::string&
   // Ground truth: the mesh the scanners see and its voxel model; the prior on the same grid.
   const auto tw = io::loadWorld(truth_dir);
   const auto truth_scene = world::buildScene(tw.hall, tw.layout, tw.templates, tw.layout_path);
-  const world::GridGeometry geo = world::GridGeometry::covering(truth_scene.bounds(), resolution_m);
+  const world::GridGeometry geo = world::checkedCovering(truth_scene.bounds(), resolution_m, "[pk] resolution_m");
   const auto pw = io::loadWorld(prior_dir);
   const auto prior_scene = world::buildScene(pw.hall, pw.layout, pw.templates, pw.layout_path);
   return OfflineWorlds{sim::MeshScene::fromScene(truth_scene), geo, voxelized(truth_scene, geo),
                        voxelized(prior_scene, geo), pw.hall.start_xy};
 }
 
+namespace {
+// The mission itself (runOffline around it keeps mission.status).
+OfflineResult runMission(const std::string& prior_dir, const std::string& truth_dir, const OfflineParams& P,
+                         const std::string& run_dir, const std::function<void(std::size_t, std::size_t)>& progress);
+}  // namespace
+
+const std::vector<std::string>& offlineOutputs() {
+  static const std::vector<std::string> k = {"scans", "sps.csv", "metrics.csv", "dynamic.bt", "static.bt", "terrestrial.bt",
+                                             "mission_path.png", "coverage.png", "summary.json", kStatus};
+  return k;
+}
+
+void prepareOfflineRunDir(const std::string& run_dir, bool force) {
+  const auto st = readStatus(run_dir);
+  const std::string state = st.count("state") ? st.at("state") : "";
+  if (state == "running" && st.count("pid")) {
+    const pid_t pid = static_cast<pid_t>(std::atol(st.at("pid").c_str()));
+    if (pid > 0 && pid != ::getpid() && ::kill(pid, 0) == 0)
+      throw IoError(run_dir + ": a mission is running there (ess-offline pid " + st.at("pid") + ", since " +
+                    (st.count("since") ? st.at("since") : "?") + ")");
+  }
+  const bool finished = fs::exists(run_dir + "/summary.json") && (state.empty() || state == "done");
+  const std::size_t scans = scansIn(run_dir);
+  const bool interrupted = !finished && ((!state.empty() && state != "done") || scans > 0 || fs::exists(run_dir + "/sps.csv"));
+  if (!force && finished) throw IoError(run_dir + ": holds a previous mission (use --force to overwrite)");
+  if (!force && interrupted)
+    throw IoError(run_dir + ": holds an interrupted mission (" + std::to_string(scans) + " scans, no summary" +
+                  (state.empty() ? std::string() : "; " + std::string(kStatus) + ": " + state +
+                                                       (st.count("since") ? " since " + st.at("since") : std::string()) +
+                                                       (st.count("reason") ? ", " + st.at("reason") : std::string())) +
+                  "): it cannot be resumed; use --force to start it again from scan 1 (its outputs are removed first)");
+  if (force)
+    for (const auto& name : offlineOutputs()) {
+      std::error_code ec;
+      fs::remove_all(run_dir + "/" + name, ec);
+      if (ec) throw IoError(run_dir + "/" + name + ": cannot remove the previous mission's output: " + ec.message());
+    }
+}
+
+void markOfflineDone(const std::string& run_dir) { writeStatus(run_dir, "done"); }
+
 OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_dir, const OfflineParams& P,
                          const std::string& run_dir, const std::function<void(std::size_t, std::size_t)>& progress) {
   fs::create_directories(run_dir + "/scans");
+  writeStatus(run_dir, "running");
+  try {
+    return runMission(prior_dir, truth_dir, P, run_dir, progress);
+  } catch (const std::exception& e) {
+    try { writeStatus(run_dir, "failed", e.what()); } catch (const std::exception&) {}  // a full disk: stays "running"
+    throw;
+  }
+}
+
+namespace {
+
+OfflineResult runMission(const std::string& prior_dir, const std::string& truth_dir, const OfflineParams& P,
+                         const std::string& run_dir, const std::function<void(std::size_t, std::size_t)>& progress) {
   const OfflineWorlds w = loadOfflineWorlds(prior_dir, truth_dir, P.resolution_m);
   const sim::AngComb comb = offlineScanners(P);
   mission::MissionCore core(w.prior, w.start_xy, missionConfigOf(P, comb), steadyStopwatch());
@@ -166,5 +264,7 @@ OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_
   drawPictures(run_dir, w, R, legs, title);
   return R;
 }
+
+}  // namespace
 
 }  // namespace ess::pipeline

@@ -24,7 +24,7 @@ PriorModel loadPrior(const std::string& path, double resolution_m) {
   if (fs::is_directory(path)) {
     const auto w = io::loadWorld(path);
     const auto scene = world::buildScene(w.hall, w.layout, w.templates, w.layout_path);
-    world::VoxelGrid g(world::GridGeometry::covering(scene.bounds(), resolution_m));
+    world::VoxelGrid g(world::checkedCovering(scene.bounds(), resolution_m, "[pk] resolution_m"));
     world::voxelizeSurface(scene.combinedMesh(), g);
     m.grid = std::make_unique<raycast::StateGrid>(raycast::StateGrid::fromVoxelGrid(g, raycast::VoxelState::Free));
     m.start_xy = w.hall.start_xy;
@@ -44,13 +44,19 @@ PriorModel loadPrior(const std::string& path, double resolution_m) {
   const double half = 0.5 * tree.getResolution();
   b.extend(Eigen::Vector3d(x0 + half, y0 + half, z0 + half));
   b.extend(Eigen::Vector3d(x1 - half, y1 - half, z1 - half));
-  const auto geo = world::GridGeometry::covering(b, tree.getResolution());
+  const auto geo = world::checkedCovering(b, tree.getResolution(), path + ": the OctoMap's resolution");
   // A prior model's free space is implied: what the tree does not mark occupied is free.
   auto states = raycast::StateGrid::fromOctree(tree, geo);
   for (auto& v : states.data())
     if (v != static_cast<std::uint8_t>(raycast::VoxelState::Occupied)) v = static_cast<std::uint8_t>(raycast::VoxelState::Free);
   m.grid = std::make_unique<raycast::StateGrid>(std::move(states));
   return m;
+}
+
+const std::vector<std::string>& planOutputs() {
+  static const std::vector<std::string> k = {"sps.csv", "sps.json", "paths.csv", "candidates.csv", "visibility.ply",
+                                             "pk_output.png", "pk_candidates.png", "pk_visibility_3d.png", "summary.json"};
+  return k;
 }
 
 namespace {

@@ -4,6 +4,7 @@
 #include "ess/common/error.hpp"
 #include "ess/common/json.hpp"
 #include "ess/common/log.hpp"
+#include "ess/io/csv.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/io/sps_csv.hpp"
 #include "ess/io/world_io.hpp"
@@ -82,18 +83,6 @@ std::string fmt(double v, int prec = 3) {
   char b[32];
   std::snprintf(b, sizeof b, "%.*f", prec, v);
   return b;
-}
-
-std::vector<std::vector<std::string>> readCsv(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::vector<std::string>> rows;
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> cols;
-    std::stringstream s(line);
-    for (std::string c; std::getline(s, c, ',');) cols.push_back(c);
-    rows.push_back(cols);
-  }
-  return rows;
 }
 
 // A relative path in a matrix: as given when it exists from the current directory, else relative
@@ -230,6 +219,7 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
       j["coverage.S_M_lidar"] = res.scans.back().SM_lidar;
     }
     io::writeFileAtomic(dir + "/summary.json", j.dump(2) + "\n");  // written last: marks the run done
+    markOfflineDone(dir);
     ++S.done;
     if (progress) progress(k + 1, runs.size(), r.id);
   }
@@ -243,13 +233,14 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
   runs_table << "| run | scans | S_M terrestrial | S_M LiDAR | path (m) |\n|---|---|---|---|---|\n";
   for (const auto& r : runs) {
     const std::string dir = out + "/" + r.id;
-    const auto m = readCsv(dir + "/metrics.csv");
+    const auto m = io::readCsvFile(dir + "/metrics.csv");
     const auto sp = io::readSpsCsv(dir + "/sps.csv");
     auto& curve = curves[{r.variant, r.ang_comb}];
     for (std::size_t i = 1; i < m.size() && i <= sp.size(); ++i) {
       const io::SpsRow& s = sp[i - 1];
-      csv << r.id << "," << r.variant << "," << fs::path(r.world).filename().string() << "," << r.disturbance << "," << r.ang_comb
-          << "," << r.sensor_height_m << "," << r.seed << "," << m[i][0] << "," << s.phase << ","
+      csv << io::csvField(r.id) << "," << io::csvField(r.variant) << "," << io::csvField(fs::path(r.world).filename().string())
+          << "," << io::csvField(r.disturbance) << "," << r.ang_comb << "," << r.sensor_height_m << "," << r.seed << ","
+          << m[i][0] << "," << io::csvField(s.phase) << ","
           << (s.path_m ? fmt(*s.path_m) : std::string()) << "," << m[i][1]
           << "," << m[i][2] << "," << m[i][3] << "," << m[i][4] << "\n";
       if (curve.size() < i) curve.emplace_back(0.0, 0);

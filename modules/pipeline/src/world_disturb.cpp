@@ -2,6 +2,7 @@
 
 #include "ess/common/error.hpp"
 #include "ess/common/json.hpp"
+#include "ess/io/csv.hpp"
 #include "ess/io/fs.hpp"
 
 #include <cmath>
@@ -16,6 +17,7 @@ namespace ess::pipeline {
 
 DisturbSummary disturbWorld(const io::WorldFiles& w, const world::DisturbConfig& cfg,
                             const std::string& out_dir, bool overwrite) {
+  io::refuseOutputOverInputs(out_dir, {w.dir});
   io::StagingDir stage(out_dir, overwrite);
   const world::Scene scene = world::buildScene(w.hall, w.layout, w.templates, w.layout_path);
   const world::DisturbResult r = world::disturbLayout(scene, w.layout, cfg);
@@ -43,7 +45,7 @@ DisturbSummary disturbWorld(const io::WorldFiles& w, const world::DisturbConfig&
     for (const auto& d : r.deviations) {
       std::snprintf(buf, sizeof buf, ",%.6f,%.6f,%.6f,%.6f,%s\n", d.dx_m, d.dy_m, d.dz_m, d.dyaw_rad,
                     d.shifted ? "yes" : "no");
-      csv << d.name << buf;
+      csv << io::csvField(d.name) << buf;
       s.max_offset_m = std::max(s.max_offset_m, std::hypot(d.dx_m, d.dy_m));
     }
     io::writeFileAtomic(stage.file("ground_truth.csv"), csv.str());

@@ -78,6 +78,7 @@ void GenerateOptions::checkValid() const {
 Json generateWorld(const io::WorldFiles& w, const std::string& out_dir, const GenerateOptions& opt,
                    const StepProgress& progress) {
   opt.checkValid();
+  io::refuseOutputOverInputs(out_dir, {w.dir});
   auto report = [&](const std::string& step, std::size_t d, std::size_t t) {
     if (progress) progress(step, d, t);
   };
@@ -115,7 +116,7 @@ Json generateWorld(const io::WorldFiles& w, const std::string& out_dir, const Ge
   if (opt.write_cloud_ply) io::writeCloudPly(stage.file("reference_cloud.ply"), cloud);
 
   // Voxel model: shell and objects, surface voxels.
-  const world::GridGeometry geom = world::GridGeometry::covering(scene.bounds(), opt.resolution_m);
+  const world::GridGeometry geom = world::checkedCovering(scene.bounds(), opt.resolution_m, "[generate] resolution_m (--resolution)");
   world::VoxelGrid grid(geom);
   world::voxelizeSurface(scene.shell, grid);
   const std::size_t shell_voxels = grid.countOccupied();

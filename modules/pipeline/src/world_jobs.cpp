@@ -76,9 +76,25 @@ int checkWorldJob(const std::string& dir) {
   for (const auto& [i, j] : overlaps)
     std::printf("%s:%d: '%s' overlaps %s\n", w.layout_path.c_str(), w.layout.objects[i].line,
                 scene.objects[i].name.c_str(), j >= 0 ? ("'" + scene.objects[j].name + "'").c_str() : "a pillar");
-  std::printf("%s: %zu objects, %zu templates, %zu triangles, %zu overlaps\n", dir.c_str(), scene.objects.size(),
-              w.templates.size(), scene.numTriangles(), overlaps.size());
-  return overlaps.empty() ? 0 : 1;
+  // The robot's start: not inside an object's footprint or a pillar (outside the hall is already
+  // refused when the world is read).
+  const Eigen::Vector2d start = w.hall.start_xy;
+  std::size_t bad_start = 0;
+  for (std::size_t i = 0; i < scene.objects.size(); ++i)
+    if (world::insideConvex(scene.objects[i].footprint, start)) {
+      std::printf("%s: the start (%g, %g) lies inside object '%s' (%s:%d)\n", w.ini_path.c_str(), start.x(), start.y(),
+                  scene.objects[i].name.c_str(), w.layout_path.c_str(), w.layout.objects[i].line);
+      ++bad_start;
+    }
+  for (std::size_t k = 0; k < w.hall.pillars.size(); ++k)
+    if (((start - w.hall.pillars[k]).cwiseAbs().array() <= 0.5 * w.hall.pillar_size_m).all()) {
+      std::printf("%s: the start (%g, %g) lies inside pillar %zu at (%g, %g)\n", w.ini_path.c_str(), start.x(), start.y(),
+                  k + 1, w.hall.pillars[k].x(), w.hall.pillars[k].y());
+      ++bad_start;
+    }
+  std::printf("%s: %zu objects, %zu templates, %zu triangles, %zu overlaps%s\n", dir.c_str(), scene.objects.size(),
+              w.templates.size(), scene.numTriangles(), overlaps.size(), bad_start ? ", a blocked start" : "");
+  return overlaps.empty() && bad_start == 0 ? 0 : 1;
 }
 
 bool isBuiltinWorld(const std::string& name) { return name == "factory" || name == "cell"; }

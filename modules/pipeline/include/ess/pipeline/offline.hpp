@@ -74,10 +74,23 @@ struct OfflineResult {
 };
 
 /// Runs one mission. `prior_dir` and `truth_dir` are world directories (the truth usually a
-/// disturbed copy of the prior). Writes into `run_dir` (created): scans/, sps.csv, metrics.csv,
-/// dynamic.bt, static.bt, terrestrial.bt, mission_path.png, coverage.png, summary.json.
-/// `progress(done, total)` counts scans.
+/// disturbed copy of the prior). Writes into `run_dir` (created): mission.status (state = running
+/// from the start, failed with the reason on an error), scans/, sps.csv, metrics.csv, dynamic.bt,
+/// static.bt, terrestrial.bt, mission_path.png, coverage.png. The caller writes summary.json and
+/// then markOfflineDone. `progress(done, total)` counts scans.
 OfflineResult runOffline(const std::string& prior_dir, const std::string& truth_dir, const OfflineParams& params,
                          const std::string& run_dir, const std::function<void(std::size_t, std::size_t)>& progress = {});
+
+/// Every file and directory a mission writes into its run directory (offline.log aside).
+const std::vector<std::string>& offlineOutputs();
+
+/// Before a mission in `run_dir`: throws ess::IoError with what the directory holds and what to do
+/// when it holds a finished mission (summary.json), an interrupted one (mission.status not done, or
+/// scans without a summary: killed, SIGINT, a full disk) or a running one (its pid alive). With
+/// `force` (not for a running one) the previous mission's outputs are removed instead: a clean
+/// restart from scan 1, never old and new scans mixed.
+void prepareOfflineRunDir(const std::string& run_dir, bool force);
+/// mission.status: state = done (after the caller wrote summary.json).
+void markOfflineDone(const std::string& run_dir);
 
 }  // namespace ess::pipeline

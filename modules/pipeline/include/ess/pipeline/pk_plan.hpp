@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace ess::pipeline {
 
@@ -33,6 +34,9 @@ struct PriorModel {
 };
 /// From a world directory (layout + templates, voxelized at `resolution_m`) or an OctoMap .bt.
 PriorModel loadPrior(const std::string& path, double resolution_m);
+
+/// The names of the files runPlan may write into its run directory (pictures included).
+const std::vector<std::string>& planOutputs();
 
 /// Runs the PK phase and writes every output into `run_dir` (which must exist). Returns the
 /// summary, also merged into `summary_path` (default run_dir/summary.json) with the keys already
