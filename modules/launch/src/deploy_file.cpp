@@ -54,7 +54,10 @@ params::Schema processSchema(const std::string& name, ProcessSection& f, Process
   s.boolean("respawn", p.respawn, "restart when it exits or dies");
   s.number("respawn_delay_s", p.respawn_delay_s, "s", params::nonNegative(), "first back-off; doubles per restart");
   s.number("respawn_delay_max_s", p.respawn_delay_max_s, "s", params::nonNegative(), "back-off cap");
-  s.integer("max_restarts", p.max_restarts, "count", 0, 1000000, "then it stays down (the deployment goes on)");
+  s.integer("max_restarts", p.max_restarts, "count", 0, 1000000,
+            "restarts within restart_window_s; then it stays down (the deployment goes on)");
+  s.number("restart_window_s", p.restart_window_s, "s", params::positive(),
+           "a restart older than this no longer counts towards max_restarts");
   s.number("stable_s", p.stable_s, "s", params::nonNegative(), "running this long resets the back-off");
   s.choice("stop_signal", p.stop_signal,
            {{"SIGTERM", SIGTERM}, {"SIGINT", SIGINT}, {"SIGKILL", SIGKILL}, {"SIGHUP", SIGHUP}, {"SIGQUIT", SIGQUIT},

@@ -7,6 +7,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <deque>
 #include <fstream>
 #include <string>
 
@@ -27,7 +28,8 @@ struct Proc {
   int out_fd = -1, err_fd = -1;
   std::string out_buf, err_buf;
   std::ofstream log;
-  int restarts = 0;
+  int restarts = 0;                            ///< in all
+  std::deque<Clock::time_point> recent;        ///< restarts within spec.restart_window_s
   double delay_s = 0;
   Clock::time_point started{}, next_start{}, stop_sent{}, last_beat{};
   bool beat_seen = false, stop_requested = false, restart_after_stop = false;

@@ -3,6 +3,7 @@
 #include "process.hpp"
 
 #include "ess/common/error.hpp"
+#include "ess/io/fs.hpp"
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/app.hpp"
 #include "ess/nodes/bus.hpp"
@@ -16,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <poll.h>
+#include <sstream>
 #include <sys/wait.h>
 #include <vector>
 
@@ -25,6 +27,28 @@ namespace fs = std::filesystem;
 namespace {
 using namespace detail;
 
+const char* const kLogger = "lcm-logger";
+
+// The recording of one lcm-logger start: RUN_DIR/lcm.log, then lcm.1.log, lcm.2.log, ... so that a
+// restarted logger never writes over what an earlier one recorded.
+std::string nextRecording(const std::string& run_dir) {
+  std::string p = run_dir + "/lcm.log";
+  for (int k = 1; fs::exists(p); ++k) p = run_dir + "/lcm." + std::to_string(k) + ".log";
+  return p;
+}
+
+const char* stateName(State s) {
+  switch (s) {
+    case State::Waiting: return "waiting";
+    case State::Running: return "running";
+    case State::Backoff: return "backoff";
+    case State::Stopping: return "stopping";
+    case State::GaveUp: return "given_up";
+    case State::Stopped: return "stopped";
+  }
+  return "?";
+}
+
 class Sheriff {
  public:
   Sheriff(const Deployment& d) : d_(d), lcm_(d.lcm_url), bus_(lcm_, "ess-launch") {
@@ -32,9 +56,10 @@ class Sheriff {
     log_.open(d_.run_dir + "/logs/ess-launch.log", std::ios::app);
     if (d_.logger) {
       ProcessSpec l;
-      l.name = "lcm-logger";
+      l.name = kLogger;
       l.command = "lcm-logger";
-      l.args = {"-q", "-f", "--lcm-url=" + d_.lcm_url, "--channel=" + d_.logger_channels, d_.run_dir + "/lcm.log"};
+      // No -f: the file is new at every start (nextRecording), and lcm-logger refuses to overwrite.
+      l.args = {"-q", "--lcm-url=" + d_.lcm_url, "--channel=" + d_.logger_channels, ""};
       l.heartbeat = false;
       l.respawn = true;
       l.stop_signal = SIGINT;
@@ -66,6 +91,9 @@ class Sheriff {
     }
     if (nodes::stopRequested()) say("", std::string("signal ") + strsignal(nodes::stopSignal()) + ": stopping everything");
     stopAll();
+    writeStatus();
+    for (const auto& p : procs_)
+      if (p.restarts > 0) say(p.spec.name, "restarted " + std::to_string(p.restarts) + " times during the run");
     say("", "stopped");
     return gave_up_ ? kGaveUp : 0;
   }
@@ -84,11 +112,36 @@ class Sheriff {
     return false;
   }
 
+  bool isLogger(const Proc& p) const { return d_.logger && &p == &procs_.front(); }
+
   void start(Proc& p) {
+    if (isLogger(p)) {
+      p.spec.args.back() = recording_ = nextRecording(d_.run_dir);
+      if (p.restarts > 0) say(p.spec.name, "recording to " + recording_ + " (the earlier recordings are kept)");
+    }
     spawn(p, d_.lcm_url, d_.run_dir);
     std::string cmd = p.spec.command;
     for (const auto& a : p.spec.args) cmd += " " + a;
     say(p.spec.name, "started pid " + std::to_string(p.pid) + ": " + cmd);
+    writeStatus();
+  }
+
+  // RUN_DIR/status.ini, rewritten (atomically) on every start and exit: each process's state,
+  // pid, restarts in all and within its restart window; the logger's current recording.
+  void writeStatus() {
+    std::ostringstream s;
+    s << "# ess-launch status of deployment " << d_.name << ", " << stamp() << " (rewritten on every change)\n";
+    for (const auto& p : procs_) {
+      s << "[" << p.spec.name << "]\nstate = " << stateName(p.state) << "\npid = " << p.pid << "\nrestarts = " << p.restarts
+        << "\nrecent_restarts = " << p.recent.size() << "\n";
+      if (isLogger(p)) s << "file = " << recording_ << "\n";
+    }
+    try {
+      io::writeFileAtomic(d_.run_dir + "/status.ini", s.str());
+    } catch (const std::exception& e) {
+      if (!status_failed_) say("", std::string("cannot write the status file: ") + e.what());
+      status_failed_ = true;
+    }
   }
 
   void requestStop(Proc& p, const std::string& why, bool restart) {
@@ -112,27 +165,38 @@ class Sheriff {
     if (stopping_all_ || (was_stopping && !p.restart_after_stop)) {
       p.state = State::Stopped;
       say(p.spec.name, how);
+      writeStatus();
       return;
     }
     if (!restart) {
       p.state = State::Stopped;
       say(p.spec.name, how + " (no respawn)");
+      writeStatus();
       return;
     }
-    if (p.restarts >= p.spec.max_restarts) {
+    // Restarts decay: only those within the window count towards max_restarts.
+    while (!p.recent.empty() && since(p.recent.front()) > p.spec.restart_window_s) p.recent.pop_front();
+    char b[160];
+    if (static_cast<int>(p.recent.size()) >= p.spec.max_restarts) {
       p.state = State::GaveUp;
       gave_up_ = true;
-      say(p.spec.name, how + "; restarted " + std::to_string(p.restarts) + " times already: giving up");
+      std::snprintf(b, sizeof b, "; restarted %zu times in the last %g s already: giving up", p.recent.size(),
+                    p.spec.restart_window_s);
+      say(p.spec.name, how + b);
+      writeStatus();
       return;
     }
     if (since(p.started) >= p.spec.stable_s) p.delay_s = 0;
     p.delay_s = p.delay_s <= 0 ? p.spec.respawn_delay_s : std::min(p.spec.respawn_delay_max_s, 2 * p.delay_s);
     ++p.restarts;
+    p.recent.push_back(Clock::now());
     p.state = State::Backoff;
     p.next_start = Clock::now() + std::chrono::microseconds(static_cast<long long>(p.delay_s * 1e6));
-    char b[64];
-    std::snprintf(b, sizeof b, "; restart %d/%d in %.1f s", p.restarts, p.spec.max_restarts, p.delay_s);
-    say(p.spec.name, how + b);
+    std::snprintf(b, sizeof b, "; restart %zu/%d in %.1f s", p.recent.size(), p.spec.max_restarts, p.delay_s);
+    std::string msg = how + b;
+    if (p.restarts != static_cast<int>(p.recent.size())) msg += " (" + std::to_string(p.restarts) + " in all)";
+    say(p.spec.name, msg);
+    writeStatus();
   }
 
   void step() {
@@ -222,7 +286,8 @@ class Sheriff {
   nodes::Bus bus_;
   std::vector<Proc> procs_;
   std::ofstream log_;
-  bool stopping_all_ = false, gave_up_ = false;
+  std::string recording_;  ///< the logger's current file
+  bool stopping_all_ = false, gave_up_ = false, status_failed_ = false;
 };
 
 }  // namespace

@@ -19,7 +19,8 @@ struct ProcessSpec {
   bool respawn = true;                       ///< restart when it exits or dies
   double respawn_delay_s = 1.0;              ///< first back-off; doubles per restart
   double respawn_delay_max_s = 30.0;         ///< back-off cap
-  int max_restarts = 5;                      ///< then it stays down (the deployment goes on)
+  int max_restarts = 5;                      ///< within restart_window_s: then it stays down (the deployment goes on)
+  double restart_window_s = 300.0;           ///< a restart older than this no longer counts
   double stable_s = 60.0;                    ///< running this long resets the back-off
   int stop_signal = 15;                      ///< SIGTERM
   double grace_s = 5.0;                      ///< after the stop signal, then SIGKILL
