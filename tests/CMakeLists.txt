@@ -7,7 +7,7 @@ ess_add_gtest(test_world SOURCES world/test_mesh.cpp world/test_layout.cpp world
 ess_add_gtest(test_world_catalogue SOURCES world/test_catalogue.cpp
   DEPS ess::world LABELS unit)
 ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_grid_io.cpp io/test_world_io.cpp io/test_sps_csv.cpp
-  io/test_codec.cpp
+  io/test_codec.cpp io/test_fs.cpp
   DEPS ess::io ess::world ess::octomap LABELS integration)
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")
@@ -42,6 +42,10 @@ if(TARGET ess::render)
 endif()
 ess_add_gtest(test_launch SOURCES launch/test_launch.cpp DEPS ess::launch ess::common LABELS unit)
 target_include_directories(test_launch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The supervisor as a process in a private netns (issue #11: the logger's restarts, their decay).
+ess_add_gtest(test_launch_supervisor SOURCES launch/test_supervisor.cpp DEPS ess::common ess::msgs LABELS integration TIMEOUT 120)
+target_include_directories(test_launch_supervisor PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(test_launch_supervisor ess-launch)
 ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
 target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer)
