@@ -26,7 +26,7 @@ ess_add_gtest(test_apps_offline SOURCES apps/test_ess_offline.cpp
 add_dependencies(test_apps_offline ess-offline ess-world)
 # LCM processes (issue 6): messages, bridge, nodes in-process over memq://, apps in a private netns.
 ess_add_gtest(test_lcm_bridge SOURCES lcm/test_bridge.cpp DEPS ess::bridge LABELS unit)
-ess_add_gtest(test_lcm_nodes SOURCES lcm/test_nodes.cpp DEPS ess::nodes LABELS unit)
+ess_add_gtest(test_lcm_nodes SOURCES lcm/test_nodes.cpp lcm/test_hardening.cpp DEPS ess::nodes LABELS unit)
 target_include_directories(test_lcm_nodes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_lcm_processes SOURCES lcm/test_processes.cpp DEPS ess::nodes ess::io LABELS integration TIMEOUT 300)
 target_include_directories(test_lcm_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,5 +1,6 @@
 #include "ess/common/log.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -46,9 +47,28 @@ void setFile(const std::string& path) {
   if (!path.empty()) s.file.open(path, std::ios::app);
 }
 
-void write(Level l, const std::string& message) {
+std::string sanitize(const std::string& text, std::size_t max_bytes) {
+  static const char* kHex = "0123456789abcdef";
+  std::string out;
+  out.reserve(std::min(text.size(), max_bytes));
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (i == max_bytes) return out + "...";
+    const auto c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 || c == 0x7f) {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
+void write(Level l, const std::string& raw) {
   auto& s = state();
   if (l < s.level) return;
+  const std::string message = sanitize(raw);
   std::lock_guard<std::mutex> lock(s.mu);
   std::cerr << "[" << name(l) << "] " << message << "\n";
   if (s.file.is_open()) {

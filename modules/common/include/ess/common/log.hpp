@@ -16,7 +16,13 @@ void setLevel(Level level);
 Level level();
 /// Also append every message to `path` (created if missing). Empty path: stop.
 void setFile(const std::string& path);
+/// Writes one line; control bytes of `message` (C0, DEL: NUL, ESC, CR, LF, ...) are written as
+/// \xNN (sanitize()), so that text taken from a message cannot forge or garble a log line.
 void write(Level level, const std::string& message);
+
+/// `text` with every control byte (below 0x20, and 0x7f) as \xNN and, beyond `max_bytes` of
+/// input, cut with "...": text from a message made safe to log or to echo in a reply.
+std::string sanitize(const std::string& text, std::size_t max_bytes = std::string::npos);
 
 template <typename... Args>
 std::string cat(Args&&... args) {

@@ -1,0 +1,112 @@
+// Issue #11 "Hardening": on the robot's LAN any host can publish on any channel, so a message's
+// values are checked as carefully as its bytes. Each test publishes what a forger (or a failing
+// disk) would produce, raw where Bus::publish would refuse it, and checks that the processes'
+// classes go on with their real work.
+#include "ess/bridge/convert.hpp"
+#include "ess/msgs/channels.hpp"
+#include "ess/nodes/husky.hpp"
+#include "ess/nodes/leica.hpp"
+#include "ess/nodes/renderer.hpp"
+#include "ess/sensors/embree_lidar.hpp"
+#include "scene_util.hpp"
+#include "test_util.hpp"
+
+#include <ess_msgs/lidar_scan_t.hpp>
+#include <ess_msgs/scan_done_t.hpp>
+#include <ess_msgs/scan_failed_t.hpp>
+#include <ess_msgs/scan_request_t.hpp>
+#include <ess_msgs/sim_ack_t.hpp>
+#include <ess_msgs/sim_clock_t.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <limits>
+#include <stdexcept>
+
+using namespace ess;
+
+namespace {
+
+/// What a forger sends: encoded without Bus::publish's validation.
+template <typename T>
+void publishRaw(lcm::LCM& lcm, const std::string& channel, const T& m) {
+  const int n = m.getEncodedSize();
+  std::vector<std::uint8_t> buf(static_cast<std::size_t>(n));
+  m.encode(buf.data(), 0, n);
+  lcm.publish(channel, buf.data(), static_cast<unsigned>(n));
+}
+
+ess_msgs::sim_clock_t clockTick(std::int64_t utime, std::int64_t tick) {
+  ess_msgs::sim_clock_t m;
+  m.version = m.kVersion;
+  m.utime = utime;
+  m.step_us = 10000;
+  m.tick = tick;
+  m.rate = 1.0;
+  m.lockstep = false;
+  m.paused = false;
+  return m;
+}
+
+struct Rig {
+  lcm::LCM lcm{"memq://"};
+  nodes::Bus bus{lcm, "test"};
+  nodes::SimClock clock{bus, nodes::SimClockConfig{}};
+  void tick(int n = 1) {
+    for (int i = 0; i < n; ++i) {
+      clock.publishTick();
+      bus.drain();
+    }
+  }
+};
+
+nodes::HuskyConfig exactHusky() {
+  nodes::HuskyConfig h;
+  h.base.odometry_errors = false;
+  return h;
+}
+
+struct LeicaRig : Rig {
+  world::Scene scene = test::smallHall();
+  sim::MeshScene mesh = sim::MeshScene::fromScene(scene);
+  test::TempDir dir;
+  nodes::SimScanBackend sim_backend{mesh, sim::ScanSpec::terrestrial(2.0)};
+  nodes::HuskySim husky;
+  nodes::LeicaNode leica;
+  std::vector<ess_msgs::scan_failed_t> failed;
+  std::vector<ess_msgs::scan_done_t> done;
+  static nodes::LeicaConfig cfg(const std::string& out) {
+    nodes::LeicaConfig c;
+    c.duration_s = 0.5;
+    c.out_dir = out;
+    return c;
+  }
+  explicit LeicaRig(nodes::ScanBackend* backend = nullptr)
+      : husky(bus, exactHusky(), nodes::CollisionMap::fromScene(scene)),
+        leica(bus, cfg(dir / "scans"), backend ? *backend : sim_backend) {
+    bus.subscribe<ess_msgs::scan_failed_t>(msgs::kScanFailed, [this](const ess_msgs::scan_failed_t& m) { failed.push_back(m); });
+    bus.subscribe<ess_msgs::scan_done_t>(msgs::kScanDone, [this](const ess_msgs::scan_done_t& m) { done.push_back(m); });
+  }
+  ess_msgs::scan_request_t request(std::int64_t id, const std::string& name) const {
+    ess_msgs::scan_request_t r;
+    r.version = r.kVersion;
+    r.utime = 0;
+    r.request_id = id;
+    r.requester = "test";
+    r.name = name;
+    return r;
+  }
+};
+
+}  // namespace
+
+// --- 16: logs ---------------------------------------------------------------------------------
+
+TEST(HardeningLogTest, ControlBytesAreEscapedInLogLines) {
+  testing::internal::CaptureStderr();
+  ess::log::warn("leica: request from ", std::string("ev\0il\x1b[31m\r\n", 12));
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(err, "[warn] leica: request from ev\\x00il\\x1b[31m\\x0d\\x0a\n");
+}
