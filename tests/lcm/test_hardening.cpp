@@ -102,6 +102,48 @@ struct LeicaRig : Rig {
 
 }  // namespace
 
+// --- 3: exceptions in handlers ----------------------------------------------------------------
+
+TEST(HardeningHandlerTest, AThrowingHandlerIsLoggedAndTheNextMessageHandled) {
+  lcm::LCM lcm("memq://");
+  nodes::Bus bus(lcm, "test");
+  std::vector<std::int64_t> handled;
+  bus.subscribe<ess_msgs::sim_ack_t>(msgs::kSimAck, [&](const ess_msgs::sim_ack_t& a) {
+    if (a.tick == 0) throw std::runtime_error("No space left on device");
+    handled.push_back(a.tick);
+  });
+  for (std::int64_t i = 0; i < 2; ++i) {
+    ess_msgs::sim_ack_t a;
+    a.version = a.kVersion;
+    a.utime = 0;
+    a.tick = i;
+    a.process = "x";
+    bus.publish(msgs::kSimAck, a);
+  }
+  EXPECT_NO_THROW(bus.drain());
+  EXPECT_EQ(handled, std::vector<std::int64_t>{1});
+  EXPECT_EQ(bus.handlerErrors(), 1u);
+}
+
+TEST(HardeningHandlerTest, TheRendererGoesOnWhenTheMapPictureCannotBeWritten) {
+  Rig rig;
+  const auto scene = test::smallHall();
+  const auto mesh = sim::MeshScene::fromScene(scene);
+  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
+  sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(4.0, 4.0), false, 1);
+  nodes::RendererConfig cfg;
+  cfg.map_period_us = 200000;
+  int attempts = 0;
+  nodes::RendererNode renderer(rig.bus, cfg, lidar, nullptr, [&](std::int64_t, const Eigen::Isometry3d&) {
+    ++attempts;
+    throw std::runtime_error("map.png: No space left on device");
+  });
+  EXPECT_NO_THROW(rig.tick(101));
+  EXPECT_EQ(renderer.scans(), 10u);
+  EXPECT_EQ(attempts, 5);
+  EXPECT_EQ(renderer.mapFailures(), 5u);
+}
+
 // --- 16: logs ---------------------------------------------------------------------------------
 
 TEST(HardeningLogTest, ControlBytesAreEscapedInLogLines) {

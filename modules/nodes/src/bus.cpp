@@ -14,6 +14,16 @@
 
 namespace ess::nodes {
 
+void Burst::hit(const std::string& who, const std::string& what) {
+  ++total_;
+  if (burst_++ == 0) ess::log::warn(who, ": ", what);
+}
+
+void Burst::end(const std::string& who, const std::string& kind) {
+  if (burst_ > 1) ess::log::info(who, ": ", burst_, " ", kind, " in a row, ended");
+  burst_ = 0;
+}
+
 Heartbeat::Heartbeat(Bus& bus, std::string name, double period_s)
     : bus_(bus), name_(std::move(name)), period_us_(static_cast<std::int64_t>(period_s * 1e6)) {}
 
@@ -45,7 +55,8 @@ SimTime::SimTime(Bus& bus, TickFn on_tick) : bus_(bus), on_tick_(std::move(on_ti
     started_ = true;
     now_us_ = m.utime;
     ++ticks_;
-    if (!m.paused && on_tick_) on_tick_(m.utime, step);
+    // Guarded here too, so that a failing tick is still acknowledged (lockstep goes on).
+    if (!m.paused && on_tick_) bus_.guarded(msgs::kSimClock, [&] { on_tick_(m.utime, step); });
     if (m.lockstep) {
       ess_msgs::sim_ack_t a;
       a.version = a.kVersion;

@@ -33,7 +33,13 @@ void RendererNode::onTick(std::int64_t utime, std::int64_t) {
   }
   if (map_ && cfg_.map_period_us > 0 && utime >= next_map_) {
     next_map_ += cfg_.map_period_us * ((utime - next_map_) / cfg_.map_period_us + 1);
-    map_(utime, *pose_);
+    // The picture is a by-product: a failed write (disk full) is logged, the sensors go on.
+    try {
+      map_(utime, *pose_);
+      map_failures_.end(bus_.process(), "map picture failures");
+    } catch (const std::exception& e) {
+      map_failures_.hit(bus_.process(), std::string("the map picture was not written (going on): ") + e.what());
+    }
   }
 }
 

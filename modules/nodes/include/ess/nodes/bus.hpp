@@ -11,11 +11,26 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace ess::nodes {
+
+/// Counts events of one kind (rejected clock ticks, failing handlers, forged poses) and logs the
+/// first of each burst only: a flood costs one log line, and the burst's end says how long it was.
+class Burst {
+ public:
+  /// Counts one; logs "who: what" (a warning) when it starts a burst.
+  void hit(const std::string& who, const std::string& what);
+  /// A normal event again: ends the burst, logging its length when it had more than one.
+  void end(const std::string& who, const std::string& kind);
+  std::size_t total() const { return total_; }
+
+ private:
+  std::size_t total_ = 0, burst_ = 0;
+};
 
 class Bus {
  public:
@@ -69,18 +84,45 @@ class Bus {
 
   std::size_t rejected() const { return rejected_; }
 
+  /// Runs `f` (a handler's work for `channel`) and catches every exception: it is logged with the
+  /// channel (the first of a burst) and counted, and false returned. Every subscription runs
+  /// under it: no exception escapes into LCM's C code (which would leave its buffers broken).
+  template <typename F>
+  bool guarded(const std::string& channel, F&& f) noexcept {
+    try {
+      f();
+      if (!failing_.empty())
+        if (auto it = failing_.find(channel); it != failing_.end()) it->second.end(process_, "failures of the handler of " + channel);
+      return true;
+    } catch (const std::exception& e) {
+      failed(channel, e.what());
+    } catch (...) {
+      failed(channel, "an exception of an unknown type");
+    }
+    return false;
+  }
+  /// Exceptions caught by guarded() (every channel).
+  std::size_t handlerErrors() const { return handler_errors_; }
+
  private:
   struct Handler {
     Bus* bus = nullptr;
     std::function<void(const lcm::ReceiveBuffer*, const std::string&)> fn;
   };
-  static void dispatch(const lcm::ReceiveBuffer* rb, const std::string& ch, Handler* h) { h->fn(rb, ch); }
+  static void dispatch(const lcm::ReceiveBuffer* rb, const std::string& ch, Handler* h) {
+    h->bus->guarded(ch, [&] { h->fn(rb, ch); });
+  }
+  void failed(const std::string& channel, const std::string& what) {
+    ++handler_errors_;
+    failing_[channel].hit(process_, "the handler of " + channel + " failed (going on): " + what);
+  }
 
   lcm::LCM& lcm_;
   std::string process_;
   std::vector<lcm::Subscription*> subs_;
   std::vector<std::unique_ptr<Handler>> handlers_;
-  std::size_t rejected_ = 0;
+  std::size_t rejected_ = 0, handler_errors_ = 0;
+  std::map<std::string, Burst> failing_;
 };
 
 /// The wall clock in microseconds since the epoch.

@@ -1,7 +1,8 @@
 #pragma once
 // ess-renderer's node: from GROUND_TRUTH_POSE it publishes LIDAR_SCAN every lidar_period_us of
 // simulated time (Embree range image), CAMERA_IMAGE every camera_period_us (when a camera is
-// given), and calls the map-picture hook every map_period_us.
+// given), and calls the map-picture hook every map_period_us (an exception of the hook, e.g. a
+// full disk, is logged and counted: the sensors go on).
 
 #include "ess/nodes/bus.hpp"
 #include "ess/sensors/sources.hpp"
@@ -27,6 +28,7 @@ class RendererNode {
   RendererNode(Bus& bus, RendererConfig cfg, sensors::LidarSource& lidar, sensors::CameraSource* camera = nullptr, MapHook map = {});
   std::size_t scans() const { return scans_; }
   std::size_t images() const { return images_; }
+  std::size_t mapFailures() const { return map_failures_.total(); }
 
  private:
   void onTick(std::int64_t utime, std::int64_t step_us);
@@ -40,6 +42,7 @@ class RendererNode {
   std::optional<Eigen::Isometry3d> pose_;
   std::int64_t next_lidar_ = -1, next_cam_ = -1, next_map_ = -1;
   std::size_t scans_ = 0, images_ = 0;
+  Burst map_failures_;
   sensors::RangeImage image_;
 };
 
