@@ -102,6 +102,59 @@ struct LeicaRig : Rig {
 
 }  // namespace
 
+// --- 2: durations -----------------------------------------------------------------------------
+
+TEST(HardeningDurationTest, AHugeCommandTimeoutCannotSwitchTheDeadManOff) {
+  Rig rig;
+  auto cfg = exactHusky();
+  cfg.cmd_timeout_us = 500000;
+  nodes::HuskySim husky(rig.bus, cfg, nodes::CollisionMap::box(-50, 50, -50, 50));
+  rig.tick();
+  ess_msgs::velocity_cmd_t c;
+  c.version = c.kVersion;
+  c.utime = 0;
+  c.source = "forger";
+  c.v_mps = 0.5;
+  c.w_radps = 0.0;
+  c.timeout_us = std::numeric_limits<std::int64_t>::max();
+  publishRaw(rig.lcm, msgs::kCmdVel, c);
+  rig.bus.drain();
+  rig.tick(300);  // 3 s without another command
+  EXPECT_EQ(husky.base().state().v_mps, 0.0) << "the base still drives";
+  EXPECT_LT(husky.base().state().gt_pose.x(), 0.6);
+}
+
+TEST(HardeningDurationTest, EveryDurationFieldHasADocumentedMaximum) {
+  ess_msgs::velocity_cmd_t c{};
+  c.version = c.kVersion;
+  c.timeout_us = 1'000'000;
+  EXPECT_EQ(bridge::validate(c), "");
+  c.timeout_us = 1'000'001;
+  EXPECT_NE(bridge::validate(c), "");
+  auto k = clockTick(0, 0);
+  k.step_us = 60'000'000;
+  EXPECT_EQ(bridge::validate(k), "");
+  k.step_us = 60'000'001;
+  EXPECT_NE(bridge::validate(k), "");
+  ess_msgs::scan_progress_t p{};
+  p.version = p.kVersion;
+  p.num_sectors = 12;
+  p.remaining_us = 3'600'000'000LL;
+  EXPECT_EQ(bridge::validate(p), "");
+  p.remaining_us = 3'600'000'001LL;
+  EXPECT_NE(bridge::validate(p), "");
+  ess_msgs::scan_done_t d{};
+  d.version = d.kVersion;
+  d.path = "/x.ply";
+  d.sensor_orientation[0] = 1;
+  d.duration_us = 3'600'000'000LL;
+  EXPECT_EQ(bridge::validate(d), "");
+  d.duration_us = 3'600'000'001LL;
+  EXPECT_NE(bridge::validate(d), "");
+  d.duration_us = -1;
+  EXPECT_NE(bridge::validate(d), "");
+}
+
 // --- 3: exceptions in handlers ----------------------------------------------------------------
 
 TEST(HardeningHandlerTest, AThrowingHandlerIsLoggedAndTheNextMessageHandled) {

@@ -45,6 +45,14 @@ std::string length(const M& m, const V& v, long long expected, const std::string
   return {};
 }
 
+/// A duration field: in [0, max_us].
+template <typename M>
+std::string duration(const M& m, std::int64_t v, std::int64_t max_us, const std::string& name) {
+  if (v < 0) return bad(m, "negative " + name);
+  if (v > max_us) return bad(m, name + " " + std::to_string(v) + " beyond its maximum " + std::to_string(max_us));
+  return {};
+}
+
 #define ESS_CHECK(expr)            \
   do {                             \
     std::string e_ = (expr);       \
@@ -143,7 +151,7 @@ std::string validate(const ess_msgs::wheel_odom_t& m) {
 std::string validate(const ess_msgs::velocity_cmd_t& m) {
   ESS_CHECK(header(m));
   if (!std::isfinite(m.v_mps) || !std::isfinite(m.w_radps)) return bad(m, "velocity is not finite");
-  if (m.timeout_us < 0) return bad(m, "negative timeout_us");
+  ESS_CHECK(duration(m, m.timeout_us, kMaxCmdTimeoutUs, "timeout_us"));
   return {};
 }
 
@@ -194,6 +202,7 @@ std::string validate(const ess_msgs::scan_progress_t& m) {
   ESS_CHECK(header(m));
   if (m.num_sectors <= 0 || m.sector < 0 || m.sector > m.num_sectors) return bad(m, "bad sector counts");
   if (!(m.fraction >= 0.0f && m.fraction <= 1.0f)) return bad(m, "fraction not in [0, 1]");
+  ESS_CHECK(duration(m, m.remaining_us, kMaxScanDurationUs, "remaining_us"));
   return {};
 }
 
@@ -202,6 +211,7 @@ std::string validate(const ess_msgs::scan_done_t& m) {
   ESS_CHECK(pose(m, m.sensor_position, m.sensor_orientation, "sensor"));
   if (m.path.empty()) return bad(m, "empty path");
   if (m.num_points < 0) return bad(m, "negative num_points");
+  ESS_CHECK(duration(m, m.duration_us, kMaxScanDurationUs, "duration_us"));
   return {};
 }
 
@@ -250,7 +260,8 @@ std::string validate(const ess_msgs::heartbeat_t& m) {
 
 std::string validate(const ess_msgs::sim_clock_t& m) {
   ESS_CHECK(header(m));
-  if (m.step_us < 0 || m.tick < 0) return bad(m, "negative step or tick");
+  if (m.tick < 0) return bad(m, "negative tick");
+  ESS_CHECK(duration(m, m.step_us, kMaxClockStepUs, "step_us"));
   if (!std::isfinite(m.rate) || m.rate < 0) return bad(m, "bad rate");
   return {};
 }

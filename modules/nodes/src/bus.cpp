@@ -70,7 +70,8 @@ SimTime::SimTime(Bus& bus, TickFn on_tick) : bus_(bus), on_tick_(std::move(on_ti
 
 void SimClockConfig::checkValid() const {
   if (!(rate >= 0) || !std::isfinite(rate)) throw std::invalid_argument("SimClockConfig: rate must be >= 0 (0: as fast as possible)");
-  if (step_us <= 0) throw std::invalid_argument("SimClockConfig: step_us must be positive");
+  if (step_us <= 0 || step_us > bridge::kMaxClockStepUs)
+    throw std::invalid_argument("SimClockConfig: step_us must be positive and at most " + std::to_string(bridge::kMaxClockStepUs));
   if (start_utime < 0) throw std::invalid_argument("SimClockConfig: negative start_utime");
   if (lockstep && participants.empty()) throw std::invalid_argument("SimClockConfig: lockstep needs participants");
 }

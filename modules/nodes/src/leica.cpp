@@ -30,7 +30,8 @@ io::ScanData SimScanBackend::acquire(const Eigen::Isometry3d& pose, std::uint64_
 }
 
 void LeicaConfig::checkValid() const {
-  if (!(duration_s >= 0) || !std::isfinite(duration_s)) throw std::invalid_argument("LeicaConfig: duration_s must be >= 0");
+  if (!(duration_s >= 0) || !(duration_s * 1e6 <= static_cast<double>(bridge::kMaxScanDurationUs)))
+    throw std::invalid_argument("LeicaConfig: duration_s must be in [0, " + std::to_string(bridge::kMaxScanDurationUs / 1000000) + "]");
   if (sectors < 1) throw std::invalid_argument("LeicaConfig: sectors must be >= 1");
   if (format != "ply" && format != "pcd") throw std::invalid_argument("LeicaConfig: format must be ply or pcd");
   if (out_dir.empty()) throw std::invalid_argument("LeicaConfig: empty out_dir");

@@ -20,9 +20,16 @@
 #include <ess_msgs/velocity_cmd_t.hpp>
 #include <ess_msgs/wheel_odom_t.hpp>
 
+#include <cstdint>
 #include <string>
 
 namespace ess::bridge {
+
+/// The documented maxima of the duration fields (docs/channels.md): a message beyond one is
+/// rejected like a NaN, so that no single message can switch a dead-man or a schedule off.
+inline constexpr std::int64_t kMaxCmdTimeoutUs = 1'000'000;         ///< velocity_cmd_t.timeout_us: 1 s
+inline constexpr std::int64_t kMaxClockStepUs = 60'000'000;         ///< sim_clock_t.step_us: 60 s ([clock] step_ms)
+inline constexpr std::int64_t kMaxScanDurationUs = 3'600'000'000;   ///< scan_progress_t.remaining_us, scan_done_t.duration_us: 1 h
 
 std::string validate(const ess_msgs::pose_cov_t& m);
 std::string validate(const ess_msgs::wheel_odom_t& m);
