@@ -197,6 +197,27 @@ TEST(HardeningHandlerTest, TheRendererGoesOnWhenTheMapPictureCannotBeWritten) {
   EXPECT_EQ(renderer.mapFailures(), 5u);
 }
 
+// --- 11: a bad request is answered ------------------------------------------------------------
+
+TEST(HardeningLeicaTest, AnUnsafeNameIsAnsweredWithBadRequest) {
+  LeicaRig rig;
+  rig.tick(3);
+  publishRaw(rig.lcm, msgs::kScanRequest, rig.request(4, "../evil"));
+  rig.bus.drain();
+  ASSERT_EQ(rig.failed.size(), 1u);
+  EXPECT_EQ(rig.failed[0].request_id, 4);
+  EXPECT_EQ(rig.failed[0].code, +ess_msgs::scan_failed_t::BAD_REQUEST);
+  EXPECT_NE(rig.failed[0].reason.find("../evil"), std::string::npos) << rig.failed[0].reason;
+  EXPECT_FALSE(rig.leica.busy());
+  // Control bytes of the name do not reach the reply (nor the logs) raw (an LCM string ends at NUL).
+  publishRaw(rig.lcm, msgs::kScanRequest, rig.request(5, "a\x1b[2J\x7f" "b"));
+  rig.bus.drain();
+  ASSERT_EQ(rig.failed.size(), 2u);
+  EXPECT_EQ(rig.failed[1].code, +ess_msgs::scan_failed_t::BAD_REQUEST);
+  EXPECT_EQ(rig.failed[1].reason.find('\x1b'), std::string::npos);
+  EXPECT_NE(rig.failed[1].reason.find("a\\x1b[2J\\x7fb"), std::string::npos) << rig.failed[1].reason;
+}
+
 // --- 16: logs ---------------------------------------------------------------------------------
 
 TEST(HardeningLogTest, ControlBytesAreEscapedInLogLines) {

@@ -224,7 +224,7 @@ TEST(LeicaTest, RefusesWhileScanningMovingOrWithoutPose) {
   rig.tick(210);
   ASSERT_EQ(rig.done.size(), 1u);
   {
-    ess_msgs::scan_request_t r;  // published raw (Bus::publish validates): rejected at decode
+    ess_msgs::scan_request_t r;  // published raw (Bus::publish validates): rejected at decode, answered
     r.version = r.kVersion;
     r.utime = 0;
     r.request_id = 4;
@@ -235,16 +235,19 @@ TEST(LeicaTest, RefusesWhileScanningMovingOrWithoutPose) {
     rig.lcm.publish(msgs::kScanRequest, buf.data(), static_cast<unsigned>(n));
     rig.bus.drain();
     EXPECT_GE(rig.bus.rejected(), 1u);
+    ASSERT_EQ(rig.failed.size(), 3u);
+    EXPECT_EQ(rig.failed[2].request_id, 4);
+    EXPECT_EQ(rig.failed[2].code, +ess_msgs::scan_failed_t::BAD_REQUEST);
   }
   rig.request(2, "scan_2");  // exists already
-  ASSERT_EQ(rig.failed.size(), 3u);
-  EXPECT_EQ(rig.failed[2].code, +ess_msgs::scan_failed_t::BAD_REQUEST);
+  ASSERT_EQ(rig.failed.size(), 4u);
+  EXPECT_EQ(rig.failed[3].code, +ess_msgs::scan_failed_t::BAD_REQUEST);
   // Moving.
   rig.cmd(0.5, 0.0);
   rig.tick(30);
   rig.request(5);
-  ASSERT_EQ(rig.failed.size(), 4u);
-  EXPECT_EQ(rig.failed[3].code, +ess_msgs::scan_failed_t::MOVING);
+  ASSERT_EQ(rig.failed.size(), 5u);
+  EXPECT_EQ(rig.failed[4].code, +ess_msgs::scan_failed_t::MOVING);
 }
 
 TEST(LeicaTest, MovingDuringTheScanFailsIt) {

@@ -1,5 +1,7 @@
 #include "ess/bridge/validate.hpp"
 
+#include "ess/common/log.hpp"
+
 #include <cmath>
 #include <sstream>
 
@@ -194,7 +196,8 @@ std::string validate(const ess_msgs::image_t& m) {
 
 std::string validate(const ess_msgs::scan_request_t& m) {
   ESS_CHECK(header(m));
-  if (!m.name.empty() && !isSafeName(m.name)) return bad(m, "name '" + m.name + "' is not a safe file stem");
+  if (!m.name.empty() && !isSafeName(m.name))
+    return bad(m, "name '" + ess::log::sanitize(m.name, 80) + "' is not a safe file stem (1-64 of [A-Za-z0-9_-], not starting with '-')");
   return {};
 }
 

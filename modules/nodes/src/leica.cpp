@@ -63,7 +63,10 @@ LeicaNode::LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend)
       fail(id, ess_msgs::scan_failed_t::MOVING, "the robot moved during the scan");
     }
   });
-  bus_.subscribe<ess_msgs::scan_request_t>(msgs::kScanRequest, [this](const ess_msgs::scan_request_t& r) { onRequest(r); });
+  // A request that fails validation (an unsafe name) is answered: the requester does not wait.
+  bus_.subscribe<ess_msgs::scan_request_t>(
+      msgs::kScanRequest, [this](const ess_msgs::scan_request_t& r) { onRequest(r); },
+      [this](const ess_msgs::scan_request_t& r, const std::string& why) { fail(r.request_id, ess_msgs::scan_failed_t::BAD_REQUEST, why); });
 }
 
 bool LeicaNode::moving() const {
@@ -78,7 +81,7 @@ void LeicaNode::fail(std::int64_t id, std::int8_t code, const std::string& reaso
   f.utime = time_.nowUs();
   f.request_id = id;
   f.code = code;
-  f.reason = reason;
+  f.reason = ess::log::sanitize(reason, 2000);  // it may quote the request: no raw control bytes
   bus_.publish(msgs::kScanFailed, f);
 }
 

@@ -44,20 +44,22 @@ class Bus {
   lcm::LCM& lcm() { return lcm_; }
   const std::string& process() const { return process_; }
 
-  /// Calls `f` with every well-formed T arriving on `channel`; logs and counts the others.
+  /// Calls `f` with every well-formed T arriving on `channel`; logs and counts the others. A
+  /// message that decodes but fails validation (e.g. a request with an unsafe name) also goes to
+  /// `invalid` with the reason, when given, so that it can be answered.
   template <typename T>
-  void subscribe(const std::string& channel, std::function<void(const T&)> f) {
+  void subscribe(const std::string& channel, std::function<void(const T&)> f,
+                 std::function<void(const T&, const std::string& why)> invalid = {}) {
     auto h = std::make_unique<Handler>();
     h->bus = this;
-    h->fn = [f = std::move(f), this](const lcm::ReceiveBuffer* rb, const std::string& ch) {
+    h->fn = [f = std::move(f), invalid = std::move(invalid), this](const lcm::ReceiveBuffer* rb, const std::string& ch) {
       T msg;
       std::string err;
-      if (!bridge::decode(rb->data, rb->data_size, msg, err)) {
-        ++rejected_;
-        ess::log::error(process_, ": rejected a message on ", ch, ": ", err);
-        return;
-      }
-      f(msg);
+      const auto d = bridge::decodeAs(rb->data, rb->data_size, msg, err);
+      if (d == bridge::Decoded::Ok) return f(msg);
+      ++rejected_;
+      ess::log::error(process_, ": rejected a message on ", ch, ": ", err);
+      if (d == bridge::Decoded::Invalid && invalid) invalid(msg, err);
     };
     subs_.push_back(lcm_.subscribeFunction(channel, &Bus::dispatch, h.get()));
     handlers_.push_back(std::move(h));
