@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
     auto cfg = ess::nodes::readRendererConfig(ini, spec, noise);
     const auto scene = ess::nodes::loadScene(a.positional()[0]);
     const auto mesh = ess::sim::MeshScene::fromScene(scene);
+    cfg.workspace = ess::nodes::hallWorkspace(scene.hall);  // a forged pose outside the hall is not used
     const std::string url = a.get("url", ess::msgs::lcmUrl());
     lcm::LCM lcm(url);
     if (!lcm.good()) throw ess::IoError("LCM " + url + ": cannot start");

@@ -218,6 +218,64 @@ TEST(HardeningLeicaTest, AnUnsafeNameIsAnsweredWithBadRequest) {
   EXPECT_NE(rig.failed[1].reason.find("a\\x1b[2J\\x7fb"), std::string::npos) << rig.failed[1].reason;
 }
 
+// --- 12: forged poses, empty scans -----------------------------------------------------------
+
+TEST(HardeningLeicaTest, AForgedPoseOutsideTheHallIsNotUsed) {
+  LeicaRig rig;
+  rig.tick(3);
+  bridge::PoseWithCov forged;
+  forged.pose = bridge::fromPlanar(1000.0, 0.0, 0.0);
+  rig.bus.publish(msgs::kGroundTruthPose, bridge::toLcm(forged));
+  rig.bus.drain();
+  publishRaw(rig.lcm, msgs::kScanRequest, rig.request(7, ""));
+  rig.bus.drain();
+  rig.tick(60);
+  ASSERT_EQ(rig.done.size(), 1u);
+  EXPECT_GT(rig.done[0].num_points, 100);
+  EXPECT_NEAR(rig.done[0].sensor_position[0], 0.0, 1e-6);
+  EXPECT_EQ(rig.leica.posesRejected(), 1u);
+}
+
+TEST(HardeningRendererTest, AForgedPoseOutsideTheHallIsNotUsed) {
+  Rig rig;
+  const auto scene = test::smallHall();
+  const auto mesh = sim::MeshScene::fromScene(scene);
+  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
+  sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(4.0, 4.0), false, 1);
+  nodes::RendererConfig cfg;
+  cfg.workspace = nodes::hallWorkspace(scene.hall);
+  nodes::RendererNode renderer(rig.bus, cfg, lidar);
+  std::vector<double> xs;
+  rig.bus.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [&](const ess_msgs::lidar_scan_t& m) { xs.push_back(m.sensor_position[1]); });
+  rig.tick(5);
+  bridge::PoseWithCov forged;
+  forged.pose = bridge::fromPlanar(1.0, -300.0, 0.0);
+  for (int i = 0; i < 30; ++i) {
+    rig.bus.publish(msgs::kGroundTruthPose, bridge::toLcm(forged));
+    rig.tick();
+  }
+  ASSERT_GE(xs.size(), 3u);
+  for (double y : xs) EXPECT_NEAR(y, 0.0, 1e-9);
+  EXPECT_GE(renderer.posesRejected(), 30u);
+}
+
+TEST(HardeningLeicaTest, AnEmptyScanIsAFailure) {
+  struct Empty : nodes::ScanBackend {
+    io::ScanData acquire(const Eigen::Isometry3d&, std::uint64_t) override { return {}; }
+    std::string name() const override { return "empty"; }
+  } empty;
+  LeicaRig rig(&empty);
+  rig.tick(3);
+  publishRaw(rig.lcm, msgs::kScanRequest, rig.request(8, "sp08"));
+  rig.bus.drain();
+  rig.tick(60);
+  EXPECT_TRUE(rig.done.empty());
+  ASSERT_EQ(rig.failed.size(), 1u);
+  EXPECT_EQ(rig.failed[0].request_id, 8);
+  EXPECT_EQ(rig.failed[0].code, +ess_msgs::scan_failed_t::SIM_FAILED);
+  EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/sp08.ply"));
+}
+
 // --- 16: logs ---------------------------------------------------------------------------------
 
 TEST(HardeningLogTest, ControlBytesAreEscapedInLogLines) {

@@ -38,7 +38,8 @@ void LeicaConfig::checkValid() const {
 }
 
 LeicaNode::LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend)
-    : bus_(bus), cfg_(std::move(cfg)), backend_(backend), time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }) {
+    : bus_(bus), cfg_(std::move(cfg)), backend_(backend), time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }),
+      pose_gate_(backend.workspace()) {
   cfg_.checkValid();
   namespace fs = std::filesystem;
   fs::create_directories(cfg_.out_dir);
@@ -53,7 +54,8 @@ LeicaNode::LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend)
     }
   }
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kGroundTruthPose, [this](const ess_msgs::pose_cov_t& m) {
-    base_pose_ = bridge::fromLcm(m)->pose;
+    const auto pose = bridge::fromLcm(m)->pose;
+    if (pose_gate_.accept(bus_.process(), msgs::kGroundTruthPose, pose)) base_pose_ = pose;
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
     base_state_ = m;
@@ -141,6 +143,10 @@ void LeicaNode::finish(std::int64_t utime) {
   } catch (const std::exception& e) {
     job_.reset();
     return fail(j.request_id, ess_msgs::scan_failed_t::SIM_FAILED, std::string("acquisition failed: ") + e.what());
+  }
+  if (d.points_world.empty()) {
+    job_.reset();
+    return fail(j.request_id, ess_msgs::scan_failed_t::SIM_FAILED, "the scan has no points (nothing in range of the sensor)");
   }
   d.sensor_pose_world = j.sensor_pose;
   const std::string sum = bridge::scanChecksum(d);

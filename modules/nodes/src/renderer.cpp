@@ -8,9 +8,10 @@ namespace ess::nodes {
 RendererNode::RendererNode(Bus& bus, RendererConfig cfg, sensors::LidarSource& lidar, sensors::CameraSource* camera,
                            MapHook map)
     : bus_(bus), cfg_(std::move(cfg)), lidar_(lidar), camera_(camera), map_(std::move(map)),
-      time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }) {
+      time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }), pose_gate_(cfg_.workspace) {
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kGroundTruthPose, [this](const ess_msgs::pose_cov_t& m) {
-    pose_ = bridge::fromLcm(m)->pose;
+    const auto pose = bridge::fromLcm(m)->pose;
+    if (pose_gate_.accept(bus_.process(), msgs::kGroundTruthPose, pose)) pose_ = pose;
   });
 }
 

@@ -34,6 +34,7 @@ MeshScene::MeshScene(const world::Mesh& mesh, const std::vector<std::int32_t>& f
 
   Impl& im = *impl_;
   im.labels = face_labels;
+  for (const auto& v : mesh.vertices) im.bounds.extend(v);
   im.planes.resize(nf);
   for (std::size_t f = 0; f < nf; ++f) {
     const Eigen::Vector3d& a = mesh.vertices[static_cast<std::size_t>(mesh.faces[f][0])];
@@ -92,6 +93,7 @@ MeshScene::MeshScene(MeshScene&&) noexcept = default;
 MeshScene& MeshScene::operator=(MeshScene&&) noexcept = default;
 
 std::size_t MeshScene::numTriangles() const { return impl_->planes.size(); }
+const Eigen::AlignedBox3d& MeshScene::bounds() const { return impl_->bounds; }
 
 std::int32_t MeshScene::faceLabel(std::size_t face) const { return impl_->labels.at(face); }
 

@@ -18,6 +18,7 @@ struct MeshScene::Impl {
   RTCScene scene = nullptr;
   std::vector<Eigen::Vector4d> planes;  ///< per face: unit normal n and n . a (n = 0: degenerate)
   std::vector<std::int32_t> labels;     ///< per face
+  Eigen::AlignedBox3d bounds;           ///< of the vertices
 
   Impl() = default;
   Impl(const Impl&) = delete;

@@ -4,10 +4,12 @@
 // name), reports progress on SCAN_PROGRESS as the head turns through its sectors over the
 // configured duration of simulated time, then acquires the scan at the pose where the scanner
 // stands, writes it atomically (temporary file, fsync, rename) with its pose and checksum, and
-// only then publishes SCAN_DONE. Moving during the scan fails it.
+// only then publishes SCAN_DONE. Moving during the scan fails it; so does an empty scan. A base
+// pose outside the backend's workspace (the hall) is not used.
 
 #include "ess/io/scan_io.hpp"
 #include "ess/nodes/bus.hpp"
+#include "ess/nodes/pose_gate.hpp"
 #include "ess/sim/scan_sim.hpp"
 
 #include <Eigen/Geometry>
@@ -24,6 +26,8 @@ class ScanBackend {
   /// The scan from `sensor_pose_world` (world-frame points). Throws on failure.
   virtual io::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) = 0;
   virtual std::string name() const = 0;
+  /// Where the scanner can stand (the hall); a base pose outside it is not used. Unset: anywhere.
+  virtual std::optional<Eigen::AlignedBox3d> workspace() const { return std::nullopt; }
 };
 
 /// The Embree scanner simulation on the ground-truth mesh.
@@ -32,6 +36,8 @@ class SimScanBackend : public ScanBackend {
   SimScanBackend(const sim::MeshScene& scene, sim::ScanSpec spec) : scene_(scene), spec_(std::move(spec)) {}
   io::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) override;
   std::string name() const override { return "sim:" + spec_.model.name; }
+  /// The mesh's box (the hall's shell).
+  std::optional<Eigen::AlignedBox3d> workspace() const override { return scene_.bounds(); }
 
  private:
   const sim::MeshScene& scene_;
@@ -57,6 +63,8 @@ class LeicaNode {
   bool busy() const { return job_.has_value(); }
   std::size_t done() const { return done_; }
   std::size_t refused() const { return refused_; }
+  /// Poses from the bus not used (outside the workspace).
+  std::size_t posesRejected() const { return pose_gate_.rejected(); }
 
  private:
   struct Job {
@@ -77,6 +85,7 @@ class LeicaNode {
   LeicaConfig cfg_;
   ScanBackend& backend_;
   SimTime time_;
+  PoseGate pose_gate_;
   std::optional<Eigen::Isometry3d> base_pose_;
   std::optional<ess_msgs::controller_state_t> base_state_;
   std::optional<Job> job_;

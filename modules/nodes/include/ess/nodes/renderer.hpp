@@ -5,6 +5,7 @@
 // full disk, is logged and counted: the sensors go on).
 
 #include "ess/nodes/bus.hpp"
+#include "ess/nodes/pose_gate.hpp"
 #include "ess/sensors/sources.hpp"
 
 #include <functional>
@@ -20,6 +21,8 @@ struct RendererConfig {
   bool camera_png = false;                 ///< PNG-compress the images
   std::int64_t map_period_us = 0;          ///< 0: no picture
   float range_unit_m = 0.001f;
+  /// Where the base can be (hallWorkspace()); a pose outside is not used. Unset: anywhere.
+  std::optional<Eigen::AlignedBox3d> workspace;
 };
 
 class RendererNode {
@@ -29,6 +32,8 @@ class RendererNode {
   std::size_t scans() const { return scans_; }
   std::size_t images() const { return images_; }
   std::size_t mapFailures() const { return map_failures_.total(); }
+  /// Poses from the bus not used (outside the workspace).
+  std::size_t posesRejected() const { return pose_gate_.rejected(); }
 
  private:
   void onTick(std::int64_t utime, std::int64_t step_us);
@@ -39,6 +44,7 @@ class RendererNode {
   sensors::CameraSource* camera_;
   MapHook map_;
   SimTime time_;
+  PoseGate pose_gate_;
   std::optional<Eigen::Isometry3d> pose_;
   std::int64_t next_lidar_ = -1, next_cam_ = -1, next_map_ = -1;
   std::size_t scans_ = 0, images_ = 0;

@@ -6,6 +6,7 @@
 #include "ess/world/scene.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -47,6 +48,8 @@ class MeshScene {
   MeshScene& operator=(const MeshScene&) = delete;
 
   std::size_t numTriangles() const;
+  /// The axis-aligned box of every vertex (empty for an empty mesh).
+  const Eigen::AlignedBox3d& bounds() const;
   std::int32_t faceLabel(std::size_t face) const;
 
   /// The first surface at a distance in [tnear_m, tfar_m] along `direction` (any length > 0; it is
