@@ -102,6 +102,44 @@ struct LeicaRig : Rig {
 
 }  // namespace
 
+// --- 1: the simulation clock ------------------------------------------------------------------
+
+TEST(HardeningClockTest, AForgedJumpForwardDoesNotFreezeTheSimulation) {
+  Rig rig;
+  const auto scene = test::smallHall();
+  const auto mesh = sim::MeshScene::fromScene(scene);
+  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
+  sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(4.0, 4.0), false, 1);
+  nodes::RendererNode renderer(rig.bus, nodes::RendererConfig{}, lidar);
+  rig.tick(20);
+  const auto scans0 = renderer.scans();
+  publishRaw(rig.lcm, msgs::kSimClock, clockTick(1'000'000'000'000'000'000LL, 21));
+  rig.bus.drain();
+  rig.tick(100);  // 1 s of the real clock: ~10 LiDAR scans
+  EXPECT_GE(renderer.scans() - scans0, 9u) << "the renderer's schedule jumped with the forged tick";
+  EXPECT_EQ(husky.time().nowUs(), rig.clock.nowUs() - 10000) << "the Husky follows the real clock";
+  EXPECT_EQ(husky.time().ignoredTicks(), 1u);
+}
+
+TEST(HardeningClockTest, ATickBackIsIgnoredButARealRestartIsFollowed) {
+  lcm::LCM lcm("memq://");
+  nodes::Bus bus(lcm, "participant");
+  std::vector<std::int64_t> seen;
+  nodes::SimTime t(bus, [&](std::int64_t u, std::int64_t) { seen.push_back(u); });
+  for (int i = 0; i < 20; ++i) publishRaw(lcm, msgs::kSimClock, clockTick(i * 10000, i));
+  bus.drain();
+  publishRaw(lcm, msgs::kSimClock, clockTick(0, 0));  // one forged "restart"
+  for (int i = 20; i < 25; ++i) publishRaw(lcm, msgs::kSimClock, clockTick(i * 10000, i));
+  bus.drain();
+  ASSERT_EQ(seen.size(), 25u);
+  for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_GT(seen[i], seen[i - 1]) << "tick " << i;
+  // A clock that really restarted keeps ticking from its new start: followed after a few ticks.
+  for (int i = 0; i < 30; ++i) publishRaw(lcm, msgs::kSimClock, clockTick(i * 10000, i));
+  bus.drain();
+  EXPECT_EQ(t.nowUs(), 290000);
+  EXPECT_EQ(t.ignoredTicks(), 1u + nodes::SimTime::kConfirmTicks - 1);
+}
+
 // --- 2: durations -----------------------------------------------------------------------------
 
 TEST(HardeningDurationTest, AHugeCommandTimeoutCannotSwitchTheDeadManOff) {

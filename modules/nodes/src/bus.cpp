@@ -13,6 +13,16 @@
 #include <unistd.h>
 
 namespace ess::nodes {
+namespace {
+void acknowledge(Bus& bus, const ess_msgs::sim_clock_t& m) {
+  ess_msgs::sim_ack_t a;
+  a.version = a.kVersion;
+  a.utime = m.utime;
+  a.tick = m.tick;
+  a.process = bus.process();
+  bus.publish(msgs::kSimAck, a);
+}
+}  // namespace
 
 void Burst::hit(const std::string& who, const std::string& what) {
   ++total_;
@@ -44,28 +54,45 @@ void Heartbeat::poll(std::int64_t sim_utime, const std::string& status, bool for
 }
 
 SimTime::SimTime(Bus& bus, TickFn on_tick) : bus_(bus), on_tick_(std::move(on_tick)) {
-  bus_.subscribe<ess_msgs::sim_clock_t>(msgs::kSimClock, [this](const ess_msgs::sim_clock_t& m) {
-    if (started_ && m.utime <= now_us_) {
-      if (m.tick != 0) return;  // a duplicate or late tick
-      // Tick 0 again: the clock's process was restarted; follow the new run.
-      ess::log::warn(bus_.process(), ": the simulation clock restarted at ", m.utime, " us");
-      started_ = false;
-    }
-    const std::int64_t step = started_ ? m.utime - now_us_ : m.step_us;
-    started_ = true;
-    now_us_ = m.utime;
-    ++ticks_;
-    // Guarded here too, so that a failing tick is still acknowledged (lockstep goes on).
-    if (!m.paused && on_tick_) bus_.guarded(msgs::kSimClock, [&] { on_tick_(m.utime, step); });
-    if (m.lockstep) {
-      ess_msgs::sim_ack_t a;
-      a.version = a.kVersion;
-      a.utime = m.utime;
-      a.tick = m.tick;
-      a.process = bus_.process();
-      bus_.publish(msgs::kSimAck, a);
-    }
-  });
+  bus_.subscribe<ess_msgs::sim_clock_t>(msgs::kSimClock, [this](const ess_msgs::sim_clock_t& m) { onClock(m); });
+}
+
+std::int64_t SimTime::maxJumpUs() const { return kMaxJumpSteps * std::max<std::int64_t>(step_us_, 1000); }
+
+void SimTime::onClock(const ess_msgs::sim_clock_t& m) {
+  if (!started_) return follow(m, m.step_us);
+  const std::int64_t dt = m.utime - now_us_;
+  if (dt > 0 && dt <= maxJumpUs()) {
+    candidate_.reset();
+    ignored_.end(bus_.process(), "ignored SIM_CLOCK ticks");
+    return follow(m, dt);
+  }
+  if (candidate_ && m.tick > candidate_->tick && m.utime > candidate_->utime && m.utime - candidate_->utime <= maxJumpUs())
+    candidate_ = Candidate{m.utime, m.tick, candidate_->count + 1};
+  else
+    candidate_ = Candidate{m.utime, m.tick, 1};
+  if (candidate_->count >= kConfirmTicks) {
+    ess::log::warn(bus_.process(), ": the simulation clock restarted at ", m.utime, " us (", kConfirmTicks,
+                   " ticks agree): following it");
+    candidate_.reset();
+    ignored_.end(bus_.process(), "ignored SIM_CLOCK ticks");
+    started_ = false;
+    return follow(m, m.step_us);
+  }
+  ignored_.hit(bus_.process(), ess::log::cat("SIM_CLOCK tick ", m.tick, " at ", m.utime, " us ",
+                                             dt > 0 ? "jumps ahead" : (dt < 0 ? "goes back" : "repeats"), " from ", now_us_,
+                                             " us: ignored (a new timeline is followed after ", kConfirmTicks, " ticks agree)"));
+  if (m.lockstep) acknowledge(bus_, m);
+}
+
+void SimTime::follow(const ess_msgs::sim_clock_t& m, std::int64_t step_us) {
+  if (!started_) step_us_ = m.step_us;
+  started_ = true;
+  now_us_ = m.utime;
+  ++ticks_;
+  // Guarded here too, so that a failing tick is still acknowledged (lockstep goes on).
+  if (!m.paused && on_tick_) bus_.guarded(msgs::kSimClock, [&] { on_tick_(m.utime, step_us); });
+  if (m.lockstep) acknowledge(bus_, m);
 }
 
 void SimClockConfig::checkValid() const {

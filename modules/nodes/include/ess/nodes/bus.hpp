@@ -6,6 +6,7 @@
 #include "ess/bridge/codec.hpp"
 #include "ess/common/log.hpp"
 
+#include <ess_msgs/sim_clock_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
 #include <chrono>
@@ -13,6 +14,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -145,21 +147,41 @@ class Heartbeat {
   std::int64_t period_us_, last_us_ = 0, seq_ = 0;
 };
 
-/// A participant's view of the simulation clock: calls on_tick(utime, step_us) for every tick
-/// (ticks that go back in time are ignored), then, in lockstep mode, acknowledges it on SIM_ACK.
+/// A participant's view of the simulation clock: calls on_tick(utime, step_us) for every tick it
+/// follows, then, in lockstep mode, acknowledges it on SIM_ACK. A tick may advance the time by
+/// at most kMaxJumpSteps steps (lost ticks are tolerated); one that jumps further, goes back or
+/// repeats is ignored (counted, logged once per burst), so that one forged SIM_CLOCK cannot move
+/// every schedule to the year 33658. A new timeline (a clock that really restarted) is followed
+/// once kConfirmTicks consecutive ignored ticks agree with each other. Ignored ticks are
+/// acknowledged too, so that a restarted lockstep clock is not stalled while it is confirmed.
 class SimTime {
  public:
+  static constexpr std::int64_t kMaxJumpSteps = 100;
+  static constexpr int kConfirmTicks = 10;
   using TickFn = std::function<void(std::int64_t utime, std::int64_t step_us)>;
   SimTime(Bus& bus, TickFn on_tick);
   bool started() const { return started_; }
   std::int64_t nowUs() const { return now_us_; }
   std::int64_t ticks() const { return ticks_; }
+  /// Ticks ignored (jumps, ticks back, repeats).
+  std::size_t ignoredTicks() const { return ignored_.total(); }
 
  private:
+  void onClock(const ess_msgs::sim_clock_t& m);
+  void follow(const ess_msgs::sim_clock_t& m, std::int64_t step_us);
+  std::int64_t maxJumpUs() const;
+
   Bus& bus_;
   TickFn on_tick_;
   bool started_ = false;
-  std::int64_t now_us_ = 0, ticks_ = 0;
+  std::int64_t now_us_ = 0, ticks_ = 0, step_us_ = 0;
+  /// The ignored ticks that agree with each other so far: their last time and tick, how many.
+  struct Candidate {
+    std::int64_t utime = 0, tick = 0;
+    int count = 0;
+  };
+  std::optional<Candidate> candidate_;
+  Burst ignored_;
 };
 
 /// The simulation clock (one process publishes it; everyone follows).
