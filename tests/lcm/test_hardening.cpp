@@ -11,6 +11,7 @@
 #include "scene_util.hpp"
 #include "test_util.hpp"
 
+#include <ess_msgs/heartbeat_t.hpp>
 #include <ess_msgs/lidar_scan_t.hpp>
 #include <ess_msgs/scan_done_t.hpp>
 #include <ess_msgs/scan_failed_t.hpp>
@@ -20,10 +21,14 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <stdexcept>
+#include <thread>
+#include <unistd.h>
 
 using namespace ess;
 
@@ -138,6 +143,89 @@ TEST(HardeningClockTest, ATickBackIsIgnoredButARealRestartIsFollowed) {
   bus.drain();
   EXPECT_EQ(t.nowUs(), 290000);
   EXPECT_EQ(t.ignoredTicks(), 1u + nodes::SimTime::kConfirmTicks - 1);
+}
+
+// --- 1b: the heartbeat says when the work stops; 16: it cannot be forged -----------------------
+
+TEST(HardeningHeartbeatTest, ReportsAWorkLoopThatRunsButDoesNothing) {
+  lcm::LCM lcm("memq://");
+  nodes::Bus bus(lcm, "participant");
+  bool failing = true;
+  nodes::SimTime t(bus, [&](std::int64_t, std::int64_t) {
+    if (failing) throw std::runtime_error("cannot render");
+  });
+  nodes::Heartbeat hb(bus, "participant", 0.0, 0.05);
+  std::vector<ess_msgs::heartbeat_t> beats;
+  bus.subscribe<ess_msgs::heartbeat_t>(msgs::kHeartbeat, [&](const ess_msgs::heartbeat_t& h) { beats.push_back(h); });
+  std::int64_t tick = 0;
+  auto ticks = [&](int n) {
+    for (int i = 0; i < n; ++i, ++tick) publishRaw(lcm, msgs::kSimClock, clockTick(tick * 10000, tick));
+    bus.drain();
+  };
+  ticks(3);
+  hb.poll(t.nowUs(), "rendering");
+  bus.drain();
+  ASSERT_EQ(beats.size(), 1u);
+  EXPECT_EQ(beats.back().health, +ess_msgs::heartbeat_t::OK);
+  std::this_thread::sleep_for(std::chrono::milliseconds(80));
+  ticks(3);
+  hb.poll(t.nowUs(), "rendering");
+  bus.drain();
+  ASSERT_EQ(beats.size(), 2u);
+  EXPECT_EQ(beats.back().health, +ess_msgs::heartbeat_t::FAILED);
+  EXPECT_EQ(beats.back().status.rfind("stalled: ", 0), 0u) << beats.back().status;
+  EXPECT_EQ(beats.back().progress, 0);
+  EXPECT_TRUE(hb.stalled());
+  failing = false;  // works again
+  ticks(2);
+  hb.poll(t.nowUs(), "rendering");
+  bus.drain();
+  EXPECT_EQ(beats.back().health, +ess_msgs::heartbeat_t::OK);
+  EXPECT_EQ(beats.back().progress, 2);
+  // Idle (no ticks at all) is not a stall.
+  std::this_thread::sleep_for(std::chrono::milliseconds(80));
+  hb.poll(t.nowUs(), "rendering");
+  bus.drain();
+  EXPECT_EQ(beats.back().health, +ess_msgs::heartbeat_t::OK);
+}
+
+TEST(HardeningHeartbeatTest, CarriesThePidAPerStartTokenAndAnAuthOnlyTheKeyHolderCanCompute) {
+  // SipHash-2-4's reference vectors (key 00..0f; messages "" and 00..0e).
+  nodes::HeartbeatKey key;
+  for (int i = 0; i < 16; ++i) key[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i);
+  std::uint8_t msg[15];
+  for (int i = 0; i < 15; ++i) msg[i] = static_cast<std::uint8_t>(i);
+  EXPECT_EQ(nodes::sipHash24(key, msg, 0), 0x726fdb47dd0e0e31ULL);
+  EXPECT_EQ(nodes::sipHash24(key, msg, 15), 0xa129ca6149be45e5ULL);
+
+  lcm::LCM lcm("memq://");
+  nodes::Bus bus(lcm, "renderer");
+  std::vector<ess_msgs::heartbeat_t> beats;
+  bus.subscribe<ess_msgs::heartbeat_t>(msgs::kHeartbeat, [&](const ess_msgs::heartbeat_t& h) { beats.push_back(h); });
+  ::setenv("ESS_HEARTBEAT_KEY", "000102030405060708090a0b0c0d0e0f", 1);
+  nodes::Heartbeat a(bus, "renderer", 0.0), b(bus, "renderer", 0.0);
+  ::unsetenv("ESS_HEARTBEAT_KEY");
+  a.poll(0, "x");
+  a.poll(0, "x");
+  b.poll(0, "x");
+  bus.drain();
+  ASSERT_EQ(beats.size(), 3u);
+  EXPECT_EQ(beats[0].version, 2);
+  EXPECT_EQ(beats[0].pid, static_cast<std::int32_t>(::getpid()));
+  EXPECT_EQ(beats[0].token, beats[1].token);
+  EXPECT_NE(beats[0].token, beats[2].token) << "another start, another token";
+  EXPECT_NE(beats[0].token, 0);
+  for (const auto& h : beats) EXPECT_EQ(h.auth, nodes::heartbeatAuth(key, h));
+  EXPECT_NE(beats[0].auth, beats[1].auth);
+  // A forger replays the last heartbeat with the next seq: without the key its auth is wrong.
+  auto forged = beats[1];
+  ++forged.seq;
+  EXPECT_NE(forged.auth, nodes::heartbeatAuth(key, forged));
+  // Without ESS_HEARTBEAT_KEY: auth 0.
+  nodes::Heartbeat c(bus, "renderer", 0.0);
+  c.poll(0, "x");
+  bus.drain();
+  EXPECT_EQ(beats.back().auth, 0);
 }
 
 // --- 2: durations -----------------------------------------------------------------------------

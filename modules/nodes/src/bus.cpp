@@ -7,7 +7,11 @@
 #include <ess_msgs/sim_clock_t.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <random>
 #include <stdexcept>
 #include <thread>
 #include <unistd.h>
@@ -34,13 +38,81 @@ void Burst::end(const std::string& who, const std::string& kind) {
   burst_ = 0;
 }
 
-Heartbeat::Heartbeat(Bus& bus, std::string name, double period_s)
-    : bus_(bus), name_(std::move(name)), period_us_(static_cast<std::int64_t>(period_s * 1e6)) {}
+std::optional<HeartbeatKey> heartbeatKeyFromEnv() {
+  const char* e = std::getenv("ESS_HEARTBEAT_KEY");
+  if (!e || std::strlen(e) != 32) return std::nullopt;
+  HeartbeatKey k{};
+  auto hex = [](char c) { return std::isdigit(static_cast<unsigned char>(c)) ? c - '0' : std::isxdigit(static_cast<unsigned char>(c)) ? (std::tolower(c) - 'a' + 10) : -1; };
+  for (std::size_t i = 0; i < 16; ++i) {
+    const int hi = hex(e[2 * i]), lo = hex(e[2 * i + 1]);
+    if (hi < 0 || lo < 0) return std::nullopt;
+    k[i] = static_cast<std::uint8_t>(hi * 16 + lo);
+  }
+  return k;
+}
+
+std::uint64_t sipHash24(const HeartbeatKey& key, const void* data, std::size_t n) {
+  const auto* in = static_cast<const std::uint8_t*>(data);
+  auto le64 = [](const std::uint8_t* p) {
+    std::uint64_t v = 0;
+    for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
+    return v;
+  };
+  auto rotl = [](std::uint64_t x, int b) { return (x << b) | (x >> (64 - b)); };
+  const std::uint64_t k0 = le64(key.data()), k1 = le64(key.data() + 8);
+  std::uint64_t v0 = 0x736f6d6570736575ULL ^ k0, v1 = 0x646f72616e646f6dULL ^ k1, v2 = 0x6c7967656e657261ULL ^ k0,
+                v3 = 0x7465646279746573ULL ^ k1;
+  auto round = [&] {
+    v0 += v1; v1 = rotl(v1, 13); v1 ^= v0; v0 = rotl(v0, 32);
+    v2 += v3; v3 = rotl(v3, 16); v3 ^= v2;
+    v0 += v3; v3 = rotl(v3, 21); v3 ^= v0;
+    v2 += v1; v1 = rotl(v1, 17); v1 ^= v2; v2 = rotl(v2, 32);
+  };
+  const std::size_t end = n - n % 8;
+  for (std::size_t i = 0; i < end; i += 8) {
+    const std::uint64_t m = le64(in + i);
+    v3 ^= m;
+    round();
+    round();
+    v0 ^= m;
+  }
+  std::uint64_t b = static_cast<std::uint64_t>(n) << 56;
+  for (std::size_t i = 0; i < n % 8; ++i) b |= static_cast<std::uint64_t>(in[end + i]) << (8 * i);
+  v3 ^= b;
+  round();
+  round();
+  v0 ^= b;
+  v2 ^= 0xff;
+  for (int i = 0; i < 4; ++i) round();
+  return v0 ^ v1 ^ v2 ^ v3;
+}
+
+std::int64_t heartbeatAuth(const HeartbeatKey& key, const ess_msgs::heartbeat_t& m) {
+  ess_msgs::heartbeat_t c = m;
+  c.auth = 0;
+  std::vector<std::uint8_t> buf(static_cast<std::size_t>(c.getEncodedSize()));
+  c.encode(buf.data(), 0, static_cast<int>(buf.size()));
+  return static_cast<std::int64_t>(sipHash24(key, buf.data(), buf.size()));
+}
+
+Heartbeat::Heartbeat(Bus& bus, std::string name, double period_s, double stall_s)
+    : bus_(bus), name_(std::move(name)), period_us_(static_cast<std::int64_t>(period_s * 1e6)),
+      stall_us_(static_cast<std::int64_t>(stall_s * 1e6)), key_(heartbeatKeyFromEnv()), seen_(bus.work()),
+      progress_us_(wallMicros()) {
+  std::random_device rd;
+  while (token_ == 0) token_ = static_cast<std::int64_t>((static_cast<std::uint64_t>(rd()) << 32) ^ rd());
+}
 
 void Heartbeat::poll(std::int64_t sim_utime, const std::string& status, bool force) {
   const std::int64_t now = wallMicros();
   if (!force && now - last_us_ < period_us_) return;
   last_us_ = now;
+  const Bus::Work& w = bus_.work();
+  if (w.handled != seen_.handled || w.offered == seen_.offered) {  // progress, or nothing to do
+    seen_ = w;
+    progress_us_ = now;
+  }
+  stalled_ = stall_us_ > 0 && now - progress_us_ > stall_us_;
   ess_msgs::heartbeat_t m;
   m.version = m.kVersion;
   m.utime = std::max<std::int64_t>(0, sim_utime);
@@ -48,8 +120,14 @@ void Heartbeat::poll(std::int64_t sim_utime, const std::string& status, bool for
   m.process = name_;
   m.pid = static_cast<std::int32_t>(::getpid());
   m.seq = seq_++;
-  m.health = m.OK;
-  m.status = status;
+  m.health = stalled_ ? m.FAILED : m.OK;
+  m.status = stalled_ ? ess::log::cat("stalled: ", w.offered - seen_.offered, " clock ticks not handled for ",
+                                      static_cast<double>(now - progress_us_) * 1e-6, " s; ", status)
+                      : status;
+  m.progress = w.handled;
+  m.token = token_;
+  m.auth = 0;
+  if (key_) m.auth = heartbeatAuth(*key_, m);
   bus_.publish(msgs::kHeartbeat, m);
 }
 
@@ -60,6 +138,7 @@ SimTime::SimTime(Bus& bus, TickFn on_tick) : bus_(bus), on_tick_(std::move(on_ti
 std::int64_t SimTime::maxJumpUs() const { return kMaxJumpSteps * std::max<std::int64_t>(step_us_, 1000); }
 
 void SimTime::onClock(const ess_msgs::sim_clock_t& m) {
+  ++bus_.work().offered;
   if (!started_) return follow(m, m.step_us);
   const std::int64_t dt = m.utime - now_us_;
   if (dt > 0 && dt <= maxJumpUs()) {
@@ -91,7 +170,7 @@ void SimTime::follow(const ess_msgs::sim_clock_t& m, std::int64_t step_us) {
   now_us_ = m.utime;
   ++ticks_;
   // Guarded here too, so that a failing tick is still acknowledged (lockstep goes on).
-  if (!m.paused && on_tick_) bus_.guarded(msgs::kSimClock, [&] { on_tick_(m.utime, step_us); });
+  if (m.paused || !on_tick_ || bus_.guarded(msgs::kSimClock, [&] { on_tick_(m.utime, step_us); })) ++bus_.work().handled;
   if (m.lockstep) acknowledge(bus_, m);
 }
 

@@ -6,9 +6,11 @@
 #include "ess/bridge/codec.hpp"
 #include "ess/common/log.hpp"
 
+#include <ess_msgs/heartbeat_t.hpp>
 #include <ess_msgs/sim_clock_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <functional>
@@ -108,6 +110,14 @@ class Bus {
   /// Exceptions caught by guarded() (every channel).
   std::size_t handlerErrors() const { return handler_errors_; }
 
+  /// The process's work as its heartbeat judges it: `offered` counts the work that arrived
+  /// (clock ticks), `handled` the work done (ticks followed and handled without an exception).
+  struct Work {
+    std::int64_t offered = 0, handled = 0;
+  };
+  Work& work() { return work_; }
+  const Work& work() const { return work_; }
+
  private:
   struct Handler {
     Bus* bus = nullptr;
@@ -127,6 +137,7 @@ class Bus {
   std::vector<std::unique_ptr<Handler>> handlers_;
   std::size_t rejected_ = 0, handler_errors_ = 0;
   std::map<std::string, Burst> failing_;
+  Work work_;
 };
 
 /// The wall clock in microseconds since the epoch.
@@ -134,17 +145,37 @@ inline std::int64_t wallMicros() {
   return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-/// Publishes heartbeat_t on HEARTBEAT every `period_s` of wall time (poll() often).
+/// The key of the heartbeats' authentication (ESS_HEARTBEAT_KEY: 32 hex digits).
+using HeartbeatKey = std::array<std::uint8_t, 16>;
+/// ESS_HEARTBEAT_KEY from the environment (ess-launch gives each child its own), when well-formed.
+std::optional<HeartbeatKey> heartbeatKeyFromEnv();
+/// SipHash-2-4 (a keyed pseudo-random function) of `n` bytes under `key`.
+std::uint64_t sipHash24(const HeartbeatKey& key, const void* data, std::size_t n);
+/// The heartbeat's `auth`: sipHash24 of its LCM encoding with auth = 0. A host without the key
+/// cannot compute it for a new seq (the launcher recomputes it to accept a heartbeat).
+std::int64_t heartbeatAuth(const HeartbeatKey& key, const ess_msgs::heartbeat_t& m);
+
+/// Publishes heartbeat_t on HEARTBEAT every `period_s` of wall time (poll() often): the pid, a
+/// random token per start, the work done (Bus::work().handled) and, with ESS_HEARTBEAT_KEY, the
+/// auth. When work was offered but none handled for `stall_s` wall seconds (the loop runs but
+/// does nothing: every tick ignored or failing), the heartbeat says health FAILED, "stalled: ...".
 class Heartbeat {
  public:
-  Heartbeat(Bus& bus, std::string name, double period_s = 1.0);
+  Heartbeat(Bus& bus, std::string name, double period_s = 1.0, double stall_s = 10.0);
   /// Publishes when the period has passed since the last one (or `force`).
   void poll(std::int64_t sim_utime, const std::string& status, bool force = false);
+  std::int64_t token() const { return token_; }
+  /// As of the last published heartbeat.
+  bool stalled() const { return stalled_; }
 
  private:
   Bus& bus_;
   std::string name_;
-  std::int64_t period_us_, last_us_ = 0, seq_ = 0;
+  std::int64_t period_us_, stall_us_, last_us_ = 0, seq_ = 0, token_ = 0;
+  std::optional<HeartbeatKey> key_;
+  Bus::Work seen_;                 ///< the work at the last progress (or idle)
+  std::int64_t progress_us_ = 0;   ///< wall time of the last progress (or idle)
+  bool stalled_ = false;
 };
 
 /// A participant's view of the simulation clock: calls on_tick(utime, step_us) for every tick it
