@@ -33,12 +33,13 @@ int main(int argc, char** argv) {
     if (a.positional().size() != 1) throw ess::UsageError("expected one WORLD_DIR");
     const ess::nodes::Ini ini(a.get("params", ess::defaultParamsPath("deploy/nodes.ini")));
     const auto scene = ess::nodes::loadScene(a.positional()[0]);
-    const auto cfg = ess::nodes::readHuskyConfig(ini, scene);
+    auto cfg = ess::nodes::readHuskyConfig(ini, scene);
     const std::string url = a.get("url", ess::msgs::lcmUrl());
     lcm::LCM lcm(url);
     if (!lcm.good()) throw ess::IoError("LCM " + url + ": cannot start");
     const std::string name = ess::nodes::processName("ess-husky");
     ess::nodes::Bus bus(lcm, name);
+    cfg.state_file = ess::nodes::huskyStateFile(name);  // under ess-launch: a respawn resumes from it
     ess::nodes::HuskySim husky(bus, cfg, ess::nodes::CollisionMap::fromScene(scene));
     ess::nodes::Heartbeat hb(bus, name);
     ess::nodes::installStopSignals();
@@ -48,7 +49,9 @@ int main(int argc, char** argv) {
       return ess::log::cat("x=", s.gt_pose.x(), " y=", s.gt_pose.y(), s.collided ? " collided" : "");
     };
     if (a.flag("clock")) {
-      ess::nodes::SimClock clock(bus, ess::nodes::readClockConfig(ini));
+      auto clock_cfg = ess::nodes::readClockConfig(ini);
+      clock_cfg.start_utime = husky.resumeUtime();  // a respawned base goes on with its run's time
+      ess::nodes::SimClock clock(bus, clock_cfg);
       const double until = a.number("until-s", -1.0);
       clock.run([] { return !ess::nodes::stopRequested(); }, until < 0 ? -1 : static_cast<std::int64_t>(until * 1e6),
                 [&] { hb.poll(clock.nowUs(), status()); });

@@ -26,6 +26,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
+#include <regex>
 #include <stdexcept>
 #include <thread>
 #include <unistd.h>
@@ -400,6 +401,59 @@ TEST(HardeningLeicaTest, AnEmptyScanIsAFailure) {
   EXPECT_EQ(rig.failed[0].request_id, 8);
   EXPECT_EQ(rig.failed[0].code, +ess_msgs::scan_failed_t::SIM_FAILED);
   EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/sp08.ply"));
+}
+
+// --- 16c: a respawned Husky resumes -----------------------------------------------------------
+
+TEST(HardeningHuskyTest, ARespawnedHuskyResumesFromItsLastState) {
+  test::TempDir dir;
+  auto cfg = exactHusky();
+  cfg.base.odometry_errors = true;
+  cfg.state_file = dir / "husky.state";
+  const auto map = nodes::CollisionMap::box(-50, 50, -50, 50);
+  nodes::BaseState before;
+  std::int64_t utime = 0;
+  {
+    Rig rig;
+    nodes::HuskySim a(rig.bus, cfg, map);
+    EXPECT_FALSE(a.resumed());
+    rig.tick();
+    for (int i = 0; i < 10; ++i) {
+      bridge::VelocityCommand c;
+      c.v_mps = 0.8;
+      c.w_radps = 0.2;
+      rig.bus.publish(msgs::kCmdVel, bridge::toLcm(c));
+      rig.tick(20);
+    }
+    before = a.base().state();
+    utime = a.time().nowUs();
+    EXPECT_GT(before.gt_pose.x(), 1.0);
+  }  // the process ends (or is killed after its last periodic write)
+  Rig rig;
+  nodes::HuskySim b(rig.bus, cfg, map);
+  ASSERT_TRUE(b.resumed());
+  EXPECT_EQ(b.resumeUtime(), utime);
+  EXPECT_TRUE(b.base().state().gt_pose.isApprox(before.gt_pose, 1e-12));
+  EXPECT_TRUE(b.base().state().odo_pose.isApprox(before.odo_pose, 1e-12));
+  EXPECT_DOUBLE_EQ(b.base().state().left_m, before.left_m);
+  EXPECT_DOUBLE_EQ(b.base().state().time_s, before.time_s);
+  // Its clock goes on from there: the pose does not move without commands, the time does.
+  nodes::SimClockConfig cc;
+  cc.start_utime = b.resumeUtime();
+  nodes::SimClock clock(rig.bus, cc);
+  for (int i = 0; i < 5; ++i) {
+    clock.publishTick();
+    rig.bus.drain();
+  }
+  EXPECT_EQ(b.time().nowUs(), utime + 40000);
+  EXPECT_TRUE(b.base().state().gt_pose.isApprox(before.gt_pose, 1e-9));
+  // A state file of another run (another parent process) is not resumed from.
+  test::writeText(cfg.state_file, std::regex_replace(test::slurp(cfg.state_file), std::regex("parent [0-9]+"), "parent 0"));
+  Rig rig2;
+  nodes::HuskySim c(rig2.bus, cfg, map);
+  EXPECT_FALSE(c.resumed());
+  EXPECT_EQ(c.resumeUtime(), 0);
+  EXPECT_TRUE(c.base().state().gt_pose.isApprox(cfg.start_pose));
 }
 
 // --- 16: logs ---------------------------------------------------------------------------------

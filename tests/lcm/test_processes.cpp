@@ -223,6 +223,9 @@ TEST(LaunchNetnsTest, RestartsAKilledProcessAndStopsAllOnSigterm) {
     const std::string log = test::slurp(l.run_dir + "/logs/ess-launch.log");
     r.check(log.find("husky: killed by Killed") != std::string::npos, "the launcher did not log the kill:\n" + log);
     r.check(log.find("restart 1/5") != std::string::npos, "the launcher did not log the restart");
+    // The respawned base resumes from its state file (pose and time), not from the start at 0.
+    r.check(until(lcm, [&] { return test::slurp(l.run_dir + "/logs/husky.log").find("resumed from") != std::string::npos; }, 10),
+            "the respawned husky did not resume:\n" + test::slurp(l.run_dir + "/logs/husky.log"));
     // A silent process (stopped: alive but no heartbeat) is stopped and restarted.
     const pid_t renderer = w.pid_of["renderer"];
     kill(renderer, SIGSTOP);

@@ -109,6 +109,15 @@ DiffDriveBase::DiffDriveBase(const DiffDriveConfig& cfg, CollisionMap map, const
 
 DiffDriveBase::~DiffDriveBase() = default;
 
+void DiffDriveBase::restore(const BaseState& saved) {
+  state_.odo_pose = saved.odo_pose;
+  state_.left_m = saved.left_m;
+  state_.right_m = saved.right_m;
+  const double elapsed = state_.time_s - t0_s_;  // MRPT's clock
+  state_.time_s = saved.time_s;
+  t0_s_ = saved.time_s - elapsed;
+}
+
 void DiffDriveBase::command(double v, double w) {
   if (!std::isfinite(v) || !std::isfinite(w)) v = w = 0.0;
   cmd_v_ = std::clamp(v, -cfg_.max_v_mps, cfg_.max_v_mps);
@@ -144,7 +153,7 @@ void DiffDriveBase::step(double dt) {
   s.movementCommand(0.5 * (v0 + v1), 0.5 * (w0 + w1));
   // MRPT runs whole firmware periods (0.5 ms) and overshoots each call: aim at the absolute
   // time so that the error does not accumulate (it stays below one period).
-  const double adv = state_.time_s + dt - s.getTime();
+  const double adv = state_.time_s - t0_s_ + dt - s.getTime();
   if (adv > 0) s.simulateOneTimeStep(adv);
   const auto gt1 = s.getCurrentGTPose();
   const Eigen::Vector2d p1(gt1.x, gt1.y);

@@ -3,13 +3,76 @@
 #include "ess/bridge/convert.hpp"
 #include "ess/msgs/channels.hpp"
 
+#include "ess/io/fs.hpp"
+
 #include <ess_msgs/controller_state_t.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+#include <unistd.h>
 
 namespace ess::nodes {
 
+namespace {
+constexpr const char* kStateHeader = "ess-husky-state 1";
+
+/// The state file's content: the header, then one "key values" line each.
+struct SavedState {
+  long parent = 0;
+  std::int64_t utime = 0, seq = 0;
+  BaseState base;
+};
+
+std::string format(const SavedState& s) {
+  std::ostringstream o;
+  o << std::setprecision(17) << kStateHeader << "\nparent " << s.parent << "\nutime " << s.utime << "\nseq " << s.seq
+    << "\ngt " << s.base.gt_pose.x() << " " << s.base.gt_pose.y() << " " << s.base.gt_pose.z() << "\nodo " << s.base.odo_pose.x()
+    << " " << s.base.odo_pose.y() << " " << s.base.odo_pose.z() << "\nwheels " << s.base.left_m << " " << s.base.right_m
+    << "\ntime_s " << s.base.time_s << "\n";
+  return o.str();
+}
+
+/// Empty when `text` is a complete, finite state; else why not.
+std::string parse(const std::string& text, SavedState& s) {
+  std::istringstream in(text);
+  std::string line;
+  if (!std::getline(in, line) || line != kStateHeader) return "not a state file";
+  std::string key;
+  int seen = 0;
+  while (in >> key) {
+    if (key == "parent") in >> s.parent;
+    else if (key == "utime") in >> s.utime;
+    else if (key == "seq") in >> s.seq;
+    else if (key == "gt") in >> s.base.gt_pose.x() >> s.base.gt_pose.y() >> s.base.gt_pose.z();
+    else if (key == "odo") in >> s.base.odo_pose.x() >> s.base.odo_pose.y() >> s.base.odo_pose.z();
+    else if (key == "wheels") in >> s.base.left_m >> s.base.right_m;
+    else if (key == "time_s") in >> s.base.time_s;
+    else return "unknown key " + key;
+    if (!in) return "bad value of " + key;
+    ++seen;
+  }
+  if (seen != 7) return "incomplete";
+  const double v[] = {s.base.gt_pose.x(), s.base.gt_pose.y(), s.base.gt_pose.z(), s.base.odo_pose.x(), s.base.odo_pose.y(),
+                      s.base.odo_pose.z(), s.base.left_m, s.base.right_m, s.base.time_s};
+  for (double x : v)
+    if (!std::isfinite(x)) return "a value is not finite";
+  if (s.utime < 0 || s.seq < 0 || s.base.time_s < 0) return "a negative time";
+  return {};
+}
+}  // namespace
+
+std::string huskyStateFile(const std::string& name) {
+  const char* d = std::getenv("ESS_RUN_DIR");
+  return (d && *d) ? std::string(d) + "/" + name + ".state" : std::string();
+}
+
 HuskySim::HuskySim(Bus& bus, const HuskyConfig& cfg, CollisionMap map)
-    : bus_(bus), cfg_(cfg), base_(std::make_unique<DiffDriveBase>(cfg.base, std::move(map), cfg.start_pose)),
-      time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }) {
+    : bus_(bus), cfg_(cfg), time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }) {
+  resume(map);
+  if (!base_) base_ = std::make_unique<DiffDriveBase>(cfg.base, std::move(map), cfg.start_pose);
   bus_.subscribe<ess_msgs::velocity_cmd_t>(msgs::kCmdVel, [this](const ess_msgs::velocity_cmd_t& m) {
     const auto c = bridge::fromLcm(m);
     base_->command(c->v_mps, c->w_radps);
@@ -17,6 +80,54 @@ HuskySim::HuskySim(Bus& bus, const HuskyConfig& cfg, CollisionMap map)
     cmd_timeout_us_ = c->timeout_us > 0 ? c->timeout_us : cfg_.cmd_timeout_us;
     cmd_source_ = c->source;
   });
+}
+
+HuskySim::~HuskySim() {
+  if (time_.started()) saveState();
+}
+
+void HuskySim::resume(const CollisionMap& map) {
+  namespace fs = std::filesystem;
+  if (cfg_.state_file.empty() || !fs::exists(cfg_.state_file)) return;
+  SavedState s;
+  std::string why;
+  try {
+    why = parse(io::readFile(cfg_.state_file), s);
+    if (why.empty() && s.parent != static_cast<long>(::getppid())) why = "written under another parent process (another run)";
+    if (why.empty()) {
+      base_ = std::make_unique<DiffDriveBase>(cfg_.base, map, s.base.gt_pose);  // throws when the pose collides
+      base_->restore(s.base);
+    }
+  } catch (const std::exception& e) {
+    why = e.what();
+  }
+  if (!why.empty()) {
+    base_.reset();
+    ess::log::warn(bus_.process(), ": not resuming from ", cfg_.state_file, ": ", why, "; starting afresh");
+    return;
+  }
+  resumed_ = true;
+  resume_utime_ = state_utime_ = s.utime;
+  seq_ = s.seq;
+  ess::log::info(bus_.process(), ": resumed from ", cfg_.state_file, " at (", s.base.gt_pose.x(), ", ", s.base.gt_pose.y(),
+                 "), simulated time ", static_cast<double>(s.utime) * 1e-6, " s");
+}
+
+bool HuskySim::saveState() {
+  if (cfg_.state_file.empty()) return true;
+  last_save_wall_us_ = wallMicros();
+  SavedState s;
+  s.parent = static_cast<long>(::getppid());
+  s.utime = state_utime_;
+  s.seq = seq_;
+  s.base = base_->state();
+  try {
+    io::writeFileAtomic(cfg_.state_file, format(s));
+    return true;
+  } catch (const std::exception& e) {
+    ess::log::warn(bus_.process(), ": the state file was not written: ", e.what());
+    return false;
+  }
 }
 
 void HuskySim::onTick(std::int64_t utime, std::int64_t step_us) {
@@ -34,6 +145,8 @@ void HuskySim::onTick(std::int64_t utime, std::int64_t step_us) {
   }
   if (last_pub_us_ < 0 || utime - last_pub_us_ >= cfg_.publish_period_us || hit != was_collided_) publishState(utime);
   was_collided_ = hit;
+  state_utime_ = utime;
+  if (!cfg_.state_file.empty() && wallMicros() - last_save_wall_us_ >= static_cast<std::int64_t>(cfg_.state_period_s * 1e6)) saveState();
 }
 
 void HuskySim::publishState(std::int64_t utime) {

@@ -79,6 +79,9 @@ class DiffDriveBase {
   /// collision.
   void step(double dt_s);
   const BaseState& state() const { return state_; }
+  /// Continues a saved run (a respawned base): the odometry, the wheel travel and the time driven
+  /// of `saved` (the true pose is the constructor's start pose).
+  void restore(const BaseState& saved);
   bool moving(double eps = 1e-3) const { return std::abs(state_.v_mps) > eps || std::abs(state_.w_radps) > eps; }
   const DiffDriveConfig& config() const { return cfg_; }
 
@@ -89,6 +92,7 @@ class DiffDriveBase {
   CollisionMap map_;
   BaseState state_;
   double cmd_v_ = 0.0, cmd_w_ = 0.0;
+  double t0_s_ = 0.0;  ///< state_.time_s when MRPT's clock was 0 (restore())
 };
 
 }  // namespace ess::nodes
