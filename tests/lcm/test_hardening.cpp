@@ -8,8 +8,7 @@
 #include "ess/nodes/leica.hpp"
 #include "ess/nodes/renderer.hpp"
 #include "ess/sensors/embree_lidar.hpp"
-#include "scene_util.hpp"
-#include "test_util.hpp"
+#include "rigs.hpp"
 
 #include <ess_msgs/heartbeat_t.hpp>
 #include <ess_msgs/lidar_scan_t.hpp>
@@ -32,17 +31,12 @@
 #include <unistd.h>
 
 using namespace ess;
+using test::exactHusky;
+using test::LeicaRig;
+using test::publishRaw;
+using test::Rig;
 
 namespace {
-
-/// What a forger sends: encoded without Bus::publish's validation.
-template <typename T>
-void publishRaw(lcm::LCM& lcm, const std::string& channel, const T& m) {
-  const int n = m.getEncodedSize();
-  std::vector<std::uint8_t> buf(static_cast<std::size_t>(n));
-  m.encode(buf.data(), 0, n);
-  lcm.publish(channel, buf.data(), static_cast<unsigned>(n));
-}
 
 ess_msgs::sim_clock_t clockTick(std::int64_t utime, std::int64_t tick) {
   ess_msgs::sim_clock_t m;
@@ -56,54 +50,15 @@ ess_msgs::sim_clock_t clockTick(std::int64_t utime, std::int64_t tick) {
   return m;
 }
 
-struct Rig {
-  lcm::LCM lcm{"memq://"};
-  nodes::Bus bus{lcm, "test"};
-  nodes::SimClock clock{bus, nodes::SimClockConfig{}};
-  void tick(int n = 1) {
-    for (int i = 0; i < n; ++i) {
-      clock.publishTick();
-      bus.drain();
-    }
-  }
-};
-
-nodes::HuskyConfig exactHusky() {
-  nodes::HuskyConfig h;
-  h.base.odometry_errors = false;
-  return h;
-}
-
-struct LeicaRig : Rig {
+/// The Husky and the renderer (a light LiDAR) on the small hall.
+struct RendererRig : Rig {
   world::Scene scene = test::smallHall();
   sim::MeshScene mesh = sim::MeshScene::fromScene(scene);
-  test::TempDir dir;
-  nodes::SimScanBackend sim_backend{mesh, sim::ScanSpec::terrestrial(2.0)};
-  nodes::HuskySim husky;
-  nodes::LeicaNode leica;
-  std::vector<ess_msgs::scan_failed_t> failed;
-  std::vector<ess_msgs::scan_done_t> done;
-  static nodes::LeicaConfig cfg(const std::string& out) {
-    nodes::LeicaConfig c;
-    c.duration_s = 0.5;
-    c.out_dir = out;
-    return c;
-  }
-  explicit LeicaRig(nodes::ScanBackend* backend = nullptr)
-      : husky(bus, exactHusky(), nodes::CollisionMap::fromScene(scene)),
-        leica(bus, cfg(dir / "scans"), backend ? *backend : sim_backend) {
-    bus.subscribe<ess_msgs::scan_failed_t>(msgs::kScanFailed, [this](const ess_msgs::scan_failed_t& m) { failed.push_back(m); });
-    bus.subscribe<ess_msgs::scan_done_t>(msgs::kScanDone, [this](const ess_msgs::scan_done_t& m) { done.push_back(m); });
-  }
-  ess_msgs::scan_request_t request(std::int64_t id, const std::string& name) const {
-    ess_msgs::scan_request_t r;
-    r.version = r.kVersion;
-    r.utime = 0;
-    r.request_id = id;
-    r.requester = "test";
-    r.name = name;
-    return r;
-  }
+  nodes::HuskySim husky{bus, exactHusky(), nodes::CollisionMap::fromScene(scene)};
+  sensors::EmbreeLidar lidar{mesh, sim::ScanSpec::lidar(4.0, 4.0), false, 1};
+  nodes::RendererNode renderer;
+  explicit RendererRig(nodes::RendererConfig cfg = {}, nodes::RendererNode::MapHook map = {})
+      : renderer(bus, cfg, lidar, nullptr, std::move(map)) {}
 };
 
 }  // namespace
@@ -111,20 +66,15 @@ struct LeicaRig : Rig {
 // --- 1: the simulation clock ------------------------------------------------------------------
 
 TEST(HardeningClockTest, AForgedJumpForwardDoesNotFreezeTheSimulation) {
-  Rig rig;
-  const auto scene = test::smallHall();
-  const auto mesh = sim::MeshScene::fromScene(scene);
-  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
-  sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(4.0, 4.0), false, 1);
-  nodes::RendererNode renderer(rig.bus, nodes::RendererConfig{}, lidar);
+  RendererRig rig;
   rig.tick(20);
-  const auto scans0 = renderer.scans();
+  const auto scans0 = rig.renderer.scans();
   publishRaw(rig.lcm, msgs::kSimClock, clockTick(1'000'000'000'000'000'000LL, 21));
   rig.bus.drain();
   rig.tick(100);  // 1 s of the real clock: ~10 LiDAR scans
-  EXPECT_GE(renderer.scans() - scans0, 9u) << "the renderer's schedule jumped with the forged tick";
-  EXPECT_EQ(husky.time().nowUs(), rig.clock.nowUs() - 10000) << "the Husky follows the real clock";
-  EXPECT_EQ(husky.time().ignoredTicks(), 1u);
+  EXPECT_GE(rig.renderer.scans() - scans0, 9u) << "the renderer's schedule jumped with the forged tick";
+  EXPECT_EQ(rig.husky.time().nowUs(), rig.clock.nowUs() - 10000) << "the Husky follows the real clock";
+  EXPECT_EQ(rig.husky.time().ignoredTicks(), 1u);
 }
 
 TEST(HardeningClockTest, ATickBackIsIgnoredButARealRestartIsFollowed) {
@@ -306,30 +256,25 @@ TEST(HardeningHandlerTest, AThrowingHandlerIsLoggedAndTheNextMessageHandled) {
 }
 
 TEST(HardeningHandlerTest, TheRendererGoesOnWhenTheMapPictureCannotBeWritten) {
-  Rig rig;
-  const auto scene = test::smallHall();
-  const auto mesh = sim::MeshScene::fromScene(scene);
-  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
-  sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(4.0, 4.0), false, 1);
   nodes::RendererConfig cfg;
   cfg.map_period_us = 200000;
   int attempts = 0;
-  nodes::RendererNode renderer(rig.bus, cfg, lidar, nullptr, [&](std::int64_t, const Eigen::Isometry3d&) {
+  RendererRig rig(cfg, [&](std::int64_t, const Eigen::Isometry3d&) {
     ++attempts;
     throw std::runtime_error("map.png: No space left on device");
   });
   EXPECT_NO_THROW(rig.tick(101));
-  EXPECT_EQ(renderer.scans(), 10u);
+  EXPECT_EQ(rig.renderer.scans(), 10u);
   EXPECT_EQ(attempts, 5);
-  EXPECT_EQ(renderer.mapFailures(), 5u);
+  EXPECT_EQ(rig.renderer.mapFailures(), 5u);
 }
 
 // --- 11: a bad request is answered ------------------------------------------------------------
 
 TEST(HardeningLeicaTest, AnUnsafeNameIsAnsweredWithBadRequest) {
-  LeicaRig rig;
+  LeicaRig rig(nullptr, 0.5);
   rig.tick(3);
-  publishRaw(rig.lcm, msgs::kScanRequest, rig.request(4, "../evil"));
+  publishRaw(rig.lcm, msgs::kScanRequest, test::scanRequest(4, "../evil"));
   rig.bus.drain();
   ASSERT_EQ(rig.failed.size(), 1u);
   EXPECT_EQ(rig.failed[0].request_id, 4);
@@ -337,7 +282,7 @@ TEST(HardeningLeicaTest, AnUnsafeNameIsAnsweredWithBadRequest) {
   EXPECT_NE(rig.failed[0].reason.find("../evil"), std::string::npos) << rig.failed[0].reason;
   EXPECT_FALSE(rig.leica.busy());
   // Control bytes of the name do not reach the reply (nor the logs) raw (an LCM string ends at NUL).
-  publishRaw(rig.lcm, msgs::kScanRequest, rig.request(5, "a\x1b[2J\x7f" "b"));
+  publishRaw(rig.lcm, msgs::kScanRequest, test::scanRequest(5, "a\x1b[2J\x7f" "b"));
   rig.bus.drain();
   ASSERT_EQ(rig.failed.size(), 2u);
   EXPECT_EQ(rig.failed[1].code, +ess_msgs::scan_failed_t::BAD_REQUEST);
@@ -348,13 +293,13 @@ TEST(HardeningLeicaTest, AnUnsafeNameIsAnsweredWithBadRequest) {
 // --- 12: forged poses, empty scans -----------------------------------------------------------
 
 TEST(HardeningLeicaTest, AForgedPoseOutsideTheHallIsNotUsed) {
-  LeicaRig rig;
+  LeicaRig rig(nullptr, 0.5);
   rig.tick(3);
   bridge::PoseWithCov forged;
   forged.pose = bridge::fromPlanar(1000.0, 0.0, 0.0);
   rig.bus.publish(msgs::kGroundTruthPose, bridge::toLcm(forged));
   rig.bus.drain();
-  publishRaw(rig.lcm, msgs::kScanRequest, rig.request(7, ""));
+  publishRaw(rig.lcm, msgs::kScanRequest, test::scanRequest(7, ""));
   rig.bus.drain();
   rig.tick(60);
   ASSERT_EQ(rig.done.size(), 1u);
@@ -364,14 +309,9 @@ TEST(HardeningLeicaTest, AForgedPoseOutsideTheHallIsNotUsed) {
 }
 
 TEST(HardeningRendererTest, AForgedPoseOutsideTheHallIsNotUsed) {
-  Rig rig;
-  const auto scene = test::smallHall();
-  const auto mesh = sim::MeshScene::fromScene(scene);
-  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
-  sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(4.0, 4.0), false, 1);
   nodes::RendererConfig cfg;
-  cfg.workspace = nodes::hallWorkspace(scene.hall);
-  nodes::RendererNode renderer(rig.bus, cfg, lidar);
+  cfg.workspace = nodes::hallWorkspace(test::smallHall().hall);
+  RendererRig rig(cfg);
   std::vector<double> xs;
   rig.bus.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [&](const ess_msgs::lidar_scan_t& m) { xs.push_back(m.sensor_position[1]); });
   rig.tick(5);
@@ -383,7 +323,7 @@ TEST(HardeningRendererTest, AForgedPoseOutsideTheHallIsNotUsed) {
   }
   ASSERT_GE(xs.size(), 3u);
   for (double y : xs) EXPECT_NEAR(y, 0.0, 1e-9);
-  EXPECT_GE(renderer.posesRejected(), 30u);
+  EXPECT_GE(rig.renderer.posesRejected(), 30u);
 }
 
 TEST(HardeningLeicaTest, AnEmptyScanIsAFailure) {
@@ -391,9 +331,9 @@ TEST(HardeningLeicaTest, AnEmptyScanIsAFailure) {
     io::ScanData acquire(const Eigen::Isometry3d&, std::uint64_t) override { return {}; }
     std::string name() const override { return "empty"; }
   } empty;
-  LeicaRig rig(&empty);
+  LeicaRig rig(&empty, 0.5);
   rig.tick(3);
-  publishRaw(rig.lcm, msgs::kScanRequest, rig.request(8, "sp08"));
+  publishRaw(rig.lcm, msgs::kScanRequest, test::scanRequest(8, "sp08"));
   rig.bus.drain();
   rig.tick(60);
   EXPECT_TRUE(rig.done.empty());

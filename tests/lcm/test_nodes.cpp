@@ -7,8 +7,7 @@
 #include "ess/nodes/leica.hpp"
 #include "ess/nodes/renderer.hpp"
 #include "ess/sensors/embree_lidar.hpp"
-#include "scene_util.hpp"
-#include "test_util.hpp"
+#include "rigs.hpp"
 
 #include <ess_msgs/controller_state_t.hpp>
 #include <ess_msgs/lidar_scan_t.hpp>
@@ -25,39 +24,8 @@
 
 using namespace ess;
 
-namespace {
-
-struct Rig {
-  lcm::LCM lcm{"memq://"};
-  nodes::Bus bus{lcm, "test"};
-  nodes::SimClock clock;
-  explicit Rig(nodes::SimClockConfig c = {}) : clock(bus, c) {}
-  void tick(int n = 1) {
-    for (int i = 0; i < n; ++i) {
-      clock.publishTick();
-      bus.drain();
-    }
-  }
-  void cmd(double v, double w, std::int64_t timeout_us = 0) {
-    bridge::VelocityCommand c;
-    c.utime = clock.nowUs();
-    c.v_mps = v;
-    c.w_radps = w;
-    c.timeout_us = timeout_us;
-    bus.publish(msgs::kCmdVel, bridge::toLcm(c));
-    bus.drain();
-  }
-};
-
-nodes::HuskyConfig exactHusky(Eigen::Vector3d start = Eigen::Vector3d::Zero()) {
-  nodes::HuskyConfig h;
-  h.base.odometry_errors = false;
-  h.start_pose = start;
-  h.cmd_timeout_us = 1'000'000'000;
-  return h;
-}
-
-}  // namespace
+using test::exactHusky;
+using test::Rig;
 
 TEST(HuskyTest, StraightMatchesClosedForm) {
   Rig rig;
@@ -146,41 +114,7 @@ TEST(HuskyTest, OdometryDriftsButIsSeeded) {
   EXPECT_LT((a.first - a.second).head<2>().norm(), 0.5);
 }
 
-namespace {
-struct LeicaRig : Rig {
-  world::Scene scene = test::smallHall();
-  sim::MeshScene mesh = sim::MeshScene::fromScene(scene);
-  test::TempDir dir;
-  nodes::SimScanBackend backend{mesh, sim::ScanSpec::terrestrial(2.0)};
-  nodes::HuskySim husky;
-  nodes::LeicaNode leica;
-  std::vector<ess_msgs::scan_failed_t> failed;
-  std::vector<ess_msgs::scan_done_t> done;
-  std::vector<ess_msgs::scan_progress_t> progress;
-  static nodes::LeicaConfig cfg(const std::string& out) {
-    nodes::LeicaConfig c;
-    c.duration_s = 2.0;
-    c.out_dir = out;
-    return c;
-  }
-  LeicaRig()
-      : husky(bus, exactHusky(), nodes::CollisionMap::fromScene(scene)), leica(bus, cfg(dir / "scans"), backend) {
-    bus.subscribe<ess_msgs::scan_failed_t>(msgs::kScanFailed, [this](const ess_msgs::scan_failed_t& m) { failed.push_back(m); });
-    bus.subscribe<ess_msgs::scan_done_t>(msgs::kScanDone, [this](const ess_msgs::scan_done_t& m) { done.push_back(m); });
-    bus.subscribe<ess_msgs::scan_progress_t>(msgs::kScanProgress, [this](const ess_msgs::scan_progress_t& m) { progress.push_back(m); });
-  }
-  void request(std::int64_t id, const std::string& name = "") {
-    ess_msgs::scan_request_t r;
-    r.version = r.kVersion;
-    r.utime = clock.nowUs();
-    r.request_id = id;
-    r.requester = "test";
-    r.name = name;
-    bus.publish(msgs::kScanRequest, r);
-    bus.drain();
-  }
-};
-}  // namespace
+using test::LeicaRig;
 
 TEST(LeicaTest, ScansAfterTheDurationAndWritesPoseAndChecksum) {
   LeicaRig rig;
@@ -224,15 +158,8 @@ TEST(LeicaTest, RefusesWhileScanningMovingOrWithoutPose) {
   rig.tick(210);
   ASSERT_EQ(rig.done.size(), 1u);
   {
-    ess_msgs::scan_request_t r;  // published raw (Bus::publish validates): rejected at decode, answered
-    r.version = r.kVersion;
-    r.utime = 0;
-    r.request_id = 4;
-    r.name = "../../etc/x";
-    const int n = r.getEncodedSize();
-    std::vector<std::uint8_t> buf(static_cast<std::size_t>(n));
-    r.encode(buf.data(), 0, n);
-    rig.lcm.publish(msgs::kScanRequest, buf.data(), static_cast<unsigned>(n));
+    // Published raw (Bus::publish validates): rejected at decode, answered.
+    test::publishRaw(rig.lcm, msgs::kScanRequest, test::scanRequest(4, "../../etc/x"));
     rig.bus.drain();
     EXPECT_GE(rig.bus.rejected(), 1u);
     ASSERT_EQ(rig.failed.size(), 3u);

@@ -7,6 +7,7 @@
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/bus.hpp"
 #include "netns.hpp"
+#include "rigs.hpp"
 #include "test_util.hpp"
 
 #include <ess_msgs/controller_state_t.hpp>
@@ -192,13 +193,7 @@ std::set<pid_t> startedPids(const std::string& launch_log) {
 }
 
 void publishRequest(nodes::Bus& bus, std::int64_t id, const std::string& name) {
-  ess_msgs::scan_request_t r;
-  r.version = r.kVersion;
-  r.utime = 0;
-  r.request_id = id;
-  r.requester = "test";
-  r.name = name;
-  bus.publish(msgs::kScanRequest, r);
+  bus.publish(msgs::kScanRequest, test::scanRequest(id, name));
 }
 
 }  // namespace
