@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
     if (!lcm.good()) throw ess::IoError("LCM " + url + ": cannot start");
     const std::string name = ess::nodes::processName("ess-husky");
     ess::nodes::Bus bus(lcm, name);
+    cfg.state_file = ess::nodes::huskyStateFile(name);  // under ess-launch: a respawn resumes from it
     ess::nodes::HuskySim husky(bus, cfg, ess::nodes::CollisionMap::fromScene(scene));
     ess::nodes::Heartbeat hb(bus, name);
     ess::nodes::installStopSignals();
@@ -52,7 +53,9 @@ int main(int argc, char** argv) {
       return ess::log::cat("x=", s.gt_pose.x(), " y=", s.gt_pose.y(), s.collided ? " collided" : "");
     };
     if (a.flag("clock")) {
-      ess::nodes::SimClock clock(bus, P.clock);
+      auto clock_cfg = P.clock;
+      clock_cfg.start_utime = husky.resumeUtime();  // a respawned base goes on with its run's time
+      ess::nodes::SimClock clock(bus, clock_cfg);
       const double until = a.number("until-s", -1.0);
       clock.run([] { return !ess::nodes::stopRequested(); }, until < 0 ? -1 : static_cast<std::int64_t>(until * 1e6),
                 [&] { hb.poll(clock.nowUs(), status()); });

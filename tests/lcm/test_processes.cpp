@@ -7,6 +7,7 @@
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/bus.hpp"
 #include "netns.hpp"
+#include "rigs.hpp"
 #include "test_util.hpp"
 
 #include <ess_msgs/controller_state_t.hpp>
@@ -187,13 +188,7 @@ std::set<pid_t> startedPids(const std::string& launch_log) {
 }
 
 void publishRequest(nodes::Bus& bus, std::int64_t id, const std::string& name) {
-  ess_msgs::scan_request_t r;
-  r.version = r.kVersion;
-  r.utime = 0;
-  r.request_id = id;
-  r.requester = "test";
-  r.name = name;
-  bus.publish(msgs::kScanRequest, r);
+  bus.publish(msgs::kScanRequest, test::scanRequest(id, name));
 }
 
 }  // namespace
@@ -218,6 +213,9 @@ TEST(LaunchNetnsTest, RestartsAKilledProcessAndStopsAllOnSigterm) {
     const std::string log = test::slurp(l.run_dir + "/logs/ess-launch.log");
     r.check(log.find("husky: killed by Killed") != std::string::npos, "the launcher did not log the kill:\n" + log);
     r.check(log.find("restart 1/5") != std::string::npos, "the launcher did not log the restart");
+    // The respawned base resumes from its state file (pose and time), not from the start at 0.
+    r.check(until(lcm, [&] { return test::slurp(l.run_dir + "/logs/husky.log").find("resumed from") != std::string::npos; }, 10),
+            "the respawned husky did not resume:\n" + test::slurp(l.run_dir + "/logs/husky.log"));
     // A silent process (stopped: alive but no heartbeat) is stopped and restarted.
     const pid_t renderer = w.pid_of["renderer"];
     kill(renderer, SIGSTOP);

@@ -30,14 +30,16 @@ io::ScanData SimScanBackend::acquire(const Eigen::Isometry3d& pose, std::uint64_
 }
 
 void LeicaConfig::checkValid() const {
-  if (!(duration_s >= 0) || !std::isfinite(duration_s)) throw std::invalid_argument("LeicaConfig: duration_s must be >= 0");
+  if (!(duration_s >= 0) || !(duration_s * 1e6 <= static_cast<double>(bridge::kMaxScanDurationUs)))
+    throw std::invalid_argument("LeicaConfig: duration_s must be in [0, " + std::to_string(bridge::kMaxScanDurationUs / 1000000) + "]");
   if (sectors < 1) throw std::invalid_argument("LeicaConfig: sectors must be >= 1");
   if (format != "ply" && format != "pcd") throw std::invalid_argument("LeicaConfig: format must be ply or pcd");
   if (out_dir.empty()) throw std::invalid_argument("LeicaConfig: empty out_dir");
 }
 
 LeicaNode::LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend)
-    : bus_(bus), cfg_(std::move(cfg)), backend_(backend), time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }) {
+    : bus_(bus), cfg_(std::move(cfg)), backend_(backend), time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }),
+      pose_gate_(backend.workspace()) {
   cfg_.checkValid();
   namespace fs = std::filesystem;
   fs::create_directories(cfg_.out_dir);
@@ -52,7 +54,8 @@ LeicaNode::LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend)
     }
   }
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kGroundTruthPose, [this](const ess_msgs::pose_cov_t& m) {
-    base_pose_ = bridge::fromLcm(m)->pose;
+    const auto pose = bridge::fromLcm(m)->pose;
+    if (pose_gate_.accept(bus_.process(), msgs::kGroundTruthPose, pose)) base_pose_ = pose;
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
     base_state_ = m;
@@ -62,7 +65,10 @@ LeicaNode::LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend)
       fail(id, ess_msgs::scan_failed_t::MOVING, "the robot moved during the scan");
     }
   });
-  bus_.subscribe<ess_msgs::scan_request_t>(msgs::kScanRequest, [this](const ess_msgs::scan_request_t& r) { onRequest(r); });
+  // A request that fails validation (an unsafe name) is answered: the requester does not wait.
+  bus_.subscribe<ess_msgs::scan_request_t>(
+      msgs::kScanRequest, [this](const ess_msgs::scan_request_t& r) { onRequest(r); },
+      [this](const ess_msgs::scan_request_t& r, const std::string& why) { fail(r.request_id, ess_msgs::scan_failed_t::BAD_REQUEST, why); });
 }
 
 bool LeicaNode::moving() const {
@@ -77,7 +83,7 @@ void LeicaNode::fail(std::int64_t id, std::int8_t code, const std::string& reaso
   f.utime = time_.nowUs();
   f.request_id = id;
   f.code = code;
-  f.reason = reason;
+  f.reason = ess::log::sanitize(reason, 2000);  // it may quote the request: no raw control bytes
   bus_.publish(msgs::kScanFailed, f);
 }
 
@@ -137,6 +143,10 @@ void LeicaNode::finish(std::int64_t utime) {
   } catch (const std::exception& e) {
     job_.reset();
     return fail(j.request_id, ess_msgs::scan_failed_t::SIM_FAILED, std::string("acquisition failed: ") + e.what());
+  }
+  if (d.points_world.empty()) {
+    job_.reset();
+    return fail(j.request_id, ess_msgs::scan_failed_t::SIM_FAILED, "the scan has no points (nothing in range of the sensor)");
   }
   d.sensor_pose_world = j.sensor_pose;
   const std::string sum = bridge::scanChecksum(d);

@@ -6,16 +6,35 @@
 #include "ess/bridge/codec.hpp"
 #include "ess/common/log.hpp"
 
+#include <ess_msgs/heartbeat_t.hpp>
+#include <ess_msgs/sim_clock_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace ess::nodes {
+
+/// Counts events of one kind (rejected clock ticks, failing handlers, forged poses) and logs the
+/// first of each burst only: a flood costs one log line, and the burst's end says how long it was.
+class Burst {
+ public:
+  /// Counts one; logs "who: what" (a warning) when it starts a burst.
+  void hit(const std::string& who, const std::string& what);
+  /// A normal event again: ends the burst, logging its length when it had more than one.
+  void end(const std::string& who, const std::string& kind);
+  std::size_t total() const { return total_; }
+
+ private:
+  std::size_t total_ = 0, burst_ = 0;
+};
 
 class Bus {
  public:
@@ -29,20 +48,22 @@ class Bus {
   lcm::LCM& lcm() { return lcm_; }
   const std::string& process() const { return process_; }
 
-  /// Calls `f` with every well-formed T arriving on `channel`; logs and counts the others.
+  /// Calls `f` with every well-formed T arriving on `channel`; logs and counts the others. A
+  /// message that decodes but fails validation (e.g. a request with an unsafe name) also goes to
+  /// `invalid` with the reason, when given, so that it can be answered.
   template <typename T>
-  void subscribe(const std::string& channel, std::function<void(const T&)> f) {
+  void subscribe(const std::string& channel, std::function<void(const T&)> f,
+                 std::function<void(const T&, const std::string& why)> invalid = {}) {
     auto h = std::make_unique<Handler>();
     h->bus = this;
-    h->fn = [f = std::move(f), this](const lcm::ReceiveBuffer* rb, const std::string& ch) {
+    h->fn = [f = std::move(f), invalid = std::move(invalid), this](const lcm::ReceiveBuffer* rb, const std::string& ch) {
       T msg;
       std::string err;
-      if (!bridge::decode(rb->data, rb->data_size, msg, err)) {
-        ++rejected_;
-        ess::log::error(process_, ": rejected a message on ", ch, ": ", err);
-        return;
-      }
-      f(msg);
+      const auto d = bridge::decodeAs(rb->data, rb->data_size, msg, err);
+      if (d == bridge::Decoded::Ok) return f(msg);
+      ++rejected_;
+      ess::log::error(process_, ": rejected a message on ", ch, ": ", err);
+      if (d == bridge::Decoded::Invalid && invalid) invalid(msg, err);
     };
     subs_.push_back(lcm_.subscribeFunction(channel, &Bus::dispatch, h.get()));
     handlers_.push_back(std::move(h));
@@ -69,18 +90,54 @@ class Bus {
 
   std::size_t rejected() const { return rejected_; }
 
+  /// Runs `f` (a handler's work for `channel`) and catches every exception: it is logged with the
+  /// channel (the first of a burst) and counted, and false returned. Every subscription runs
+  /// under it: no exception escapes into LCM's C code (which would leave its buffers broken).
+  template <typename F>
+  bool guarded(const std::string& channel, F&& f) noexcept {
+    try {
+      f();
+      if (!failing_.empty())
+        if (auto it = failing_.find(channel); it != failing_.end()) it->second.end(process_, "failures of the handler of " + channel);
+      return true;
+    } catch (const std::exception& e) {
+      failed(channel, e.what());
+    } catch (...) {
+      failed(channel, "an exception of an unknown type");
+    }
+    return false;
+  }
+  /// Exceptions caught by guarded() (every channel).
+  std::size_t handlerErrors() const { return handler_errors_; }
+
+  /// The process's work as its heartbeat judges it: `offered` counts the work that arrived
+  /// (clock ticks), `handled` the work done (ticks followed and handled without an exception).
+  struct Work {
+    std::int64_t offered = 0, handled = 0;
+  };
+  Work& work() { return work_; }
+  const Work& work() const { return work_; }
+
  private:
   struct Handler {
     Bus* bus = nullptr;
     std::function<void(const lcm::ReceiveBuffer*, const std::string&)> fn;
   };
-  static void dispatch(const lcm::ReceiveBuffer* rb, const std::string& ch, Handler* h) { h->fn(rb, ch); }
+  static void dispatch(const lcm::ReceiveBuffer* rb, const std::string& ch, Handler* h) {
+    h->bus->guarded(ch, [&] { h->fn(rb, ch); });
+  }
+  void failed(const std::string& channel, const std::string& what) {
+    ++handler_errors_;
+    failing_[channel].hit(process_, "the handler of " + channel + " failed (going on): " + what);
+  }
 
   lcm::LCM& lcm_;
   std::string process_;
   std::vector<lcm::Subscription*> subs_;
   std::vector<std::unique_ptr<Handler>> handlers_;
-  std::size_t rejected_ = 0;
+  std::size_t rejected_ = 0, handler_errors_ = 0;
+  std::map<std::string, Burst> failing_;
+  Work work_;
 };
 
 /// The wall clock in microseconds since the epoch.
@@ -88,34 +145,74 @@ inline std::int64_t wallMicros() {
   return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-/// Publishes heartbeat_t on HEARTBEAT every `period_s` of wall time (poll() often).
+/// The key of the heartbeats' authentication (ESS_HEARTBEAT_KEY: 32 hex digits).
+using HeartbeatKey = std::array<std::uint8_t, 16>;
+/// ESS_HEARTBEAT_KEY from the environment (ess-launch gives each child its own), when well-formed.
+std::optional<HeartbeatKey> heartbeatKeyFromEnv();
+/// SipHash-2-4 (a keyed pseudo-random function) of `n` bytes under `key`.
+std::uint64_t sipHash24(const HeartbeatKey& key, const void* data, std::size_t n);
+/// The heartbeat's `auth`: sipHash24 of its LCM encoding with auth = 0. A host without the key
+/// cannot compute it for a new seq (the launcher recomputes it to accept a heartbeat).
+std::int64_t heartbeatAuth(const HeartbeatKey& key, const ess_msgs::heartbeat_t& m);
+
+/// Publishes heartbeat_t on HEARTBEAT every `period_s` of wall time (poll() often): the pid, a
+/// random token per start, the work done (Bus::work().handled) and, with ESS_HEARTBEAT_KEY, the
+/// auth. When work was offered but none handled for `stall_s` wall seconds (the loop runs but
+/// does nothing: every tick ignored or failing), the heartbeat says health FAILED, "stalled: ...".
 class Heartbeat {
  public:
-  Heartbeat(Bus& bus, std::string name, double period_s = 1.0);
+  Heartbeat(Bus& bus, std::string name, double period_s = 1.0, double stall_s = 10.0);
   /// Publishes when the period has passed since the last one (or `force`).
   void poll(std::int64_t sim_utime, const std::string& status, bool force = false);
+  std::int64_t token() const { return token_; }
+  /// As of the last published heartbeat.
+  bool stalled() const { return stalled_; }
 
  private:
   Bus& bus_;
   std::string name_;
-  std::int64_t period_us_, last_us_ = 0, seq_ = 0;
+  std::int64_t period_us_, stall_us_, last_us_ = 0, seq_ = 0, token_ = 0;
+  std::optional<HeartbeatKey> key_;
+  Bus::Work seen_;                 ///< the work at the last progress (or idle)
+  std::int64_t progress_us_ = 0;   ///< wall time of the last progress (or idle)
+  bool stalled_ = false;
 };
 
-/// A participant's view of the simulation clock: calls on_tick(utime, step_us) for every tick
-/// (ticks that go back in time are ignored), then, in lockstep mode, acknowledges it on SIM_ACK.
+/// A participant's view of the simulation clock: calls on_tick(utime, step_us) for every tick it
+/// follows, then, in lockstep mode, acknowledges it on SIM_ACK. A tick may advance the time by
+/// at most kMaxJumpSteps steps (lost ticks are tolerated); one that jumps further, goes back or
+/// repeats is ignored (counted, logged once per burst), so that one forged SIM_CLOCK cannot move
+/// every schedule to the year 33658. A new timeline (a clock that really restarted) is followed
+/// once kConfirmTicks consecutive ignored ticks agree with each other. Ignored ticks are
+/// acknowledged too, so that a restarted lockstep clock is not stalled while it is confirmed.
 class SimTime {
  public:
+  static constexpr std::int64_t kMaxJumpSteps = 100;
+  static constexpr int kConfirmTicks = 10;
   using TickFn = std::function<void(std::int64_t utime, std::int64_t step_us)>;
   SimTime(Bus& bus, TickFn on_tick);
   bool started() const { return started_; }
   std::int64_t nowUs() const { return now_us_; }
   std::int64_t ticks() const { return ticks_; }
+  /// Ticks ignored (jumps, ticks back, repeats).
+  std::size_t ignoredTicks() const { return ignored_.total(); }
 
  private:
+  void onClock(const ess_msgs::sim_clock_t& m);
+  void follow(const ess_msgs::sim_clock_t& m, std::int64_t step_us);
+  std::int64_t maxJumpUs() const;
+
   Bus& bus_;
   TickFn on_tick_;
   bool started_ = false;
-  std::int64_t now_us_ = 0, ticks_ = 0;
+  std::int64_t now_us_ = 0, ticks_ = 0, step_us_ = 0;
+  /// The ignored ticks that agree with each other so far: their last time and tick, how many.
+  struct Candidate {
+    std::int64_t utime = 0, tick = 0;
+    int count = 0;
+  };
+  std::optional<Candidate> candidate_;
+  Burst ignored_;
 };
 
 /// The simulation clock (one process publishes it; everyone follows).
