@@ -162,3 +162,23 @@ TEST(EssPlan, AnOutputOverThePriorIsRefused) {
     EXPECT_TRUE(fs::is_directory(w + "/templates"));
   }
 }
+
+// Issue #11 items 6, 14 and 15: a resolution that puts the floor into the projection band, a
+// model division beyond its bound and an absurd SP count are refused with the parameter's name,
+// the file and the line (not "start inside an obstacle", minutes of work, or "must be >= 1").
+TEST(EssPlan, ImpossibleParametersAreRefusedNamingThem) {
+  TempDir t;
+  const auto a = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"resolution_m", "0.2"}}) +
+                                     " --out " + (t / "p"), t);
+  EXPECT_EQ(a.status, 1);
+  EXPECT_NE(a.err.find("resolution_m = 0.2 puts the floor voxels' centres inside the projection band"), std::string::npos) << a.err;
+  const auto b = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"parts_x", "100000"}}) +
+                                     " --out " + (t / "p"), t);
+  EXPECT_EQ(b.status, 1);
+  EXPECT_NE(b.err.find("ess.ini:3: [pk] parts_x = '100000' is out of range [1, 64]"), std::string::npos) << b.err;
+  const auto c = run("ess-plan", src("datasets/worlds/cell") + " --params " + paramsWith(t, {{"max_sps", "1e18"}}) +
+                                     " --out " + (t / "p"), t);
+  EXPECT_EQ(c.status, 1);
+  EXPECT_NE(c.err.find("ess.ini:3: [pk] max_sps = '1e18' is out of range [1, 100000]"), std::string::npos) << c.err;
+  EXPECT_FALSE(fs::exists(t / "p"));
+}
