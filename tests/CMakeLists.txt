@@ -42,10 +42,15 @@ if(TARGET ess::render)
 endif()
 ess_add_gtest(test_launch SOURCES launch/test_launch.cpp DEPS ess::launch ess::common LABELS unit)
 target_include_directories(test_launch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-# The supervisor as a process in a private netns (issue #11: the logger's restarts, their decay).
-ess_add_gtest(test_launch_supervisor SOURCES launch/test_supervisor.cpp DEPS ess::common ess::msgs LABELS integration TIMEOUT 120)
+# The supervisor as a process in a private netns (issue #11: the logger's restarts, their decay)
+# (and the heartbeats it accepts, issue #11 items 1 and 16: ess-test-heartbeat is a child sending
+# authenticated heartbeats, OK or FAILED "stalled").
+add_executable(ess-test-heartbeat launch/heartbeat_child.cpp)
+target_link_libraries(ess-test-heartbeat PRIVATE ess::nodes ess::msgs)
+set_target_properties(ess-test-heartbeat PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+ess_add_gtest(test_launch_supervisor SOURCES launch/test_supervisor.cpp DEPS ess::common ess::msgs ess::nodes LABELS integration TIMEOUT 120)
 target_include_directories(test_launch_supervisor PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(test_launch_supervisor ess-launch)
+add_dependencies(test_launch_supervisor ess-launch ess-test-heartbeat)
 ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
 target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer)

@@ -1,8 +1,13 @@
 // ess-launch's supervisor as a process, inside a private network namespace (issue #11 items 4 and
-// 16a): a restarted lcm-logger never overwrites what was recorded, and restarts decay.
+// 16a): a restarted lcm-logger never overwrites what was recorded, and restarts decay; (items 1
+// and 16) it accepts only authenticated, fresh heartbeats of the start it made, and restarts a
+// process whose heartbeat says FAILED (stalled) for longer than heartbeat_timeout_s.
+#include "ess/msgs/channels.hpp"
+#include "ess/nodes/bus.hpp"
 #include "lcm/netns.hpp"
 #include "test_util.hpp"
 
+#include <ess_msgs/heartbeat_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
 #include <gtest/gtest.h>
@@ -23,14 +28,14 @@ namespace {
 std::string waitFor(const std::string& file, const std::string& re, double timeout_s, int nth = 1) {
   const auto end = Clock::now() + std::chrono::duration<double>(timeout_s);
   const std::regex r(re);
-  while (Clock::now() < end) {
+  for (;;) {  // once at least
     const std::string s = ess::test::slurp(file);
     int k = 0;
     for (std::sregex_iterator it(s.begin(), s.end(), r), e; it != e; ++it)
       if (++k == nth) return it->size() > 1 ? (*it)[1].str() : it->str();
+    if (Clock::now() >= end) return "";
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  return "";
 }
 
 void publish(lcm::LCM& lcm, int n) {
@@ -39,6 +44,15 @@ void publish(lcm::LCM& lcm, int n) {
     lcm.publish("TEST_CHANNEL", payload.data(), static_cast<unsigned>(payload.size()));
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+}
+
+/// The test child publishing authenticated heartbeats (tests/launch/heartbeat_child.cpp).
+const std::string kHeartbeatChild = std::string(ESS_BIN_DIR) + "/../tests/ess-test-heartbeat";
+
+/// Starts ess-launch on a deployment of one process `name` (the INI lines of its section).
+pid_t launchOne(ess::test::TempDir& dir, const std::string& name, const std::string& section) {
+  ess::test::writeText(dir / "d.ini", "[deploy]\nname = t\nprocesses = " + name + "\nlogger = false\n[" + name + "]\n" + section);
+  return ess::test::startTool("ess-launch", {dir / "d.ini", "--run-dir", dir / "run"}, dir / "launch.out");
 }
 
 std::uintmax_t sizeOf(const std::string& p) {
@@ -108,5 +122,97 @@ TEST(LaunchDecayNetnsTest, OldRestartsNoLongerCount) {
     r.check(text.find("giving up") == std::string::npos, "given up although its restarts were old:\n" + text);
     const std::string fifth = waitFor(log, "crasher: exited with status 3; restart [12]/2 in 0.1 s \\(5 in all\\)", 0.1);
     r.check(!fifth.empty(), "no fifth restart counted in the window:\n" + text);
+  });
+}
+
+// Item 1: a heartbeat with the right name and pid but without the auth of the child's key (here
+// forged by the test for a child that sends none) does not make it ready nor keep it alive: it
+// is restarted after startup_timeout_s, and the rejections are counted (status.ini) and logged.
+TEST(LaunchHeartbeatNetnsTest, AForgedHeartbeatKeepsNoSilentChildAlive) {
+  ESS_IN_NETNS([](ess::test::Report& r) {
+    ess::test::TempDir dir;
+    const pid_t l = launchOne(dir, "sleeper", "command = sleep\nargs = 300\nstartup_timeout_s = 2\nrespawn_delay_s = 0.1\n");
+    const std::string log = dir / "run/logs/ess-launch.log";
+    const std::string pid = waitFor(log, "sleeper: started pid ([0-9]+)", 20);
+    r.check(!pid.empty(), "the sleeper did not start:\n" + ess::test::slurp(log));
+    lcm::LCM lcm;
+    ess::nodes::Bus bus(lcm, "forger");
+    ess_msgs::heartbeat_t h;
+    h.version = h.kVersion;
+    h.process = "sleeper";
+    h.pid = pid.empty() ? 0 : std::stoi(pid);
+    h.health = h.OK;
+    h.token = 77;
+    std::string second;
+    for (int i = 0; i < 100 && second.empty(); ++i) {  // 10 s at most
+      h.seq = i;
+      h.wall_utime = ess::nodes::wallMicros();
+      h.progress = i;
+      h.auth = 0x5eed0000 + i;
+      bus.publish(ess::msgs::kHeartbeat, h);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      second = waitFor(log, "sleeper: started pid ([0-9]+)", 0, 2);
+    }
+    const std::string text = ess::test::slurp(log);
+    r.check(text.find("sleeper: first heartbeat") == std::string::npos, "a forged heartbeat was accepted:\n" + text);
+    r.check(text.find("sleeper: no heartbeat within") != std::string::npos, "the silent sleeper was not stopped:\n" + text);
+    r.check(!second.empty(), "the silent sleeper was not restarted:\n" + text);
+    r.check(!waitFor(dir / "run/status.ini", "rejected_heartbeats = ([1-9][0-9]*)", 2).empty(),
+            "status.ini counts no rejected heartbeat:\n" + ess::test::slurp(dir / "run/status.ini"));
+    kill(l, SIGTERM);
+    r.check(ess::test::waitTool(l, 20) == 0, "ess-launch did not stop cleanly");
+    const std::string out = ess::test::slurp(dir / "launch.out");
+    r.check(out.find("sleeper: heartbeat rejected (auth)") != std::string::npos, "the rejection was not logged:\n" + out);
+  });
+}
+
+// Item 1: an authenticated heartbeat replayed (its seq seen already) keeps no stopped child alive.
+TEST(LaunchHeartbeatNetnsTest, AReplayedHeartbeatKeepsNoSilentChildAlive) {
+  ESS_IN_NETNS([](ess::test::Report& r) {
+    ess::test::TempDir dir;
+    lcm::LCM lcm;
+    ess::nodes::Bus bus(lcm, "replayer");
+    std::vector<ess_msgs::heartbeat_t> seen;
+    bus.subscribe<ess_msgs::heartbeat_t>(ess::msgs::kHeartbeat, [&](const ess_msgs::heartbeat_t& h) {
+      if (h.process == "child") seen.push_back(h);
+    });
+    const pid_t l = launchOne(dir, "child", "command = " + kHeartbeatChild + "\nheartbeat_timeout_s = 1.5\nrespawn_delay_s = 0.1\n");
+    const std::string log = dir / "run/logs/ess-launch.log";
+    r.check(!waitFor(log, "child: (first heartbeat)", 20).empty(), "the child's heartbeat was not accepted:\n" + ess::test::slurp(log));
+    const auto until = Clock::now() + std::chrono::seconds(2);
+    while (Clock::now() < until) lcm.handleTimeout(50);
+    r.check(seen.size() >= 3, "the test saw " + std::to_string(seen.size()) + " heartbeats of the child");
+    r.check(ess::test::slurp(log).find("child: heartbeat silent") == std::string::npos, "a heartbeating child was stopped");
+    const pid_t child = seen.empty() ? 0 : seen.back().pid;
+    if (child > 0) kill(child, SIGSTOP);
+    std::string second;
+    for (int i = 0; i < 100 && second.empty() && !seen.empty(); ++i) {  // 10 s at most
+      bus.publish(ess::msgs::kHeartbeat, seen[static_cast<std::size_t>(i) % seen.size()]);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      second = waitFor(log, "child: started pid ([0-9]+)", 0, 2);
+    }
+    const std::string text = ess::test::slurp(log);
+    r.check(text.find("child: heartbeat silent") != std::string::npos, "the stopped child was not found silent:\n" + text);
+    r.check(!second.empty(), "the stopped child was not restarted:\n" + text);
+    kill(l, SIGTERM);
+    r.check(ess::test::waitTool(l, 20) == 0, "ess-launch did not stop cleanly");
+  });
+}
+
+// Item 16: a child whose (authenticated) heartbeat says FAILED "stalled: ..." for longer than
+// heartbeat_timeout_s is stopped and restarted like a silent one, the status given as the reason.
+TEST(LaunchHeartbeatNetnsTest, AStalledChildIsRestarted) {
+  ESS_IN_NETNS([](ess::test::Report& r) {
+    ess::test::TempDir dir;
+    const pid_t l = launchOne(dir, "staller", "command = " + kHeartbeatChild + "\nargs = failed\nheartbeat_timeout_s = 1\nrespawn_delay_s = 0.1\n");
+    const std::string log = dir / "run/logs/ess-launch.log";
+    const std::string second = waitFor(log, "staller: started pid ([0-9]+)", 20, 2);
+    const std::string text = ess::test::slurp(log);
+    r.check(text.find("staller: first heartbeat") != std::string::npos, "the staller's heartbeat was not accepted:\n" + text);
+    r.check(text.find("staller: stalled: 10 clock ticks not handled for 11 s; test: sending") != std::string::npos,
+            "the staller was not stopped for its stall:\n" + text);
+    r.check(!second.empty(), "the staller was not restarted:\n" + text);
+    kill(l, SIGTERM);
+    r.check(ess::test::waitTool(l, 20) == 0, "ess-launch did not stop cleanly");
   });
 }
