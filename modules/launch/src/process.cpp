@@ -10,6 +10,7 @@
 #include <fcntl.h>
 #include <map>
 #include <poll.h>
+#include <random>
 #include <sys/prctl.h>
 #include <unistd.h>
 #include <vector>
@@ -44,6 +45,19 @@ void spawn(Proc& p, const std::string& lcm_url, const std::string& run_dir) {
   env["ESS_PROCESS_NAME"] = p.spec.name;
   env["ESS_RUN_DIR"] = run_dir;
   for (const auto& [k, v] : p.spec.env) env[k] = v;
+  // The heartbeats' key of this start, after spec.env: no deploy file chooses it.
+  std::random_device rd;
+  for (std::size_t i = 0; i < p.hb_key.size(); i += 4) {
+    const unsigned r = rd();
+    for (std::size_t j = 0; j < 4; ++j) p.hb_key[i + j] = static_cast<std::uint8_t>(r >> (8 * j));
+  }
+  std::string hex;
+  for (const auto b : p.hb_key) {
+    char h[3];
+    std::snprintf(h, sizeof h, "%02x", static_cast<unsigned>(b));
+    hex += h;
+  }
+  env["ESS_HEARTBEAT_KEY"] = hex;
   for (const auto& [k, v] : env) envs.push_back(k + "=" + v);
   std::vector<char*> argv, envp;
   argv.push_back(const_cast<char*>(p.spec.command.c_str()));
@@ -86,6 +100,7 @@ void spawn(Proc& p, const std::string& lcm_url, const std::string& run_dir) {
   p.state = State::Running;
   p.started = Clock::now();
   p.beat_seen = false;
+  p.failing = false;
   p.stop_requested = false;
 }
 

@@ -4,9 +4,13 @@
 
 #include "ess/launch/deployment.hpp"
 
+#include "ess/nodes/bus.hpp"
+
 #include <sys/types.h>
 
+#include <array>
 #include <chrono>
+#include <cstdint>
 #include <deque>
 #include <fstream>
 #include <string>
@@ -33,11 +37,20 @@ struct Proc {
   double delay_s = 0;
   Clock::time_point started{}, next_start{}, stop_sent{}, last_beat{};
   bool beat_seen = false, stop_requested = false, restart_after_stop = false;
+  // The heartbeats of the current start (reset by spawn): its key (ESS_HEARTBEAT_KEY), the seq
+  // and token of the last accepted one, since when it says FAILED (and why), the rejected ones.
+  nodes::HeartbeatKey hb_key{};
+  std::int64_t last_seq = 0, token = 0;
+  bool failing = false;
+  Clock::time_point failing_since{};
+  std::string failing_status;
+  nodes::Burst rejected;  ///< in all starts
 };
 
 /// Forks and executes p.spec in its own process group (killed with the launcher, stdin from
 /// /dev/null, stdout/stderr to pipes), with the launcher's environment plus LCM_DEFAULT_URL,
-/// ESS_PROCESS_NAME, ESS_RUN_DIR and p.spec.env; opens run_dir/logs/<name>.log. Sets p Running.
+/// ESS_PROCESS_NAME, ESS_RUN_DIR, p.spec.env and ESS_HEARTBEAT_KEY (a new random p.hb_key for
+/// every start); opens run_dir/logs/<name>.log. Sets p Running.
 void spawn(Proc& p, const std::string& lcm_url, const std::string& run_dir);
 
 /// `sig` to p's process group (or p alone when the group is gone).

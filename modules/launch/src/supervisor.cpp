@@ -74,11 +74,7 @@ class Sheriff {
     if (!lcm_.good()) throw IoError("LCM " + d_.lcm_url + ": cannot start (heartbeats)");
     bus_.subscribe<ess_msgs::heartbeat_t>(msgs::kHeartbeat, [this](const ess_msgs::heartbeat_t& h) {
       for (auto& p : procs_)
-        if (p.spec.name == h.process && p.state == State::Running && h.pid == p.pid) {
-          if (!p.beat_seen) say("", p.spec.name + ": first heartbeat");
-          p.beat_seen = true;
-          p.last_beat = Clock::now();
-        }
+        if (p.spec.name == h.process && p.state == State::Running && h.pid == p.pid) onHeartbeat(p, h);
     });
   }
 
@@ -104,6 +100,30 @@ class Sheriff {
     log_ << line << "\n";
     log_.flush();
     std::fprintf(stderr, "%s\n", line.c_str());
+  }
+
+  // A heartbeat of p's name and pid is p's only when authenticated under the key of this start,
+  // newer than the last accepted one (no replay) and of the token of the first accepted one.
+  void onHeartbeat(Proc& p, const ess_msgs::heartbeat_t& h) {
+    const char* why = h.auth != nodes::heartbeatAuth(p.hb_key, h) ? "auth"
+                      : p.beat_seen && h.seq <= p.last_seq      ? "seq not newer: a replay"
+                      : p.beat_seen && h.token != p.token       ? "another token"
+                                                                : nullptr;
+    if (why) {
+      p.rejected.hit("ess-launch", p.spec.name + ": heartbeat rejected (" + why + "), " +
+                                       std::to_string(p.rejected.total() + 1) + " in all");
+      return;
+    }
+    p.rejected.end("ess-launch", p.spec.name + " heartbeats rejected");
+    if (!p.beat_seen) say(p.spec.name, "first heartbeat");
+    p.beat_seen = true;
+    p.last_seq = h.seq;
+    p.token = h.token;
+    p.last_beat = Clock::now();
+    const bool failing = h.health == h.FAILED;
+    if (failing && !p.failing) p.failing_since = p.last_beat;
+    p.failing = failing;
+    p.failing_status = h.status;
   }
 
   bool ready(const std::string& name) const {
@@ -133,7 +153,7 @@ class Sheriff {
     s << "# ess-launch status of deployment " << d_.name << ", " << stamp() << " (rewritten on every change)\n";
     for (const auto& p : procs_) {
       s << "[" << p.spec.name << "]\nstate = " << stateName(p.state) << "\npid = " << p.pid << "\nrestarts = " << p.restarts
-        << "\nrecent_restarts = " << p.recent.size() << "\n";
+        << "\nrecent_restarts = " << p.recent.size() << "\nrejected_heartbeats = " << p.rejected.total() << "\n";
       if (isLogger(p)) s << "file = " << recording_ << "\n";
     }
     try {
@@ -219,6 +239,8 @@ class Sheriff {
               requestStop(p, "no heartbeat within " + std::to_string(p.spec.startup_timeout_s) + " s", true);
             else if (p.beat_seen && since(p.last_beat) > p.spec.heartbeat_timeout_s)
               requestStop(p, "heartbeat silent for " + std::to_string(since(p.last_beat)) + " s", true);
+            else if (p.failing && since(p.failing_since) > p.spec.heartbeat_timeout_s)  // FAILED: as silent
+              requestStop(p, p.failing_status.rfind("stalled", 0) == 0 ? p.failing_status : "stalled: " + p.failing_status, true);
           }
           break;
         case State::Stopping:
