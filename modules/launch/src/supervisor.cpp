@@ -3,6 +3,7 @@
 #include "process.hpp"
 
 #include "ess/common/error.hpp"
+#include "ess/common/log.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/app.hpp"
@@ -123,7 +124,7 @@ class Sheriff {
     const bool failing = h.health == h.FAILED;
     if (failing && !p.failing) p.failing_since = p.last_beat;
     p.failing = failing;
-    p.failing_status = h.status;
+    p.failing_status = ess::log::sanitize(h.status, 200);  // logged as the reason: no control bytes
   }
 
   bool ready(const std::string& name) const {
