@@ -1,6 +1,7 @@
 // A test child of ess-launch (tests/launch/test_supervisor.cpp): publishes authenticated
 // heartbeats (ESS_PROCESS_NAME, its pid, ESS_HEARTBEAT_KEY) every 200 ms, health OK or, with
-// `failed`, FAILED "stalled: ...", as a node whose work loop stopped progressing would.
+// `failed`, FAILED "stalled: ...", as a node whose work loop stopped progressing would; with
+// `newtoken`, from the 6th heartbeat on under another token (as another start would).
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/bus.hpp"
 
@@ -14,6 +15,7 @@
 
 int main(int argc, char** argv) {
   const bool failed = argc > 1 && std::strcmp(argv[1], "failed") == 0;
+  const bool new_token = argc > 1 && std::strcmp(argv[1], "newtoken") == 0;
   const char* name = std::getenv("ESS_PROCESS_NAME");
   const auto key = ess::nodes::heartbeatKeyFromEnv();
   lcm::LCM lcm;
@@ -30,7 +32,7 @@ int main(int argc, char** argv) {
     m.health = failed ? m.FAILED : m.OK;
     m.status = failed ? "stalled: 10 clock ticks not handled for 11 s; test" : "test";
     m.progress = failed ? 0 : seq;
-    m.token = 12345;
+    m.token = new_token && seq >= 5 ? 67890 : 12345;
     m.auth = key ? ess::nodes::heartbeatAuth(*key, m) : 0;
     bus.publish(ess::msgs::kHeartbeat, m);
     std::this_thread::sleep_for(std::chrono::milliseconds(200));

@@ -216,3 +216,22 @@ TEST(LaunchHeartbeatNetnsTest, AStalledChildIsRestarted) {
     r.check(ess::test::waitTool(l, 20) == 0, "ess-launch did not stop cleanly");
   });
 }
+
+// Item 1: authenticated heartbeats under another token than the start's first (another start's)
+// are not the child's: it is found silent and restarted.
+TEST(LaunchHeartbeatNetnsTest, HeartbeatsOfAnotherTokenKeepNoChildAlive) {
+  ESS_IN_NETNS([](ess::test::Report& r) {
+    ess::test::TempDir dir;
+    const pid_t l = launchOne(dir, "child", "command = " + kHeartbeatChild + "\nargs = newtoken\nheartbeat_timeout_s = 1\nrespawn_delay_s = 0.1\n");
+    const std::string log = dir / "run/logs/ess-launch.log";
+    const std::string second = waitFor(log, "child: started pid ([0-9]+)", 20, 2);
+    const std::string text = ess::test::slurp(log);
+    r.check(text.find("child: first heartbeat") != std::string::npos, "the child's heartbeat was not accepted:\n" + text);
+    r.check(text.find("child: heartbeat silent") != std::string::npos, "the child was not found silent:\n" + text);
+    r.check(!second.empty(), "the child was not restarted:\n" + text);
+    kill(l, SIGTERM);
+    r.check(ess::test::waitTool(l, 20) == 0, "ess-launch did not stop cleanly");
+    const std::string out = ess::test::slurp(dir / "launch.out");
+    r.check(out.find("child: heartbeat rejected (another token)") != std::string::npos, "the rejection was not logged:\n" + out);
+  });
+}
