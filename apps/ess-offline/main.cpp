@@ -16,7 +16,7 @@
 
 namespace {
 const char* kUsage = R"(usage: ess-offline PRIOR_WORLD TRUTH_WORLD --out RUN_DIR [--params FILE]
-                   [--strategy ess_pk|ess_nopk|frontier] [--scans N] [--summary FILE] [--force]
+                   [--strategy ess_pk|ess_nopk|frontier] [--scans N] [--summary FILE] [--force|--resume]
        ess-offline sweep MATRIX.ini --out DIR
 
 sweep: runs the experiment matrix of MATRIX.ini (params/experiments/ holds Sec. 4.2.2 and 4.2.3)
@@ -45,7 +45,8 @@ override [offline], --summary FILE merges the keys into FILE too, --force starts
 mission again from scan 1 (the previous outputs are removed first).
 RUN_DIR/mission.status says whether the mission is running, done or failed (with the reason); a
 rerun into a RUN_DIR whose mission was interrupted (SIGINT, killed, a full disk) is refused with
-what it holds: missions are not resumed, --force restarts them. RUN_DIR must not be, contain or
+what it holds: --resume goes on from its saved scans (each read back, not scanned again, so the
+mission is the one an uninterrupted run flies), --force restarts it. RUN_DIR must not be, contain or
 lie inside PRIOR_WORLD or TRUTH_WORLD.
 Exit status: 0 done, 1 error, 2 usage error.
 )";
@@ -70,7 +71,7 @@ int sweepMain(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     if (argc >= 2 && std::string(argv[1]) == "sweep") return sweepMain(argc, argv);
-    ess::Args a(argc, argv, 1, {"help", "force", "print-params"}, {"out", "params", "strategy", "scans", "summary"});
+    ess::Args a(argc, argv, 1, {"help", "force", "resume", "print-params"}, {"out", "params", "strategy", "scans", "summary"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
     const std::string params_file = a.get("params", ess::defaultParamsPath("ess.ini"));
     if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::pipeline::EssParams>(params_file); return 0; }
@@ -88,7 +89,7 @@ int main(int argc, char** argv) {
     }
     namespace fs = std::filesystem;
     ess::io::refuseOutputOverInputs(out, {a.positional()[0], a.positional()[1]});
-    ess::pipeline::prepareOfflineRunDir(out, a.flag("force"));
+    ess::pipeline::prepareOfflineRunDir(out, a.flag("force"), a.flag("resume"));
     fs::create_directories(out);
     ess::log::setFile(out + "/offline.log");
     ess::ProgressBar bar("scans");

@@ -270,3 +270,38 @@ TEST(EssOffline, AnOutputOverAWorldIsRefused) {
     EXPECT_FALSE(fs::exists(w + "/scans"));
   }
 }
+
+// Issue #11 item 10: an interrupted mission resumes (--resume): the scans it had saved are read
+// back, not scanned again and not rewritten, and the mission ends exactly as an uninterrupted one.
+TEST(EssOffline, AnInterruptedMissionResumesToTheSameResult) {
+  TempDir t;
+  const std::string w = src("datasets/worlds/cell"), full = t / "full", cut = t / "cut";
+  const std::string p = params(t, {{"terrestrial_res_deg", "0.5"}, {"total_scans", "8"}, {"pk_sps", "4"}}, "p.ini");
+  ASSERT_EQ(runTool("ess-offline", w + " " + w + " --params " + p + " --out " + full, t).status, 0);
+  const pid_t pid = ess::test::startTool("ess-offline", {w, w, "--params", p, "--out", cut}, t / "cut.log");
+  for (int i = 0; i < 3000 && !fs::exists(cut + "/scans/scan_03.ply"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(fs::exists(cut + "/scans/scan_03.ply")) << ess::test::slurp(t / "cut.log");
+  kill(pid, SIGKILL);  // no chance to clean up: a power loss
+  ess::test::waitTool(pid);
+  ASSERT_FALSE(fs::exists(cut + "/summary.json"));
+  const auto first = fs::last_write_time(cut + "/scans/scan_01.ply");
+  std::set<std::string> kept;
+  for (const auto& e : fs::directory_iterator(cut + "/scans")) kept.insert(e.path().filename().string());
+  const auto r = runTool("ess-offline", w + " " + w + " --params " + p + " --out " + cut + " --resume", t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(ess::test::slurp(cut + "/offline.log").find("read back from"), std::string::npos);
+  EXPECT_EQ(fs::last_write_time(cut + "/scans/scan_01.ply"), first);  // read, not rewritten
+  EXPECT_EQ(ess::io::readFile(cut + "/metrics.csv"), ess::io::readFile(full + "/metrics.csv")) << kept.size() << " scans kept";
+  const auto a = ess::io::readSpsCsv(full + "/sps.csv"), b = ess::io::readSpsCsv(cut + "/sps.csv");
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].xy, b[i].xy) << i;
+    EXPECT_EQ(a[i].phase, b[i].phase) << i;
+  }
+  for (int i = 1; i <= 8; ++i) {
+    char n[32];
+    std::snprintf(n, sizeof n, "/scans/scan_%02d.ply", i);
+    EXPECT_EQ(ess::io::readFile(cut + n), ess::io::readFile(full + n)) << n;
+  }
+  EXPECT_NE(ess::io::readFile(cut + "/mission.status").find("state = done"), std::string::npos);
+}

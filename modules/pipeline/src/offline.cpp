@@ -61,8 +61,8 @@ mission::MissionCore::Stopwatch steadyStopwatch() {
 }
 
 std::string saveScan(const std::string& run_dir, const OfflineRobot::SpScans& s) {
-  char name[64];
-  std::snprintf(name, sizeof name, "scans/scan_%02d.ply", s.record.index);
+  const std::string name = offlineScanName(static_cast<std::uint64_t>(s.record.index));
+  if (s.reused) return name;  // read back from this very file (resume)
   io::writeScan(run_dir + "/" + name, s.terrestrial.points_world, s.terrestrial.labels, s.terrestrial_pose,
                 {{"sensor", "terrestrial"}, {"phase", s.record.phase}, {"index", std::to_string(s.record.index)}});
   return name;
@@ -175,7 +175,7 @@ const std::vector<std::string>& offlineOutputs() {
   return k;
 }
 
-void prepareOfflineRunDir(const std::string& run_dir, bool force) {
+void prepareOfflineRunDir(const std::string& run_dir, bool force, bool resume) {
   const auto st = readStatus(run_dir);
   const std::string state = st.count("state") ? st.at("state") : "";
   if (state == "running" && st.count("pid")) {
@@ -188,12 +188,24 @@ void prepareOfflineRunDir(const std::string& run_dir, bool force) {
   const std::size_t scans = scansIn(run_dir);
   const bool interrupted = !finished && ((!state.empty() && state != "done") || scans > 0 || fs::exists(run_dir + "/sps.csv"));
   if (!force && finished) throw IoError(run_dir + ": holds a previous mission (use --force to overwrite)");
+  if (resume && !force) {
+    // Everything but the scans is computed again; a scan file whose writer was killed (its
+    // temporary name) is removed, a complete one is read back by the mission (OfflineRobot).
+    for (const auto& name : offlineOutputs()) {
+      std::error_code ec;
+      if (name != "scans") fs::remove_all(run_dir + "/" + name, ec);
+    }
+    std::error_code ec;
+    for (fs::directory_iterator it(run_dir + "/scans", ec), end; !ec && it != end; it.increment(ec))
+      if (it->path().filename().string().find(".tmp") != std::string::npos) fs::remove(it->path(), ec);
+    return;
+  }
   if (!force && interrupted)
     throw IoError(run_dir + ": holds an interrupted mission (" + std::to_string(scans) + " scans, no summary" +
                   (state.empty() ? std::string() : "; " + std::string(kStatus) + ": " + state +
                                                        (st.count("since") ? " since " + st.at("since") : std::string()) +
                                                        (st.count("reason") ? ", " + st.at("reason") : std::string())) +
-                  "): it cannot be resumed; use --force to start it again from scan 1 (its outputs are removed first)");
+                  "): use --resume to go on from its saved scans, or --force to start it again from scan 1");
   if (force)
     for (const auto& name : offlineOutputs()) {
       std::error_code ec;
@@ -224,6 +236,8 @@ OfflineResult runMission(const std::string& prior_dir, const std::string& truth_
   const sim::AngComb comb = offlineScanners(P);
   mission::MissionCore core(w.prior, w.start_xy, missionConfigOf(P, comb), steadyStopwatch());
   OfflineRobot robot(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m);
+  // Scans of an interrupted run that prepareOfflineRunDir(..., resume) kept are read back.
+  if (P.save_scans) robot.reuseScansFrom(run_dir + "/scans");
 
   // The mission: the core decides, the simulated robot drives and scans.
   OfflineResult R;

@@ -1,4 +1,8 @@
 #include "ess/pipeline/offline_robot.hpp"
+#include <cstdio>
+#include <filesystem>
+#include "ess/common/log.hpp"
+#include "ess/io/scan_io.hpp"
 
 #include "ess/nbs/coverage.hpp"
 
@@ -43,13 +47,45 @@ void OfflineRobot::drive(const mission::Action& go, mission::MissionCore& core) 
   core.onGoalReached(go.xy);  // placed exactly
 }
 
+std::string offlineScanName(std::uint64_t index) {
+  char name[64];
+  std::snprintf(name, sizeof name, "scans/scan_%02llu.ply", static_cast<unsigned long long>(index));
+  return name;
+}
+
+bool OfflineRobot::readBack(std::uint64_t index, SpScans& s) const {
+  if (reuse_dir_.empty()) return false;
+  const std::string path = reuse_dir_ + "/" + offlineScanName(index).substr(6);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return false;
+  try {
+    io::ScanData d = io::readScan(path);
+    const bool same_pose = (d.sensor_pose_world.translation() - s.terrestrial_pose.translation()).norm() < 1e-6 &&
+                           (d.sensor_pose_world.linear() - s.terrestrial_pose.linear()).norm() < 1e-6;
+    if (!same_pose) {
+      log::warn("resume: ", path, " was taken at another pose; scanning again");
+      return false;
+    }
+    s.terrestrial.sensor_pose_world = s.terrestrial_pose;
+    s.terrestrial.points_world = std::move(d.points_world);
+    s.terrestrial.labels = std::move(d.labels);
+    log::info("resume: scan ", index, " read back from ", path);
+    return true;
+  } catch (const std::exception& e) {
+    log::warn("resume: ", path, " does not read (", e.what(), "); scanning again");
+    return false;
+  }
+}
+
 OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::MissionCore& core) {
   const std::uint64_t index = core.scans().size() + 1;
   const auto lpose = comb_.lidar.sensorPose(at.xy.x(), at.xy.y(), at.yaw_rad);
   SpScans s;
   s.terrestrial_pose = comb_.terrestrial.sensorPose(at.xy.x(), at.xy.y(), at.yaw_rad);
   const auto lscan = sim::simulateScan(mesh_, comb_.lidar, lpose, seed_ * kSeedStride + 2 * index);
-  s.terrestrial = sim::simulateScan(mesh_, comb_.terrestrial, s.terrestrial_pose, seed_ * kSeedStride + 2 * index + 1);
+  s.reused = readBack(index, s);
+  if (!s.reused)
+    s.terrestrial = sim::simulateScan(mesh_, comb_.terrestrial, s.terrestrial_pose, seed_ * kSeedStride + 2 * index + 1);
   core.onLidarScan(lpose, lscan.points_world);
   ter_.integrateScan(s.terrestrial_pose, s.terrestrial.points_world, ter_opt_);
   core.onTerrestrialScanDone();

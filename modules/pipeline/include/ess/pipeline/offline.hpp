@@ -89,7 +89,9 @@ const std::vector<std::string>& offlineOutputs();
 /// scans without a summary: killed, SIGINT, a full disk) or a running one (its pid alive). With
 /// `force` (not for a running one) the previous mission's outputs are removed instead: a clean
 /// restart from scan 1, never old and new scans mixed.
-void prepareOfflineRunDir(const std::string& run_dir, bool force);
+/// With `resume`, an interrupted mission's scans are kept (and read back as the mission reaches
+/// them: the same mission, without scanning again) and its other outputs removed.
+void prepareOfflineRunDir(const std::string& run_dir, bool force, bool resume = false);
 /// mission.status: state = done (after the caller wrote summary.json).
 void markOfflineDone(const std::string& run_dir);
 

@@ -29,7 +29,12 @@ class OfflineRobot {
     ScanRecord record;               ///< the core's SP with the points and the scores
     sim::SimulatedScan terrestrial;  ///< world frame
     Eigen::Isometry3d terrestrial_pose{Eigen::Isometry3d::Identity()};
+    bool reused = false;             ///< read back from the scan file of an interrupted run
   };
+  /// Resuming an interrupted mission: a terrestrial scan whose file DIR/scan_NN.ply exists, reads
+  /// and was taken at the same pose is read back instead of simulated (the same points, so the
+  /// mission goes on exactly as it would have); the LiDAR, cheap, is simulated again.
+  void reuseScansFrom(std::string dir) { reuse_dir_ = std::move(dir); }
   /// ScanHere: the LiDAR scan and the terrestrial scan at the SP, yaw along the last leg; the
   /// LiDAR fed to the core, the terrestrial scan to the terrestrial model, then the scan reported
   /// done and scored.
@@ -39,14 +44,19 @@ class OfflineRobot {
   const raycast::StateGrid& terrestrialModel() const { return ter_.grid(); }
 
  private:
+  bool readBack(std::uint64_t index, SpScans& s) const;
   const sim::MeshScene& mesh_;
   const raycast::StateGrid& truth_;
   sim::AngComb comb_;
   std::uint64_t seed_;
   double lidar_spacing_m_;
+  std::string reuse_dir_;
   nbs::DynamicModel ter_;
   nbs::IntegrateOptions ter_opt_;
   std::uint64_t drive_scans_ = 0;
 };
+
+/// "scans/scan_NN.ply": where an offline mission keeps its terrestrial scan number `index`.
+std::string offlineScanName(std::uint64_t index);
 
 }  // namespace ess::pipeline
