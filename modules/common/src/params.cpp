@@ -1,5 +1,6 @@
 #include "ess/common/params.hpp"
 
+#include "ess/common/text.hpp"
 #include <algorithm>
 #include <charconv>
 #include <cerrno>
@@ -39,12 +40,7 @@ std::string Range::text() const {
 
 namespace {
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r\n");
-  return s.substr(b, e - b + 1);
-}
+using ess::trim;
 
 // A finite number written plainly: no units after it, no hexadecimal, no "inf" unless allowed.
 double parseNumber(const std::string& v, bool allow_inf = true) {

@@ -2,6 +2,7 @@
 
 #include "ess/common/error.hpp"
 
+#include "ess/common/text.hpp"
 #include <cmath>
 #include <cstdlib>
 #include <iomanip>
@@ -11,12 +12,7 @@
 namespace ess::world {
 namespace {
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\r\n");
-  if (b == std::string::npos) return "";
-  const auto e = s.find_last_not_of(" \t\r\n");
-  return s.substr(b, e - b + 1);
-}
+using ess::trim;
 
 std::vector<std::string> splitRow(const std::string& line) {
   std::vector<std::string> cols;
