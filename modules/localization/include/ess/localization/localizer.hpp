@@ -4,9 +4,15 @@
 // markers fused with the ICP estimate. Pure C++ (Eigen, MRPT types): no LCM, no files, no clock:
 // the caller feeds timestamped inputs in order and reads the estimate. It never reads a ground
 // truth: RangeImage::sensor_pose_world and CameraImage::camera_pose_world are ignored.
+//
+// The estimate is SE(2) (x, y, yaw) on the flat floor (Sec. 3.6.2: the hall's floor is flat, the
+// base cannot roll or pitch on it): z, roll and pitch are reported as the fixed values 0 (the base
+// frame's origin is on the floor) with a tiny fixed variance (LocalizerConfig::fixed_sigma_*).
+// docs/localization.md gives the frames, the filter and every parameter.
 
 #include "ess/common/params.hpp"
 #include "ess/sensors/images.hpp"
+#include "ess/world/robot.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -20,18 +26,71 @@ namespace ess::localization {
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
-/// [localization]: every tuning value of the localizer (declared once, params/robot.ini or the
-/// process's file). Mounts come from [robot].
+/// [localization]: every tuning value of the localizer (declared once, params/robot.ini). Mounts
+/// come from [robot] (setMounts) and the camera's from the renderer's / robot's configuration.
 struct LocalizerConfig {
-  // The mounts (from [robot]; base frame: x forward, y left, z up, origin on the floor).
-  Eigen::Isometry3d base_T_lidar{Eigen::Isometry3d::Identity()};
-  Eigen::Isometry3d base_T_camera{Eigen::Isometry3d::Identity()};  ///< camera frame: x right, y down, z forward
-  // Everything else is declared by declare() with unit, default, range and meaning.
-  std::map<std::string, double> values;  ///< placeholder: the implementation replaces it by named fields
+  // The mounts (base frame: x forward, y left, z up, origin on the floor under the base centre).
+  Eigen::Isometry3d base_T_lidar{Eigen::Isometry3d::Identity()};   ///< LiDAR frame (x forward, z up) -> base
+  Eigen::Isometry3d base_T_camera{Eigen::Isometry3d::Identity()};  ///< camera frame: x right, y down, z forward -> base
+
+  // Scan preparation.
+  double min_range_m = 0.5;          ///< m: closer returns are dropped (the robot itself)
+  double max_range_m = 20.0;         ///< m: farther returns are dropped (noise, speed)
+  double floor_z_m = 0.0;            ///< m: the floor's height in the base frame (the hall's floor)
+  double floor_tolerance_m = 0.05;   ///< m: points below floor_z_m - this are mirror returns
+  double band_min_z_m = 0.25;        ///< m: lowest base-frame height used by the planar ICP
+  double band_max_z_m = 3.0;         ///< m: highest base-frame height used by the planar ICP
+  double voxel_m = 0.05;             ///< m: planar voxel of the scan points given to the ICP
+  double map_voxel_m = 0.05;         ///< m: planar voxel of the ICP map (one point per cell)
+  double map_cloud_voxel_m = 0.10;   ///< m: voxel of the 3D map cloud (mapPoints)
+  // ICP (MRPT CICP, classic, point maps).
+  int icp_max_iterations = 40;               ///< iterations per threshold level
+  double icp_threshold_m = 0.5;              ///< m: initial pairing distance
+  double icp_threshold_deg = 2.0;            ///< deg: initial pairing angular distance term
+  double icp_alfa = 0.5;                     ///< threshold decay at each convergence
+  double icp_smallest_threshold_m = 0.05;    ///< m: stop when the pairing distance shrinks below
+  int icp_decimation = 3;                    ///< pairing every n-th scan point
+  double icp_min_goodness = 0.4;             ///< fraction of paired points below which the ICP failed
+  double icp_max_correction_m = 0.5;         ///< m: an ICP correction larger than this is a failure
+  double icp_max_correction_deg = 5.0;       ///< deg: same, in yaw
+  double icp_sigma_m = 0.02;                 ///< m: per-point residual sigma of the information matrix
+  double icp_effective_points = 100;         ///< points assumed independent (scales the information)
+  int icp_normal_neighbours = 6;             ///< map neighbours for a pairing's normal
+  // Keyframes of the map.
+  double keyframe_distance_m = 0.5;  ///< m: insert the scan when the base moved this far since the last keyframe
+  double keyframe_angle_deg = 10.0;  ///< deg: or turned this much
+  // Degeneracy.
+  double degeneracy_ratio = 0.02;    ///< smallest / largest eigenvalue of the x-y information below which a direction is unconstrained
+  // Odometry model (prediction noise).
+  // Random walks: the variance grows with the distance travelled / the angle turned.
+  double odom_sigma_xy_per_sqrt_m = 0.05;       ///< m/sqrt(m): x-y sigma after 1 m travelled
+  double odom_sigma_yaw_per_sqrt_rad_deg = 3.0; ///< deg/sqrt(rad): yaw sigma after turning 1 rad
+  double odom_sigma_yaw_per_sqrt_m_deg = 0.5;   ///< deg/sqrt(m): yaw sigma after 1 m travelled
+  double odom_max_speed_mps = 5.0;        ///< m/s: an odometry increment faster than this is rejected
+  // Markers.
+  double marker_max_distance_m = 8.0;       ///< m: detections farther away are rejected
+  double marker_max_reprojection_px = 2.0;  ///< px: detections with a larger reprojection error are rejected
+  int marker_max_hamming = 1;               ///< bits corrected: more is rejected (as reprojection)
+  double marker_max_height_error_m = 0.15;  ///< m: the base pose a marker implies must lie on the floor
+  double marker_max_tilt_deg = 10.0;        ///< deg: and be level (roll, pitch)
+  double marker_gate_chi2 = 16.27;          ///< Mahalanobis^2 gate of the jump test (3 dof, 99.9 %)
+  double marker_sigma_xy_m = 0.01;          ///< m: base x-y sigma of a detection at 0 m
+  double marker_sigma_xy_per_m = 0.005;     ///< m of sigma per m of distance to the tag
+  double marker_sigma_yaw_deg = 0.5;        ///< deg: base yaw sigma of a detection at 0 m
+  double marker_sigma_yaw_per_m_deg = 0.2;  ///< deg of sigma per m of distance to the tag
+  // Reported fixed values (SE(2) estimate).
+  double fixed_sigma_z_m = 0.001;           ///< m: variance reported for z (fixed at the floor)
+  double fixed_sigma_tilt_deg = 0.05;       ///< deg: variance reported for roll and pitch (fixed at 0)
+  double initial_sigma_xy_m = 0.01;         ///< m: sigma of the initial pose
+  double initial_sigma_yaw_deg = 0.2;       ///< deg: sigma of the initial yaw
 };
 
-/// Declares [localization] (and reads the mounts from [robot] through world::RobotConfig).
+/// Declares [localization] (every member but the mounts).
 void declare(params::Schema& s, LocalizerConfig& c);
+
+/// Sets base_T_lidar from [robot] (lidar_x_m, lidar_y_m, lidar_height_m; the LiDAR's axes are the
+/// base's).
+void setMounts(LocalizerConfig& c, const world::RobotConfig& robot);
 
 /// Planar wheel odometry (dead reckoning in the odometry frame, drifts).
 struct OdometrySample {
@@ -41,6 +100,8 @@ struct OdometrySample {
 };
 
 /// One tag36h11 detection as the detector gives it (camera frame: x right, y down, z forward).
+/// tag_in_camera is AprilTag's tag frame (x right, y down, z INTO the tag as one faces it), i.e.
+/// the marker frame of params/markers (z out of the face, y up) turned by 180 deg about x.
 struct MarkerObservation {
   int id = -1;
   Eigen::Isometry3d tag_in_camera{Eigen::Isometry3d::Identity()};
@@ -49,14 +110,15 @@ struct MarkerObservation {
   int hamming = 0;
 };
 
-/// A marker of the marker map (params/markers/): tag frame -> world.
+/// A marker of the marker map (params/markers/): marker frame (z out of the face, y up) -> world.
 struct MapMarker {
   int id = -1;
   double size_m = 0.16;
   Eigen::Isometry3d pose_world{Eigen::Isometry3d::Identity()};
 };
 
-/// The estimate of the base (base_link -> world) with its covariance over x y z roll pitch yaw.
+/// The estimate of the base (base_link -> world) with its covariance over x y z roll pitch yaw
+/// (m^2, rad^2). z, roll and pitch are the fixed floor values (see the file comment).
 struct Estimate {
   std::int64_t utime = 0;
   Eigen::Isometry3d pose{Eigen::Isometry3d::Identity()};
@@ -64,22 +126,33 @@ struct Estimate {
   bool degenerate = false;                       ///< the last ICP left a direction unconstrained
   Eigen::Vector2d weak_direction{Eigen::Vector2d::Zero()};  ///< world x-y unit vector when degenerate
   std::string source = "init";                   ///< what made it: init | odometry | icp | marker
+  double x_m = 0, y_m = 0, yaw_rad = 0;          ///< the SE(2) state
+  double icp_goodness = 0;                       ///< the last ICP's fraction of paired points
+  double degeneracy_ratio = 1;                   ///< the last ICP's smallest / largest x-y information eigenvalue
 };
 
 /// Why inputs were rejected, counted (never a crash, never a silent jump).
 struct Counters {
   long lidar_scans = 0, lidar_used = 0;
   long rejected_nan = 0, rejected_out_of_order = 0, rejected_repeated = 0, rejected_empty = 0;
-  long floor_points_removed = 0;
-  long icp_failed = 0, degenerate_scans = 0;
+  long rejected_malformed = 0;     ///< a range image whose sizes do not agree
+  long nan_ranges = 0;             ///< non-finite ranges (no return) skipped in used scans
+  long floor_points_removed = 0;   ///< mirror returns below the floor
+  long floor_points_kept = 0;      ///< returns on the floor itself (within the tolerance)
+  long icp_failed = 0, degenerate_scans = 0, keyframes = 0;
+  long odometry_used = 0;
+  long rejected_odometry_jump = 0;  ///< an odometry increment faster than odom_max_speed_mps
   long markers_accepted = 0, markers_unknown_id = 0, markers_reprojection = 0, markers_distance = 0,
        markers_jump = 0;
+  long markers_pose_error = 0;     ///< the implied base pose is off the floor or tilted
 };
 
-/// Removes mirror returns from a polished floor: points below floor_z - tolerance (in the world
-/// frame given the current pose estimate), keeping the floor itself.
-std::vector<Eigen::Vector3f> filterFloorReflections(const std::vector<Eigen::Vector3f>& points_world, double floor_z_m,
-                                                    double tolerance_m, long* removed = nullptr);
+/// Removes mirror returns from a polished floor: points below floor_z - tolerance (in the frame
+/// the points are given in, z up), keeping the floor itself. `removed` / `kept_floor` (optional)
+/// receive how many points were removed and how many lie on the floor (|z - floor_z| <= tolerance).
+std::vector<Eigen::Vector3f> filterFloorReflections(const std::vector<Eigen::Vector3f>& points, double floor_z_m,
+                                                    double tolerance_m, long* removed = nullptr,
+                                                    long* kept_floor = nullptr);
 
 class Localizer {
  public:
@@ -87,6 +160,8 @@ class Localizer {
   ~Localizer();
   Localizer(Localizer&&) noexcept;
   Localizer& operator=(Localizer&&) noexcept;
+  Localizer(const Localizer&) = delete;
+  Localizer& operator=(const Localizer&) = delete;
 
   void addOdometry(const OdometrySample& odo);
   /// A LiDAR sweep; returns true when it was used (else a counter says why).

@@ -1,0 +1,560 @@
+// The localizer: planar ICP-SLAM (MRPT CICP on point maps) predicted by the wheel odometry, with
+// AprilTag markers, fused in an EKF on SE(2). See docs/localization.md.
+#include "ess/localization/localizer.hpp"
+
+#include <mrpt/maps/CSimplePointsMap.h>
+#include <mrpt/poses/CPose2D.h>
+#include <mrpt/poses/CPosePDFGaussian.h>
+#include <mrpt/slam/CICP.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace ess::localization {
+namespace {
+
+constexpr double kRad = M_PI / 180.0;
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+double yawOf(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
+/// a (+) b on SE(2).
+Vec3 compose(const Vec3& a, const Vec3& b) {
+  const double c = std::cos(a.z()), s = std::sin(a.z());
+  return Vec3(a.x() + c * b.x() - s * b.y(), a.y() + s * b.x() + c * b.y(), wrap(a.z() + b.z()));
+}
+/// (-)a (+) b on SE(2): b in a's frame.
+Vec3 between(const Vec3& a, const Vec3& b) {
+  const double c = std::cos(a.z()), s = std::sin(a.z());
+  const double dx = b.x() - a.x(), dy = b.y() - a.y();
+  return Vec3(c * dx + s * dy, -s * dx + c * dy, wrap(b.z() - a.z()));
+}
+
+std::uint64_t cellKey(std::int64_t i, std::int64_t j, std::int64_t k = 0) {
+  return (static_cast<std::uint64_t>(i & 0x1FFFFF) << 42) | (static_cast<std::uint64_t>(j & 0x1FFFFF) << 21) |
+         static_cast<std::uint64_t>(k & 0x1FFFFF);
+}
+
+bool finiteOdo(const OdometrySample& o) {
+  return std::isfinite(o.x_m) && std::isfinite(o.y_m) && std::isfinite(o.yaw_rad) && std::isfinite(o.v_mps) &&
+         std::isfinite(o.w_radps);
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3f> filterFloorReflections(const std::vector<Eigen::Vector3f>& points, double floor_z_m,
+                                                    double tolerance_m, long* removed, long* kept_floor) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(points.size());
+  long rm = 0, fl = 0;
+  const float below = static_cast<float>(floor_z_m - tolerance_m), above = static_cast<float>(floor_z_m + tolerance_m);
+  for (const auto& p : points) {
+    if (!(p.z() >= below)) {  // also drops a NaN height
+      ++rm;
+      continue;
+    }
+    if (p.z() <= above) ++fl;
+    out.push_back(p);
+  }
+  if (removed) *removed = rm;
+  if (kept_floor) *kept_floor = fl;
+  return out;
+}
+
+struct Localizer::Impl {
+  LocalizerConfig cfg;
+  std::unordered_map<int, MapMarker> markers;
+  Counters counters;
+
+  // The EKF state (world frame) at t_state, and the odometry pose it was predicted with.
+  Vec3 x = Vec3::Zero();
+  Mat3 P = Mat3::Zero();
+  std::int64_t t_state = std::numeric_limits<std::int64_t>::min();
+  bool have_odo_ref = false;
+  Vec3 odo_ref = Vec3::Zero();
+  std::deque<OdometrySample> odo;  // time-ordered
+  std::int64_t last_odo_t = std::numeric_limits<std::int64_t>::min();
+  std::int64_t last_lidar_t = std::numeric_limits<std::int64_t>::min();
+  std::int64_t last_marker_t = std::numeric_limits<std::int64_t>::min();
+  std::string source = "init";
+  bool degenerate = false;
+  Eigen::Vector2d weak = Eigen::Vector2d::Zero();
+  double goodness = 0, ratio = 1;
+
+  // The map: planar ICP points (one per map_voxel_m cell) and the 3D cloud.
+  mrpt::maps::CSimplePointsMap map2d;
+  std::unordered_set<std::uint64_t> map_cells;
+  std::unordered_map<std::uint64_t, Eigen::Vector3f> cloud;
+  bool have_keyframe = false;
+  Vec3 last_keyframe = Vec3::Zero();
+  mrpt::slam::CICP icp;
+
+  // Direction table of the last range image's geometry (base-frame rotation applied).
+  int dir_rows = -1, dir_cols = -1;
+  float dir_az0 = 0;
+  std::vector<float> dir_elev;
+  std::vector<Eigen::Vector3f> dirs;
+
+  Impl(const LocalizerConfig& c, std::vector<MapMarker> mm, const Eigen::Isometry3d& init) : cfg(c) {
+    for (auto& m : mm) markers[m.id] = m;
+    x = Vec3(init.translation().x(), init.translation().y(), yawOf(init.linear()));
+    P = Vec3(std::pow(cfg.initial_sigma_xy_m, 2), std::pow(cfg.initial_sigma_xy_m, 2),
+             std::pow(cfg.initial_sigma_yaw_deg * kRad, 2))
+            .asDiagonal();
+    auto& o = icp.options;
+    o.ICP_algorithm = mrpt::slam::icpClassic;
+    o.maxIterations = static_cast<unsigned>(cfg.icp_max_iterations);
+    o.thresholdDist = cfg.icp_threshold_m;
+    o.thresholdAng = cfg.icp_threshold_deg * kRad;
+    o.ALFA = cfg.icp_alfa;
+    o.smallestThresholdDist = cfg.icp_smallest_threshold_m;
+    o.corresponding_points_decimation = static_cast<std::uint32_t>(cfg.icp_decimation);
+    o.skip_cov_calculation = true;  // the information matrix is ours (point-to-line, below)
+    o.skip_quality_calculation = true;
+    o.onlyUniqueRobust = false;
+  }
+
+  // ---- odometry ---------------------------------------------------------------------------
+  /// The odometry pose at `t`, interpolated (clamped to the buffer's ends). false: no odometry.
+  bool odoAt(std::int64_t t, Vec3& out) const {
+    if (odo.empty()) return false;
+    auto v = [](const OdometrySample& s) { return Vec3(s.x_m, s.y_m, s.yaw_rad); };
+    if (t <= odo.front().utime) {
+      out = v(odo.front());
+      return true;
+    }
+    if (t >= odo.back().utime) {
+      out = v(odo.back());
+      return true;
+    }
+    auto it = std::lower_bound(odo.begin(), odo.end(), t, [](const OdometrySample& s, std::int64_t tt) { return s.utime < tt; });
+    const auto& b = *it;
+    const auto& a = *(it - 1);
+    const double f = static_cast<double>(t - a.utime) / static_cast<double>(b.utime - a.utime);
+    const Vec3 va = v(a), vb = v(b);
+    out = Vec3(va.x() + f * (vb.x() - va.x()), va.y() + f * (vb.y() - va.y()), wrap(va.z() + f * wrap(vb.z() - va.z())));
+    return true;
+  }
+
+  /// The state predicted to `t` with the odometry increment since t_state (x, P unchanged when
+  /// there is no odometry).
+  void predicted(std::int64_t t, Vec3& xp, Mat3& Pp, Vec3* odo_t = nullptr) const {
+    xp = x;
+    Pp = P;
+    Vec3 o;
+    if (!odoAt(t, o)) return;
+    if (odo_t) *odo_t = o;
+    if (!have_odo_ref) return;
+    const Vec3 d = between(odo_ref, o);
+    xp = compose(x, d);
+    const double c = std::cos(x.z()), s = std::sin(x.z());
+    Mat3 F = Mat3::Identity();
+    F(0, 2) = -s * d.x() - c * d.y();
+    F(1, 2) = c * d.x() - s * d.y();
+    Mat3 G = Mat3::Identity();
+    G.topLeftCorner<2, 2>() << c, -s, s, c;
+    const double dist = d.head<2>().norm(), turn = std::abs(d.z());
+    Mat3 Q = Mat3::Zero();
+    Q(0, 0) = Q(1, 1) = std::pow(cfg.odom_sigma_xy_per_sqrt_m, 2) * dist + 1e-10;
+    Q(2, 2) = std::pow(cfg.odom_sigma_yaw_per_sqrt_rad_deg * kRad, 2) * turn +
+              std::pow(cfg.odom_sigma_yaw_per_sqrt_m_deg * kRad, 2) * dist + 1e-12;
+    Pp = F * P * F.transpose() + G * Q * G.transpose();
+  }
+
+  /// Moves the state to `t` (t >= t_state).
+  void predictTo(std::int64_t t) {
+    Vec3 xp, o;
+    Mat3 Pp;
+    const bool has = odoAt(t, o);
+    predicted(t, xp, Pp);
+    if (has) {
+      if (have_odo_ref && (xp - x).norm() > 0) source = "odometry";
+      odo_ref = o;
+      have_odo_ref = true;
+    }
+    x = xp;
+    P = Pp;
+    t_state = std::max(t_state, t);
+    // Keep one sample at or before t_state for interpolation.
+    while (odo.size() > 2 && odo[1].utime <= t_state) odo.pop_front();
+  }
+
+  void addOdometry(const OdometrySample& s) {
+    if (!finiteOdo(s)) {
+      ++counters.rejected_nan;
+      return;
+    }
+    if (s.utime == last_odo_t) {
+      ++counters.rejected_repeated;
+      return;
+    }
+    if (s.utime < last_odo_t) {
+      ++counters.rejected_out_of_order;
+      return;
+    }
+    if (!odo.empty()) {
+      const auto& b = odo.back();
+      const double dt = static_cast<double>(s.utime - b.utime) * 1e-6;
+      const double dd = std::hypot(s.x_m - b.x_m, s.y_m - b.y_m);
+      if (dd > cfg.odom_max_speed_mps * dt + 0.01) {
+        ++counters.rejected_odometry_jump;
+        return;
+      }
+    }
+    last_odo_t = s.utime;
+    odo.push_back(s);
+    ++counters.odometry_used;
+    // The first sample is the reference of the first prediction.
+    if (!have_odo_ref) {
+      odo_ref = Vec3(s.x_m, s.y_m, s.yaw_rad);
+      have_odo_ref = true;
+      if (t_state == std::numeric_limits<std::int64_t>::min()) t_state = s.utime;
+    }
+  }
+
+  // ---- LiDAR ------------------------------------------------------------------------------
+  void directions(const sensors::RangeImage& s) {
+    if (s.rows == dir_rows && s.cols == dir_cols && s.azimuth0_rad == dir_az0 && s.elevation_rad == dir_elev) return;
+    dir_rows = s.rows;
+    dir_cols = s.cols;
+    dir_az0 = s.azimuth0_rad;
+    dir_elev = s.elevation_rad;
+    const Eigen::Matrix3f R = cfg.base_T_lidar.linear().cast<float>();
+    dirs.resize(static_cast<std::size_t>(s.rows) * s.cols);
+    for (int r = 0; r < s.rows; ++r)
+      for (int c = 0; c < s.cols; ++c) dirs[static_cast<std::size_t>(r) * s.cols + c] = R * s.direction(r, c);
+  }
+
+  struct PreparedScan {
+    std::vector<Eigen::Vector2f> band;      // planar ICP points (voxel centroids), base frame
+    std::vector<Eigen::Vector3f> points;    // every kept point (floor filtered), base frame, subsampled
+  };
+
+  /// Range image -> base-frame points, floor-filtered, the band voxelized. Never reads
+  /// s.sensor_pose_world (simulator truth).
+  PreparedScan prepare(const sensors::RangeImage& s, long& nan_count) {
+    directions(s);
+    PreparedScan out;
+    const Eigen::Vector3f t = cfg.base_T_lidar.translation().cast<float>();
+    const float rmin = static_cast<float>(std::max<double>(cfg.min_range_m, s.min_range_m));
+    const float rmax = static_cast<float>(std::min<double>(cfg.max_range_m, s.max_range_m));
+    const float below = static_cast<float>(cfg.floor_z_m - cfg.floor_tolerance_m);
+    const float floor_top = static_cast<float>(cfg.floor_z_m + cfg.floor_tolerance_m);
+    const float zlo = static_cast<float>(cfg.band_min_z_m), zhi = static_cast<float>(cfg.band_max_z_m);
+    const float inv = static_cast<float>(1.0 / cfg.voxel_m);
+    struct Acc {
+      float x = 0, y = 0;
+      int n = 0;
+    };
+    std::unordered_map<std::uint64_t, Acc> vox;
+    vox.reserve(8192);
+    long removed = 0, floor_kept = 0;
+    const std::size_t n = s.range_m.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const float d = s.range_m[i];
+      if (!std::isfinite(d)) {
+        ++nan_count;
+        continue;
+      }
+      if (d < rmin || d > rmax) continue;
+      const Eigen::Vector3f p = t + dirs[i] * d;
+      if (p.z() < below) {  // a mirror return from the polished floor (Sec. 5.2)
+        ++removed;
+        continue;
+      }
+      if (p.z() <= floor_top) ++floor_kept;
+      if ((i & 3) == 0) out.points.push_back(p);
+      if (p.z() < zlo || p.z() > zhi) continue;
+      const auto key = cellKey(static_cast<std::int64_t>(std::floor(p.x() * inv)), static_cast<std::int64_t>(std::floor(p.y() * inv)));
+      Acc& a = vox[key];
+      a.x += p.x();
+      a.y += p.y();
+      ++a.n;
+    }
+    counters.floor_points_removed += removed;
+    counters.floor_points_kept += floor_kept;
+    out.band.reserve(vox.size());
+    for (const auto& kv : vox) out.band.emplace_back(kv.second.x / kv.second.n, kv.second.y / kv.second.n);
+    // A deterministic order (the hash map's is not specified across libraries).
+    std::sort(out.band.begin(), out.band.end(), [](const Eigen::Vector2f& a, const Eigen::Vector2f& b) {
+      return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+    });
+    return out;
+  }
+
+  void insertKeyframe(const PreparedScan& ps, const Vec3& pose) {
+    const float c = static_cast<float>(std::cos(pose.z())), s = static_cast<float>(std::sin(pose.z()));
+    const float tx = static_cast<float>(pose.x()), ty = static_cast<float>(pose.y());
+    const double inv = 1.0 / cfg.map_voxel_m;
+    for (const auto& p : ps.band) {
+      const float wx = tx + c * p.x() - s * p.y(), wy = ty + s * p.x() + c * p.y();
+      const auto key = cellKey(static_cast<std::int64_t>(std::floor(wx * inv)), static_cast<std::int64_t>(std::floor(wy * inv)));
+      if (map_cells.insert(key).second) map2d.insertPoint(wx, wy, 0.0f);
+    }
+    const double inv3 = 1.0 / cfg.map_cloud_voxel_m;
+    for (const auto& p : ps.points) {
+      const Eigen::Vector3f w(tx + c * p.x() - s * p.y(), ty + s * p.x() + c * p.y(), p.z());
+      const auto key = cellKey(static_cast<std::int64_t>(std::floor(w.x() * inv3)), static_cast<std::int64_t>(std::floor(w.y() * inv3)),
+                               static_cast<std::int64_t>(std::floor(w.z() * inv3)));
+      cloud.emplace(key, w);
+    }
+    last_keyframe = pose;
+    have_keyframe = true;
+    ++counters.keyframes;
+  }
+
+  /// The point-to-line information of the scan aligned at `pose` against the map (x, y, yaw),
+  /// normalised per pairing; `pairs` receives the number of pairings.
+  Mat3 information(const std::vector<Eigen::Vector2f>& band, const Vec3& pose, int& pairs) {
+    Mat3 H = Mat3::Zero();
+    pairs = 0;
+    const double c = std::cos(pose.z()), s = std::sin(pose.z());
+    const std::size_t k = static_cast<std::size_t>(cfg.icp_normal_neighbours);
+    if (map2d.size() < k) return H;
+    const std::size_t step = std::max<std::size_t>(1, band.size() / 600);
+    const float max_d2 = static_cast<float>(std::pow(std::max(2.0 * cfg.icp_smallest_threshold_m, 2.0 * cfg.map_voxel_m), 2));
+    std::vector<float> xs, ys, d2;
+    for (std::size_t i = 0; i < band.size(); i += step) {
+      const double rx = c * band[i].x() - s * band[i].y(), ry = s * band[i].x() + c * band[i].y();
+      const float wx = static_cast<float>(pose.x() + rx), wy = static_cast<float>(pose.y() + ry);
+      map2d.kdTreeNClosestPoint2D(wx, wy, k, xs, ys, d2);
+      if (d2.empty() || d2[0] > max_d2) continue;
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+      for (std::size_t j = 0; j < k; ++j) mean += Eigen::Vector2d(xs[j], ys[j]);
+      mean /= static_cast<double>(k);
+      Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
+      for (std::size_t j = 0; j < k; ++j) {
+        const Eigen::Vector2d q = Eigen::Vector2d(xs[j], ys[j]) - mean;
+        C += q * q.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
+      if (es.eigenvalues()(1) <= 0 || es.eigenvalues()(0) > 0.1 * es.eigenvalues()(1)) continue;  // not a line
+      const Eigen::Vector2d nrm = es.eigenvectors().col(0);
+      const Vec3 J(nrm.x(), nrm.y(), nrm.x() * -ry + nrm.y() * rx);
+      H += J * J.transpose();
+      ++pairs;
+    }
+    if (pairs > 0) H /= static_cast<double>(pairs);
+    return H;
+  }
+
+  bool addLidar(const sensors::RangeImage& s) {
+    ++counters.lidar_scans;
+    if (s.rows <= 0 || s.cols <= 0 || s.range_m.size() != static_cast<std::size_t>(s.rows) * s.cols ||
+        s.elevation_rad.size() != static_cast<std::size_t>(s.rows)) {
+      ++counters.rejected_malformed;
+      return false;
+    }
+    for (float e : s.elevation_rad)
+      if (!std::isfinite(e)) {
+        ++counters.rejected_nan;
+        return false;
+      }
+    if (!std::isfinite(s.azimuth0_rad)) {
+      ++counters.rejected_nan;
+      return false;
+    }
+    if (s.utime == last_lidar_t) {
+      ++counters.rejected_repeated;
+      return false;
+    }
+    if (s.utime < last_lidar_t || s.utime < t_state) {
+      ++counters.rejected_out_of_order;
+      return false;
+    }
+    long nan_count = 0;
+    const PreparedScan ps = prepare(s, nan_count);
+    if (ps.band.size() < 20) {
+      if (nan_count > 0 && nan_count * 2 >= static_cast<long>(s.range_m.size()))
+        ++counters.rejected_nan;
+      else
+        ++counters.rejected_empty;
+      return false;
+    }
+    counters.nan_ranges += nan_count;
+    last_lidar_t = s.utime;
+    predictTo(s.utime);
+    ++counters.lidar_used;
+    if (!have_keyframe) {
+      insertKeyframe(ps, x);
+      return true;
+    }
+    // ICP of the scan (base frame) against the map (world): the result is world <- base.
+    mrpt::maps::CSimplePointsMap scan;
+    scan.reserve(ps.band.size());
+    for (const auto& p : ps.band) scan.insertPointFast(p.x(), p.y(), 0.0f);
+    scan.mark_as_modified();
+    mrpt::poses::CPosePDFGaussian init(mrpt::poses::CPose2D(x.x(), x.y(), x.z()));
+    mrpt::slam::CICP::TReturnInfo info;
+    const auto pdf = icp.AlignPDF(&map2d, &scan, init, info);
+    const mrpt::poses::CPose2D r = pdf->getMeanVal();
+    const Vec3 z(r.x(), r.y(), wrap(r.phi()));
+    goodness = info.goodness;
+    const Vec3 corr = z - x;
+    if (info.goodness < cfg.icp_min_goodness || corr.head<2>().norm() > cfg.icp_max_correction_m ||
+        std::abs(wrap(corr.z())) > cfg.icp_max_correction_deg * kRad || !z.allFinite()) {
+      ++counters.icp_failed;
+      degenerate = false;
+      maybeKeyframe(ps);
+      return true;
+    }
+    int pairs = 0;
+    const Mat3 Hn = information(ps.band, z, pairs);
+    Mat3 I = Hn * (cfg.icp_effective_points / (cfg.icp_sigma_m * cfg.icp_sigma_m));
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(Hn.topLeftCorner<2, 2>());
+    const double lmax = std::max(es.eigenvalues()(1), 1e-12);
+    ratio = std::max(0.0, es.eigenvalues()(0)) / lmax;
+    degenerate = pairs < 10 || ratio < cfg.degeneracy_ratio;
+    if (degenerate) {
+      ++counters.degenerate_scans;
+      weak = es.eigenvectors().col(0).normalized();
+      // Remove every constraint on the translation along the weak direction: the update along
+      // it keeps the odometry prediction (and what markers said).
+      Mat3 M = Mat3::Identity();
+      const Vec3 v(weak.x(), weak.y(), 0.0);
+      M -= v * v.transpose();
+      I = M * I * M;
+    } else {
+      weak.setZero();
+    }
+    // Information-form update with the ICP pose as a measurement of the state.
+    Vec3 res = z - x;
+    res.z() = wrap(res.z());
+    const Mat3 Pn = (P.inverse() + I).inverse();
+    x = x + Pn * I * res;
+    x.z() = wrap(x.z());
+    P = 0.5 * (Pn + Pn.transpose());
+    source = "icp";
+    maybeKeyframe(ps);
+    return true;
+  }
+
+  void maybeKeyframe(const PreparedScan& ps) {
+    const Vec3 d = between(last_keyframe, x);
+    if (d.head<2>().norm() >= cfg.keyframe_distance_m || std::abs(d.z()) >= cfg.keyframe_angle_deg * kRad)
+      insertKeyframe(ps, x);
+  }
+
+  // ---- markers ----------------------------------------------------------------------------
+  void addMarkers(std::int64_t t, const std::vector<MarkerObservation>& dets) {
+    if (dets.empty()) return;
+    if (t < t_state || t < last_marker_t) {
+      counters.rejected_out_of_order += static_cast<long>(dets.size());
+      return;
+    }
+    last_marker_t = t;
+    predictTo(t);
+    // AprilTag's tag frame = the marker frame turned 180 deg about x.
+    Eigen::Isometry3d flip = Eigen::Isometry3d::Identity();
+    flip.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    for (const auto& d : dets) {
+      if (!d.tag_in_camera.matrix().allFinite() || !std::isfinite(d.reprojection_error_px)) {
+        ++counters.rejected_nan;
+        continue;
+      }
+      const auto it = markers.find(d.id);
+      if (it == markers.end()) {
+        ++counters.markers_unknown_id;
+        continue;
+      }
+      if (d.reprojection_error_px > cfg.marker_max_reprojection_px || d.hamming > cfg.marker_max_hamming) {
+        ++counters.markers_reprojection;
+        continue;
+      }
+      const double dist = d.tag_in_camera.translation().norm();
+      if (dist > cfg.marker_max_distance_m) {
+        ++counters.markers_distance;
+        continue;
+      }
+      const Eigen::Isometry3d world_T_base =
+          it->second.pose_world * flip * d.tag_in_camera.inverse() * cfg.base_T_camera.inverse();
+      const double tilt = std::acos(std::clamp(world_T_base.linear()(2, 2), -1.0, 1.0));
+      if (std::abs(world_T_base.translation().z() - cfg.floor_z_m) > cfg.marker_max_height_error_m ||
+          tilt > cfg.marker_max_tilt_deg * kRad) {
+        ++counters.markers_pose_error;
+        continue;
+      }
+      const Vec3 z(world_T_base.translation().x(), world_T_base.translation().y(), yawOf(world_T_base.linear()));
+      const double sxy = cfg.marker_sigma_xy_m + cfg.marker_sigma_xy_per_m * dist;
+      const double syaw = (cfg.marker_sigma_yaw_deg + cfg.marker_sigma_yaw_per_m_deg * dist) * kRad;
+      const Mat3 R = Vec3(sxy * sxy, sxy * sxy, syaw * syaw).asDiagonal();
+      Vec3 res = z - x;
+      res.z() = wrap(res.z());
+      const Mat3 S = P + R;
+      const Mat3 Si = S.inverse();
+      const double m2 = res.dot(Si * res);
+      if (!(m2 <= cfg.marker_gate_chi2)) {
+        ++counters.markers_jump;
+        continue;
+      }
+      const Mat3 K = P * Si;
+      x = x + K * res;
+      x.z() = wrap(x.z());
+      const Mat3 IK = Mat3::Identity() - K;
+      P = IK * P * IK.transpose() + K * R * K.transpose();  // Joseph form
+      ++counters.markers_accepted;
+      source = "marker";
+    }
+  }
+
+  Estimate estimate() const {
+    Estimate e;
+    Vec3 xp = x;
+    Mat3 Pp = P;
+    std::int64_t t = t_state;
+    if (!odo.empty() && odo.back().utime > t_state && have_odo_ref) {
+      predicted(odo.back().utime, xp, Pp);
+      t = odo.back().utime;
+    }
+    e.utime = t == std::numeric_limits<std::int64_t>::min() ? 0 : t;
+    e.x_m = xp.x();
+    e.y_m = xp.y();
+    e.yaw_rad = xp.z();
+    e.pose = Eigen::Isometry3d::Identity();
+    e.pose.translation() = Eigen::Vector3d(xp.x(), xp.y(), cfg.floor_z_m);
+    e.pose.linear() = Eigen::AngleAxisd(xp.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    e.covariance.setZero();
+    const int idx[3] = {0, 1, 5};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) e.covariance(idx[i], idx[j]) = Pp(i, j);
+    e.covariance(2, 2) = cfg.fixed_sigma_z_m * cfg.fixed_sigma_z_m;
+    e.covariance(3, 3) = e.covariance(4, 4) = std::pow(cfg.fixed_sigma_tilt_deg * kRad, 2);
+    e.degenerate = degenerate;
+    e.weak_direction = weak;
+    e.source = (t != t_state && source != "init") ? "odometry" : source;
+    e.icp_goodness = goodness;
+    e.degeneracy_ratio = ratio;
+    return e;
+  }
+};
+
+Localizer::Localizer(const LocalizerConfig& cfg, std::vector<MapMarker> marker_map, const Eigen::Isometry3d& initial_pose)
+    : impl_(std::make_unique<Impl>(cfg, std::move(marker_map), initial_pose)) {}
+Localizer::~Localizer() = default;
+Localizer::Localizer(Localizer&&) noexcept = default;
+Localizer& Localizer::operator=(Localizer&&) noexcept = default;
+
+void Localizer::addOdometry(const OdometrySample& odo) { impl_->addOdometry(odo); }
+bool Localizer::addLidar(const sensors::RangeImage& scan) { return impl_->addLidar(scan); }
+void Localizer::addMarkers(std::int64_t utime, const std::vector<MarkerObservation>& detections) {
+  impl_->addMarkers(utime, detections);
+}
+Estimate Localizer::estimate() const { return impl_->estimate(); }
+const Counters& Localizer::counters() const { return impl_->counters; }
+std::vector<Eigen::Vector3f> Localizer::mapPoints() const {
+  std::vector<std::pair<std::uint64_t, Eigen::Vector3f>> v(impl_->cloud.begin(), impl_->cloud.end());
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(v.size());
+  for (const auto& p : v) out.push_back(p.second);
+  return out;
+}
+
+}  // namespace ess::localization
