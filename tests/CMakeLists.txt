@@ -76,3 +76,9 @@ add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-
 add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)
 set_tests_properties(apps_mains_are_wiring PROPERTIES LABELS unit)
+# Localization (issue #12): the localizer on simulated drives in the cell and corridor worlds.
+if(TARGET ess::render)
+  ess_add_gtest(test_localization SOURCES localization/test_localization.cpp
+    DEPS ess::slamdrive ess::localization ess::render ess::io ess::world LABELS integration)
+  target_include_directories(test_localization PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endif()

@@ -37,7 +37,7 @@ Commands:
       --force            replace DIR if it exists
   check WORLD_DIR                Parse and place a world; report overlaps and a start inside an
                                  object or a pillar; exit 1 on any of them.
-  builtin NAME --out DIR         Write a built-in world (factory or cell): layout.tsv, world.ini,
+  builtin NAME --out DIR         Write a built-in world (factory, cell or corridor): layout.tsv, world.ini,
                                  templates/ (the procedural templates as OBJ).
       --force            replace DIR if it exists
   templates --out DIR            Write the procedural templates as OBJ files.
@@ -107,8 +107,8 @@ int cmdCheck(int argc, char** argv) {
 int cmdBuiltin(int argc, char** argv) {
   ess::Args a(argc, argv, 2, {"help", "force"}, {"out"});
   if (a.flag("help")) { std::cout << kUsage; return 0; }
-  const std::string name = requireOne(a, "NAME (factory or cell)"), out = requireOut(a);
-  if (!ess::pipeline::isBuiltinWorld(name)) throw ess::UsageError("unknown built-in world '" + name + "' (factory or cell)");
+  const std::string name = requireOne(a, "NAME (factory, cell or corridor)"), out = requireOut(a);
+  if (!ess::pipeline::isBuiltinWorld(name)) throw ess::UsageError("unknown built-in world '" + name + "' (factory, cell or corridor)");
   return ess::pipeline::builtinWorldJob(name, out, a.flag("force"));
 }
 

@@ -164,7 +164,7 @@ TEST(EssWorld, DisturbNineOnTheFactory) {
 
 TEST(EssWorld, CommittedDatasetsMatchTheGenerators) {
   TempDir t;
-  for (const char* name : {"factory", "cell"}) {
+  for (const char* name : {"factory", "cell", "corridor"}) {
     const std::string out = t / name;
     ASSERT_EQ(run(std::string("builtin ") + name + " --out " + out, t).status, 0);
     EXPECT_EQ(ess::io::readFile(out + "/layout.tsv"), ess::io::readFile(dataset(name) + "/layout.tsv")) << name;

@@ -1,5 +1,6 @@
 #include "ess/localization/localizer.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace ess::localization {
@@ -20,28 +21,28 @@ void declare(params::Schema& s, LocalizerConfig& c) {
   s.number("voxel_m", c.voxel_m, "m", positive(), "planar voxel of a scan's points (one centroid per cell) before ICP");
   s.number("map_voxel_m", c.map_voxel_m, "m", positive(), "planar voxel of the ICP map (one point per cell)");
   s.number("map_cloud_voxel_m", c.map_cloud_voxel_m, "m", positive(), "voxel of the 3D map cloud written as the map");
-  s.integer("icp_max_iterations", c.icp_max_iterations, "", 1, 1000, "ICP iterations (MRPT CICP maxIterations)");
+  s.integer("icp_max_iterations", c.icp_max_iterations, "count", 1, 1000, "ICP iterations (MRPT CICP maxIterations)");
   s.number("icp_threshold_m", c.icp_threshold_m, "m", positive(), "initial ICP pairing distance (thresholdDist)");
   s.number("icp_threshold_deg", c.icp_threshold_deg, "deg", nonNegative(),
            "initial ICP pairing distance per radian of bearing (thresholdAng)");
-  s.number("icp_alfa", c.icp_alfa, "", between(0.01, 0.99), "ICP threshold decay at each convergence (ALFA)");
+  s.number("icp_alfa", c.icp_alfa, "factor", between(0.01, 0.99), "ICP threshold decay at each convergence (ALFA)");
   s.number("icp_smallest_threshold_m", c.icp_smallest_threshold_m, "m", positive(),
            "ICP stops when the pairing distance shrinks below this (smallestThresholdDist)");
-  s.integer("icp_decimation", c.icp_decimation, "", 1, 100, "pair every n-th scan point (corresponding_points_decimation)");
-  s.number("icp_min_goodness", c.icp_min_goodness, "", fraction(),
+  s.integer("icp_decimation", c.icp_decimation, "count", 1, 100, "pair every n-th scan point (corresponding_points_decimation)");
+  s.number("icp_min_goodness", c.icp_min_goodness, "fraction", fraction(),
            "an ICP pairing fewer than this fraction of the scan points failed (the odometry prediction stays)");
   s.number("icp_max_correction_m", c.icp_max_correction_m, "m", positive(),
            "an ICP result farther than this from the odometry prediction failed");
   s.number("icp_max_correction_deg", c.icp_max_correction_deg, "deg", positive(),
            "an ICP result turned more than this from the odometry prediction failed");
   s.number("icp_sigma_m", c.icp_sigma_m, "m", positive(), "per-point residual sigma in the ICP's information matrix");
-  s.number("icp_effective_points", c.icp_effective_points, "", positive(),
+  s.number("icp_effective_points", c.icp_effective_points, "count", positive(),
            "pairings counted as independent in the ICP's information (its covariance scale)");
-  s.integer("icp_normal_neighbours", c.icp_normal_neighbours, "", 3, 50, "map neighbours fitting a pairing's normal");
+  s.integer("icp_normal_neighbours", c.icp_normal_neighbours, "count", 3, 50, "map neighbours fitting a pairing's normal");
   s.number("keyframe_distance_m", c.keyframe_distance_m, "m", positive(),
            "a scan joins the map when the base moved this far since the last keyframe");
   s.number("keyframe_angle_deg", c.keyframe_angle_deg, "deg", positive(), "or turned this much");
-  s.number("degeneracy_ratio", c.degeneracy_ratio, "", fraction(),
+  s.number("degeneracy_ratio", c.degeneracy_ratio, "ratio", fraction(),
            "smallest / largest eigenvalue of the ICP's x-y information below which its weak direction is "
            "unconstrained: the update along it keeps the odometry (and markers)");
   s.number("odom_sigma_xy_per_sqrt_m", c.odom_sigma_xy_per_sqrt_m, "m/sqrt(m)", nonNegative(),
@@ -57,14 +58,15 @@ void declare(params::Schema& s, LocalizerConfig& c) {
            "markers with a larger reprojection error are rejected");
   s.integer("marker_max_hamming", c.marker_max_hamming, "bits", 0, 3, "markers decoded with more corrected bits are rejected");
   s.number("marker_max_height_error_m", c.marker_max_height_error_m, "m", positive(),
-           "a marker whose implied base pose is this far off the floor is rejected (pose error)");
+           "a marker whose measured height differs this much from the map's is rejected (pose error)");
   s.number("marker_max_tilt_deg", c.marker_max_tilt_deg, "deg", positive(),
            "a marker whose implied base pose is tilted more than this is rejected (pose error)");
-  s.number("marker_gate_chi2", c.marker_gate_chi2, "", positive(),
+  s.number("marker_gate_chi2", c.marker_gate_chi2, "chi^2", positive(),
            "Mahalanobis^2 gate of a marker's pose against the estimate and both covariances (3 dof; 16.27 = 99.9 %)");
-  s.number("marker_sigma_xy_m", c.marker_sigma_xy_m, "m", positive(), "x-y sigma of a marker's base pose at 0 m");
+  s.number("marker_sigma_xy_m", c.marker_sigma_xy_m, "m", positive(),
+           "sigma of a tag's measured x-y position in the base frame at 0 m (the EKF's measurement: tag x, y, base yaw)");
   s.number("marker_sigma_xy_per_m", c.marker_sigma_xy_per_m, "m/m", nonNegative(), "its growth per m to the tag");
-  s.number("marker_sigma_yaw_deg", c.marker_sigma_yaw_deg, "deg", positive(), "yaw sigma of a marker's base pose at 0 m");
+  s.number("marker_sigma_yaw_deg", c.marker_sigma_yaw_deg, "deg", positive(), "sigma of the base yaw a tag's orientation implies, at 0 m");
   s.number("marker_sigma_yaw_per_m_deg", c.marker_sigma_yaw_per_m_deg, "deg/m", nonNegative(), "its growth per m to the tag");
   s.number("fixed_sigma_z_m", c.fixed_sigma_z_m, "m", positive(), "sigma reported for z (fixed on the flat floor)");
   s.number("fixed_sigma_tilt_deg", c.fixed_sigma_tilt_deg, "deg", positive(),
@@ -82,6 +84,17 @@ void declare(params::Schema& s, LocalizerConfig& c) {
 void setMounts(LocalizerConfig& c, const world::RobotConfig& robot) {
   c.base_T_lidar = Eigen::Isometry3d::Identity();
   c.base_T_lidar.translation() = Eigen::Vector3d(robot.lidar_x_m, robot.lidar_y_m, robot.lidar_height_m);
+}
+
+void setCameraMount(LocalizerConfig& c, double x_m, double y_m, double z_m, double pitch_deg) {
+  // Camera axes in the base frame: z (forward) = +x, x (right) = -y, y (down) = -z; then pitch.
+  Eigen::Matrix3d R;
+  R.col(0) = -Eigen::Vector3d::UnitY();
+  R.col(1) = -Eigen::Vector3d::UnitZ();
+  R.col(2) = Eigen::Vector3d::UnitX();
+  c.base_T_camera = Eigen::Isometry3d::Identity();
+  c.base_T_camera.linear() = Eigen::AngleAxisd(pitch_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() * R;
+  c.base_T_camera.translation() = Eigen::Vector3d(x_m, y_m, z_m);
 }
 
 }  // namespace ess::localization

@@ -292,11 +292,25 @@ struct Localizer::Impl {
   void insertKeyframe(const PreparedScan& ps, const Vec3& pose) {
     const float c = static_cast<float>(std::cos(pose.z())), s = static_cast<float>(std::sin(pose.z()));
     const float tx = static_cast<float>(pose.x()), ty = static_cast<float>(pose.y());
+    // Only what the map lacks joins it: a point with a map point within map_voxel_m is already
+    // mapped (by an earlier, less drifted keyframe), so places seen before are not re-drawn.
     const double inv = 1.0 / cfg.map_voxel_m;
+    const float min_d2 = static_cast<float>(cfg.map_voxel_m * cfg.map_voxel_m);
+    std::vector<Eigen::Vector2f> fresh;
+    fresh.reserve(ps.band.size());
+    const bool query = map2d.size() > 0;
     for (const auto& p : ps.band) {
       const float wx = tx + c * p.x() - s * p.y(), wy = ty + s * p.x() + c * p.y();
-      const auto key = cellKey(static_cast<std::int64_t>(std::floor(wx * inv)), static_cast<std::int64_t>(std::floor(wy * inv)));
-      if (map_cells.insert(key).second) map2d.insertPoint(wx, wy, 0.0f);
+      if (query) {
+        float qx, qy, d2;
+        map2d.kdTreeClosestPoint2D(wx, wy, qx, qy, d2);
+        if (d2 < min_d2) continue;
+      }
+      fresh.emplace_back(wx, wy);
+    }
+    for (const auto& p : fresh) {
+      const auto key = cellKey(static_cast<std::int64_t>(std::floor(p.x() * inv)), static_cast<std::int64_t>(std::floor(p.y() * inv)));
+      if (map_cells.insert(key).second) map2d.insertPoint(p.x(), p.y(), 0.0f);
     }
     const double inv3 = 1.0 / cfg.map_cloud_voxel_m;
     for (const auto& p : ps.points) {
@@ -310,22 +324,26 @@ struct Localizer::Impl {
     ++counters.keyframes;
   }
 
-  /// The point-to-line information of the scan aligned at `pose` against the map (x, y, yaw),
-  /// normalised per pairing; `pairs` receives the number of pairings.
-  Mat3 information(const std::vector<Eigen::Vector2f>& band, const Vec3& pose, int& pairs) {
+  /// Point-to-line terms of the scan at `pose` against the map: the normal at each pairing from
+  /// its map neighbours. H = sum J J^T / pairs (x, y, yaw), g = sum J r / pairs.
+  struct Terms {
     Mat3 H = Mat3::Zero();
-    pairs = 0;
+    Vec3 g = Vec3::Zero();
+    int pairs = 0;
+  };
+  Terms pointToLine(const std::vector<Eigen::Vector2f>& band, const Vec3& pose) {
+    Terms t;
     const double c = std::cos(pose.z()), s = std::sin(pose.z());
     const std::size_t k = static_cast<std::size_t>(cfg.icp_normal_neighbours);
-    if (map2d.size() < k) return H;
-    const std::size_t step = std::max<std::size_t>(1, band.size() / 600);
+    if (map2d.size() < k) return t;
+    const std::size_t step = std::max<std::size_t>(1, band.size() / 800);
     const float max_d2 = static_cast<float>(std::pow(std::max(2.0 * cfg.icp_smallest_threshold_m, 2.0 * cfg.map_voxel_m), 2));
     std::vector<float> xs, ys, d2;
     for (std::size_t i = 0; i < band.size(); i += step) {
       const double rx = c * band[i].x() - s * band[i].y(), ry = s * band[i].x() + c * band[i].y();
-      const float wx = static_cast<float>(pose.x() + rx), wy = static_cast<float>(pose.y() + ry);
-      map2d.kdTreeNClosestPoint2D(wx, wy, k, xs, ys, d2);
-      if (d2.empty() || d2[0] > max_d2) continue;
+      const double wx = pose.x() + rx, wy = pose.y() + ry;
+      map2d.kdTreeNClosestPoint2D(static_cast<float>(wx), static_cast<float>(wy), k, xs, ys, d2);
+      if (d2.size() < k || d2[0] > max_d2) continue;
       Eigen::Vector2d mean = Eigen::Vector2d::Zero();
       for (std::size_t j = 0; j < k; ++j) mean += Eigen::Vector2d(xs[j], ys[j]);
       mean /= static_cast<double>(k);
@@ -335,14 +353,50 @@ struct Localizer::Impl {
         C += q * q.transpose();
       }
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
-      if (es.eigenvalues()(1) <= 0 || es.eigenvalues()(0) > 0.1 * es.eigenvalues()(1)) continue;  // not a line
+      if (es.eigenvalues()(1) <= 0 || es.eigenvalues()(0) > 0.2 * es.eigenvalues()(1)) continue;  // not a line
       const Eigen::Vector2d nrm = es.eigenvectors().col(0);
+      const double r = nrm.dot(Eigen::Vector2d(wx, wy) - mean);
+      // Cauchy weight: pairings far off the line (another surface) count little.
+      const double rho = cfg.icp_smallest_threshold_m;
+      const double wgt = 1.0 / (1.0 + (r * r) / (rho * rho));
       const Vec3 J(nrm.x(), nrm.y(), nrm.x() * -ry + nrm.y() * rx);
-      H += J * J.transpose();
-      ++pairs;
+      t.H += wgt * J * J.transpose();
+      t.g += wgt * J * r;
+      ++t.pairs;
     }
-    if (pairs > 0) H /= static_cast<double>(pairs);
-    return H;
+    if (t.pairs > 0) {
+      t.H /= static_cast<double>(t.pairs);
+      t.g /= static_cast<double>(t.pairs);
+    }
+    return t;
+  }
+
+  /// Refines MRPT's point-to-point result by Gauss-Newton on the point-to-line residuals (the
+  /// directions the information leaves free are not moved).
+  Vec3 refine(const std::vector<Eigen::Vector2f>& band, Vec3 pose, Terms& last) {
+    for (int it = 0; it < 3; ++it) {
+      last = pointToLine(band, pose);
+      if (last.pairs < 10) return pose;
+      // The x-y block decides what is constrained (the yaw's lever arm scales its own row).
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> exy(last.H.topLeftCorner<2, 2>());
+      const double ratio_xy = std::max(0.0, exy.eigenvalues()(0)) / std::max(exy.eigenvalues()(1), 1e-12);
+      Vec3 step = Vec3::Zero();
+      if (ratio_xy >= cfg.degeneracy_ratio) {
+        step = -last.H.ldlt().solve(last.g);
+      } else {  // solve in the subspace (strong x-y direction, yaw): the weak one is not moved
+        Eigen::Matrix<double, 3, 2> B = Eigen::Matrix<double, 3, 2>::Zero();
+        B.block<2, 1>(0, 0) = exy.eigenvectors().col(1);
+        B(2, 1) = 1.0;
+        const Eigen::Matrix2d Hr = B.transpose() * last.H * B;
+        step = -B * Hr.ldlt().solve(B.transpose() * last.g);
+      }
+      if (!step.allFinite()) return pose;
+      pose += step;
+      pose.z() = wrap(pose.z());
+      if (step.head<2>().norm() < 1e-5 && std::abs(step.z()) < 1e-6) break;
+    }
+    last = pointToLine(band, pose);
+    return pose;
   }
 
   bool addLidar(const sensors::RangeImage& s) {
@@ -395,7 +449,7 @@ struct Localizer::Impl {
     mrpt::slam::CICP::TReturnInfo info;
     const auto pdf = icp.AlignPDF(&map2d, &scan, init, info);
     const mrpt::poses::CPose2D r = pdf->getMeanVal();
-    const Vec3 z(r.x(), r.y(), wrap(r.phi()));
+    Vec3 z(r.x(), r.y(), wrap(r.phi()));
     goodness = info.goodness;
     const Vec3 corr = z - x;
     if (info.goodness < cfg.icp_min_goodness || corr.head<2>().norm() > cfg.icp_max_correction_m ||
@@ -405,8 +459,11 @@ struct Localizer::Impl {
       maybeKeyframe(ps);
       return true;
     }
-    int pairs = 0;
-    const Mat3 Hn = information(ps.band, z, pairs);
+    Terms terms;
+    const Vec3 zr = refine(ps.band, z, terms);
+    const int pairs = terms.pairs;
+    const Mat3 Hn = terms.H;
+    if ((zr - x).head<2>().norm() <= cfg.icp_max_correction_m) z = zr;
     Mat3 I = Hn * (cfg.icp_effective_points / (cfg.icp_sigma_m * cfg.icp_sigma_m));
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(Hn.topLeftCorner<2, 2>());
     const double lmax = std::max(es.eigenvalues()(1), 1e-12);
@@ -473,32 +530,49 @@ struct Localizer::Impl {
         ++counters.markers_distance;
         continue;
       }
+      // The tag's centre in the base frame is what a detection measures well (bearing and range);
+      // its orientation (the base yaw it implies) is far noisier, so it enters with its own,
+      // larger sigma. Measurement z = (tag x, tag y in the base frame, base yaw).
+      const Eigen::Vector3d tag_base = cfg.base_T_camera * d.tag_in_camera.translation();
       const Eigen::Isometry3d world_T_base =
           it->second.pose_world * flip * d.tag_in_camera.inverse() * cfg.base_T_camera.inverse();
       const double tilt = std::acos(std::clamp(world_T_base.linear()(2, 2), -1.0, 1.0));
-      if (std::abs(world_T_base.translation().z() - cfg.floor_z_m) > cfg.marker_max_height_error_m ||
+      if (std::abs(tag_base.z() + cfg.floor_z_m - it->second.pose_world.translation().z()) > cfg.marker_max_height_error_m ||
           tilt > cfg.marker_max_tilt_deg * kRad) {
         ++counters.markers_pose_error;
         continue;
       }
-      const Vec3 z(world_T_base.translation().x(), world_T_base.translation().y(), yawOf(world_T_base.linear()));
+      const Eigen::Vector2d m = it->second.pose_world.translation().head<2>();
+      const double c = std::cos(x.z()), sn = std::sin(x.z());
+      const Eigen::Vector2d dm = m - x.head<2>();
+      const Vec3 h(c * dm.x() + sn * dm.y(), -sn * dm.x() + c * dm.y(), x.z());
+      Mat3 H = Mat3::Zero();
+      H(0, 0) = -c;
+      H(0, 1) = -sn;
+      H(1, 0) = sn;
+      H(1, 1) = -c;
+      H(0, 2) = -sn * dm.x() + c * dm.y();
+      H(1, 2) = -c * dm.x() - sn * dm.y();
+      H(2, 2) = 1.0;
+      const Vec3 z(tag_base.x(), tag_base.y(), yawOf(world_T_base.linear()));
       const double sxy = cfg.marker_sigma_xy_m + cfg.marker_sigma_xy_per_m * dist;
       const double syaw = (cfg.marker_sigma_yaw_deg + cfg.marker_sigma_yaw_per_m_deg * dist) * kRad;
       const Mat3 R = Vec3(sxy * sxy, sxy * sxy, syaw * syaw).asDiagonal();
-      Vec3 res = z - x;
+      Vec3 res = z - h;
       res.z() = wrap(res.z());
-      const Mat3 S = P + R;
+      const Mat3 S = H * P * H.transpose() + R;
       const Mat3 Si = S.inverse();
       const double m2 = res.dot(Si * res);
       if (!(m2 <= cfg.marker_gate_chi2)) {
         ++counters.markers_jump;
         continue;
       }
-      const Mat3 K = P * Si;
+      const Eigen::Matrix3d K = P * H.transpose() * Si;
       x = x + K * res;
       x.z() = wrap(x.z());
-      const Mat3 IK = Mat3::Identity() - K;
+      const Mat3 IK = Mat3::Identity() - K * H;
       P = IK * P * IK.transpose() + K * R * K.transpose();  // Joseph form
+      P = 0.5 * (P + P.transpose());
       ++counters.markers_accepted;
       source = "marker";
     }

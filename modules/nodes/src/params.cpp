@@ -99,6 +99,14 @@ void declare(params::Schema& s, NodesParams& p) {
   declareLeica(s, p.leica);
   declareRenderer(s, p);
   declareCamera(s, p.camera);
+  localization::declare(s, p.localization);
+}
+
+localization::LocalizerConfig NodesParams::localizer() const {
+  localization::LocalizerConfig c = localization;
+  localization::setMounts(c, sensors.robot);
+  localization::setCameraMount(c, camera.x_m, camera.y_m, camera.z_m, camera.pitch_deg);
+  return c;
 }
 
 void NodesParams::applySensors() {

@@ -17,6 +17,7 @@ void declare(params::Schema& s, EssParams& p) {
   using params::nonNegative;
   using params::positive;
   sim::declare(s, p.sensors);
+  localization::declare(s, p.localization);
   auto& m = p.mission;
   s.section("pk");
   s.number("resolution_m", p.resolution_m, "m", params::atLeast(0.005), "voxel edge of the prior model when it is built from a world directory");

@@ -97,11 +97,13 @@ int checkWorldJob(const std::string& dir) {
   return overlaps.empty() && bad_start == 0 ? 0 : 1;
 }
 
-bool isBuiltinWorld(const std::string& name) { return name == "factory" || name == "cell"; }
+bool isBuiltinWorld(const std::string& name) { return name == "factory" || name == "cell" || name == "corridor"; }
 
 int builtinWorldJob(const std::string& name, const std::string& out, bool overwrite) {
-  if (!isBuiltinWorld(name)) throw std::invalid_argument("unknown built-in world '" + name + "' (factory or cell)");
-  const world::GeneratedWorld g = name == "factory" ? world::generateFactoryWorld() : world::generateCellWorld();
+  if (!isBuiltinWorld(name)) throw std::invalid_argument("unknown built-in world '" + name + "' (factory, cell or corridor)");
+  const world::GeneratedWorld g = name == "factory" ? world::generateFactoryWorld()
+                                  : name == "cell"  ? world::generateCellWorld()
+                                                    : world::generateCorridorWorld();
   io::StagingDir stage(out, overwrite);
   {
     std::ofstream o(stage.file("layout.tsv"));

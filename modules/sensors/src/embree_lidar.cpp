@@ -3,12 +3,13 @@
 #include "ess/raycast/scanner_model.hpp"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace ess::sensors {
 
 EmbreeLidar::EmbreeLidar(const sim::MeshScene& scene, sim::ScanSpec spec, bool noise, std::uint64_t seed)
-    : scene_(scene), spec_(std::move(spec)), noise_(noise), rng_(seed) {
+    : scene_(scene), spec_(std::move(spec)), noise_(noise), rng_(seed), mirror_rng_(seed ^ 0x9E3779B97F4A7C15ull) {
   if (spec_.model.h_fov_deg != 360.0) throw std::invalid_argument("EmbreeLidar: the LiDAR must cover 360 deg");
   dirs_ = raycast::directionSet(spec_.model);
   cols_ = static_cast<int>(std::ceil(spec_.model.h_fov_deg / spec_.model.h_res_deg - 1e-6));
@@ -29,6 +30,26 @@ void EmbreeLidar::render(const Eigen::Isometry3d& pose, RangeImage& out) {
   out.cols = cols_;
   out.elevation_rad = elev_;
   out.range_m.resize(range_.size());
+  last_mirror_ = 0;
+  if (spec_.floor_mirror_fraction > 0.0) {
+    // A polished floor (Sec. 5.2): a ray that hits the floor (z = 0) goes on mirrored with the
+    // given probability; the sensor measures the whole path, a point below the floor.
+    const Eigen::Matrix3d R = pose.linear();
+    const Eigen::Vector3d o = pose.translation();
+    for (std::size_t i = 0; i < range_.size(); ++i) {
+      const double d = range_[i];
+      if (!std::isfinite(d)) continue;
+      const Eigen::Vector3d dir = (R * dirs_[i].cast<double>()).normalized();
+      if (dir.z() >= 0.0) continue;
+      const Eigen::Vector3d hit = o + dir * d;
+      if (std::abs(hit.z()) > 1e-3) continue;
+      if (mirror_rng_.uniform() >= spec_.floor_mirror_fraction) continue;
+      const Eigen::Vector3d mdir(dir.x(), dir.y(), -dir.z());
+      const sim::Hit h = scene_.intersect(hit, mdir, 1e-4, spec_.model.max_range_m);
+      range_[i] = h.hit ? d + h.range_m : std::numeric_limits<double>::infinity();
+      if (h.hit) ++last_mirror_;
+    }
+  }
   for (std::size_t i = 0; i < range_.size(); ++i) {
     double d = range_[i];
     if (!std::isfinite(d) || d < spec_.model.min_range_m || d > spec_.model.max_range_m) {

@@ -15,6 +15,9 @@ void declare(params::Schema& s, SensorsConfig& c) {
            "grid: h_res_deg x v_res_deg over the field of view (the thesis's simulation); os0_128: the OS0-128 beam "
            "pattern, 2048 x 128 (the resolutions are then unused)");
   s.boolean("noise", c.lidar_noise, "OS0 range noise (1.5 cm to 1 m, 5 cm at 50 m)");
+  s.number("floor_mirror_fraction", c.lidar_floor_mirror_fraction, "fraction", params::fraction(),
+           "polished floor (Sec. 5.2): this fraction of the rays hitting the floor goes on mirrored and returns a "
+           "point below the floor (range = the total path); seeded by the LiDAR's seed; 0 = matt floor");
 }
 
 ScanSpec terrestrialSpec(const SensorsConfig& c) {
@@ -40,6 +43,7 @@ ScanSpec lidarSpec(const SensorsConfig& c) {
     s.model.max_range_m = c.lidar.max_range_m;
   }
   if (!c.lidar_noise) s.noise = RangeNoise::none();
+  s.floor_mirror_fraction = c.lidar_floor_mirror_fraction;
   return s;
 }
 

@@ -549,4 +549,23 @@ GeneratedWorld generateCellWorld() {
   return w;
 }
 
+GeneratedWorld generateCorridorWorld() {
+  GeneratedWorld w;
+  HallConfig& h = w.hall;
+  h.x_min_m = -30.0;
+  h.x_max_m = 30.0;
+  h.y_min_m = -2.0;
+  h.y_max_m = 2.0;
+  h.height_m = 4.0;
+  h.pillar_size_m = 0.5;
+  h.pillars = {{-29.6, -1.6}, {29.6, 1.6}};  // in the end corners only
+  h.start_xy = Eigen::Vector2d(-27.0, 0.0);
+  LayoutBuilder b;
+  // Two features only, each by an end wall: the middle of the aisle is two parallel walls.
+  b.addAnchored("euro_pallet", 0.0, -29.95, -1, 1.95, 1);
+  b.addAnchored("euro_pallet", 0.0, 29.95, 1, -1.95, -1);
+  w.layout = b.finish();
+  return w;
+}
+
 }  // namespace ess::world

@@ -71,13 +71,13 @@ struct LocalizerConfig {
   double marker_max_distance_m = 8.0;       ///< m: detections farther away are rejected
   double marker_max_reprojection_px = 2.0;  ///< px: detections with a larger reprojection error are rejected
   int marker_max_hamming = 1;               ///< bits corrected: more is rejected (as reprojection)
-  double marker_max_height_error_m = 0.15;  ///< m: the base pose a marker implies must lie on the floor
-  double marker_max_tilt_deg = 10.0;        ///< deg: and be level (roll, pitch)
+  double marker_max_height_error_m = 0.15;  ///< m: the tag's measured height must match the map's
+  double marker_max_tilt_deg = 10.0;        ///< deg: the base pose the tag implies must be level (roll, pitch)
   double marker_gate_chi2 = 16.27;          ///< Mahalanobis^2 gate of the jump test (3 dof, 99.9 %)
-  double marker_sigma_xy_m = 0.01;          ///< m: base x-y sigma of a detection at 0 m
-  double marker_sigma_xy_per_m = 0.005;     ///< m of sigma per m of distance to the tag
-  double marker_sigma_yaw_deg = 0.5;        ///< deg: base yaw sigma of a detection at 0 m
-  double marker_sigma_yaw_per_m_deg = 0.2;  ///< deg of sigma per m of distance to the tag
+  double marker_sigma_xy_m = 0.005;         ///< m: sigma of the tag's x-y position (base frame) at 0 m
+  double marker_sigma_xy_per_m = 0.004;     ///< m of sigma per m of distance to the tag
+  double marker_sigma_yaw_deg = 1.0;        ///< deg: sigma of the base yaw the tag's orientation implies, at 0 m
+  double marker_sigma_yaw_per_m_deg = 0.5;  ///< deg of sigma per m of distance to the tag
   // Reported fixed values (SE(2) estimate).
   double fixed_sigma_z_m = 0.001;           ///< m: variance reported for z (fixed at the floor)
   double fixed_sigma_tilt_deg = 0.05;       ///< deg: variance reported for roll and pitch (fixed at 0)
@@ -91,6 +91,9 @@ void declare(params::Schema& s, LocalizerConfig& c);
 /// Sets base_T_lidar from [robot] (lidar_x_m, lidar_y_m, lidar_height_m; the LiDAR's axes are the
 /// base's).
 void setMounts(LocalizerConfig& c, const world::RobotConfig& robot);
+/// Sets base_T_camera for a camera at (x, y, z) in the base frame looking along the base's +x,
+/// pitched down by pitch_deg (the renderer's [camera]; render::forwardCamera's convention).
+void setCameraMount(LocalizerConfig& c, double x_m, double y_m, double z_m, double pitch_deg);
 
 /// Planar wheel odometry (dead reckoning in the odometry frame, drifts).
 struct OdometrySample {

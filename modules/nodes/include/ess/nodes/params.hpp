@@ -5,6 +5,7 @@
 // key in any section is an error naming FILE:LINE, and --print-params shows every effective value.
 
 #include "ess/common/params.hpp"
+#include "ess/localization/localizer.hpp"
 #include "ess/nodes/bus.hpp"
 #include "ess/nodes/husky.hpp"
 #include "ess/nodes/leica.hpp"
@@ -39,7 +40,10 @@ struct NodesParams {
   LidarBackend lidar_backend = LidarBackend::Embree;
   std::uint64_t renderer_seed = 1;
   CameraParams camera;
+  localization::LocalizerConfig localization;  ///< [localization] (params/robot.ini)
 
+  /// [localization] with the mounts of [robot] (LiDAR) and [camera], for ess-slam.
+  localization::LocalizerConfig localizer() const;
   /// The values [robot] and [scanner.*] give the processes (collision radius, mount heights).
   void applySensors();
   /// The start pose: [husky] start_* or the world's start.

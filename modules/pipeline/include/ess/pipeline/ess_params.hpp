@@ -4,6 +4,7 @@
 // ess-offline read the same file, so each reads (and checks) all of it.
 
 #include "ess/common/params.hpp"
+#include "ess/localization/localizer.hpp"
 #include "ess/mission/config.hpp"
 #include "ess/pipeline/offline.hpp"
 #include "ess/pipeline/pk_plan.hpp"
@@ -16,6 +17,9 @@ namespace ess::pipeline {
 
 struct EssParams {
   sim::SensorsConfig sensors;        ///< [robot], [scanner.terrestrial], [scanner.lidar]
+  /// [localization] (params/robot.ini, shared by every tool that reads it; the planner and the
+  /// offline mission do not localize yet, ess-slam does).
+  localization::LocalizerConfig localization;
   double resolution_m = 0.1;         ///< [pk] voxel edge of the models built from a world directory
   std::optional<double> start_x_m, start_y_m;  ///< [pk] start (default: the world's)
   mission::MissionConfig mission;    ///< [pk] (mission.pk), [nbs], [offline]

@@ -36,6 +36,10 @@ struct RangeNoise {
 struct ScanSpec {
   raycast::ScannerModel model;
   RangeNoise noise;
+  /// A polished floor (thesis Sec. 5.2): this fraction of the rays that hit the floor (z = 0)
+  /// goes on mirrored and returns the total path, a point "under the ground level". Only the
+  /// LiDAR renderers (sensors::EmbreeLidar) use it; seeded by their seed. 0: a matt floor.
+  double floor_mirror_fraction = 0.0;
 
   /// Terrestrial scanner: 0.6-60 m, 360 x 300 deg at `res_deg` both ways, BLK360 noise. The
   /// 300-deg vertical field of a scanner turning 360 deg covers each direction once as phi

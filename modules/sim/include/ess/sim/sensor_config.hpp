@@ -25,6 +25,7 @@ struct SensorsConfig {
   LidarPattern lidar_pattern = LidarPattern::Grid;
   bool terrestrial_noise = true;  ///< BLK360 range noise
   bool lidar_noise = true;        ///< OS0 range noise
+  double lidar_floor_mirror_fraction = 0.0;  ///< polished floor: fraction of floor hits mirrored (Sec. 5.2)
 };
 
 /// Declares [robot], [scanner.terrestrial] and [scanner.lidar].

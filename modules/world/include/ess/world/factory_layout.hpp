@@ -20,4 +20,9 @@ GeneratedWorld generateFactoryWorld();
 /// The cell world: about 15 x 12 x 10 m, one robotic cell and its surroundings. Deterministic.
 GeneratedWorld generateCellWorld();
 
+/// The corridor world: a long aisle of 60 x 4 x 4 m with few features (a pallet by each end wall),
+/// where a planar ICP alone slides along the aisle once the end walls are out of range; for the
+/// localization tests and params/markers/corridor.ini. Deterministic.
+GeneratedWorld generateCorridorWorld();
+
 }  // namespace ess::world
