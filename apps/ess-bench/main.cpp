@@ -14,6 +14,7 @@
 #include "bench_pk.hpp"
 #include "bench_raycast.hpp"
 #include "bench_sim.hpp"
+#include "bench_slam.hpp"
 
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -52,6 +53,7 @@ Benchmarks:
   lidar_render        OS0-128 scans (2048 x 128) per second on the factory mesh (Embree, 1 core)
   lcm_throughput      OS0-128 LiDAR-scan messages/s through LCM udpm on loopback without loss (private netns)
   lidar_render_egl    OS0-128 scans/s by EGL depth rendering (CFBORender) on the factory, vs Embree
+  slam                the localizer on the factory drive (PK path, 200 m, OS0-128 10 Hz) and the corridor: ms/scan, ATE
   check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
 )";
 
@@ -108,6 +110,7 @@ const std::map<std::string, Bench>& registry() {
       {"check_factory", [](const Context& c) { return ess::bench::benchCheckFactory(c.source_dir, c.scratch_dir); }},
       {"lcm_throughput", [](const Context& c) { return ess::bench::benchLcmThroughput(c.source_dir); }},
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
+      {"slam", [](const Context& c) { return ess::bench::benchSlam(c.source_dir); }},
   };
   return r;
 }
