@@ -12,6 +12,7 @@
 #include "bench_lcm.hpp"
 #include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
+#include "bench_pk_exact.hpp"
 #include "bench_raycast.hpp"
 #include "bench_sim.hpp"
 
@@ -45,6 +46,8 @@ Benchmarks:
   raycast             project vs OctoMap castRay on the factory: rays/s, ratio, hit agreement
   nbs_step            one NBS decision on the factory after the 15 PK scans of a mission
   pk_factory          the PK phase on the factory with params/ess.ini: runtime, peak RSS
+  pk_factory_exact    the PK phase on the factory with the exact voxel-to-SP visibility (all cores), beside
+                      the reference implementation on a sample of candidates: seconds, same sets
   pk_factory_octomap  the same PK run with OctoMap castRay as the ray caster (slow)
   lidar_integrate     OS0-128 scans into the NBS dynamic model vs OctoMap insertPointCloud: ms/scan
   static_estimate     approximated static model update for 3 SPs on the factory: seconds per SP
@@ -100,6 +103,7 @@ const std::map<std::string, Bench>& registry() {
       {"raycast", [](const Context& c) { return ess::bench::benchRaycast(c.source_dir); }},
       {"nbs_step", [](const Context& c) { return ess::bench::benchNbsStep(c.source_dir, c.scratch_dir); }},
       {"pk_factory", [](const Context& c) { return ess::bench::benchPkFactory(c.source_dir); }},
+      {"pk_factory_exact", [](const Context& c) { return ess::bench::benchPkFactoryExact(c.source_dir); }},
       {"pk_factory_octomap", [](const Context& c) { return ess::bench::benchPkFactoryOctomap(c.source_dir); }},
       {"lidar_integrate", [](const Context& c) { return ess::bench::benchLidarIntegrate(c.source_dir); }},
       {"static_estimate", [](const Context& c) { return ess::bench::benchStaticEstimate(c.source_dir); }},

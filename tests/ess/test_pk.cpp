@@ -333,3 +333,77 @@ TEST(PkPhase, FailuresAreReasonCodes) {
   bad.candidate_step_m = 0;
   EXPECT_THROW(runPkPhase(g, bad), std::invalid_argument);
 }
+
+// Issue #18 item 1: the fast exact visibility gives the reference's sets bit for bit, from
+// origins in general position, on voxel faces, edges and corners (ties of the traversal), inside
+// an occupied voxel, next to walls and outside the grid, among boxes, plates and pillars.
+TEST(Visibility3D, FastExactEqualsTheReferenceBitForBit) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(0.3, 7.7), uy(0.3, 5.7), uz(0.0, 2.2), us(0.1, 0.8);
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes = {
+      {{2.0, 1.0, 0.0}, {2.4, 1.4, 2.5}},     // a pillar
+      {{4.0, 3.0, 0.8}, {6.0, 3.05, 1.6}},    // a thin plate in the air
+      {{1.0, 4.0, 0.0}, {1.6, 4.6, 0.5}}};    // a low box
+  for (int k = 0; k < 6; ++k) {
+    const Eigen::Vector3d lo(ux(rng), uy(rng), uz(rng));
+    boxes.push_back({lo, lo + Eigen::Vector3d(us(rng), us(rng), us(rng))});
+  }
+  const auto g = room(8.0, 6.0, 2.5, boxes);
+  const OccupiedIndex index(g, -1e9, 1e9);
+  const raycast::DenseRayCaster caster(g);
+  const ExactVisibility exact(g, index);
+  std::vector<Eigen::Vector3d> origins = {{3.0, 2.0, 1.0},   {3.05, 2.05, 1.05},  // a voxel corner, a centre
+                                          {3.0, 2.05, 1.05}, {3.0, 2.0, 1.05},    // a face, an edge
+                                          {0.25, 0.25, 1.0}, {7.8, 5.8, 2.3},     // next to walls
+                                          {2.2, 1.2, 1.0},                        // inside the pillar
+                                          {5.0, 3.2, 0.05},                       // in the floor
+                                          {-3.0, 2.0, 1.0}};                      // outside the grid
+  for (int k = 0; k < 10; ++k) origins.emplace_back(ux(rng), uy(rng), 0.2 + uz(rng));
+  ExactVisibilityStats total;
+  for (const auto& o : origins) {
+    for (const auto& [mn, mx] : {std::pair{0.6, 60.0}, std::pair{0.0, 4.0}}) {
+      const BitSet ref = visibility3DReverse(caster, index, o, mn, mx);
+      ExactVisibilityStats st;
+      const BitSet fast = exact.visibleFrom(o, mn, mx, &st);
+      EXPECT_EQ(ref.words(), fast.words()) << "origin " << o.transpose() << " range " << mn << "-" << mx << ": "
+                                           << ref.countNotIn(fast) << " missing, " << fast.countNotIn(ref) << " extra";
+      EXPECT_EQ(st.visible, ref.count());
+      total.hidden_faces += st.hidden_faces;
+      total.proven_blocked += st.proven_blocked;
+      total.casts += st.casts;
+      total.in_range += st.in_range;
+    }
+  }
+  // ... and it does save rays: hidden faces and blocked rays are found without casting.
+  EXPECT_GT(total.hidden_faces, 0u);
+  EXPECT_GT(total.proven_blocked, total.casts);
+  EXPECT_LT(total.casts, 3 * total.in_range);
+}
+
+// The visibility of the candidates runs on several threads; the plan is the same on one.
+TEST(PkPhase, ExactVisibilityOnThreadsEqualsOneThread) {
+  const auto g = room(6.0, 4.0, 2.5, {{{2.0, 1.0, 0.0}, {2.4, 1.4, 2.5}}, {{4.0, 2.4, 0.0}, {4.4, 2.8, 2.5}}});
+  auto cfg = smallConfig();
+  cfg.visibility = VisibilityMode::ThreeDExact;
+  cfg.threads = 1;
+  const auto one = runPkPhase(g, cfg);
+  cfg.threads = 3;
+  std::size_t calls = 0, last = 0;
+  bool monotone = true;
+  const auto three = runPkPhase(g, cfg, [&](std::size_t done, std::size_t) {
+    monotone &= done == last + 1;
+    last = done;
+    ++calls;
+  });
+  ASSERT_EQ(one.status, PkStatus::Ok);
+  ASSERT_EQ(one.visibility.size(), three.visibility.size());
+  for (std::size_t i = 0; i < one.visibility.size(); ++i) EXPECT_EQ(one.visibility[i].words(), three.visibility[i].words());
+  EXPECT_EQ(one.sps.size(), three.sps.size());
+  for (std::size_t k = 0; k < one.sps.size(); ++k) EXPECT_EQ(one.sps[k].candidate, three.sps[k].candidate);
+  EXPECT_EQ(calls, three.candidates.size());
+  EXPECT_TRUE(monotone) << "progress counts up one by one";
+  // The reference casts (an external caster) give the same sets.
+  const raycast::DenseRayCaster dense(g);
+  const auto ref = runPkPhase(g, cfg, {}, &dense);
+  for (std::size_t i = 0; i < one.visibility.size(); ++i) EXPECT_EQ(one.visibility[i].words(), ref.visibility[i].words());
+}

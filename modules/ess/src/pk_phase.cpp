@@ -3,6 +3,11 @@
 #include "ess/common/rng.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -48,6 +53,8 @@ void declare(params::Schema& s, PkConfig& c) {
            {{"2d", VisibilityMode::TwoD}, {"3d_forward", VisibilityMode::ThreeDForward}, {"3d_exact", VisibilityMode::ThreeDExact}},
            "visibility of a candidate (Sec. 3.3.2-3.3.3); 3d_exact is the terrestrial scanner's voxel-to-SP special "
            "case (slow on a whole factory)");
+  s.integer("threads", c.threads, "count", 0, 256,
+            "worker threads of the 3D visibility, one candidate each (0: all cores); the plan does not depend on it");
   s.number("forward_res_deg", c.forward_res_deg, "deg", {0, 45, true, false},
            "direction-set step of 3d_forward (eq. 3.6: 0.1 m voxels at 6 m)");
   s.choice("circle", c.circle, {{"bresenham", CircleMethod::Bresenham}, {"angle_increment", CircleMethod::AngleIncrement}},
@@ -208,14 +215,47 @@ PkResult runPkPhase(const raycast::StateGrid& prior, const PkConfig& cfg, const 
     raycast::ScannerModel fwd = sm;
     fwd.h_res_deg = fwd.v_res_deg = cfg.forward_res_deg;
     const auto dirs = raycast::directionSet(fwd);
-    for (std::size_t i = 0; i < r.candidates.size(); ++i) {
-      const Eigen::Vector3d o(r.candidates[i].xy.x(), r.candidates[i].xy.y(), sm.sensor_height_m);
-      if (cfg.visibility == VisibilityMode::ThreeDForward)
-        r.visibility.push_back(visibility3DForward(caster, index, o, dirs, sm.min_range_m, sm.max_range_m));
-      else
-        r.visibility.push_back(visibility3DReverse(caster, index, o, sm.min_range_m, sm.max_range_m));
-      if (progress) progress(i + 1, r.candidates.size());
-    }
+    // The exact case on the dense grid takes the fast path (the same sets as the reverse casts);
+    // an external caster (OctoMap, to compare) keeps the plain reverse casts.
+    std::unique_ptr<ExactVisibility> exact;
+    if (cfg.visibility == VisibilityMode::ThreeDExact && !external) exact = std::make_unique<ExactVisibility>(prior, index);
+    const std::size_t n = r.candidates.size();
+    r.visibility.assign(n, BitSet());
+    // Candidates are independent: workers take them in turn, each writes only its own set, so the
+    // result does not depend on the number of threads. An external caster runs on one.
+    int threads = external ? 1 : cfg.threads;
+    if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), n));
+    std::atomic<std::size_t> next{0};
+    std::size_t done = 0;
+    std::mutex progress_mutex;
+    std::exception_ptr error;
+    const auto work = [&] {
+      try {
+        for (std::size_t i; (i = next.fetch_add(1)) < n;) {
+          const Eigen::Vector3d o(r.candidates[i].xy.x(), r.candidates[i].xy.y(), sm.sensor_height_m);
+          if (cfg.visibility == VisibilityMode::ThreeDForward)
+            r.visibility[i] = visibility3DForward(caster, index, o, dirs, sm.min_range_m, sm.max_range_m);
+          else if (exact)
+            r.visibility[i] = exact->visibleFrom(o, sm.min_range_m, sm.max_range_m);
+          else
+            r.visibility[i] = visibility3DReverse(caster, index, o, sm.min_range_m, sm.max_range_m);
+          if (progress) {
+            std::lock_guard<std::mutex> lock(progress_mutex);
+            progress(++done, n);
+          }
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        if (!error) error = std::current_exception();
+        next = n;
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+    if (error) std::rethrow_exception(error);
     if (nparts > 1)
       for (std::size_t id = 0; id < index.size(); ++id)
         element_part.push_back(partOf(proj, g3.center(index.voxel(id)).head<2>(), cfg.parts_x, cfg.parts_y));

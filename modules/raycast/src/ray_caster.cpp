@@ -418,6 +418,26 @@ inline RayHit castOne(const Ray& r, float fx, float fy, float fz) {
 
 }  // namespace
 
+struct DenseRayFan::Impl {
+  Grid g;
+  Ray r;
+  Impl(const StateGrid& grid, const Eigen::Vector3d& origin) : g(grid), r(g, origin, CastQuery{}) {}
+};
+
+DenseRayFan::DenseRayFan(const StateGrid& grid, const Eigen::Vector3d& origin)
+    : impl_(std::make_unique<Impl>(grid, origin)) {}
+DenseRayFan::~DenseRayFan() = default;
+
+RayHit DenseRayFan::cast(const Eigen::Vector3d& direction, double max_range_m) const {
+  // The range fields of Ray as its constructor sets them for a query with this max range.
+  Ray r = impl_->r;
+  r.limited = max_range_m > 0.0;
+  r.max_r2 = max_range_m * max_range_m;
+  r.t_fast_range = r.limited ? max_range_m - impl_->g.res * kSqrt3 : std::numeric_limits<double>::infinity();
+  return castOne(r, static_cast<float>(direction.x()), static_cast<float>(direction.y()),
+                 static_cast<float>(direction.z()));
+}
+
 DenseRayCaster::DenseRayCaster(const StateGrid& grid) : grid_(grid) {}
 
 RayHit DenseRayCaster::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,

@@ -40,6 +40,7 @@ struct PkConfig {
   VisibilityMode visibility = VisibilityMode::ThreeDForward;
   raycast::ScannerModel scanner = raycast::ScannerModel::terrestrial(0.1, 1.0);
   double forward_res_deg = 1.0;      ///< deg, direction-set step of ThreeDForward (eq. 3.6)
+  int threads = 0;                   ///< workers of the 3D visibility, one candidate each (0: all cores)
   CircleMethod circle = CircleMethod::AngleIncrement;
   double circle_res_deg = 0.25;      ///< deg, angle increment of the 2D circle
   double count_z_min_m = -1e9;       ///< m, voxels counted for 3D coverage: centre z band

@@ -84,4 +84,38 @@ BitSet visibility3DForward(const raycast::RayCaster& caster, const OccupiedIndex
 BitSet visibility3DReverse(const raycast::RayCaster& caster, const OccupiedIndex& index,
                            const Eigen::Vector3d& origin, double min_range_m, double max_range_m);
 
+/// Counters of one ExactVisibility::visibleFrom call (what the fast path saved).
+struct ExactVisibilityStats {
+  std::size_t in_range = 0;       ///< counted voxels within [min_range, max_range]
+  std::size_t hidden_faces = 0;   ///< rejected without a ray: every face a ray could enter by is occupied
+  std::size_t casts = 0;          ///< rays cast (each one as visibility3DReverse casts it)
+  std::size_t proven_blocked = 0; ///< rays skipped: they pass through the inside of a known occupied voxel
+  std::size_t visible = 0;
+  std::size_t casts_visible = 0;  ///< casts spent on voxels found visible
+};
+
+/// The terrestrial scanner's exact voxel-to-SP visibility (Sec. 3.3.3) with the visible sets of
+/// visibility3DReverse on a DenseRayCaster over the same grid, bit for bit, but faster:
+///  - a voxel whose faces towards the origin (those a ray to one of its sample points can enter
+///    by) all touch occupied voxels is hidden without a ray: the traversal steps face by face and
+///    stops at the first occupied voxel, so it can never enter it;
+///  - a sample ray that passes through the inside (1 % of a voxel away from its faces) of an
+///    occupied voxel already hit by another ray, of this voxel or of the previous ones, is blocked
+///    without casting it: the traversal, which follows the ray to within micrometres, visits that
+///    voxel before this one;
+///  - the rays that remain are cast exactly as visibility3DReverse casts them (same origin,
+///    direction, range and traversal), with the per-origin setup done once (raycast::DenseRayFan).
+/// Precomputes each counted voxel's free faces once; visibleFrom() is const and thread-safe.
+class ExactVisibility {
+ public:
+  ExactVisibility(const raycast::StateGrid& grid, const OccupiedIndex& index);
+  BitSet visibleFrom(const Eigen::Vector3d& origin, double min_range_m, double max_range_m,
+                     ExactVisibilityStats* stats = nullptr) const;
+
+ private:
+  const raycast::StateGrid& grid_;
+  const OccupiedIndex& index_;
+  std::vector<std::uint8_t> free_faces_;  ///< per id: bit 2a (-a face) and 2a+1 (+a face) not occupied
+};
+
 }  // namespace ess::pk

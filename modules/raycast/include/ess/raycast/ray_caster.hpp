@@ -66,6 +66,23 @@ class DenseRayCaster final : public RayCaster {
   const StateGrid& grid_;
 };
 
+/// Many rays from one origin through a StateGrid, each with its own max range, with the per-origin
+/// setup of DenseRayCaster::cast done once (the exact voxel-to-SP visibility casts about 10^6 rays
+/// per scanning-position candidate). cast(d, r) returns exactly DenseRayCaster::cast(origin, d,
+/// {max_range_m = r}). Keeps a reference to the grid. Thread-safe (const).
+class DenseRayFan {
+ public:
+  DenseRayFan(const StateGrid& grid, const Eigen::Vector3d& origin);
+  ~DenseRayFan();
+  DenseRayFan(const DenseRayFan&) = delete;
+  DenseRayFan& operator=(const DenseRayFan&) = delete;
+  RayHit cast(const Eigen::Vector3d& direction, double max_range_m) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 /// OctoMap's OcTree::castRay (the baseline). Voxel indices are reported in `geometry`, which must
 /// be aligned with the tree (origin a multiple of the tree's resolution, same resolution).
 class OctomapRayCaster final : public RayCaster {
