@@ -17,12 +17,16 @@
 namespace {
 const char* kUsage = R"(usage: ess-offline PRIOR_WORLD TRUTH_WORLD --out RUN_DIR [--params FILE]
                    [--strategy ess_pk|ess_nopk|frontier] [--scans N] [--summary FILE] [--force|--resume]
-       ess-offline sweep MATRIX.ini --out DIR
+       ess-offline sweep MATRIX.ini --out DIR [--jobs N | --run ID | --merge | --write-tasks FILE [--slurm SCRIPT]]
 
 sweep: runs the experiment matrix of MATRIX.ini (params/experiments/ holds Sec. 4.2.2 and 4.2.3)
 with progress; finished runs (DIR/<run>/summary.json) are skipped, so an interrupted sweep
-resumes. Writes DIR/results.csv (every scan of every run), DIR/fig_4_13_coverage.png and
-DIR/summary.md (the thesis's comparisons computed from the results).
+resumes. Writes DIR/results.csv (every scan of every run), the plots and DIR/summary.md (the
+thesis's comparisons computed from the results). --jobs N: N missions at once on this machine.
+--write-tasks FILE: one command a line (--run ID each) for GNU parallel, e.g. 'parallel --joblog
+DIR/joblog --resume -j N < FILE' (add --sshloginfile for several machines sharing DIR), with
+--slurm SCRIPT also a Slurm array job; then --merge writes the results. Every engine gives the
+serial run's results.csv and plots.
 
 One mission without the robot (Sec. 4.2): a point scanner placed exactly at each scanning
 position; the terrestrial scanner and the LiDAR are simulated by ray tracing TRUTH_WORLD's mesh
@@ -53,16 +57,21 @@ Exit status: 0 done, 1 error, 2 usage error.
 }  // namespace
 
 int sweepMain(int argc, char** argv) {
-  ess::Args a(argc, argv, 2, {"help"}, {"out"});
+  ess::Args a(argc, argv, 2, {"help", "merge"}, {"out", "jobs", "run", "write-tasks", "slurm"});
   if (a.flag("help")) { std::cout << kUsage; return 0; }
-  if (a.positional().size() != 1) throw ess::UsageError("sweep: expected one MATRIX.ini");
-  if (!a.has("out")) throw ess::UsageError("sweep: --out DIR is required");
-  const std::string out = a.get("out", "");
-  std::filesystem::create_directories(out);
-  ess::log::setFile(out + "/sweep.log");
-  const auto s = ess::pipeline::runSweep(a.positional()[0], out, [](std::size_t d, std::size_t t, const std::string& id) {
-    ess::log::info("sweep: ", d, "/", t, " ", id);
-  });
+  const int jobs = static_cast<int>(a.integer("jobs", 1));
+  if (a.positional().size() != 1 || !a.has("out") || jobs < 1) throw ess::UsageError("sweep: expected one MATRIX.ini, --out DIR and --jobs >= 1");
+  const std::string m = a.positional()[0], out = a.get("out", "");
+  std::filesystem::create_directories(out), ess::log::setFile(out + "/sweep.log");
+  if (a.has("write-tasks"))
+    return std::printf("sweep: %zu tasks in %s\n", ess::pipeline::writeSweepTasks(m, out, a.get("write-tasks", ""), a.get("slurm", "")),
+                       a.get("write-tasks", "").c_str()), 0;
+  if (a.has("run"))
+    return std::printf("sweep: run %s %s\n", a.get("run", "").c_str(), ess::pipeline::runSweepRun(m, out, a.get("run", "")) ? "done" : "was done before"), 0;
+  const auto s = a.flag("merge") ? ess::pipeline::mergeSweep(m, out)
+                                 : ess::pipeline::runSweep(m, out, [](std::size_t d, std::size_t t, const std::string& id) {
+                                     ess::log::info("sweep: ", d, "/", t, " ", id);
+                                   }, jobs);
   std::printf("sweep: %zu runs (%zu now, %zu done before); %s, %s\n", s.runs, s.done, s.skipped, s.csv.c_str(),
               s.markdown.c_str());
   return 0;

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -190,6 +191,55 @@ TEST(EssOfflineSweep, RunsResumesAndSummarizes) {
   fs::remove(out + "/cell_small_comb0_h1.0_s3_pk/summary.json");
   const auto c = runTool("ess-offline", "sweep " + matrix + " --out " + out, t);
   EXPECT_NE(c.out.find("2 runs (1 now, 1 done before)"), std::string::npos) << c.out;
+}
+
+// Issue #18 item 4: the same small matrix serially, with --jobs 2 and through GNU parallel (local,
+// interrupted after its first task, then resumed from its joblog) gives the same results.csv,
+// plots and summary.md.
+TEST(EssOfflineSweep, SerialJobsAndGnuParallelGiveTheSameResults) {
+  TempDir t;
+  const std::string base = params(t, {{"terrestrial_res_deg", "2.0"}}, "base.ini");
+  const std::string matrix = t / "m.ini";
+  ess::test::writeText(matrix, "[sweep]\nparams = " + base + "\nworlds = " + src("datasets/worlds/cell") +
+                                   "\ndisturbances = small\nang_combs = 0\nseeds = 1 2\nvariants = nopk frontier\n"
+                                   "total_scans = 2\nsave_scans = false\nterrestrial_res_deg = 2.0\n"
+                                   "[variant.nopk]\nstrategy = ess_nopk\n[variant.frontier]\nstrategy = frontier\n");
+  const std::string serial = t / "serial", jobs = t / "jobs", par = t / "par";
+  const auto a = runTool("ess-offline", "sweep " + matrix + " --out " + serial, t);
+  ASSERT_EQ(a.status, 0) << a.err;
+  const auto b = runTool("ess-offline", "sweep " + matrix + " --out " + jobs + " --jobs 2", t);
+  ASSERT_EQ(b.status, 0) << b.err;
+  EXPECT_NE(b.out.find("4 runs (4 now, 0 done before)"), std::string::npos) << b.out;
+
+  // GNU parallel over the task list, "interrupted" after its first task, then resumed.
+  const std::string tasks = t / "tasks.txt", joblog = t / "joblog";
+  const auto w = runTool("ess-offline", "sweep " + matrix + " --out " + par + " --write-tasks " + tasks + " --slurm " + (t / "sweep.sbatch"), t);
+  ASSERT_EQ(w.status, 0) << w.err;
+  EXPECT_NE(w.out.find("4 tasks"), std::string::npos) << w.out;
+  const std::string lines = ess::test::slurp(tasks);
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 4);
+  EXPECT_NE(ess::test::slurp(t / "sweep.sbatch").find("#SBATCH --array=1-4"), std::string::npos);
+  ASSERT_EQ(std::system(("head -n 1 " + tasks + " | parallel --joblog " + joblog + " >/dev/null 2>&1").c_str()), 0);
+  const auto early = runTool("ess-offline", "sweep " + matrix + " --out " + par + " --merge", t);
+  EXPECT_EQ(early.status, 1);
+  EXPECT_NE(early.err.find("3 of 4 runs are not finished"), std::string::npos) << early.err;
+  const std::string first = par + "/cell_small_comb0_h1.0_s1_nopk/summary.json";
+  ASSERT_TRUE(fs::exists(first));
+  const auto first_time = fs::last_write_time(first);
+  ASSERT_EQ(std::system(("parallel --joblog " + joblog + " --resume -j 2 < " + tasks + " >/dev/null 2>&1").c_str()), 0);
+  EXPECT_EQ(fs::last_write_time(first), first_time) << "the resumed parallel run did not run the first task again";
+  const auto jl = csv(joblog);
+  EXPECT_EQ(jl.size(), 1u + 4u) << "joblog: a header and one line per task";
+  const auto m = runTool("ess-offline", "sweep " + matrix + " --out " + par + " --merge", t);
+  ASSERT_EQ(m.status, 0) << m.err;
+
+  const std::string ref = ess::test::slurp(serial + "/results.csv");
+  EXPECT_EQ(csv(serial + "/results.csv").size(), 1u + 4 * 2);
+  for (const std::string& dir : {jobs, par}) {
+    EXPECT_EQ(ess::test::slurp(dir + "/results.csv"), ref) << dir;
+    for (const char* f : {"summary.md", "fig_4_13_coverage.png", "fig_4_11_height.png", "fig_4_12_strategies.png"})
+      EXPECT_EQ(ess::test::slurp(dir + "/" + f), ess::test::slurp(serial + "/" + f)) << dir << "/" << f;
+  }
 }
 
 TEST(EssOfflineSweep, BadMatricesAreClearErrors) {

@@ -15,6 +15,8 @@
 #include "ess/pipeline/ess_params.hpp"
 
 #include <cstdio>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <filesystem>
 #include <fstream>
 #include <algorithm>
@@ -173,57 +175,232 @@ std::vector<SweepRun> expandSweep(const std::string& path) {
   return runs;
 }
 
+namespace {
+
+std::string truthDirOf(const SweepRun& r, const std::string& out) {
+  return out + "/worlds/" + fs::path(r.world).filename().string() + "_" + r.disturbance + "_s" + std::to_string(r.seed);
+}
+
+// The disturbed truth world of a run, shared by the runs with the same world, preset and seed. It
+// is built under a name of this process's own and renamed into place, so that runs in parallel
+// (processes on this machine or on others sharing the directory) never see a partial one; the
+// content depends only on the world, preset and seed, so whichever process renames first wins.
+void prepareTruth(const SweepRun& r, const std::string& truth) {
+  if (fs::exists(truth + "/layout.tsv")) return;
+  const std::string tmp = truth + ".part-" + std::to_string(::getpid());
+  world::DisturbConfig dc;
+  dc.preset = world::parseDisturbPreset(r.disturbance);
+  dc.seed = static_cast<std::uint64_t>(r.seed);
+  disturbWorld(io::loadWorld(r.world), dc, tmp, true);
+  std::error_code ec;
+  fs::rename(tmp, truth, ec);
+  if (ec) {
+    fs::remove_all(tmp, ec);
+    if (!fs::exists(truth + "/layout.tsv")) throw IoError("cannot create the truth world " + truth);
+  }
+}
+
+struct Matrix {
+  std::vector<SweepRun> runs;
+  MatrixSpec spec;
+  params::Document doc;
+  std::string base;
+};
+
+Matrix loadMatrix(const std::string& matrix) {
+  Matrix M;
+  M.runs = expandSweep(matrix);
+  M.doc = readMatrix(matrix, M.spec);
+  M.base = !M.spec.params.empty() ? resolve(matrix, M.spec.params) : defaultParamsPath("ess.ini");
+  return M;
+}
+
+bool runDone(const std::string& out, const SweepRun& r) { return fs::exists(out + "/" + r.id + "/summary.json"); }
+
+// One run into out/<id> (and its truth world under out/worlds/): nothing else is written, so runs
+// may go in any order and on any engine.
+void runOne(const Matrix& M, const SweepRun& r, const std::string& out) {
+  const std::string dir = out + "/" + r.id;
+  const std::string truth = truthDirOf(r, out);
+  fs::create_directories(out + "/worlds");
+  prepareTruth(r, truth);
+  EssParams ep = readEssParams(M.base);
+  sim::applyAngComb(ep.sensors, r.ang_comb);
+  ep.sensors.robot.terrestrial_height_m = ep.sensors.robot.lidar_height_m = r.sensor_height_m;
+  ep.mission.seed = static_cast<std::uint64_t>(r.seed);
+  ep.mission.pk.seed = static_cast<std::uint64_t>(r.seed);
+  applyOverrides(M.doc, "sweep", ep);
+  applyOverrides(M.doc, "variant." + r.variant, ep);
+  const OfflineParams p = ep.offline();
+  if (fs::exists(dir)) fs::remove_all(dir);  // an unfinished run starts again
+  const auto res = runOffline(r.world, truth, p, dir);
+  Json j = Json::object();
+  j["run"] = r.id;
+  j["variant"] = r.variant;
+  j["strategy"] = toString(p.mission.strategy);
+  j["nbs.num_scans"] = static_cast<unsigned long>(res.scans.size());
+  j["nbs.path_length_m"] = res.path_length_m;
+  j["nbs.mission_time_s"] = res.mission_time_s;
+  j["nbs.mean_decision_s"] = res.mean_decision_s;
+  if (!res.scans.empty()) {
+    j["coverage.S_M_terrestrial"] = res.scans.back().SM_terrestrial;
+    j["coverage.S_M_lidar"] = res.scans.back().SM_lidar;
+  }
+  io::writeFileAtomic(dir + "/summary.json", j.dump(2) + "\n");  // written last: marks the run done
+  markOfflineDone(dir);
+}
+
+SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::string& out, SweepSummary S);
+
+}  // namespace
+
+bool runSweepRun(const std::string& matrix, const std::string& out, const std::string& id) {
+  const Matrix M = loadMatrix(matrix);
+  for (const auto& r : M.runs)
+    if (r.id == id) {
+      if (runDone(out, r)) return false;
+      runOne(M, r, out);
+      return true;
+    }
+  throw UsageError("sweep: no run '" + id + "' in " + matrix + " (see --list)");
+}
+
+SweepSummary mergeSweep(const std::string& matrix, const std::string& out) {
+  const Matrix M = loadMatrix(matrix);
+  SweepSummary S;
+  S.runs = M.runs.size();
+  std::vector<std::string> missing;
+  for (const auto& r : M.runs)
+    if (!runDone(out, r)) missing.push_back(r.id);
+  if (!missing.empty())
+    throw IoError("sweep: " + std::to_string(missing.size()) + " of " + std::to_string(M.runs.size()) +
+                  " runs are not finished in " + out + " (first: " + missing.front() + ")");
+  S.skipped = M.runs.size();
+  return mergeRuns(M, matrix, out, S);
+}
+
+std::string selfExecutable() {
+  std::error_code ec;
+  const auto p = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("ess-offline") : p.string();
+}
+
+namespace {
+std::string shellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+}  // namespace
+
+std::size_t writeSweepTasks(const std::string& matrix, const std::string& out, const std::string& tasks_file,
+                            const std::string& slurm_script) {
+  const Matrix M = loadMatrix(matrix);
+  const std::string exe = shellQuote(selfExecutable());
+  const std::string mat = shellQuote(fs::absolute(matrix).string()), dir = shellQuote(fs::absolute(out).string());
+  std::ostringstream t;
+  std::size_t n = 0;
+  for (const auto& r : M.runs) {
+    t << exe << " sweep " << mat << " --out " << dir << " --run " << shellQuote(r.id) << "\n";
+    ++n;
+  }
+  io::writeFileAtomic(tasks_file, t.str());
+  if (!slurm_script.empty()) {
+    std::ostringstream sl;
+    sl << "#!/bin/bash\n"
+       << "# Slurm array job: one mission of " << fs::path(matrix).filename().string() << " per task (" << n
+       << " tasks), each writing only its own run directory under " << fs::absolute(out).string() << ".\n"
+       << "# Submit: jid=$(sbatch --parsable " << fs::path(slurm_script).filename().string() << ")\n"
+       << "# Merge:  sbatch --dependency=afterok:$jid --wrap \"" << selfExecutable() << " sweep "
+       << fs::absolute(matrix).string() << " --out " << fs::absolute(out).string() << " --merge\"\n"
+       << "#SBATCH --job-name=ess-sweep\n#SBATCH --array=1-" << n << "\n#SBATCH --cpus-per-task=1\n"
+       << "#SBATCH --output=" << fs::absolute(out).string() << "/slurm-%A_%a.log\n"
+       << "set -euo pipefail\n"
+       << "line=$(sed -n \"${SLURM_ARRAY_TASK_ID}p\" " << shellQuote(fs::absolute(tasks_file).string()) << ")\n"
+       << "exec bash -c \"$line\"\n";
+    io::writeFileAtomic(slurm_script, sl.str());
+    fs::permissions(slurm_script, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
+  }
+  return n;
+}
+
 SweepSummary runSweep(const std::string& matrix, const std::string& out,
-                      const std::function<void(std::size_t, std::size_t, const std::string&)>& progress) {
-  const auto runs = expandSweep(matrix);
-  MatrixSpec m;
-  const params::Document doc = readMatrix(matrix, m);
-  const std::string base = !m.params.empty() ? resolve(matrix, m.params) : defaultParamsPath("ess.ini");
+                      const std::function<void(std::size_t, std::size_t, const std::string&)>& progress, int jobs) {
+  const Matrix M = loadMatrix(matrix);
+  const auto& runs = M.runs;
   fs::create_directories(out + "/worlds");
   SweepSummary S;
   S.runs = runs.size();
+  std::vector<std::size_t> todo;
   for (std::size_t k = 0; k < runs.size(); ++k) {
-    const auto& r = runs[k];
-    const std::string dir = out + "/" + r.id;
-    if (fs::exists(dir + "/summary.json")) {
+    if (runDone(out, runs[k])) {
       ++S.skipped;
-      if (progress) progress(k + 1, runs.size(), r.id + " (done before)");
-      continue;
+      if (progress) progress(k + 1, runs.size(), runs[k].id + " (done before)");
+    } else {
+      todo.push_back(k);
     }
-    const std::string truth = out + "/worlds/" + fs::path(r.world).filename().string() + "_" + r.disturbance + "_s" + std::to_string(r.seed);
-    if (!fs::exists(truth + "/layout.tsv")) {
-      world::DisturbConfig dc;
-      dc.preset = world::parseDisturbPreset(r.disturbance);
-      dc.seed = static_cast<std::uint64_t>(r.seed);
-      disturbWorld(io::loadWorld(r.world), dc, truth, true);
-    }
-    EssParams ep = readEssParams(base);
-    sim::applyAngComb(ep.sensors, r.ang_comb);
-    ep.sensors.robot.terrestrial_height_m = ep.sensors.robot.lidar_height_m = r.sensor_height_m;
-    ep.mission.seed = static_cast<std::uint64_t>(r.seed);
-    ep.mission.pk.seed = static_cast<std::uint64_t>(r.seed);
-    applyOverrides(doc, "sweep", ep);
-    applyOverrides(doc, "variant." + r.variant, ep);
-    const OfflineParams p = ep.offline();
-    if (fs::exists(dir)) fs::remove_all(dir);  // an unfinished run starts again
-    const auto res = runOffline(r.world, truth, p, dir);
-    Json j = Json::object();
-    j["run"] = r.id;
-    j["variant"] = r.variant;
-    j["strategy"] = toString(p.mission.strategy);
-    j["nbs.num_scans"] = static_cast<unsigned long>(res.scans.size());
-    j["nbs.path_length_m"] = res.path_length_m;
-    j["nbs.mean_decision_s"] = res.mean_decision_s;
-    if (!res.scans.empty()) {
-      j["coverage.S_M_terrestrial"] = res.scans.back().SM_terrestrial;
-      j["coverage.S_M_lidar"] = res.scans.back().SM_lidar;
-    }
-    io::writeFileAtomic(dir + "/summary.json", j.dump(2) + "\n");  // written last: marks the run done
-    markOfflineDone(dir);
-    ++S.done;
-    if (progress) progress(k + 1, runs.size(), r.id);
   }
+  if (jobs <= 1) {
+    for (std::size_t k : todo) {
+      runOne(M, runs[k], out);
+      ++S.done;
+      if (progress) progress(k + 1, runs.size(), runs[k].id);
+    }
+  } else {
+    // Each mission in a child process of its own (the missions hold large models and Embree
+    // scenes; a process each keeps them apart and a crash to one run), at most `jobs` at once.
+    std::map<pid_t, std::size_t> running;
+    std::vector<std::string> failed;
+    std::size_t next = 0;
+    const auto reap = [&] {
+      int status = 0;
+      const pid_t pid = ::waitpid(-1, &status, 0);
+      if (pid <= 0) return;
+      const auto it = running.find(pid);
+      if (it == running.end()) return;
+      const std::size_t k = it->second;
+      running.erase(it);
+      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+        ++S.done;
+        if (progress) progress(S.done + S.skipped, runs.size(), runs[k].id);
+      } else {
+        failed.push_back(runs[k].id);
+        log::error("sweep: run ", runs[k].id, " failed");
+      }
+    };
+    while (next < todo.size() || !running.empty()) {
+      if (next < todo.size() && static_cast<int>(running.size()) < jobs) {
+        const std::size_t k = todo[next++];
+        std::fflush(nullptr);
+        const pid_t pid = ::fork();
+        if (pid < 0) throw IoError("sweep: fork failed");
+        if (pid == 0) {
+          int code = 0;
+          try {
+            runOne(M, runs[k], out);
+          } catch (const std::exception& e) {
+            log::error("sweep: ", runs[k].id, ": ", e.what());
+            code = 1;
+          }
+          std::fflush(nullptr);
+          ::_exit(code);
+        }
+        running[pid] = k;
+      } else {
+        reap();
+      }
+    }
+    if (!failed.empty())
+      throw IoError("sweep: " + std::to_string(failed.size()) + " runs failed (first: " + failed.front() +
+                    "); see sweep.log; rerun to retry them");
+  }
+  return mergeRuns(M, matrix, out, S);
+}
 
+namespace {
+
+SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::string& out, SweepSummary S) {
+  const auto& runs = M.runs;
   // One CSV of every scan of every run.
   std::ostringstream csv;
   csv << "run,variant,world,disturbance,ang_comb,sensor_height_m,seed,scan,phase,path_m,S_terrestrial,S_M_terrestrial,S_lidar,S_M_lidar\n";
@@ -307,7 +484,7 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
   // Markdown summary with the comparisons the thesis draws.
   std::ostringstream md;
   md << "# Offline sweep: " << fs::path(matrix).filename().string() << "\n\n"
-     << runs.size() << " runs (" << S.done << " run now, " << S.skipped << " finished before). Per-scan metrics: `results.csv`; "
+     << runs.size() << " runs. Per-scan metrics: `results.csv`; "
      << "plots: `fig_4_13_coverage.png` (S_M of the terrestrial model per scan, mean over worlds, disturbances, heights and seeds), `fig_4_11_height.png`, `fig_4_11_disturbance.png`, `fig_4_12_strategies.png` (final S_M per variant).\n\n";
   md << "## Mean S_M (terrestrial) after a given number of scans\n\n| variant | Ang comb | scan 6 | scan 10 | scan 15 | last |\n|---|---|---|---|---|---|\n";
   auto at = [](const std::vector<double>& v, std::size_t k) { return v.empty() ? 0.0 : v[std::min(k, v.size()) - 1]; };
@@ -366,5 +543,7 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
   io::writeFileAtomic(S.markdown, md.str());
   return S;
 }
+
+}  // namespace
 
 }  // namespace ess::pipeline

@@ -31,7 +31,32 @@ std::vector<SweepRun> expandSweep(const std::string& matrix_ini);
 
 /// Runs every run not yet finished (a run is finished when out_dir/<id>/summary.json exists) and
 /// writes out_dir/results.csv, the plots and out_dir/summary.md. `progress(done, total, id)`.
+/// `jobs` > 1 runs up to that many missions at once, each in a child process. Every run writes only
+/// out_dir/<id>/ (and, shared and created atomically, its truth world under out_dir/worlds/), and
+/// the merge reads the runs in the matrix's order, so results.csv, the plots and summary.md are
+/// the same whatever the number of jobs or the engine (see writeSweepTasks). Throws after the
+/// other runs have finished when a run failed.
 SweepSummary runSweep(const std::string& matrix_ini, const std::string& out_dir,
-                      const std::function<void(std::size_t, std::size_t, const std::string&)>& progress = {});
+                      const std::function<void(std::size_t, std::size_t, const std::string&)>& progress = {},
+                      int jobs = 1);
+
+/// Runs the run `id` of the matrix into out_dir/<id> unless it is finished (returns false then).
+/// Throws ess::UsageError for an id the matrix does not have.
+bool runSweepRun(const std::string& matrix_ini, const std::string& out_dir, const std::string& id);
+
+/// Writes results.csv, the plots and summary.md from the finished runs; throws ess::IoError naming
+/// how many runs (and the first) are not finished.
+SweepSummary mergeSweep(const std::string& matrix_ini, const std::string& out_dir);
+
+/// Writes `tasks_file`: one shell command a line, `ess-offline sweep MATRIX --out DIR --run ID`
+/// with absolute paths, for GNU parallel (`parallel --joblog J --resume < tasks_file`, on
+/// several machines with `--sshloginfile` over a shared directory); with `slurm_script`, also a
+/// Slurm array-job script running line $SLURM_ARRAY_TASK_ID of it. Returns the number of tasks
+/// (every run of the matrix; a finished run's task returns at once). The merge is mergeSweep.
+std::size_t writeSweepTasks(const std::string& matrix_ini, const std::string& out_dir, const std::string& tasks_file,
+                            const std::string& slurm_script = {});
+
+/// This process's executable (/proc/self/exe), for the task lists.
+std::string selfExecutable();
 
 }  // namespace ess::pipeline
