@@ -52,7 +52,8 @@ void declare(params::Schema& s, PkConfig& c) {
   s.choice("visibility", c.visibility,
            {{"2d", VisibilityMode::TwoD}, {"3d_forward", VisibilityMode::ThreeDForward}, {"3d_exact", VisibilityMode::ThreeDExact}},
            "visibility of a candidate (Sec. 3.3.2-3.3.3); 3d_exact is the terrestrial scanner's voxel-to-SP special "
-           "case (slow on a whole factory)");
+           "case (every voxel in range tested by rays to it), 3d_forward casts the direction set (faster, undercounts "
+           "distant surfaces)");
   s.integer("threads", c.threads, "count", 0, 256,
             "worker threads of the 3D visibility, one candidate each (0: all cores); the plan does not depend on it");
   s.number("forward_res_deg", c.forward_res_deg, "deg", {0, 45, true, false},

@@ -15,6 +15,9 @@
 namespace ess::pipeline {
 
 struct EssParams {
+  /// The tools' PK phase takes the terrestrial scanner's exact voxel-to-SP visibility (Sec.
+  /// 3.3.3, Tab. 4.6: 3D prior, terrestrial scanner) now that it is fast (pk::ExactVisibility).
+  EssParams() { mission.pk.visibility = pk::VisibilityMode::ThreeDExact; }
   sim::SensorsConfig sensors;        ///< [robot], [scanner.terrestrial], [scanner.lidar]
   double resolution_m = 0.1;         ///< [pk] voxel edge of the models built from a world directory
   std::optional<double> start_x_m, start_y_m;  ///< [pk] start (default: the world's)
