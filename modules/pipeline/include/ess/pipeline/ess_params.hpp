@@ -15,8 +15,9 @@
 namespace ess::pipeline {
 
 struct EssParams {
-  /// The tools' PK phase takes the terrestrial scanner's exact voxel-to-SP visibility (Sec.
-  /// 3.3.3, Tab. 4.6: 3D prior, terrestrial scanner) now that it is fast (pk::ExactVisibility).
+  /// The declared default of [pk] visibility is the terrestrial scanner's exact voxel-to-SP case
+  /// (Sec. 3.3.3, Tab. 4.6), fast with pk::ExactVisibility; the committed params/ess.ini still
+  /// sets 3d_forward (docs/planning.md says why).
   EssParams() { mission.pk.visibility = pk::VisibilityMode::ThreeDExact; }
   sim::SensorsConfig sensors;        ///< [robot], [scanner.terrestrial], [scanner.lidar]
   double resolution_m = 0.1;         ///< [pk] voxel edge of the models built from a world directory
