@@ -16,10 +16,6 @@
 namespace ess::pipeline {
 
 struct EssParams {
-  /// The declared default of [pk] visibility is the terrestrial scanner's exact voxel-to-SP case
-  /// (Sec. 3.3.3, Tab. 4.6), fast with pk::ExactVisibility; the committed params/ess.ini still
-  /// sets 3d_forward (docs/planning.md says why).
-  EssParams() { mission.pk.visibility = pk::VisibilityMode::ThreeDExact; }
   sim::SensorsConfig sensors;        ///< [robot], [scanner.terrestrial], [scanner.lidar]
   /// [localization] (params/robot.ini, shared by every tool that reads it; the planner and the
   /// offline mission do not localize yet, ess-slam does).
