@@ -7,7 +7,7 @@ ess_add_gtest(test_world SOURCES world/test_mesh.cpp world/test_layout.cpp world
 ess_add_gtest(test_world_catalogue SOURCES world/test_catalogue.cpp
   DEPS ess::world LABELS unit)
 ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_grid_io.cpp io/test_world_io.cpp io/test_sps_csv.cpp
-  io/test_codec.cpp io/test_fs.cpp
+  io/test_codec.cpp io/test_fs.cpp io/test_scan_io.cpp
   DEPS ess::io ess::world ess::octomap LABELS integration)
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")
@@ -76,3 +76,12 @@ add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-
 add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)
 set_tests_properties(apps_mains_are_wiring PROPERTIES LABELS unit)
+
+# PCL reads the scan files (docs/scan-format.md). VTK kept out as in apps/ess-bench.
+set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)
+find_package(PCL 1.13 QUIET COMPONENTS common io)
+if(PCL_FOUND)
+  ess_add_gtest(test_scan_pcl SOURCES io/test_scan_pcl.cpp DEPS ess::io LABELS unit)
+  target_include_directories(test_scan_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(test_scan_pcl PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
+endif()

@@ -3,7 +3,7 @@
 #include "ess/check_job/check_job.hpp"
 #include "ess/check_job/check_report.hpp"
 #include "ess/check/classify.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/sim/mesh_scene.hpp"
 #include "ess/sim/scan_sim.hpp"
@@ -243,7 +243,7 @@ Json benchCheckFactory(const std::string& source_dir, const std::string& scratch
         const auto s = sim::simulateScan(mesh, spec, pose, 1000003ULL + 2 * (k + 1) + 1);
         char name[64];
         std::snprintf(name, sizeof name, "/run/scans/scan_%02d.ply", k + 1);
-        io::writeScan(dir + name, s.points_world, s.labels, pose);
+        io::legacy::writeScan(dir + name, s.points_world, s.labels, pose);
         counts[static_cast<std::size_t>(k)] = s.size();
       }
     });

@@ -2,7 +2,7 @@
 #include "ess/common/json.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/io/sps_csv.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "../test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -84,7 +84,7 @@ TEST(EssOffline, MissionOnTheCellWorldWritesEverything) {
   ASSERT_EQ(m.size(), 9u);
   for (std::size_t k = 2; k < m.size(); ++k) EXPECT_GE(std::stod(m[k][2]) + 1e-9, std::stod(m[k - 1][2])) << k;
   // A saved scan has its pose and points near the sensor height's surroundings.
-  const auto scan = ess::io::readScan(out + "/scans/scan_01.ply");
+  const auto scan = ess::io::legacy::readScan(out + "/scans/scan_01.ply");
   EXPECT_GT(scan.points_world.size(), 10000u);
   EXPECT_NEAR(scan.sensor_pose_world.translation().z(), 1.0, 1e-9);
   EXPECT_NEAR(scan.sensor_pose_world.translation().x(), -5.95, 1e-6);

@@ -1,7 +1,7 @@
 // End-to-end tests of ess-check on the cell world: simulated scans of a disturbed copy, bad inputs.
 #include "ess/common/json.hpp"
 #include "ess/io/fs.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/sim/mesh_scene.hpp"
 #include "ess/sim/scan_sim.hpp"
@@ -52,7 +52,7 @@ void makeRun(const TempDir& t, const std::string& moved, double dx, double dy) {
     const auto s = ess::sim::simulateScan(mesh, spec, pose, 100 + static_cast<std::uint64_t>(k));
     char name[32];
     std::snprintf(name, sizeof name, "run/scans/scan_%02d.ply", ++k);
-    ess::io::writeScan(t / name, s.points_world, s.labels, pose);
+    ess::io::legacy::writeScan(t / name, s.points_world, s.labels, pose);
   }
   ASSERT_GE(k, 3);
 }
@@ -155,7 +155,7 @@ TEST(EssCheck, BadInputsGiveClearErrorsAndNoOutput) {
   EXPECT_FALSE(fs::exists(t / "o1"));
   // An empty cloud.
   fs::create_directories(t / "empty/scans");
-  ess::io::writeScan(t / "empty/scans/scan_01.ply", {}, {}, Eigen::Isometry3d::Identity());
+  ess::io::legacy::writeScan(t / "empty/scans/scan_01.ply", {}, {}, Eigen::Isometry3d::Identity());
   r = runTool("ess-check", (t / "empty") + " --prior " + cell + " --out " + (t / "o2"), t);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("no measured point"), std::string::npos) << r.err;

@@ -1,6 +1,6 @@
 #include "ess/common/error.hpp"
 #include "ess/io/cloud_io.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "../test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -77,17 +77,17 @@ TEST(ScanIo, ReadScanPointsMatchesReadScanWithoutLabels) {
   bigScan(pts, labels);
   const auto pose = somePose();
   for (const std::string name : {"s.ply", "s.pcd"}) {
-    io::writeScan(dir / name, pts, labels, pose, {{"sensor", "test"}});
-    const io::ScanData all = io::readScan(dir / name);
+    io::legacy::writeScan(dir / name, pts, labels, pose, {{"sensor", "test"}});
+    const io::legacy::ScanData all = io::legacy::readScan(dir / name);
     EXPECT_EQ(all.points_world, pts) << name;
     EXPECT_EQ(all.labels, labels) << name;
-    const io::ScanPoints p = io::readScanPoints(dir / name);
+    const io::legacy::ScanPoints p = io::legacy::readScanPoints(dir / name);
     EXPECT_EQ(p.points, pts) << name;
     EXPECT_EQ(p.points_in_file, pts.size()) << name;
     EXPECT_LT((p.sensor_pose_world.matrix() - pose.matrix()).cwiseAbs().maxCoeff(), 1e-12) << name;
     // A filter sees every point in file order and keeps what it accepts.
     std::size_t calls = 0;
-    const io::ScanPoints k = io::readScanPoints(dir / name, [&](const Eigen::Vector3f& q) {
+    const io::legacy::ScanPoints k = io::legacy::readScanPoints(dir / name, [&](const Eigen::Vector3f& q) {
       EXPECT_EQ(q, pts[calls]);
       ++calls;
       return q.x() < 0.1f;
@@ -99,9 +99,9 @@ TEST(ScanIo, ReadScanPointsMatchesReadScanWithoutLabels) {
     EXPECT_EQ(k.points, want) << name;
     EXPECT_EQ(k.points_in_file, pts.size()) << name;
   }
-  io::writeScan(dir / "e.ply", {}, {}, pose);
-  EXPECT_TRUE(io::readScanPoints(dir / "e.ply").points.empty());
-  EXPECT_EQ(io::readScanPoints(dir / "e.ply").points_in_file, 0u);
+  io::legacy::writeScan(dir / "e.ply", {}, {}, pose);
+  EXPECT_TRUE(io::legacy::readScanPoints(dir / "e.ply").points.empty());
+  EXPECT_EQ(io::legacy::readScanPoints(dir / "e.ply").points_in_file, 0u);
 }
 
 TEST(ScanIo, LongHeadersAndOtherVertexLayoutsAreRead) {
@@ -113,12 +113,12 @@ TEST(ScanIo, LongHeadersAndOtherVertexLayoutsAreRead) {
   std::map<std::string, std::string> meta;
   for (int i = 0; i < 1000; ++i) meta["key" + std::to_string(i)] = std::string(90, 'a' + i % 26);
   for (const std::string name : {"m.ply", "m.pcd"}) {
-    io::writeScan(dir / name, pts, labels, somePose(), meta);
-    const io::ScanData s = io::readScan(dir / name);
+    io::legacy::writeScan(dir / name, pts, labels, somePose(), meta);
+    const io::legacy::ScanData s = io::legacy::readScan(dir / name);
     EXPECT_EQ(s.meta, meta) << name;
     EXPECT_EQ(s.points_world, pts) << name;
     EXPECT_EQ(s.labels, labels) << name;
-    EXPECT_EQ(io::readScanPoints(dir / name).points, pts) << name;
+    EXPECT_EQ(io::legacy::readScanPoints(dir / name).points, pts) << name;
   }
   // Doubles, a leading byte property and the label before x (the general decoder), CRLF header.
   std::string ply = "ply\r\nformat binary_little_endian 1.0\r\ncomment sensor_pose 1 2 3 0 0 0 1\r\n"
@@ -135,12 +135,12 @@ TEST(ScanIo, LongHeadersAndOtherVertexLayoutsAreRead) {
     ply.append(r, 29);
   }
   test::writeText(dir / "d.ply", ply);
-  const io::ScanData d = io::readScan(dir / "d.ply");
+  const io::legacy::ScanData d = io::legacy::readScan(dir / "d.ply");
   ASSERT_EQ(d.points_world.size(), 100000u);
   EXPECT_EQ(d.points_world[12345], Eigen::Vector3f(0.5f * 12345, -1.f, static_cast<float>(1e-3 * 12345)));
   EXPECT_EQ(d.labels[12345], 12345 % 3);
   EXPECT_LT((d.sensor_pose_world.translation() - Eigen::Vector3d(1, 2, 3)).norm(), 1e-12);
-  EXPECT_EQ(io::readScanPoints(dir / "d.ply").points, d.points_world);
+  EXPECT_EQ(io::legacy::readScanPoints(dir / "d.ply").points, d.points_world);
 }
 
 TEST(ScanIo, ReadScanPointsKeepsEveryValidationOfReadScan) {
@@ -149,14 +149,14 @@ TEST(ScanIo, ReadScanPointsKeepsEveryValidationOfReadScan) {
   std::vector<std::int32_t> labels;
   bigScan(pts, labels);
   for (const std::string name : {"t.ply", "t.pcd"}) {
-    io::writeScan(dir / name, pts, labels, somePose());
+    io::legacy::writeScan(dir / name, pts, labels, somePose());
     const std::string full = test::slurp(dir / name);
     // Truncated data.
     test::writeText(dir / name, full.substr(0, full.size() - 5));
     for (int which = 0; which < 2; ++which) {
       try {
-        if (which == 0) io::readScan(dir / name);
-        else io::readScanPoints(dir / name, [](const Eigen::Vector3f&) { return true; });
+        if (which == 0) io::legacy::readScan(dir / name);
+        else io::legacy::readScanPoints(dir / name, [](const Eigen::Vector3f&) { return true; });
         ADD_FAILURE() << name << " accepted";
       } catch (const ParseError& e) {
         EXPECT_NE(std::string(e.what()).find(dir / name), std::string::npos) << e.what();
@@ -168,28 +168,28 @@ TEST(ScanIo, ReadScanPointsKeepsEveryValidationOfReadScan) {
     const float nan = std::numeric_limits<float>::quiet_NaN();
     std::memcpy(&bad[full.size() - 16 * 1000 + 4], &nan, 4);  // point 199000, y
     test::writeText(dir / name, bad);
-    EXPECT_THROW(io::readScan(dir / name), ParseError) << name;
-    EXPECT_THROW(io::readScanPoints(dir / name), ParseError) << name;
+    EXPECT_THROW(io::legacy::readScan(dir / name), ParseError) << name;
+    EXPECT_THROW(io::legacy::readScanPoints(dir / name), ParseError) << name;
     try {
-      io::readScanPoints(dir / name, [](const Eigen::Vector3f&) { return false; });
+      io::legacy::readScanPoints(dir / name, [](const Eigen::Vector3f&) { return false; });
       ADD_FAILURE() << name << " accepted";
     } catch (const ParseError& e) {
       EXPECT_NE(std::string(e.what()).find("point 199000 is not finite"), std::string::npos) << e.what();
     }
     // Inside the header; empty.
     test::writeText(dir / name, full.substr(0, 40));
-    EXPECT_THROW(io::readScanPoints(dir / name), ParseError) << name;
+    EXPECT_THROW(io::legacy::readScanPoints(dir / name), ParseError) << name;
     test::writeText(dir / name, "");
-    EXPECT_THROW(io::readScanPoints(dir / name), ParseError) << name;
+    EXPECT_THROW(io::legacy::readScanPoints(dir / name), ParseError) << name;
   }
   // The pose is required even though readScanPoints does not need it for the points.
   test::writeText(dir / "np.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\n"
                                   "property float y\nproperty float z\nproperty int object_id\nend_header\n");
-  EXPECT_THROW(io::readScanPoints(dir / "np.ply"), ParseError);
+  EXPECT_THROW(io::legacy::readScanPoints(dir / "np.ply"), ParseError);
   test::writeText(dir / "asc.ply", "ply\nformat ascii 1.0\ncomment sensor_pose 0 0 0 0 0 0 1\nelement vertex 0\n"
                                    "property float x\nproperty float y\nproperty float z\nend_header\n");
-  EXPECT_THROW(io::readScanPoints(dir / "asc.ply"), ParseError);
-  EXPECT_THROW(io::readScanPoints(dir / "missing.ply"), IoError);
-  EXPECT_THROW(io::readScanPoints(dir / "x.xyz"), IoError);
-  EXPECT_THROW(io::readScanPoints(dir.str()), IoError);  // a directory: no extension
+  EXPECT_THROW(io::legacy::readScanPoints(dir / "asc.ply"), ParseError);
+  EXPECT_THROW(io::legacy::readScanPoints(dir / "missing.ply"), IoError);
+  EXPECT_THROW(io::legacy::readScanPoints(dir / "x.xyz"), IoError);
+  EXPECT_THROW(io::legacy::readScanPoints(dir.str()), IoError);  // a directory: no extension
 }

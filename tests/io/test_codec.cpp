@@ -3,7 +3,7 @@
 #include "ess/common/error.hpp"
 #include "ess/io/cloud_io.hpp"
 #include "ess/io/mesh_io.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "ess/world/primitives.hpp"
 #include "../test_util.hpp"
 
@@ -40,17 +40,17 @@ TEST(Codec, CloudsAndScansShareTheirFiles) {
   pose.translation() = Eigen::Vector3d(1, 2, 3);
   for (const std::string ext : {"ply", "pcd"}) {
     // A scan read as a cloud, and a cloud written with a pose-less header read as a cloud.
-    io::writeScan(dir / ("s." + ext), c.points, c.labels, pose, {{"k", "v w"}});
+    io::legacy::writeScan(dir / ("s." + ext), c.points, c.labels, pose, {{"k", "v w"}});
     const auto as_cloud = io::readCloud(dir / ("s." + ext));
     EXPECT_EQ(as_cloud.points, c.points) << ext;
     EXPECT_EQ(as_cloud.labels, c.labels) << ext;
-    const auto s = io::readScan(dir / ("s." + ext));
+    const auto s = io::legacy::readScan(dir / ("s." + ext));
     EXPECT_EQ(s.meta.at("k"), "v w");
     EXPECT_EQ(s.points_world, c.points);
   }
   // PCD clouds have a neutral VIEWPOINT: a valid scan at the origin.
   io::writePcd(dir / "c.pcd", c);
-  const auto s = io::readScan(dir / "c.pcd");
+  const auto s = io::legacy::readScan(dir / "c.pcd");
   EXPECT_TRUE(s.sensor_pose_world.isApprox(Eigen::Isometry3d::Identity()));
   EXPECT_EQ(s.labels, c.labels);
 }
@@ -83,7 +83,7 @@ TEST(Codec, BadHeadersNameTheFile) {
   const std::string ply = dir / "bad.ply", pcd = dir / "bad.pcd";
   const std::vector<std::function<void(const std::string&)>> ply_readers = {
       [](const std::string& f) { io::readMesh(f); }, [](const std::string& f) { io::readCloud(f); },
-      [](const std::string& f) { io::readScan(f); }};
+      [](const std::string& f) { io::legacy::readScan(f); }};
   const auto pcd_readers = std::vector<std::function<void(const std::string&)>>(ply_readers.begin() + 1, ply_readers.end());
   auto each = [](const std::string& path, const std::vector<std::function<void(const std::string&)>>& readers) {
     return [path, readers](const std::string& text, const std::string& what) {

@@ -100,7 +100,7 @@ TEST(BridgeTest, ImageRoundTripRawAndPng) {
 }
 
 TEST(BridgeTest, ChecksumStable) {
-  io::ScanData d;
+  io::legacy::ScanData d;
   d.points_world = {{1, 2, 3}, {4, 5, 6}};
   d.labels = {1, -1};
   const auto a = bridge::scanChecksum(d);

@@ -328,7 +328,7 @@ TEST(HardeningRendererTest, AForgedPoseOutsideTheHallIsNotUsed) {
 
 TEST(HardeningLeicaTest, AnEmptyScanIsAFailure) {
   struct Empty : nodes::ScanBackend {
-    io::ScanData acquire(const Eigen::Isometry3d&, std::uint64_t) override { return {}; }
+    io::legacy::ScanData acquire(const Eigen::Isometry3d&, std::uint64_t) override { return {}; }
     std::string name() const override { return "empty"; }
   } empty;
   LeicaRig rig(&empty, 0.5);

@@ -130,7 +130,7 @@ TEST(LeicaTest, ScansAfterTheDurationAndWritesPoseAndChecksum) {
   EXPECT_EQ(d.request_id, 7);
   EXPECT_EQ(d.duration_us, 2'000'000);
   ASSERT_TRUE(std::filesystem::exists(d.path));
-  const auto scan = io::readScan(d.path);
+  const auto scan = io::legacy::readScan(d.path);
   EXPECT_EQ(static_cast<std::int64_t>(scan.points_world.size()), d.num_points);
   EXPECT_GT(d.num_points, 1000);
   EXPECT_EQ(bridge::scanChecksum(scan), d.checksum);

@@ -3,7 +3,7 @@
 // orphan; end to end, the simulated robot drives a few metres, a scan is requested and found on
 // disk, and the run's LCM log replays with lcm-logplayer; a killed scanner leaves no partial file.
 #include "ess/bridge/convert.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/bus.hpp"
 #include "netns.hpp"
@@ -341,7 +341,7 @@ TEST(EndToEndNetnsTest, DrivesScansFindsTheFileAndTheLogReplays) {
       const auto& d = w.done[0];
       r.check(d.path == l.run_dir + "/scans/e2e.ply", "unexpected path " + d.path);
       r.check(fs::exists(d.path), "the scan file is missing");
-      const auto scan = io::readScan(d.path);
+      const auto scan = io::legacy::readScan(d.path);
       r.check(bridge::scanChecksum(scan) == d.checksum, "checksum mismatch");
       r.check(static_cast<std::int64_t>(scan.points_world.size()) == d.num_points, "point count mismatch");
       r.check((scan.sensor_pose_world.translation().head<2>() - at.head<2>()).norm() < 0.02, "scan pose is not where the robot stands");
@@ -458,7 +458,7 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
         r.check(n == "killed.ply", "an unexpected file after a kill at +" + std::to_string(kill_after_ms[k]) + " ms: " + n);
         if (n != "killed.ply") continue;
         try {
-          const auto s = io::readScan(out + "/killed.ply");
+          const auto s = io::legacy::readScan(out + "/killed.ply");
           r.check(s.meta.count("checksum") && s.meta.at("checksum") == bridge::scanChecksum(s), "a renamed file is not whole");
         } catch (const std::exception& e) {
           r.check(false, std::string("a partial scan file under the final name: ") + e.what());
@@ -475,7 +475,7 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
     w.done.clear();
     publishRequest(bus, 99, "whole");
     r.check(until(lcm, [&] { pump(0.01); return !w.done.empty(); }, 30), "no SCAN_DONE");
-    if (!w.done.empty()) r.check(bridge::scanChecksum(io::readScan(w.done[0].path)) == w.done[0].checksum, "checksum mismatch");
+    if (!w.done.empty()) r.check(bridge::scanChecksum(io::legacy::readScan(w.done[0].path)) == w.done[0].checksum, "checksum mismatch");
     kill(leica, SIGTERM);
     r.check(waitExit(leica, 10) == 0, "ess-leica did not stop on SIGTERM");
   });

@@ -2,7 +2,7 @@
 // room with an object), range limits and occlusion, the noise models' statistics, seeding, the
 // presets of Tab. 4.4, scan files (PLY / PCD with the pose), and the default factory.
 #include "ess/common/error.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/sim/mesh_scene.hpp"
 #include "ess/sim/scan_sim.hpp"
@@ -381,8 +381,8 @@ TEST(ScanIo, PlyAndPcdRoundTripPointsLabelsPoseAndMeta) {
   const auto scan = simulateScan(s, spec, pose, 9);
   const std::map<std::string, std::string> meta = {{"sensor", "lidar"}, {"seed", "9"}, {"note", "a b c"}};
   for (const std::string name : {"s.ply", "s.pcd", "S.PCD"}) {
-    io::writeScan(dir / name, scan.points_world, scan.labels, pose, meta);
-    const io::ScanData back = io::readScan(dir / name);
+    io::legacy::writeScan(dir / name, scan.points_world, scan.labels, pose, meta);
+    const io::legacy::ScanData back = io::legacy::readScan(dir / name);
     EXPECT_EQ(back.points_world, scan.points_world) << name;
     EXPECT_EQ(back.labels, scan.labels) << name;
     EXPECT_LT((back.sensor_pose_world.translation() - pose.translation()).norm(), 1e-12) << name;
@@ -393,12 +393,12 @@ TEST(ScanIo, PlyAndPcdRoundTripPointsLabelsPoseAndMeta) {
   EXPECT_NE(test::slurp(dir / "s.ply").find("comment points " + std::to_string(scan.size())), std::string::npos);
   EXPECT_NE(test::slurp(dir / "s.pcd").find("VIEWPOINT -0.9"), std::string::npos);
   // Empty scans are scans too; no temporary file is left behind.
-  io::writeScan(dir / "e.ply", {}, {}, pose);
-  EXPECT_EQ(io::readScan(dir / "e.ply").points_world.size(), 0u);
+  io::legacy::writeScan(dir / "e.ply", {}, {}, pose);
+  EXPECT_EQ(io::legacy::readScan(dir / "e.ply").points_world.size(), 0u);
   for (const auto& e : std::filesystem::directory_iterator(dir.str()))
     EXPECT_EQ(e.path().string().find(".tmp"), std::string::npos) << e.path();
-  EXPECT_THROW(io::writeScan(dir / "x.ply", {Vector3f::Zero()}, {}, pose), std::invalid_argument);
-  EXPECT_THROW(io::writeScan(dir / "x.xyz", {}, {}, pose), IoError);
+  EXPECT_THROW(io::legacy::writeScan(dir / "x.ply", {Vector3f::Zero()}, {}, pose), std::invalid_argument);
+  EXPECT_THROW(io::legacy::writeScan(dir / "x.xyz", {}, {}, pose), IoError);
 }
 
 TEST(ScanIo, TruncatedOrMalformedScanFilesAreParseErrorsNamingTheFile) {
@@ -410,35 +410,35 @@ TEST(ScanIo, TruncatedOrMalformedScanFilesAreParseErrorsNamingTheFile) {
     labels.push_back(i % 5 - 1);
   }
   for (const std::string name : {"t.ply", "t.pcd"}) {
-    io::writeScan(dir / name, pts, labels, Eigen::Isometry3d::Identity());
+    io::legacy::writeScan(dir / name, pts, labels, Eigen::Isometry3d::Identity());
     const std::string full = test::slurp(dir / name);
     test::writeText(dir / name, full.substr(0, full.size() - 5));
     try {
-      io::readScan(dir / name);
+      io::legacy::readScan(dir / name);
       ADD_FAILURE() << name << " accepted";
     } catch (const ParseError& e) {
       EXPECT_NE(std::string(e.what()).find(dir / name), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
     }
     test::writeText(dir / name, full.substr(0, 40));  // inside the header
-    EXPECT_THROW(io::readScan(dir / name), ParseError) << name;
+    EXPECT_THROW(io::legacy::readScan(dir / name), ParseError) << name;
     test::writeText(dir / name, "");
-    EXPECT_THROW(io::readScan(dir / name), ParseError) << name;
+    EXPECT_THROW(io::legacy::readScan(dir / name), ParseError) << name;
   }
   // No pose; a point count that disagrees; a non-unit quaternion.
   const std::string ply_tail = "element vertex 0\nproperty float x\nproperty float y\nproperty float z\n"
                                "property int object_id\nend_header\n";
   test::writeText(dir / "np.ply", "ply\nformat binary_little_endian 1.0\n" + ply_tail);
-  EXPECT_THROW(io::readScan(dir / "np.ply"), ParseError);
+  EXPECT_THROW(io::legacy::readScan(dir / "np.ply"), ParseError);
   test::writeText(dir / "nc.ply", "ply\nformat binary_little_endian 1.0\ncomment sensor_pose 0 0 0 0 0 0 1\n"
                                   "comment points 3\n" + ply_tail);
-  EXPECT_THROW(io::readScan(dir / "nc.ply"), ParseError);
+  EXPECT_THROW(io::legacy::readScan(dir / "nc.ply"), ParseError);
   test::writeText(dir / "nq.ply", "ply\nformat binary_little_endian 1.0\ncomment sensor_pose 0 0 0 0 0 0 2\n" + ply_tail);
-  EXPECT_THROW(io::readScan(dir / "nq.ply"), ParseError);
+  EXPECT_THROW(io::legacy::readScan(dir / "nq.ply"), ParseError);
   test::writeText(dir / "np.pcd", "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F I\nCOUNT 1 1 1 1\n"
                                   "WIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA binary\n");
-  EXPECT_THROW(io::readScan(dir / "np.pcd"), ParseError);
-  EXPECT_THROW(io::readScan(dir / "missing.ply"), IoError);
+  EXPECT_THROW(io::legacy::readScan(dir / "np.pcd"), ParseError);
+  EXPECT_THROW(io::legacy::readScan(dir / "missing.ply"), IoError);
 }
 
 TEST(FactoryScan, OneDegreeScanFromTheStartHitsSurfacesWithConsistentLabels) {

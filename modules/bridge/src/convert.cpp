@@ -250,7 +250,7 @@ Result<CameraImage> fromLcm(const ess_msgs::image_t& m) {
   return Result<CameraImage>::ok(std::move(im));
 }
 
-std::string scanChecksum(const io::ScanData& scan) {
+std::string scanChecksum(const io::legacy::ScanData& scan) {
   std::uint64_t h = 1469598103934665603ULL;
   auto feed = [&h](const void* p, std::size_t n) {
     const auto* b = static_cast<const unsigned char*>(p);

@@ -6,7 +6,7 @@
 #include "ess/check_job/check_report.hpp"
 #include "ess/common/error.hpp"
 #include "ess/io/fs.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "ess/io/world_io.hpp"
 
 #include <algorithm>
@@ -61,7 +61,7 @@ class ScanFeed {
            const Log& say) {
     ProgressBar bar("scans");
     double wait_s = 0, add_s = 0;
-    std::vector<std::future<io::ScanPoints>> ahead(files.size());
+    std::vector<std::future<io::legacy::ScanPoints>> ahead(files.size());
     auto launch = [&](std::size_t k) {
       if (k < files.size()) ahead[k] = std::async(std::launch::async, [this, &files, k] { return read(files[k]); });
     };
@@ -69,7 +69,7 @@ class ScanFeed {
     launch(1);
     for (std::size_t k = 0; k < files.size(); ++k) {
       auto tw = Clock::now();
-      const io::ScanPoints s = ahead[k].get();
+      const io::legacy::ScanPoints s = ahead[k].get();
       wait_s += since(tw);
       launch(k + 2);
       tw = Clock::now();
@@ -82,10 +82,10 @@ class ScanFeed {
   }
 
  private:
-  io::ScanPoints read(const std::string& path) const {
-    return io::readScanPoints(path, [this](const Eigen::Vector3f& p) { return main_.keeps(p) || (density_ && density_->keeps(p)); });
+  io::legacy::ScanPoints read(const std::string& path) const {
+    return io::legacy::readScanPoints(path, [this](const Eigen::Vector3f& p) { return main_.keeps(p) || (density_ && density_->keeps(p)); });
   }
-  void add(const io::ScanPoints& s) {
+  void add(const io::legacy::ScanPoints& s) {
     if (!density_) {
       main_.addKept(s.points, s.points_in_file);
       return;

@@ -26,6 +26,7 @@ world::LabeledCloud readPcd(const std::string& path) {
   const auto h = detail::readPcdHeader(file);
   const auto l = detail::pcdRecords(path, h);
   if (h.data == "binary") return readRecords(file, l);
+  if (h.data != "ascii") throw ParseError(path, h.data_line, "unsupported PCD DATA '" + h.data + "' for a cloud (ascii or binary)");
   std::size_t vx = 0, vy = 0, vz = 0, vl = 0;
   bool has_label = false;
   for (std::size_t i = 0; i < h.fields.size(); ++i) {

@@ -1,5 +1,6 @@
 #include "pcd_codec.hpp"
 
+#include <cstdlib>
 #include <sstream>
 #include <stdexcept>
 
@@ -31,15 +32,19 @@ PcdHeader readPcdHeader(DataFile& file) {
       else if (kw == "HEIGHT") { s >> tok; out.height = static_cast<long long>(parseCount(tok, path, h.line_no, "HEIGHT")); }
       else if (kw == "POINTS") { s >> tok; out.points = static_cast<long long>(parseCount(tok, path, h.line_no, "POINTS")); }
       else if (kw == "VIEWPOINT") {
-        double v;
         out.viewpoint.clear();
-        while (s >> v) out.viewpoint.push_back(v);
+        while (s >> tok) {  // strtod: "nan" and "inf" are numbers here, caught by the scan reader
+          char* end = nullptr;
+          const double v = std::strtod(tok.c_str(), &end);
+          if (end == tok.c_str() || *end != '\0') throw ParseError(path, h.line_no, "VIEWPOINT: '" + tok + "' is not a number");
+          out.viewpoint.push_back(v);
+        }
         out.viewpoint_line = h.line_no;
       } else if (kw == "DATA") {
         s >> out.data;
         out.data_line = h.line_no;
-        if (out.data != "ascii" && out.data != "binary")
-          throw ParseError(path, h.line_no, "unsupported PCD DATA '" + out.data + "' (ascii or binary)");
+        if (out.data != "ascii" && out.data != "binary" && out.data != "binary_compressed")
+          throw ParseError(path, h.line_no, "unsupported PCD DATA '" + out.data + "' (ascii, binary or binary_compressed)");
         have_data = true;
         break;
       } else {

@@ -18,14 +18,15 @@ struct PcdHeader {
   long long width = -1, height = -1, points = -1;  ///< -1: absent
   std::vector<double> viewpoint;  ///< the VIEWPOINT numbers as written (empty: absent)
   int viewpoint_line = 0;
-  std::string data;  ///< ascii or binary
+  std::string data;  ///< ascii, binary or binary_compressed
   int data_line = 0;
   std::vector<std::string> comments;  ///< the '#' lines, without the '#'
   std::size_t data_offset = 0;
 };
 
 /// Reads and checks a PCD header: known keywords, numbers where numbers belong, consistent
-/// FIELDS/SIZE/TYPE/COUNT, a DATA line of ascii or binary. Throws ParseError with file and line.
+/// FIELDS/SIZE/TYPE/COUNT, a DATA line of ascii, binary or binary_compressed (the
+/// readers of clouds and legacy scans refuse binary_compressed themselves). Throws ParseError with file and line.
 PcdHeader readPcdHeader(DataFile& file);
 
 /// The point records: x y z and the label (label, else object_id) located, each field's type

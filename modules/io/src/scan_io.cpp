@@ -2,31 +2,73 @@
 
 #include "ess/common/error.hpp"
 #include "ess/io/fs.hpp"
+#include "lzf.hpp"
 #include "pcd_codec.hpp"
-#include "ply_codec.hpp"
 
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
 namespace ess::io {
+
+const char* toString(PoseKind k) {
+  switch (k) {
+    case PoseKind::Estimated: return "estimated";
+    case PoseKind::GroundTruth: return "ground_truth";
+    case PoseKind::Registered: return "registered";
+  }
+  return "?";
+}
+
+bool poseKindFrom(const std::string& w, PoseKind& out) {
+  for (PoseKind k : {PoseKind::Estimated, PoseKind::GroundTruth, PoseKind::Registered})
+    if (w == toString(k)) {
+      out = k;
+      return true;
+    }
+  return false;
+}
+
+std::size_t Scan::returns() const {
+  std::size_t n = 0;
+  for (const auto& p : points) n += p.allFinite();
+  return n;
+}
+
+std::string truthPathOf(const std::string& scan_path) {
+  const auto slash = scan_path.find_last_of('/');
+  const auto dot = scan_path.find_last_of('.');
+  const bool has_ext = dot != std::string::npos && (slash == std::string::npos || dot > slash);
+  return (has_ext ? scan_path.substr(0, dot) : scan_path) + ".truth";
+}
+
+std::string poseProblem(const Eigen::Isometry3d& pose) {
+  const Eigen::Matrix3d R = pose.linear();
+  const Eigen::Vector3d t = pose.translation();
+  if (!R.allFinite() || !t.allFinite()) return "the pose is not finite (NaN or infinite)";
+  const double orth = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (orth > 1e-6 || R.determinant() < 0.0) return "the pose's rotation is not a rotation (R^T R != I or det < 0)";
+  return "";
+}
+
+std::vector<Eigen::Vector3f> worldPoints(const Scan& scan, const Eigen::Isometry3d& pose) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(scan.points.size());
+  for (const auto& p : scan.points)
+    if (p.allFinite()) out.push_back((pose * p.cast<double>()).cast<float>());
+  return out;
+}
+
 namespace {
 
-enum class Ext { Ply, Pcd };
-
-Ext extensionOf(const std::string& path) {
-  const auto slash = path.find_last_of('/');
-  const auto dot = path.find_last_of('.');
-  std::string ext = dot == std::string::npos || (slash != std::string::npos && dot < slash) ? "" : path.substr(dot + 1);
-  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == "ply") return Ext::Ply;
-  if (ext == "pcd") return Ext::Pcd;
-  throw IoError(path + ": unknown scan format (expected .ply or .pcd)");
-}
+constexpr const char* kFormatComment =
+    "ess scan 2: organised grid in the scanner frame (metres); rows = polar angle from the zenith, columns = "
+    "azimuth; NaN = no return; VIEWPOINT = the scanner's pose in the hall (docs/scan-format.md)";
 
 std::string num(double v) {
   char b[40];
@@ -41,191 +83,380 @@ bool isWord(const std::string& s) {
   return true;
 }
 
-// "KEY VALUE" after a "meta" keyword.
-void parseMeta(const std::string& rest, ScanData& scan) {
-  std::size_t a = rest.find_first_not_of(' ');
-  if (a == std::string::npos) return;
-  const std::size_t b = rest.find(' ', a);
-  const std::string key = rest.substr(a, b == std::string::npos ? std::string::npos : b - a);
-  const std::string value = b == std::string::npos ? "" : rest.substr(b + 1);
-  scan.meta[key] = value;
+bool endsWith(const std::string& s, const std::string& suffix) {
+  if (s.size() < suffix.size()) return false;
+  std::string tail = s.substr(s.size() - suffix.size());
+  for (auto& c : tail) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return tail == suffix;
 }
 
-Eigen::Isometry3d poseFrom(const double t[3], double qw, double qx, double qy, double qz, const std::string& path,
-                           int line) {
-  for (int i = 0; i < 3; ++i)
-    if (!std::isfinite(t[i])) throw ParseError(path, line, "sensor pose is not finite");
-  Eigen::Quaterniond q(qw, qx, qy, qz);
-  const double n = q.norm();
-  if (!std::isfinite(n) || std::abs(n - 1.0) > 1e-3)
-    throw ParseError(path, line, "sensor pose quaternion is not unit (norm " + num(n) + ")");
-  q.normalize();
-  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.linear() = q.toRotationMatrix();
-  p.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
-  return p;
+[[noreturn]] void refuseLegacy(const std::string& path, int line) {
+  throw ParseError(path, line,
+                   "a world-frame scan of an earlier ESS (labelled points at the exact simulated pose); scans are now "
+                   "organised grids in the scanner frame with their estimated pose (docs/scan-format.md): "
+                   "run ess-offline again to write them");
 }
 
-using detail::DataFile;
-using detail::RecordLayout;
-
-// A PLY scan: binary, the vertex element first (float or double x y z), the pose in a comment.
-RecordLayout readPlyScanHeader(const std::string& path, DataFile& file, ScanData& scan) {
-  const auto h = detail::readPlyHeader(file);
-  if (h.format != "binary_little_endian")
-    throw ParseError(path, h.format_line, "scan PLY must be binary_little_endian (found '" + h.format + "')");
-  bool have_pose = false;
-  long long comment_points = -1;
-  for (const auto& c : h.comments) {
-    std::istringstream s(c.text);
-    std::string what;
-    s >> what;
-    if (what == "sensor_pose") {
-      double v[7];
-      for (double& x : v)
-        if (!(s >> x)) throw ParseError(path, c.line, "sensor_pose needs x y z qx qy qz qw");
-      scan.sensor_pose_world = poseFrom(v, v[6], v[3], v[4], v[5], path, c.line);
-      have_pose = true;
-    } else if (what == "points") {
-      std::string tok;
-      s >> tok;
-      comment_points = static_cast<long long>(detail::parseCount(tok, path, c.line, "point count"));
-    } else if (what == "meta") {
-      std::string rest;
-      std::getline(s, rest);
-      parseMeta(rest, scan);
-    }
-  }
-  if (h.elements.empty()) throw ParseError(path, h.end_line, "PLY has no vertex element");
-  const RecordLayout l = detail::plyVertexRecords(path, h);
-  if (l.fx.offset < 0 || l.fy.offset < 0 || l.fz.offset < 0) throw ParseError(path, h.end_line, "PLY vertex lacks x, y or z");
-  for (const auto* f : {&l.fx, &l.fy, &l.fz})
-    if (f->type != detail::Ty::F32 && f->type != detail::Ty::F64)
-      throw ParseError(path, h.end_line, "PLY x y z must be float or double");
-  if (!have_pose) throw ParseError(path, h.end_line, "PLY has no 'comment sensor_pose x y z qx qy qz qw'");
-  if (comment_points >= 0 && static_cast<std::size_t>(comment_points) != l.count)
-    throw ParseError(path, h.end_line, "'comment points " + std::to_string(comment_points) +
-                                           "' disagrees with 'element vertex " + std::to_string(l.count) + "'");
-  return l;
+void checkExtension(const std::string& path) {
+  if (endsWith(path, ".pcd")) return;
+  if (endsWith(path, ".ply")) refuseLegacy(path, 0);
+  throw IoError(path + ": unknown scan format (expected .pcd)");
 }
 
-// A PCD scan: binary, POINTS = WIDTH x HEIGHT, float or double x y z, the pose in VIEWPOINT.
-RecordLayout readPcdScanHeader(const std::string& path, DataFile& file, ScanData& scan) {
-  const auto h = detail::readPcdHeader(file);
+// A field of the data: where its first value is and the step between points (AoS: the record;
+// binary_compressed, SoA: the field's own size).
+struct Col {
+  std::size_t base = 0, stride = 0;
+  detail::Ty type = detail::Ty::Bad;
+  bool present = false;
+};
+
+struct Parsed {
+  ScanHeader header;
+  detail::PcdHeader pcd;
+  std::size_t n = 0;
+  Col x, y, z, intensity;
+  bool compressed = false;
+  std::size_t raw_bytes = 0;  ///< uncompressed data size
+};
+
+Parsed parseHeader(const std::string& path, detail::DataFile& file) {
+  Parsed P;
+  P.pcd = detail::readPcdHeader(file);
+  const auto& h = P.pcd;
+  ScanHeader& H = P.header;
+  bool have_kind = false, have_format = false;
   for (const auto& c : h.comments) {
     std::istringstream s(c);
     std::string what;
     s >> what;
-    if (what == "meta") {
+    if (what == "ess") {
+      std::string w;
+      s >> w;
+      if (w == "pose_kind") {
+        s >> w;
+        if (!poseKindFrom(w, H.pose_kind))
+          throw ParseError(path, 0, "unknown pose kind '" + w + "' (estimated, ground_truth or registered)");
+        have_kind = true;
+      } else if (w == "scan") {
+        have_format = true;
+      }
+    } else if (what == "meta") {
       std::string rest;
       std::getline(s, rest);
-      parseMeta(rest, scan);
+      const std::size_t a = rest.find_first_not_of(' ');
+      if (a == std::string::npos) continue;
+      const std::size_t b = rest.find(' ', a);
+      H.meta[rest.substr(a, b == std::string::npos ? std::string::npos : b - a)] = b == std::string::npos ? "" : rest.substr(b + 1);
     }
   }
-  if (h.data != "binary") throw ParseError(path, h.data_line, "scan PCD must be DATA binary (found '" + h.data + "')");
-  if (h.points < 0) throw ParseError(path, h.data_line, "PCD header has no POINTS");
-  if (h.width >= 0 && h.height >= 0 && h.width * h.height != h.points)
-    throw ParseError(path, h.data_line, "PCD WIDTH x HEIGHT disagrees with POINTS");
-  if (h.viewpoint_line == 0) throw ParseError(path, h.data_line, "PCD has no VIEWPOINT (the sensor pose)");
-  if (h.viewpoint.size() < 7) throw ParseError(path, h.viewpoint_line, "VIEWPOINT needs tx ty tz qw qx qy qz");
+  const bool labelled = std::find(h.fields.begin(), h.fields.end(), "label") != h.fields.end() ||
+                        std::find(h.fields.begin(), h.fields.end(), "object_id") != h.fields.end();
+  if (!have_format && !have_kind && (labelled || h.height == 1)) refuseLegacy(path, h.data_line);
+  if (h.data == "ascii") throw ParseError(path, h.data_line, "scan PCD must be DATA binary_compressed or binary (found 'ascii')");
+  if (h.width < 0 || h.height < 0 || h.points < 0) throw ParseError(path, h.data_line, "scan PCD needs WIDTH, HEIGHT and POINTS");
+  if (h.width * h.height != h.points) throw ParseError(path, h.data_line, "PCD WIDTH x HEIGHT disagrees with POINTS (not a grid)");
+  if (h.points == 0) throw ParseError(path, h.data_line, "empty scan: the grid has no cell");
+  if (!have_kind) throw ParseError(path, h.data_line, "no '# ess pose_kind estimated|ground_truth|registered' comment");
+  H.rows = static_cast<std::size_t>(h.height);
+  H.cols = static_cast<std::size_t>(h.width);
+  P.n = static_cast<std::size_t>(h.points);
+  if (h.viewpoint_line == 0) throw ParseError(path, h.data_line, "PCD has no VIEWPOINT (the scanner's pose)");
+  if (h.viewpoint.size() != 7) throw ParseError(path, h.viewpoint_line, "VIEWPOINT needs tx ty tz qw qx qy qz");
   const auto& v = h.viewpoint;
-  scan.sensor_pose_world = poseFrom(v.data(), v[3], v[4], v[5], v[6], path, h.viewpoint_line);
-  const RecordLayout l = detail::pcdRecords(path, h);
-  for (const auto* f : {&l.fx, &l.fy, &l.fz})
-    if (f->type != detail::Ty::F32 && f->type != detail::Ty::F64)
-      throw ParseError(path, h.data_line, "PCD x y z must be F 4 or F 8");
-  return l;
+  for (double x : v)
+    if (!std::isfinite(x)) throw ParseError(path, h.viewpoint_line, "VIEWPOINT (the scanner's pose) is not finite");
+  Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
+  const double qn = q.norm();
+  if (std::abs(qn - 1.0) > 1e-3)
+    throw ParseError(path, h.viewpoint_line, "VIEWPOINT quaternion is not a rotation (norm " + num(qn) + ", not 1)");
+  q.normalize();
+  H.pose = Eigen::Isometry3d::Identity();
+  H.pose.linear() = q.toRotationMatrix();
+  H.pose.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+
+  P.compressed = h.data == "binary_compressed";
+  std::size_t rec = 0;
+  for (std::size_t i = 0; i < h.fields.size(); ++i) rec += static_cast<std::size_t>(h.sizes[i]) * static_cast<std::size_t>(h.counts[i]);
+  std::size_t soa = 0, aos = 0;
+  for (std::size_t i = 0; i < h.fields.size(); ++i) {
+    const detail::Ty t = detail::pcdTy(h.types[i], h.sizes[i]);
+    if (t == detail::Ty::Bad || h.counts[i] < 1) throw ParseError(path, h.data_line, "unsupported PCD field '" + h.fields[i] + "'");
+    const std::size_t bytes = static_cast<std::size_t>(h.sizes[i]) * static_cast<std::size_t>(h.counts[i]);
+    Col c;
+    c.type = t;
+    c.present = true;
+    c.base = P.compressed ? soa : aos;
+    c.stride = P.compressed ? bytes : rec;
+    const bool scalar = h.counts[i] == 1;
+    if (h.fields[i] == "x" && scalar) P.x = c;
+    else if (h.fields[i] == "y" && scalar) P.y = c;
+    else if (h.fields[i] == "z" && scalar) P.z = c;
+    else if (h.fields[i] == "intensity" && scalar) P.intensity = c;
+    soa += bytes * P.n;
+    aos += bytes;
+  }
+  if (!P.x.present || !P.y.present || !P.z.present) throw ParseError(path, h.data_line, "PCD has no x y z fields");
+  for (const Col* c : {&P.x, &P.y, &P.z})
+    if (c->type != detail::Ty::F32) throw ParseError(path, h.data_line, "scan PCD x y z must be F 4");
+  P.raw_bytes = rec * P.n;
+  return P;
 }
 
-RecordLayout readHeader(const std::string& path, Ext ext, DataFile& file, ScanData& scan) {
-  return ext == Ext::Ply ? readPlyScanHeader(path, file, scan) : readPcdScanHeader(path, file, scan);
+// The uncompressed data of the file (AoS records, or the SoA columns of binary_compressed).
+std::vector<char> rawData(const std::string& path, detail::DataFile& file, const Parsed& P) {
+  const std::size_t avail = file.availableFrom(P.pcd.data_offset);
+  file.startData(P.pcd.data_offset);
+  std::vector<char> raw;
+  if (!P.compressed) {
+    if (P.raw_bytes > avail)
+      throw ParseError(path, 0, "truncated: " + std::to_string(P.n) + " points need " + std::to_string(P.raw_bytes) +
+                                    " bytes of data, the file has " + std::to_string(avail));
+    raw.resize(P.raw_bytes);
+    if (!file.take(raw.data(), raw.size())) throw ParseError(path, 0, "truncated: the data ended early (the file shrank while read)");
+    return raw;
+  }
+  std::uint32_t sizes[2];
+  if (avail < sizeof sizes || !file.take(reinterpret_cast<char*>(sizes), sizeof sizes))
+    throw ParseError(path, 0, "truncated: binary_compressed data lacks its two sizes");
+  if (sizes[1] != P.raw_bytes)
+    throw ParseError(path, 0, "binary_compressed data says " + std::to_string(sizes[1]) + " bytes uncompressed, the grid needs " +
+                                  std::to_string(P.raw_bytes));
+  if (sizes[0] > avail - sizeof sizes)
+    throw ParseError(path, 0, "truncated: " + std::to_string(sizes[0]) + " compressed bytes announced, the file has " +
+                                  std::to_string(avail - sizeof sizes));
+  std::vector<char> packed(sizes[0]);
+  if (!file.take(packed.data(), packed.size())) throw ParseError(path, 0, "truncated: the data ended early (the file shrank while read)");
+  raw.resize(P.raw_bytes);
+  if (!detail::lzfDecompress(packed.data(), packed.size(), raw.data(), raw.size()))
+    throw ParseError(path, 0, "binary_compressed data does not decode (corrupt LZF data or a wrong size)");
+  return raw;
+}
+
+float f32At(const std::vector<char>& raw, const Col& c, std::size_t i) {
+  float v;
+  std::memcpy(&v, raw.data() + c.base + i * c.stride, 4);
+  return v;
+}
+
+// Calls sink(i, p_scanner) for each cell with a return, in grid order; an infinite coordinate (a
+// NaN one marks no return) is a ParseError. Returns the count of returns.
+template <class Sink>
+std::size_t eachReturn(const std::string& path, const std::vector<char>& raw, const Parsed& P, Sink&& sink) {
+  std::size_t returns = 0;
+  for (std::size_t i = 0; i < P.n; ++i) {
+    const Eigen::Vector3f p(f32At(raw, P.x, i), f32At(raw, P.y, i), f32At(raw, P.z, i));
+    if (p.allFinite()) {
+      ++returns;
+      sink(i, p);
+    } else if (!std::isnan(p.x()) && !std::isnan(p.y()) && !std::isnan(p.z())) {
+      throw ParseError(path, 0, "point " + std::to_string(i) + " is infinite (NaN marks no return)");
+    }
+  }
+  if (returns == 0) throw ParseError(path, 0, "empty scan: no cell of the " + std::to_string(P.header.rows) + " x " +
+                                                  std::to_string(P.header.cols) + " grid has a return");
+  return returns;
 }
 
 }  // namespace
 
-void writeScan(const std::string& path, const std::vector<Eigen::Vector3f>& points_world,
-               const std::vector<std::int32_t>& labels, const Eigen::Isometry3d& sensor_pose_world,
-               const std::map<std::string, std::string>& meta) {
-  const Ext ext = extensionOf(path);
-  if (points_world.size() != labels.size())
-    throw std::invalid_argument("writeScan: " + std::to_string(points_world.size()) + " points but " +
-                                std::to_string(labels.size()) + " labels");
-  for (std::size_t i = 0; i < points_world.size(); ++i)
-    if (!points_world[i].allFinite()) throw std::invalid_argument("writeScan: point " + std::to_string(i) + " is not finite");
-  const Eigen::Matrix3d R = sensor_pose_world.linear();
-  const Eigen::Vector3d t = sensor_pose_world.translation();
-  if (!R.allFinite() || !t.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
-      R.determinant() < 0.0)
-    throw std::invalid_argument("writeScan: the sensor pose is not a finite rigid transform");
-  for (const auto& [k, v] : meta)
+void writeScan(const std::string& path, const Scan& scan) {
+  if (!endsWith(path, ".pcd")) throw IoError(path + ": scans are written as .pcd (organised binary_compressed PCD)");
+  const std::size_t n = scan.rows * scan.cols;
+  if (n == 0) throw std::invalid_argument("writeScan: an empty grid (" + std::to_string(scan.rows) + " x " + std::to_string(scan.cols) + ")");
+  if (scan.points.size() != n || (!scan.intensity.empty() && scan.intensity.size() != n))
+    throw std::invalid_argument("writeScan: a " + std::to_string(scan.rows) + " x " + std::to_string(scan.cols) + " grid with " +
+                                std::to_string(scan.points.size()) + " points and " + std::to_string(scan.intensity.size()) +
+                                " intensities");
+  if (const std::string why = poseProblem(scan.pose); !why.empty()) throw std::invalid_argument("writeScan: " + why);
+  for (const auto& [k, v] : scan.meta)
     if (!isWord(k) || v.find_first_of("\r\n") != std::string::npos)
       throw std::invalid_argument("writeScan: bad meta entry '" + k + "' (key a word, value one line)");
-  Eigen::Quaterniond q(R);
-  q.normalize();
-  const std::size_t n = points_world.size();
-
-  std::string content;
-  if (ext == Ext::Ply) {
-    std::vector<std::string> comments = {"ess scan, world frame, metres",
-                                         "sensor_pose " + num(t.x()) + " " + num(t.y()) + " " + num(t.z()) + " " +
-                                             num(q.x()) + " " + num(q.y()) + " " + num(q.z()) + " " + num(q.w()),
-                                         "points " + std::to_string(n)};
-    for (const auto& [k, v] : meta) comments.push_back("meta " + k + " " + v);
-    content = detail::plyHeader(comments, {detail::plyXyzLabelVertices(n)});
-  } else {
-    std::vector<std::string> comments = {".PCD v0.7 - Point Cloud Data file format",
-                                         "ess scan, world frame, metres; VIEWPOINT = sensor pose"};
-    for (const auto& [k, v] : meta) comments.push_back("meta " + k + " " + v);
-    content = detail::pcdXyzLabelHeader(comments, n,
-                                        num(t.x()) + " " + num(t.y()) + " " + num(t.z()) + " " + num(q.w()) + " " +
-                                            num(q.x()) + " " + num(q.y()) + " " + num(q.z()));
+  std::size_t returns = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& p = scan.points[i];
+    if (p.allFinite()) ++returns;
+    else if (!(std::isnan(p.x()) && std::isnan(p.y()) && std::isnan(p.z())))
+      throw std::invalid_argument("writeScan: point " + std::to_string(i) + " is partly or wholly infinite (no return: NaN x y z)");
   }
-  content.reserve(content.size() + 16 * n);
-  detail::appendXyzLabelRecords(content, points_world, labels);
+  if (returns == 0) throw std::invalid_argument("writeScan: the scan has no return");
+
+  Eigen::Quaterniond q(scan.pose.linear());
+  q.normalize();
+  const Eigen::Vector3d t = scan.pose.translation();
+  std::string head = "# .PCD v0.7 - Point Cloud Data file format\n# " + std::string(kFormatComment) + "\n# ess pose_kind " +
+                     toString(scan.pose_kind) + "\n";
+  for (const auto& [k, v] : scan.meta) head += "# meta " + k + " " + v + "\n";
+  head += "VERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 1\nTYPE F F F U\nCOUNT 1 1 1 1\n";
+  head += "WIDTH " + std::to_string(scan.cols) + "\nHEIGHT " + std::to_string(scan.rows) + "\n";
+  head += "VIEWPOINT " + num(t.x()) + " " + num(t.y()) + " " + num(t.z()) + " " + num(q.w()) + " " + num(q.x()) + " " +
+          num(q.y()) + " " + num(q.z()) + "\n";
+  head += "POINTS " + std::to_string(n) + "\nDATA binary_compressed\n";
+
+  if (13 * n > std::numeric_limits<std::uint32_t>::max()) throw std::invalid_argument("writeScan: grid too large for a PCD");
+  std::string raw(13 * n, '\0');
+  const float qnan = std::numeric_limits<float>::quiet_NaN();
+  char* xs = raw.data();
+  char* ys = xs + 4 * n;
+  char* zs = ys + 4 * n;
+  char* is = zs + 4 * n;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& p = scan.points[i];
+    const bool ok = p.allFinite();
+    const float v[3] = {ok ? p.x() : qnan, ok ? p.y() : qnan, ok ? p.z() : qnan};
+    std::memcpy(xs + 4 * i, &v[0], 4);
+    std::memcpy(ys + 4 * i, &v[1], 4);
+    std::memcpy(zs + 4 * i, &v[2], 4);
+    is[i] = static_cast<char>(ok && !scan.intensity.empty() ? scan.intensity[i] : 0);
+  }
+  const std::string packed = detail::lzfCompress(raw.data(), raw.size());
+  const std::uint32_t sizes[2] = {static_cast<std::uint32_t>(packed.size()), static_cast<std::uint32_t>(raw.size())};
+  std::string content;
+  content.reserve(head.size() + 8 + packed.size());
+  content = head;
+  content.append(reinterpret_cast<const char*>(sizes), sizeof sizes);
+  content += packed;
   writeFileAtomic(path, content);
 }
 
-void writeScan(const std::string& path, const ScanData& scan) {
-  writeScan(path, scan.points_world, scan.labels, scan.sensor_pose_world, scan.meta);
+ScanHeader readScanHeader(const std::string& path) {
+  detail::DataFile file(path);
+  checkExtension(path);
+  return parseHeader(path, file).header;
 }
 
-ScanData readScan(const std::string& path) {
-  const Ext ext = extensionOf(path);
-  DataFile file(path);
-  ScanData scan;
-  const RecordLayout l = readHeader(path, ext, file, scan);
-  if (l.rec > 0 && l.count <= file.availableFrom(l.data_offset) / l.rec) {  // else decodeRecords throws
-    scan.points_world.resize(l.count);
-    scan.labels.resize(l.count);
-  }
-  Eigen::Vector3f* pts = scan.points_world.data();
-  std::int32_t* labels = scan.labels.data();
-  detail::decodeRecords(file, l, true, [pts, labels](std::size_t i, const Eigen::Vector3f& p, std::int32_t label) {
-    pts[i] = p;
-    labels[i] = label;
+Scan readScan(const std::string& path) {
+  detail::DataFile file(path);
+  checkExtension(path);
+  const Parsed P = parseHeader(path, file);
+  const std::vector<char> raw = rawData(path, file, P);
+  Scan s;
+  s.rows = P.header.rows;
+  s.cols = P.header.cols;
+  s.pose = P.header.pose;
+  s.pose_kind = P.header.pose_kind;
+  s.meta = P.header.meta;
+  const float qnan = std::numeric_limits<float>::quiet_NaN();
+  s.points.assign(P.n, Eigen::Vector3f(qnan, qnan, qnan));
+  s.intensity.assign(P.n, 0);
+  const bool u8 = P.intensity.present && (P.intensity.type == detail::Ty::U8 || P.intensity.type == detail::Ty::I8);
+  const bool other = P.intensity.present && !u8;
+  eachReturn(path, raw, P, [&](std::size_t i, const Eigen::Vector3f& p) {
+    s.points[i] = p;
+    if (u8) {
+      s.intensity[i] = static_cast<std::uint8_t>(raw[P.intensity.base + i * P.intensity.stride]);
+    } else if (other) {  // a float intensity in [0, 1] or an integer one: scaled to 8 bits
+      const double v = detail::decode(raw.data() + P.intensity.base + i * P.intensity.stride, P.intensity.type);
+      const double s8 = P.intensity.type == detail::Ty::F32 || P.intensity.type == detail::Ty::F64 ? v * 255.0 : v;
+      s.intensity[i] = static_cast<std::uint8_t>(std::clamp(std::lround(s8), 0L, 255L));
+    }
   });
-  return scan;
+  return s;
 }
 
-ScanPoints readScanPoints(const std::string& path, const std::function<bool(const Eigen::Vector3f&)>& keep) {
-  const Ext ext = extensionOf(path);
-  DataFile file(path);
-  ScanData header;
-  const RecordLayout l = readHeader(path, ext, file, header);
+ScanPoints readScanPoints(const std::string& path, const std::function<bool(const Eigen::Vector3f&)>& keep,
+                          const Eigen::Isometry3d* pose) {
+  detail::DataFile file(path);
+  checkExtension(path);
+  const Parsed P = parseHeader(path, file);
+  const std::vector<char> raw = rawData(path, file, P);
   ScanPoints out;
-  out.sensor_pose_world = header.sensor_pose_world;
-  out.points_in_file = l.count;
-  const bool fits = l.rec > 0 && l.count <= file.availableFrom(l.data_offset) / l.rec;  // else decodeRecords throws
-  if (!keep) {
-    if (fits) out.points.resize(l.count);
-    Eigen::Vector3f* pts = out.points.data();
-    detail::decodeRecords(file, l, false, [pts](std::size_t i, const Eigen::Vector3f& p, std::int32_t) { pts[i] = p; });
-  } else {
-    detail::decodeRecords(file, l, false, [&](std::size_t, const Eigen::Vector3f& p, std::int32_t) {
-      if (keep(p)) out.points.push_back(p);
-    });
-  }
+  out.header = P.header;
+  out.pose = pose ? *pose : P.header.pose;
+  if (const std::string why = poseProblem(out.pose); !why.empty()) throw ParseError(path, 0, "the pose applied to the scan: " + why);
+  const Eigen::Matrix3d Rd = out.pose.linear();
+  const Eigen::Vector3d td = out.pose.translation();
+  if (!keep) out.points.reserve(P.n);
+  out.points_in_file = eachReturn(path, raw, P, [&](std::size_t, const Eigen::Vector3f& p) {
+    const Eigen::Vector3f w = (Rd * p.cast<double>() + td).cast<float>();
+    if (!keep || keep(w)) out.points.push_back(w);
+  });
   return out;
+}
+
+// ---- truth files ----
+
+namespace {
+constexpr char kTruthMagic[8] = {'E', 'S', 'S', 'T', 'R', 'U', 'T', 'H'};
+constexpr std::uint32_t kTruthVersion = 1;
+
+template <class T>
+void put(std::string& s, T v) {
+  s.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+}  // namespace
+
+void writeScanTruth(const std::string& path, const ScanTruth& t) {
+  if (t.labels.size() != t.rows * t.cols)
+    throw std::invalid_argument("writeScanTruth: " + std::to_string(t.labels.size()) + " labels for a " + std::to_string(t.rows) +
+                                " x " + std::to_string(t.cols) + " grid");
+  if (const std::string why = poseProblem(t.pose); !why.empty()) throw std::invalid_argument("writeScanTruth: " + why);
+  std::string s(kTruthMagic, sizeof kTruthMagic);
+  put(s, kTruthVersion);
+  put(s, static_cast<std::uint32_t>(t.rows));
+  put(s, static_cast<std::uint32_t>(t.cols));
+  Eigen::Quaterniond q(t.pose.linear());
+  q.normalize();
+  for (double v : {t.pose.translation().x(), t.pose.translation().y(), t.pose.translation().z(), q.w(), q.x(), q.y(), q.z()})
+    put(s, v);
+  std::string runs;
+  std::uint64_t nruns = 0;
+  for (std::size_t i = 0; i < t.labels.size();) {
+    std::size_t j = i + 1;
+    while (j < t.labels.size() && t.labels[j] == t.labels[i] && j - i < 0xFFFFFFFFu) ++j;
+    put(runs, t.labels[i]);
+    put(runs, static_cast<std::uint32_t>(j - i));
+    ++nruns;
+    i = j;
+  }
+  put(s, nruns);
+  s += runs;
+  writeFileAtomic(path, s);
+}
+
+ScanTruth readScanTruth(const std::string& path) {
+  const std::string s = readFile(path);
+  std::size_t at = 0;
+  auto get = [&](auto& v) {
+    if (s.size() - at < sizeof v) throw ParseError(path, 0, "truncated truth file");
+    std::memcpy(&v, s.data() + at, sizeof v);
+    at += sizeof v;
+  };
+  if (s.size() < sizeof kTruthMagic || std::memcmp(s.data(), kTruthMagic, sizeof kTruthMagic) != 0)
+    throw ParseError(path, 0, "not an ESS truth file (no ESSTRUTH magic)");
+  at = sizeof kTruthMagic;
+  std::uint32_t version = 0, rows = 0, cols = 0;
+  get(version);
+  if (version != kTruthVersion) throw ParseError(path, 0, "truth file version " + std::to_string(version) + " (expected 1)");
+  get(rows);
+  get(cols);
+  double v[7];
+  for (double& x : v) get(x);
+  for (double x : v)
+    if (!std::isfinite(x)) throw ParseError(path, 0, "the true pose is not finite");
+  Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
+  if (std::abs(q.norm() - 1.0) > 1e-3) throw ParseError(path, 0, "the true pose's quaternion is not a rotation");
+  q.normalize();
+  ScanTruth t;
+  t.rows = rows;
+  t.cols = cols;
+  t.pose.linear() = q.toRotationMatrix();
+  t.pose.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+  std::uint64_t nruns = 0;
+  get(nruns);
+  const std::size_t n = t.rows * t.cols;
+  if (nruns > n || (s.size() - at) / 8 < nruns) throw ParseError(path, 0, "truncated truth file (label runs)");
+  t.labels.reserve(n);
+  for (std::uint64_t r = 0; r < nruns; ++r) {
+    std::int32_t label;
+    std::uint32_t len;
+    get(label);
+    get(len);
+    if (len == 0 || len > n - t.labels.size()) throw ParseError(path, 0, "label runs exceed the grid");
+    t.labels.insert(t.labels.end(), len, label);
+  }
+  if (t.labels.size() != n) throw ParseError(path, 0, "label runs cover " + std::to_string(t.labels.size()) + " of " + std::to_string(n) + " cells");
+  return t;
 }
 
 }  // namespace ess::io

@@ -16,9 +16,9 @@
 
 namespace ess::nodes {
 
-io::ScanData SimScanBackend::acquire(const Eigen::Isometry3d& pose, std::uint64_t seed) {
+io::legacy::ScanData SimScanBackend::acquire(const Eigen::Isometry3d& pose, std::uint64_t seed) {
   auto s = sim::simulateScan(scene_, spec_, pose, seed);
-  io::ScanData d;
+  io::legacy::ScanData d;
   d.points_world = std::move(s.points_world);
   d.labels = std::move(s.labels);
   d.sensor_pose_world = pose;
@@ -137,7 +137,7 @@ void LeicaNode::finish(std::int64_t utime) {
   Job j = *job_;
   j.sectors_done = cfg_.sectors;
   progress(j, ess_msgs::scan_progress_t::STATE_WRITING, utime);
-  io::ScanData d;
+  io::legacy::ScanData d;
   try {
     d = backend_.acquire(j.sensor_pose, cfg_.seed + static_cast<std::uint64_t>(j.request_id));
   } catch (const std::exception& e) {
@@ -155,7 +155,7 @@ void LeicaNode::finish(std::int64_t utime) {
   d.meta["utime"] = std::to_string(utime);
   d.meta["backend"] = backend_.name();
   try {
-    io::writeScan(j.path, d);  // temporary file, fsync, rename
+    io::legacy::writeScan(j.path, d);  // temporary file, fsync, rename
   } catch (const std::exception& e) {
     job_.reset();
     return fail(j.request_id, ess_msgs::scan_failed_t::WRITE_FAILED, std::string("write failed: ") + e.what());

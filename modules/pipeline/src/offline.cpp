@@ -3,7 +3,7 @@
 #include "ess/common/error.hpp"
 #include "ess/common/log.hpp"
 #include "ess/io/fs.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "ess/io/sps_csv.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/offline_robot.hpp"
@@ -63,7 +63,7 @@ mission::MissionCore::Stopwatch steadyStopwatch() {
 std::string saveScan(const std::string& run_dir, const OfflineRobot::SpScans& s) {
   const std::string name = offlineScanName(static_cast<std::uint64_t>(s.record.index));
   if (s.reused) return name;  // read back from this very file (resume)
-  io::writeScan(run_dir + "/" + name, s.terrestrial.points_world, s.terrestrial.labels, s.terrestrial_pose,
+  io::legacy::writeScan(run_dir + "/" + name, s.terrestrial.points_world, s.terrestrial.labels, s.terrestrial_pose,
                 {{"sensor", "terrestrial"}, {"phase", s.record.phase}, {"index", std::to_string(s.record.index)}});
   return name;
 }

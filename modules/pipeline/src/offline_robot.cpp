@@ -2,7 +2,7 @@
 #include <cstdio>
 #include <filesystem>
 #include "ess/common/log.hpp"
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 
 #include "ess/nbs/coverage.hpp"
 
@@ -59,7 +59,7 @@ bool OfflineRobot::readBack(std::uint64_t index, SpScans& s) const {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return false;
   try {
-    io::ScanData d = io::readScan(path);
+    io::legacy::ScanData d = io::legacy::readScan(path);
     const bool same_pose = (d.sensor_pose_world.translation() - s.terrestrial_pose.translation()).norm() < 1e-6 &&
                            (d.sensor_pose_world.linear() - s.terrestrial_pose.linear()).norm() < 1e-6;
     if (!same_pose) {

@@ -1,6 +1,12 @@
 #pragma once
-// Scan files: a labelled point cloud in the world frame plus the sensor pose it was taken from.
-// Binary PLY or PCD, chosen by the extension (.ply / .pcd). Plain data: no dependency on ess::sim.
+// Terrestrial scans as the scanner delivers them (issue #13, docs/scan-format.md): an organised
+// grid (rows = polar angle from the zenith, columns = azimuth) of points in the SCANNER's frame,
+// NaN where the beam gave no return, an 8-bit intensity, and the scanner's pose in the hall as it
+// is KNOWN (estimated by the robot, registered, or - flagged - the ground truth). Stored as an
+// organised binary_compressed PCD (v0.7) that PCL and CloudCompare read: WIDTH = columns,
+// HEIGHT = rows, FIELDS x y z intensity, VIEWPOINT = the pose. The simulator's ground truth (the
+// true pose, the per-point object labels) goes to a separate truth file (.truth) that only
+// evaluation reads. Plain data: no dependency on ess::sim.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -12,47 +18,94 @@
 
 namespace ess::io {
 
-struct ScanData {
-  std::vector<Eigen::Vector3f> points_world;  ///< metres, world frame
-  std::vector<std::int32_t> labels;           ///< object id per point (-1: hall shell)
-  Eigen::Isometry3d sensor_pose_world{Eigen::Isometry3d::Identity()};  ///< sensor -> world
-  std::map<std::string, std::string> meta;    ///< free key/value pairs (sensor, seed, ...)
+/// What the pose stored with a scan is.
+enum class PoseKind {
+  Estimated,    ///< the robot's estimate (localization, SLAM, or ess-offline's pose-error model)
+  GroundTruth,  ///< the simulator's exact pose (ess-leica until localization publishes one): flagged
+  Registered,   ///< refined by scan registration (ess-register)
+};
+/// "estimated", "ground_truth", "registered".
+const char* toString(PoseKind k);
+/// The inverse of toString; false for another word.
+bool poseKindFrom(const std::string& word, PoseKind& out);
+
+/// A scan: rows x columns, row-major (column fastest), in the scanner's frame.
+struct Scan {
+  std::size_t rows = 0, cols = 0;
+  std::vector<Eigen::Vector3f> points;    ///< rows * cols, metres, scanner frame; NaN x y z: no return
+  std::vector<std::uint8_t> intensity;    ///< rows * cols (0 where no return)
+  Eigen::Isometry3d pose{Eigen::Isometry3d::Identity()};  ///< scanner -> hall, as known (see pose_kind)
+  PoseKind pose_kind = PoseKind::Estimated;
+  std::map<std::string, std::string> meta;  ///< free key/value pairs (sensor, h_res_deg, v_res_deg, ...)
+
+  bool hasReturn(std::size_t i) const { return points[i].allFinite(); }
+  /// Cells with a return.
+  std::size_t returns() const;
 };
 
-/// Writes a scan atomically (temporary file, fsync, rename).
-///  .ply: binary_little_endian, vertex properties float x y z, int object_id; header comments
-///        "comment sensor_pose x y z qx qy qz qw", "comment points N", "comment meta KEY VALUE".
-///  .pcd: v0.7, FIELDS x y z label (F F F I), DATA binary, VIEWPOINT x y z qw qx qy qz (the pose),
-///        header comments "# meta KEY VALUE".
-/// Meta keys must be non-empty words (no white space), values one line. Throws
-/// std::invalid_argument (sizes differ, a bad meta entry, a non-finite pose), ess::IoError (an
-/// unknown extension, a write failure).
-void writeScan(const std::string& path, const std::vector<Eigen::Vector3f>& points_world,
-               const std::vector<std::int32_t>& labels, const Eigen::Isometry3d& sensor_pose_world,
-               const std::map<std::string, std::string>& meta = {});
-void writeScan(const std::string& path, const ScanData& scan);
+/// The simulator's truth about one scan (evaluation only: no estimate, decision or pose may read it).
+struct ScanTruth {
+  std::size_t rows = 0, cols = 0;
+  Eigen::Isometry3d pose{Eigen::Isometry3d::Identity()};  ///< the exact scanner -> world pose
+  std::vector<std::int32_t> labels;  ///< rows * cols: object id of the return (-1 hall shell, kNoReturnLabel none)
+};
+inline constexpr std::int32_t kNoReturnLabel = -2;
 
-/// Reads a scan written by writeScan (binary PLY / binary PCD; other scalar vertex properties or
-/// PCD fields are skipped, labels read from object_id or label). The pose is required (PLY
-/// comment sensor_pose, PCD VIEWPOINT). Every malformed file (bad header, missing pose, a point
-/// count that disagrees, truncated data, non-finite points) is an ess::ParseError naming the file;
-/// a missing file or an unknown extension an ess::IoError. The file is read in blocks of about 1 MB
-/// straight into the decoder and decoded record by record with memcpy (about 0.2 s for an 86 MB,
-/// 5.4-million-point scan in the page cache, most of it first-touching the output's memory).
-ScanData readScan(const std::string& path);
+/// The scan's truth file beside it: scans/scan_03.pcd -> scans/scan_03.truth.
+std::string truthPathOf(const std::string& scan_path);
 
-/// The points of a scan file without its labels or meta (what a consumer that must not see the
-/// simulator's truth, such as the installation check, needs).
+/// Writes a scan atomically (temporary file, fsync, rename) as an organised binary_compressed PCD
+/// (the path must end in .pcd). Throws std::invalid_argument (a grid whose sizes disagree, an
+/// empty grid, a non-finite or non-rigid pose, a bad meta entry: key a word, value one line),
+/// ess::IoError (another extension, a write failure).
+void writeScan(const std::string& path, const Scan& scan);
+
+/// Reads a scan written by writeScan (or any organised PCD with float x y z, an optional 8-bit
+/// intensity and the ESS pose-kind comment; DATA binary or binary_compressed). Every malformed
+/// file is an ess::ParseError naming the file: a bad header or grid (WIDTH x HEIGHT != POINTS,
+/// x y z not F 4, compressed data that does not decode to the stated size, truncated data, an
+/// infinite coordinate), a missing or non-finite VIEWPOINT, a VIEWPOINT quaternion that is not
+/// unit (not a rotation), a missing or unknown pose kind, a world-frame scan of an earlier ESS
+/// (.ply, or a PCD without the grid: refused with a message saying so), a scan with no return. A
+/// missing file or an unknown extension is an ess::IoError.
+Scan readScan(const std::string& path);
+
+/// The header of a scan file (grid size, pose, kind, meta) without its data; the same checks of
+/// the header as readScan.
+struct ScanHeader {
+  std::size_t rows = 0, cols = 0;
+  Eigen::Isometry3d pose{Eigen::Isometry3d::Identity()};
+  PoseKind pose_kind = PoseKind::Estimated;
+  std::map<std::string, std::string> meta;
+};
+ScanHeader readScanHeader(const std::string& path);
+
+/// The returns of a scan in the hall frame, for a consumer that needs world points only (the
+/// installation check): each return transformed by `pose` (scanner -> hall: the registered one)
+/// or, when `pose` is null, by the file's own pose. With `keep`, only the points it accepts are
+/// returned (tested in the hall frame as they are decoded, from the calling thread, in grid order).
 struct ScanPoints {
-  std::vector<Eigen::Vector3f> points;  ///< metres, world frame: all points, or those `keep` accepted
-  std::size_t points_in_file = 0;       ///< the scan's point count (before `keep`)
-  Eigen::Isometry3d sensor_pose_world{Eigen::Isometry3d::Identity()};  ///< sensor -> world
+  std::vector<Eigen::Vector3f> points;  ///< metres, hall frame
+  std::size_t points_in_file = 0;       ///< the scan's returns (before `keep`)
+  Eigen::Isometry3d pose{Eigen::Isometry3d::Identity()};  ///< the pose applied (scanner -> hall)
+  ScanHeader header;                    ///< as in the file
 };
+ScanPoints readScanPoints(const std::string& path, const std::function<bool(const Eigen::Vector3f&)>& keep = {},
+                          const Eigen::Isometry3d* pose = nullptr);
 
-/// Reads a scan like readScan, with the same validation and the same errors (every point is still
-/// checked for being finite, the pose is still required), but never decodes the labels. With
-/// `keep`, only the points it accepts are returned, tested as they are decoded, so a filtering
-/// reader never holds the whole scan; `keep` is called from the calling thread, in file order.
-ScanPoints readScanPoints(const std::string& path, const std::function<bool(const Eigen::Vector3f&)>& keep = {});
+/// The hall-frame returns of `scan` at `pose` (scanner -> hall), in grid order, each computed as
+/// (pose * p.cast<double>()).cast<float>() (what readScanPoints returns).
+std::vector<Eigen::Vector3f> worldPoints(const Scan& scan, const Eigen::Isometry3d& pose);
+
+/// Writes a truth file atomically: "ESSTRUTH" magic, version, rows, cols, the pose (tx ty tz qw qx
+/// qy qz, float64) and the labels run-length encoded (int32 label, uint32 run), little-endian.
+/// Throws std::invalid_argument (sizes disagree, a non-rigid pose), ess::IoError.
+void writeScanTruth(const std::string& path, const ScanTruth& truth);
+/// Reads a truth file; ess::ParseError naming the file when it is malformed.
+ScanTruth readScanTruth(const std::string& path);
+
+/// Checks that `pose` is finite and a rotation (R^T R = I within 1e-6, det +1): the message
+/// names what is wrong, empty when it is fine.
+std::string poseProblem(const Eigen::Isometry3d& pose);
 
 }  // namespace ess::io

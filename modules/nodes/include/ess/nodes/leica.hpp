@@ -7,7 +7,7 @@
 // only then publishes SCAN_DONE. Moving during the scan fails it; so does an empty scan. A base
 // pose outside the backend's workspace (the hall) is not used.
 
-#include "ess/io/scan_io.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "ess/nodes/bus.hpp"
 #include "ess/nodes/pose_gate.hpp"
 #include "ess/sim/scan_sim.hpp"
@@ -24,7 +24,7 @@ class ScanBackend {
  public:
   virtual ~ScanBackend() = default;
   /// The scan from `sensor_pose_world` (world-frame points). Throws on failure.
-  virtual io::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) = 0;
+  virtual io::legacy::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) = 0;
   virtual std::string name() const = 0;
   /// Where the scanner can stand (the hall); a base pose outside it is not used. Unset: anywhere.
   virtual std::optional<Eigen::AlignedBox3d> workspace() const { return std::nullopt; }
@@ -34,7 +34,7 @@ class ScanBackend {
 class SimScanBackend : public ScanBackend {
  public:
   SimScanBackend(const sim::MeshScene& scene, sim::ScanSpec spec) : scene_(scene), spec_(std::move(spec)) {}
-  io::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) override;
+  io::legacy::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) override;
   std::string name() const override { return "sim:" + spec_.model.name; }
   /// The mesh's box (the hall's shell).
   std::optional<Eigen::AlignedBox3d> workspace() const override { return scene_.bounds(); }
