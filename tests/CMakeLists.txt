@@ -19,7 +19,7 @@ ess_add_gtest(test_apps_plan SOURCES apps/test_ess_plan.cpp
 add_dependencies(test_apps_plan ess-plan ess-world)
 ess_add_gtest(test_raycast SOURCES raycast/test_raycast.cpp DEPS ess::raycast ess::world ess::octomap LABELS unit)
 ess_add_gtest(test_nbs SOURCES ess/test_nbs.cpp DEPS ess::ess ess::raycast ess::world LABELS unit)
-ess_add_gtest(test_sim SOURCES sim/test_sim.cpp DEPS ess::sim ess::io ess::world LABELS unit)
+ess_add_gtest(test_sim SOURCES sim/test_sim.cpp sim/test_scan_effects.cpp DEPS ess::sim ess::io ess::world LABELS unit)
 ess_add_gtest(test_nbs_models SOURCES ess/test_nbs_models.cpp DEPS ess::ess ess::raycast ess::world LABELS unit)
 ess_add_gtest(test_apps_offline SOURCES apps/test_ess_offline.cpp
   DEPS ess::io ess::common LABELS integration TIMEOUT 900)
@@ -34,7 +34,7 @@ add_dependencies(test_lcm_processes ess-launch ess-husky ess-leica ess-renderer)
 ess_add_gtest(test_check SOURCES check/test_check.cpp DEPS ess::check ess::world LABELS unit)
 ess_add_gtest(test_check_report SOURCES check/test_check_report.cpp DEPS ess::check_job ess::world LABELS unit)
 ess_add_gtest(test_apps_check SOURCES check/test_ess_check.cpp
-  DEPS ess::sim ess::io ess::world ess::common LABELS integration TIMEOUT 600)
+  DEPS ess::nodes ess::sim ess::io ess::world ess::common LABELS integration TIMEOUT 600)
 add_dependencies(test_apps_check ess-check)
 if(TARGET ess::render)
   ess_add_gtest(test_lcm_render SOURCES lcm/test_render.cpp DEPS ess::render ess::nodes LABELS integration)

@@ -3,7 +3,8 @@
 #include "ess/check_job/check_job.hpp"
 #include "ess/check_job/check_report.hpp"
 #include "ess/check/classify.hpp"
-#include "ess/io/legacy_scan_io.hpp"
+#include "ess/io/scan_io.hpp"
+#include "ess/nodes/leica.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/sim/mesh_scene.hpp"
 #include "ess/sim/scan_sim.hpp"
@@ -242,8 +243,11 @@ Json benchCheckFactory(const std::string& source_dir, const std::string& scratch
         const auto pose = spec.sensorPose(kSps[k][0], kSps[k][1]);
         const auto s = sim::simulateScan(mesh, spec, pose, 1000003ULL + 2 * (k + 1) + 1);
         char name[64];
-        std::snprintf(name, sizeof name, "/run/scans/scan_%02d.ply", k + 1);
-        io::legacy::writeScan(dir + name, s.points_world, s.labels, pose);
+        std::snprintf(name, sizeof name, "/run/scans/scan_%02d.pcd", k + 1);
+        nodes::AcquiredScan a = nodes::toAcquiredScan(s, spec);
+        a.scan.pose = pose;  // the exact pose: the check's own figures, without registration
+        a.scan.pose_kind = io::PoseKind::GroundTruth;
+        io::writeScan(dir + name, a.scan);
         counts[static_cast<std::size_t>(k)] = s.size();
       }
     });

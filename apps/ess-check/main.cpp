@@ -15,12 +15,14 @@
 
 namespace {
 const char* kUsage = R"(usage: ess-check RUN_DIR... --prior WORLD_DIR --out REPORT_DIR [--truth TRUTH]
-                 [--params FILE] [--scans N] [--sp-series K,K,...] [--summary FILE] [--force]
+                 [--poses FILE] [--use-estimated-poses] [--params FILE] [--scans N] [--sp-series K,K,...]
+                 [--summary FILE] [--force]
 
 Checks the installation: which objects of the prior world stand where the layout says, which are
 shifted and by how much (Sec. 3.6.2). RUN_DIR is a mission directory with scans/ (ess-offline,
-later the robot): terrestrial scans in the world frame, PLY or PCD with the pose in the header.
-The scans' per-point labels are never used (a real scanner has none). Several RUN_DIRs (missions
+later the robot): scans/scan_NN.pcd in the scanner frame with their pose (docs/scan-format.md),
+placed at their REGISTERED poses (RUN_DIR/registration/poses.csv of ess-register, or --poses).
+The truth files beside the scans are never read. Several RUN_DIRs (missions
 with different numbers of SPs) add the error percentiles against the number of SPs (Fig. 4.18);
 the last one is reported in full. --sp-series 10,15,20 does the same with the first K scans of
 the (last) run.
@@ -31,6 +33,12 @@ the (last) run.
                      density is computed on the objects at their true poses (the test model,
                      Sec. 4.1.2; check.density_model "truth", else "prior"). Only these evaluation
                      figures use the truth: the poses and classes are estimated without it
+  --poses FILE       registered poses of the (last) run (scan,status,x_m,y_m,z_m,qw,qx,qy,qz);
+                     default RUN_DIR/registration/poses.csv when it exists. A scan marked failed
+                     is left out and listed in the report
+  --use-estimated-poses  check scans that carry only an unregistered estimated pose (refused
+                     otherwise); the report says so prominently. Ground-truth poses (ess-leica,
+                     flagged) are accepted with a note
   --params FILE      default params/check.ini ([check], [report]); an unknown key is an error
                      naming FILE:LINE
   --print-params     print the effective parameters (units, defaults, ranges, meanings) and exit
@@ -80,7 +88,8 @@ void printLine(const ess::checkjob::CheckJobResult& r, const std::string& out_di
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "force", "print-params"}, {"prior", "truth", "out", "params", "scans", "sp-series", "summary"});
+    ess::Args a(argc, argv, 1, {"help", "force", "print-params", "use-estimated-poses"},
+                {"prior", "truth", "out", "params", "scans", "sp-series", "summary", "poses"});
     if (a.flag("help")) {
       std::cout << kUsage;
       return 0;
@@ -99,6 +108,8 @@ int main(int argc, char** argv) {
     opt.truth = a.get("truth", "");
     opt.out_dir = a.get("out", "");
     opt.overwrite = a.flag("force");
+    opt.poses_file = a.get("poses", "");
+    opt.use_estimated_poses = a.flag("use-estimated-poses");
     if (a.has("scans")) {
       opt.max_scans = static_cast<int>(a.integer("scans", 0));
       if (opt.max_scans < 1) throw ess::UsageError("--scans must be >= 1");

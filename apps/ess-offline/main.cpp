@@ -30,7 +30,9 @@ position; the terrestrial scanner and the LiDAR are simulated by ray tracing TRU
 every [offline] lidar_spacing_m while driving) feeds the dynamic model, the static model is
 estimated from it (Sec. 3.4.3), the next SP is the best gain (Sec. 3.4.4-3.4.6; in the current
 part with nbs_division, Sec. 3.4.7), or the frontier baseline's goal. Writes RUN_DIR:
-  scans/scan_NN.ply   each terrestrial scan (world frame, object id per point, pose in the header)
+  scans/scan_NN.pcd   each terrestrial scan as the scanner delivers it: an organised grid in the
+                      scanner frame with the ESTIMATED pose ([offline] pose_error_*) in VIEWPOINT
+                      (docs/scan-format.md); scan_NN.truth: the true pose and labels (evaluation)
   sps.csv             the scanning positions in order, phase, path length, gain, decision time,
                       model part (-1: no division)
   metrics.csv         S and S_M (eq. 3.7, 3.8) of both scanners' models after every scan

@@ -2,7 +2,7 @@
 #include "ess/common/json.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/io/sps_csv.hpp"
-#include "ess/io/legacy_scan_io.hpp"
+#include "ess/io/scan_io.hpp"
 #include "../test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -65,7 +65,7 @@ TEST(EssOffline, MissionOnTheCellWorldWritesEverything) {
                                             " --out " + out, t);
   ASSERT_EQ(r.status, 0) << r.err;
   for (const char* f : {"sps.csv", "metrics.csv", "dynamic.bt", "static.bt", "terrestrial.bt", "mission_path.png",
-                        "coverage.png", "summary.json", "offline.log", "scans/scan_01.ply", "scans/scan_08.ply"})
+                        "coverage.png", "summary.json", "offline.log", "scans/scan_01.pcd", "scans/scan_08.pcd", "scans/scan_01.truth", "scans/scan_08.truth"})
     EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
   const auto s = ess::Json::parse(ess::io::readFile(out + "/summary.json"));
   EXPECT_EQ(s.at("nbs.num_scans").get<double>(), 8);
@@ -79,15 +79,66 @@ TEST(EssOffline, MissionOnTheCellWorldWritesEverything) {
   ASSERT_EQ(sps.size(), 8u);
   for (int k = 0; k < 4; ++k) EXPECT_EQ(sps[k].phase, "pk");
   EXPECT_EQ(sps[4].phase, "nbs");
-  EXPECT_EQ(sps[0].scan_file, "scans/scan_01.ply");
+  EXPECT_EQ(sps[0].scan_file, "scans/scan_01.pcd");
   const auto m = csv(out + "/metrics.csv");
   ASSERT_EQ(m.size(), 9u);
   for (std::size_t k = 2; k < m.size(); ++k) EXPECT_GE(std::stod(m[k][2]) + 1e-9, std::stod(m[k - 1][2])) << k;
-  // A saved scan has its pose and points near the sensor height's surroundings.
-  const auto scan = ess::io::legacy::readScan(out + "/scans/scan_01.ply");
-  EXPECT_GT(scan.points_world.size(), 10000u);
-  EXPECT_NEAR(scan.sensor_pose_world.translation().z(), 1.0, 1e-9);
-  EXPECT_NEAR(scan.sensor_pose_world.translation().x(), -5.95, 1e-6);
+  // A saved scan: the grid in the scanner frame with the ESTIMATED pose (the default pose-error
+  // model: x-y sigma 3 cm, yaw 0.5 deg), the exact pose only in its truth file.
+  const auto scan = ess::io::readScan(out + "/scans/scan_01.pcd");
+  EXPECT_GT(scan.returns(), 10000u);
+  EXPECT_EQ(scan.cols, 720u);  // 360 deg at 0.5
+  EXPECT_EQ(scan.pose_kind, ess::io::PoseKind::Estimated);
+  EXPECT_EQ(scan.meta.at("sensor"), "terrestrial");
+  const auto truth = ess::io::readScanTruth(out + "/scans/scan_01.truth");
+  EXPECT_NEAR(truth.pose.translation().z(), 1.0, 1e-9);
+  EXPECT_NEAR(truth.pose.translation().x(), -5.95, 1e-6);
+  EXPECT_EQ(truth.rows, scan.rows);
+  const Eigen::Vector3d err = scan.pose.translation() - truth.pose.translation();
+  EXPECT_GT(err.head<2>().norm(), 1e-4);  // disturbed ...
+  EXPECT_LT(err.head<2>().norm(), 0.15);  // ... by centimetres
+  EXPECT_LT(std::abs(err.z()), 0.05);
+  // Points in the scanner frame: near the origin, not near the scanner's place in the hall.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < scan.points.size(); ++i)
+    if (scan.hasReturn(i)) {
+      mean += scan.points[i].cast<double>();
+      ++n;
+      ASSERT_NE(truth.labels[i], ess::io::kNoReturnLabel) << i;
+    } else {
+      ASSERT_EQ(truth.labels[i], ess::io::kNoReturnLabel) << i;
+    }
+  mean /= static_cast<double>(n);
+  EXPECT_LT((truth.pose * mean - truth.pose.translation()).norm(), 6.0);
+}
+
+TEST(EssOffline, PoseErrorModelDisturbsOnlyTheWrittenPose) {
+  // The same mission with the pose error off: the same scan grid, and the pose written is the truth.
+  TempDir t;
+  const std::string w = src("datasets/worlds/cell");
+  auto quick = kQuick;
+  quick[1] = {"total_scans", "2"};
+  quick[2] = {"pk_sps", "2"};
+  auto exact = quick;
+  for (const char* k : {"pose_error_xy_m", "pose_error_z_m", "pose_error_yaw_deg", "pose_error_rollpitch_deg"})
+    exact.push_back({k, "0"});
+  const std::string pd = params(t, quick, "d.ini"), pz = params(t, exact, "z.ini");
+  ASSERT_EQ(runTool("ess-offline", w + " " + w + " --params " + pd + " --out " + (t / "d"), t).status, 0);
+  ASSERT_EQ(runTool("ess-offline", w + " " + w + " --params " + pz + " --out " + (t / "z"), t).status, 0);
+  for (const char* n : {"/scans/scan_01", "/scans/scan_02"}) {
+    const auto d = ess::io::readScan(t / "d" + n + ".pcd"), z = ess::io::readScan(t / "z" + n + ".pcd");
+    const auto truth = ess::io::readScanTruth(t / "d" + n + ".truth");
+    EXPECT_EQ(d.points.size(), z.points.size());
+    for (std::size_t i = 0; i < d.points.size(); i += 97)
+      if (d.hasReturn(i)) EXPECT_EQ(d.points[i], z.points[i]) << i;
+    EXPECT_TRUE(z.pose.isApprox(truth.pose, 1e-9)) << n;
+    EXPECT_FALSE(d.pose.isApprox(truth.pose, 1e-6)) << n;
+    const double yaw_err = std::abs(Eigen::AngleAxisd(d.pose.linear() * truth.pose.linear().transpose()).angle());
+    EXPECT_GT(yaw_err, 1e-6);
+    EXPECT_LT(yaw_err, 4 * 0.5 * M_PI / 180.0);
+    EXPECT_EQ(ess::io::readFile(t / "d" + n + ".truth"), ess::io::readFile(t / "z" + n + ".truth"));
+  }
 }
 
 TEST(EssOffline, PriorKnowledgeExpeditesCoverage) {
@@ -219,8 +270,8 @@ TEST(EssOffline, AnInterruptedMissionSaysSoAndForceRestartsCleanly) {
   const std::string w = src("datasets/worlds/cell"), out = t / "run";
   const std::string p = params(t, {{"terrestrial_res_deg", "0.5"}, {"total_scans", "12"}, {"pk_sps", "4"}}, "p.ini");
   const pid_t pid = ess::test::startTool("ess-offline", {w, w, "--params", p, "--out", out}, t / "run.log");
-  for (int i = 0; i < 3000 && !fs::exists(out + "/scans/scan_03.ply"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_TRUE(fs::exists(out + "/scans/scan_03.ply")) << ess::test::slurp(t / "run.log");
+  for (int i = 0; i < 3000 && !fs::exists(out + "/scans/scan_03.pcd"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(fs::exists(out + "/scans/scan_03.pcd")) << ess::test::slurp(t / "run.log");
   kill(pid, SIGINT);
   EXPECT_EQ(ess::test::waitTool(pid), 128 + SIGINT);
   ASSERT_FALSE(fs::exists(out + "/summary.json"));
@@ -230,13 +281,13 @@ TEST(EssOffline, AnInterruptedMissionSaysSoAndForceRestartsCleanly) {
   EXPECT_EQ(again.status, 1) << again.err;
   EXPECT_NE(again.err.find("interrupted"), std::string::npos) << again.err;
   EXPECT_NE(again.err.find("--force"), std::string::npos) << again.err;
-  EXPECT_TRUE(fs::exists(out + "/scans/scan_03.ply"));  // nothing touched
+  EXPECT_TRUE(fs::exists(out + "/scans/scan_03.pcd"));  // nothing touched
   const std::string p2 = params(t, {{"terrestrial_res_deg", "1.0"}, {"total_scans", "2"}, {"pk_sps", "2"}}, "p2.ini");
   const auto forced = runTool("ess-offline", w + " " + w + " --params " + p2 + " --out " + out + " --force", t);
   ASSERT_EQ(forced.status, 0) << forced.err;
   std::set<std::string> scans;
   for (const auto& e : fs::directory_iterator(out + "/scans")) scans.insert(e.path().filename().string());
-  EXPECT_EQ(scans, (std::set<std::string>{"scan_01.ply", "scan_02.ply"}));
+  EXPECT_EQ(scans, (std::set<std::string>{"scan_01.pcd", "scan_02.pcd", "scan_01.truth", "scan_02.truth"}));
   EXPECT_NE(ess::io::readFile(out + "/mission.status").find("state = done"), std::string::npos);
 }
 
@@ -279,18 +330,18 @@ TEST(EssOffline, AnInterruptedMissionResumesToTheSameResult) {
   const std::string p = params(t, {{"terrestrial_res_deg", "0.5"}, {"total_scans", "8"}, {"pk_sps", "4"}}, "p.ini");
   ASSERT_EQ(runTool("ess-offline", w + " " + w + " --params " + p + " --out " + full, t).status, 0);
   const pid_t pid = ess::test::startTool("ess-offline", {w, w, "--params", p, "--out", cut}, t / "cut.log");
-  for (int i = 0; i < 3000 && !fs::exists(cut + "/scans/scan_03.ply"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  ASSERT_TRUE(fs::exists(cut + "/scans/scan_03.ply")) << ess::test::slurp(t / "cut.log");
+  for (int i = 0; i < 3000 && !fs::exists(cut + "/scans/scan_03.pcd"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_TRUE(fs::exists(cut + "/scans/scan_03.pcd")) << ess::test::slurp(t / "cut.log");
   kill(pid, SIGKILL);  // no chance to clean up: a power loss
   ess::test::waitTool(pid);
   ASSERT_FALSE(fs::exists(cut + "/summary.json"));
-  const auto first = fs::last_write_time(cut + "/scans/scan_01.ply");
+  const auto first = fs::last_write_time(cut + "/scans/scan_01.pcd");
   std::set<std::string> kept;
   for (const auto& e : fs::directory_iterator(cut + "/scans")) kept.insert(e.path().filename().string());
   const auto r = runTool("ess-offline", w + " " + w + " --params " + p + " --out " + cut + " --resume", t);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(ess::test::slurp(cut + "/offline.log").find("read back from"), std::string::npos);
-  EXPECT_EQ(fs::last_write_time(cut + "/scans/scan_01.ply"), first);  // read, not rewritten
+  EXPECT_EQ(fs::last_write_time(cut + "/scans/scan_01.pcd"), first);  // read, not rewritten
   EXPECT_EQ(ess::io::readFile(cut + "/metrics.csv"), ess::io::readFile(full + "/metrics.csv")) << kept.size() << " scans kept";
   const auto a = ess::io::readSpsCsv(full + "/sps.csv"), b = ess::io::readSpsCsv(cut + "/sps.csv");
   ASSERT_EQ(a.size(), b.size());
@@ -300,8 +351,10 @@ TEST(EssOffline, AnInterruptedMissionResumesToTheSameResult) {
   }
   for (int i = 1; i <= 8; ++i) {
     char n[32];
-    std::snprintf(n, sizeof n, "/scans/scan_%02d.ply", i);
-    EXPECT_EQ(ess::io::readFile(cut + n), ess::io::readFile(full + n)) << n;
+    for (const char* ext : {"pcd", "truth"}) {
+      std::snprintf(n, sizeof n, "/scans/scan_%02d.%s", i, ext);
+      EXPECT_EQ(ess::io::readFile(cut + n), ess::io::readFile(full + n)) << n;
+    }
   }
   EXPECT_NE(ess::io::readFile(cut + "/mission.status").find("state = done"), std::string::npos);
 }

@@ -1,7 +1,8 @@
 // End-to-end tests of ess-check on the cell world: simulated scans of a disturbed copy, bad inputs.
 #include "ess/common/json.hpp"
 #include "ess/io/fs.hpp"
-#include "ess/io/legacy_scan_io.hpp"
+#include "ess/io/scan_io.hpp"
+#include "ess/nodes/leica.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/sim/mesh_scene.hpp"
 #include "ess/sim/scan_sim.hpp"
@@ -11,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <sstream>
 
@@ -22,8 +24,11 @@ namespace {
 std::string src(const std::string& p) { return std::string(ESS_SOURCE_DIR) + "/" + p; }
 
 // A run directory of terrestrial scans (0.25 deg) of the cell world with `moved` shifted by
-// (dx, dy), and its ground_truth.csv.
-void makeRun(const TempDir& t, const std::string& moved, double dx, double dy) {
+// (dx, dy), and its ground_truth.csv. The scans carry pose kind `kind` and the true pose moved by
+// `pose_offset` (x, y in m, yaw in rad), the truth files beside them.
+void makeRun(const TempDir& t, const std::string& moved, double dx, double dy,
+             ess::io::PoseKind kind = ess::io::PoseKind::GroundTruth, const Eigen::Vector3d& pose_offset = Eigen::Vector3d::Zero(),
+             const std::string& run = "run") {
   auto w = ess::io::loadWorld(src("datasets/worlds/cell"));
   std::ofstream gt(t / "ground_truth.csv");
   gt << "name,dx_m,dy_m,dz_m,dyaw_rad,shifted\n";
@@ -38,7 +43,7 @@ void makeRun(const TempDir& t, const std::string& moved, double dx, double dy) {
   const auto truth = ess::world::buildScene(w.hall, w.layout, w.templates, w.layout_path);
   const auto mesh = ess::sim::MeshScene::fromScene(truth);
   const auto spec = ess::sim::ScanSpec::terrestrial(0.25, 1.0);
-  fs::create_directories(t / "run/scans");
+  fs::create_directories(t / (run + "/scans"));
   const std::vector<Eigen::Vector2d> sps = {{-5.95, -4.45}, {5.5, -4.3}, {5.5, 4.0}, {-5.5, 3.5}, {-2.5, -2.8}, {2.8, 2.4}};
   int k = 0;
   for (const auto& sp : sps) {
@@ -50,9 +55,15 @@ void makeRun(const TempDir& t, const std::string& moved, double dx, double dy) {
     if (!free) continue;
     const auto pose = spec.sensorPose(sp.x(), sp.y());
     const auto s = ess::sim::simulateScan(mesh, spec, pose, 100 + static_cast<std::uint64_t>(k));
-    char name[32];
-    std::snprintf(name, sizeof name, "run/scans/scan_%02d.ply", ++k);
-    ess::io::legacy::writeScan(t / name, s.points_world, s.labels, pose);
+    char name[64];
+    std::snprintf(name, sizeof name, "/scans/scan_%02d.pcd", ++k);
+    auto a = ess::nodes::toAcquiredScan(s, spec);
+    a.scan.pose = pose;
+    a.scan.pose.linear() = Eigen::AngleAxisd(pose_offset.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix() * pose.linear();
+    a.scan.pose.translation() += Eigen::Vector3d(pose_offset.x(), pose_offset.y(), 0);
+    a.scan.pose_kind = kind;
+    ess::io::writeScan(t / (run + name), a.scan);
+    ess::io::writeScanTruth(ess::io::truthPathOf(t / (run + name)), a.truth);
   }
   ASSERT_GE(k, 3);
 }
@@ -108,6 +119,8 @@ TEST(EssCheck, CellWorldEndToEnd) {
   EXPECT_NE(section.find("+0.080"), std::string::npos) << section;
   EXPECT_NE(section.find("-0.050"), std::string::npos) << section;
   EXPECT_NE(md.find("TN FP / FN TP"), std::string::npos);
+  // These scans carry the simulator's pose, flagged ground_truth (as ess-leica's): accepted, with a note.
+  EXPECT_NE(md.find("simulator's ground-truth pose"), std::string::npos);
   const std::string html = ess::io::readFile(out + "/report.html");
   EXPECT_NE(html.find("data:image/png;base64,"), std::string::npos);
   // Real HTML: no Markdown marks left, the tables as tables.
@@ -116,6 +129,7 @@ TEST(EssCheck, CellWorldEndToEnd) {
   EXPECT_EQ(countOf(html, "<table>"), countOf(html, "</table>"));
   const auto s = ess::Json::parse(ess::io::readFile(summary));
   EXPECT_NE(ess::jsonFind(s, "other.key"), nullptr);  // merged, not replaced
+  EXPECT_EQ(s.at("check.scan_poses").get<std::string>(), "ground_truth");
   for (const char* k : {"check.accuracy@0.005", "check.accuracy@0.01", "check.accuracy@0.02", "check.accuracy@0.05",
                         "check.sensitivity@0.02", "check.median_xy_error_m", "check.p90_xy_error_m", "check.not_enough_data"})
     EXPECT_NE(ess::jsonFind(s, k), nullptr) << k;
@@ -153,12 +167,35 @@ TEST(EssCheck, BadInputsGiveClearErrorsAndNoOutput) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("scan_01.ply"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(t / "o1"));
-  // An empty cloud.
+  EXPECT_NE(r.err.find("earlier ESS"), std::string::npos) << r.err;  // a .ply: a world-frame scan of before
+  // A scan with no point near any object (one return 500 m away).
   fs::create_directories(t / "empty/scans");
-  ess::io::legacy::writeScan(t / "empty/scans/scan_01.ply", {}, {}, Eigen::Isometry3d::Identity());
+  {
+    ess::io::Scan far;
+    far.rows = 1;
+    far.cols = 2;
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    far.points = {{500, 0, 0}, {nan, nan, nan}};
+    far.pose_kind = ess::io::PoseKind::GroundTruth;
+    ess::io::writeScan(t / "empty/scans/scan_01.pcd", far);
+  }
   r = runTool("ess-check", (t / "empty") + " --prior " + cell + " --out " + (t / "o2"), t);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("no measured point"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o2"));
+  // An empty scan: no cell with a return.
+  fs::create_directories(t / "nothing/scans");
+  {
+    std::string pcd = "# ess pose_kind ground_truth\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 1\n"
+                      "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA binary\n";
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (int k = 0; k < 6; ++k) pcd.append(reinterpret_cast<const char*>(&nan), 4);
+    ess::test::writeText(t / "nothing/scans/scan_01.pcd", pcd);
+  }
+  r = runTool("ess-check", (t / "nothing") + " --prior " + cell + " --out " + (t / "o2"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("scan_01.pcd"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("empty scan"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(t / "o2"));
   // No scans at all.
   fs::create_directories(t / "none");
@@ -218,4 +255,98 @@ TEST(EssCheck, DensityOfAShiftedObjectIsJudgedAtItsTruePose) {
   // The estimate never reads the truth: the same offsets with and without it.
   for (std::size_t k : {5u, 6u, 10u}) EXPECT_EQ(rw[k], ro[k]) << "column " << k;
   EXPECT_NE(ess::io::readFile(t / "with/report.md").find("Density model: **truth**"), std::string::npos);
+}
+
+// Issue #13 item 4: the check places scans at their REGISTERED poses (registration/poses.csv),
+// leaves failed ones out, refuses unregistered estimated poses unless told, and never reads the
+// truth files beside the scans.
+TEST(EssCheck, RegisteredPosesEstimatedPosesAndFailedScans) {
+  TempDir t;
+  // Estimated poses 6 cm and 0.5 deg off: without registration the moved object is mis-measured.
+  makeRun(t, "car_body_holder", 0.08, -0.05, ess::io::PoseKind::Estimated, Eigen::Vector3d(0.06, -0.04, 0.5 * M_PI / 180));
+  const std::string cell = src("datasets/worlds/cell");
+  const std::string gt = " --truth " + (t / "ground_truth.csv");
+  // The truth files are never read: garbage in them changes nothing.
+  for (const auto& e : fs::directory_iterator(t / "run/scans"))
+    if (e.path().extension() == ".truth") ess::test::writeText(e.path().string(), "not a truth file");
+  // Unregistered estimated poses: refused, naming what to do; nothing written.
+  auto r = runTool("ess-check", (t / "run") + " --prior " + cell + gt + " --out " + (t / "o1"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("unregistered estimated pose"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--use-estimated-poses"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o1"));
+  // With --use-estimated-poses: checked, and the report says so first.
+  r = runTool("ess-check", (t / "run") + " --prior " + cell + gt + " --use-estimated-poses --out " + (t / "est"), t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string md = ess::io::readFile(t / "est/report.md");
+  EXPECT_NE(md.find("UNREGISTERED estimated poses"), std::string::npos);
+  EXPECT_LT(md.find("UNREGISTERED"), md.find("## Shifted objects"));
+  const auto se = ess::Json::parse(ess::io::readFile(t / "est/summary.json"));
+  EXPECT_EQ(se.at("check.scan_poses").get<std::string>(), "estimated");
+  EXPECT_GT(se.at("check.median_xy_error_m").get<double>(), 0.01);  // what unregistered poses cost
+  // Registered poses (here the true ones) from <run>/registration/poses.csv; scan_02 failed.
+  std::vector<ess::io::ScanPoseRow> rows;
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(t / "run/scans")) n += e.path().extension() == ".pcd";
+  const auto w = ess::io::loadWorld(cell);
+  for (int k = 1; k <= n; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "scan_%02d.pcd", k);
+    ess::io::ScanPoseRow row;
+    row.scan = name;
+    row.registered = k != 2;
+    const auto h = ess::io::readScanHeader(t / ("run/scans/" + row.scan));
+    row.pose = h.pose;  // undo the offset makeRun applied: the true pose
+    row.pose.translation() -= Eigen::Vector3d(0.06, -0.04, 0);
+    row.pose.linear() = Eigen::AngleAxisd(-0.5 * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix() * h.pose.linear();
+    rows.push_back(row);
+  }
+  fs::create_directories(t / "run/registration");
+  ess::io::writeScanPoses(t / "run/registration/poses.csv", rows);
+  r = runTool("ess-check", (t / "run") + " --prior " + cell + gt + " --out " + (t / "reg"), t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto sr = ess::Json::parse(ess::io::readFile(t / "reg/summary.json"));
+  EXPECT_EQ(sr.at("check.scan_poses").get<std::string>(), "registered");
+  EXPECT_EQ(sr.at("check.scans_left_out").get<double>(), 1);
+  EXPECT_EQ(sr.at("check.scans").get<double>(), n - 1);
+  EXPECT_LT(sr.at("check.median_xy_error_m").get<double>(), 0.003);
+  EXPECT_EQ(sr.at("check.sensitivity@0.02").get<double>(), 1.0);
+  const std::string rmd = ess::io::readFile(t / "reg/report.md");
+  EXPECT_NE(rmd.find("left out: their registration failed (scan_02.pcd)"), std::string::npos) << rmd.substr(0, 1500);
+  EXPECT_EQ(rmd.find("UNREGISTERED"), std::string::npos);
+  // --poses FILE: a pose that is not a rotation, a NaN pose - errors naming the file and line.
+  std::string csv = ess::io::readFile(t / "run/registration/poses.csv");
+  const auto l2 = csv.find('\n') + 1;
+  std::string bad = csv.substr(0, l2) + "scan_01.pcd,registered,1,2,1,2,0,0,0\n" + csv.substr(csv.find('\n', l2) + 1);
+  ess::test::writeText(t / "rot.csv", bad);
+  r = runTool("ess-check", (t / "run") + " --prior " + cell + " --poses " + (t / "rot.csv") + " --out " + (t / "o2"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("rot.csv:2: the quaternion is not a rotation"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o2"));
+  bad = csv.substr(0, l2) + "scan_01.pcd,registered,nan,2,1,1,0,0,0\n" + csv.substr(csv.find('\n', l2) + 1);
+  ess::test::writeText(t / "nan.csv", bad);
+  r = runTool("ess-check", (t / "run") + " --prior " + cell + " --poses " + (t / "nan.csv") + " --out " + (t / "o2"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("nan.csv:2: x_m is not finite"), std::string::npos) << r.err;
+  // A scan of another scanner among them: refused, naming it.
+  {
+    auto s = ess::io::readScan(t / "run/scans/scan_01.pcd");
+    s.meta["h_res_deg"] = "0.1";
+    s.pose_kind = ess::io::PoseKind::GroundTruth;
+    ess::io::writeScan(t / "run/scans/scan_99.pcd", s);
+  }
+  r = runTool("ess-check", (t / "run") + " --prior " + cell + " --out " + (t / "o3"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("scan_99.pcd"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("different scanners"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o3"));
+  // A scan whose grid does not parse.
+  fs::remove(t / "run/scans/scan_99.pcd");
+  std::string text = ess::io::readFile(t / "run/scans/scan_03.pcd");
+  text.replace(text.find("WIDTH "), 6, "WIDTH 1");
+  ess::test::writeText(t / "run/scans/scan_03.pcd", text);
+  r = runTool("ess-check", (t / "run") + " --prior " + cell + " --out " + (t / "o4"), t);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("scan_03.pcd"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(t / "o4"));
 }

@@ -100,13 +100,20 @@ TEST(BridgeTest, ImageRoundTripRawAndPng) {
 }
 
 TEST(BridgeTest, ChecksumStable) {
-  io::legacy::ScanData d;
-  d.points_world = {{1, 2, 3}, {4, 5, 6}};
-  d.labels = {1, -1};
+  io::Scan d;
+  d.rows = 1;
+  d.cols = 3;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  d.points = {{1, 2, 3}, {nan, nan, nan}, {4, 5, 6}};
+  d.intensity = {10, 0, 20};
   const auto a = bridge::scanChecksum(d);
   EXPECT_EQ(a.rfind("fnv1a64:", 0), 0u);
   EXPECT_EQ(a.size(), 8u + 16u);
-  d.labels[1] = 2;
+  EXPECT_EQ(a, bridge::scanChecksum(d));
+  d.intensity[2] = 21;
+  EXPECT_NE(a, bridge::scanChecksum(d));
+  d.intensity[2] = 20;
+  d.points[2].x() = 4.0001f;
   EXPECT_NE(a, bridge::scanChecksum(d));
 }
 

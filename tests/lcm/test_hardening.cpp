@@ -328,7 +328,7 @@ TEST(HardeningRendererTest, AForgedPoseOutsideTheHallIsNotUsed) {
 
 TEST(HardeningLeicaTest, AnEmptyScanIsAFailure) {
   struct Empty : nodes::ScanBackend {
-    io::legacy::ScanData acquire(const Eigen::Isometry3d&, std::uint64_t) override { return {}; }
+    nodes::AcquiredScan acquire(const Eigen::Isometry3d&, std::uint64_t) override { return {}; }
     std::string name() const override { return "empty"; }
   } empty;
   LeicaRig rig(&empty, 0.5);
@@ -340,7 +340,7 @@ TEST(HardeningLeicaTest, AnEmptyScanIsAFailure) {
   ASSERT_EQ(rig.failed.size(), 1u);
   EXPECT_EQ(rig.failed[0].request_id, 8);
   EXPECT_EQ(rig.failed[0].code, +ess_msgs::scan_failed_t::SIM_FAILED);
-  EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/sp08.ply"));
+  EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/sp08.pcd"));
 }
 
 // --- 16c: a respawned Husky resumes -----------------------------------------------------------

@@ -123,19 +123,26 @@ TEST(LeicaTest, ScansAfterTheDurationAndWritesPoseAndChecksum) {
   EXPECT_TRUE(rig.leica.busy());
   rig.tick(150);  // 1.5 s < 2 s
   EXPECT_TRUE(rig.done.empty());
-  EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/scan_7.ply"));
+  EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/scan_7.pcd"));
   rig.tick(60);
   ASSERT_EQ(rig.done.size(), 1u);
   const auto& d = rig.done[0];
   EXPECT_EQ(d.request_id, 7);
   EXPECT_EQ(d.duration_us, 2'000'000);
   ASSERT_TRUE(std::filesystem::exists(d.path));
-  const auto scan = io::legacy::readScan(d.path);
-  EXPECT_EQ(static_cast<std::int64_t>(scan.points_world.size()), d.num_points);
+  const auto scan = io::readScan(d.path);
+  EXPECT_EQ(static_cast<std::int64_t>(scan.returns()), d.num_points);
   EXPECT_GT(d.num_points, 1000);
   EXPECT_EQ(bridge::scanChecksum(scan), d.checksum);
   EXPECT_EQ(scan.meta.at("checksum"), d.checksum);
-  EXPECT_NEAR(scan.sensor_pose_world.translation().z(), 1.0, 1e-9);
+  // The pose it was given (the ground truth of GROUND_TRUTH_POSE until localization): flagged.
+  EXPECT_EQ(scan.pose_kind, io::PoseKind::GroundTruth);
+  EXPECT_NEAR(scan.pose.translation().z(), 1.0, 1e-9);
+  // Points in the scanner frame, the truth (pose, labels) beside the scan.
+  const auto truth = io::readScanTruth(io::truthPathOf(d.path));
+  EXPECT_TRUE(truth.pose.isApprox(scan.pose, 1e-9));
+  ASSERT_EQ(truth.labels.size(), scan.points.size());
+  for (std::size_t i = 0; i < scan.points.size(); ++i) ASSERT_EQ(scan.hasReturn(i), truth.labels[i] != io::kNoReturnLabel) << i;
   // Progress: accepted, 11 sector steps, writing.
   ASSERT_GE(rig.progress.size(), 12u);
   EXPECT_EQ(rig.progress.front().state, +ess_msgs::scan_progress_t::STATE_ACCEPTED);
@@ -189,7 +196,7 @@ TEST(LeicaTest, MovingDuringTheScanFailsIt) {
   EXPECT_FALSE(rig.leica.busy());
   rig.tick(300);
   EXPECT_TRUE(rig.done.empty());
-  EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/scan_9.ply"));
+  EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/scan_9.pcd"));
 }
 
 TEST(RendererTest, PublishesLidarAtTenHertzOfSimTime) {

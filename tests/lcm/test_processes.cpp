@@ -3,7 +3,7 @@
 // orphan; end to end, the simulated robot drives a few metres, a scan is requested and found on
 // disk, and the run's LCM log replays with lcm-logplayer; a killed scanner leaves no partial file.
 #include "ess/bridge/convert.hpp"
-#include "ess/io/legacy_scan_io.hpp"
+#include "ess/io/scan_io.hpp"
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/bus.hpp"
 #include "netns.hpp"
@@ -339,12 +339,13 @@ TEST(EndToEndNetnsTest, DrivesScansFindsTheFileAndTheLogReplays) {
     r.check(w.failed.empty(), w.failed.empty() ? "" : "scan failed: " + w.failed[0].reason);
     if (!w.done.empty()) {
       const auto& d = w.done[0];
-      r.check(d.path == l.run_dir + "/scans/e2e.ply", "unexpected path " + d.path);
+      r.check(d.path == l.run_dir + "/scans/e2e.pcd", "unexpected path " + d.path);
       r.check(fs::exists(d.path), "the scan file is missing");
-      const auto scan = io::legacy::readScan(d.path);
+      const auto scan = io::readScan(d.path);
       r.check(bridge::scanChecksum(scan) == d.checksum, "checksum mismatch");
-      r.check(static_cast<std::int64_t>(scan.points_world.size()) == d.num_points, "point count mismatch");
-      r.check((scan.sensor_pose_world.translation().head<2>() - at.head<2>()).norm() < 0.02, "scan pose is not where the robot stands");
+      r.check(static_cast<std::int64_t>(scan.returns()) == d.num_points, "point count mismatch");
+      r.check((scan.pose.translation().head<2>() - at.head<2>()).norm() < 0.02, "scan pose is not where the robot stands");
+      r.check(scan.pose_kind == io::PoseKind::GroundTruth, "the ground-truth pose is not flagged");
       r.check(w.progress.size() >= 3, "too few progress messages");
     }
     r.check(w.lidar >= 5, "too few LiDAR scans: " + std::to_string(w.lidar));
@@ -358,7 +359,7 @@ TEST(EndToEndNetnsTest, DrivesScansFindsTheFileAndTheLogReplays) {
     Watch replay(bus);
     const pid_t player = spawn({"lcm-logplayer", "-s", "8", logf}, dir / "player.out");
     r.check(until(lcm, [&] { return !replay.done.empty(); }, 40), "the replay did not bring SCAN_DONE back");
-    if (!replay.done.empty()) r.check(replay.done[0].request_id == 42 && replay.done[0].path == l.run_dir + "/scans/e2e.ply", "wrong replayed SCAN_DONE");
+    if (!replay.done.empty()) r.check(replay.done[0].request_id == 42 && replay.done[0].path == l.run_dir + "/scans/e2e.pcd", "wrong replayed SCAN_DONE");
     kill(player, SIGTERM);
     waitExit(player, 10);
   });
@@ -430,7 +431,8 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
       t_write_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       kill(leica, SIGTERM);
       waitExit(leica, 10);
-      fs::remove(out + "/calibration.ply");
+      fs::remove(out + "/calibration.pcd");
+      fs::remove(out + "/calibration.truth");
     }
     std::vector<double> kill_after_ms;
     for (double f : {0.0, 0.45, 0.6, 0.7, 0.8, 0.9}) kill_after_ms.push_back(f * t_write_ms);
@@ -455,15 +457,24 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
       }
       for (const auto& n : scans()) {
         if (n.find(".tmp-") != std::string::npos) continue;
-        r.check(n == "killed.ply", "an unexpected file after a kill at +" + std::to_string(kill_after_ms[k]) + " ms: " + n);
-        if (n != "killed.ply") continue;
+        if (n == "killed.truth") {  // written before the scan: whole when present
+          try {
+            io::readScanTruth(out + "/killed.truth");
+          } catch (const std::exception& e) {
+            r.check(false, std::string("a partial truth file under the final name: ") + e.what());
+          }
+          fs::remove(out + "/killed.truth");
+          continue;
+        }
+        r.check(n == "killed.pcd", "an unexpected file after a kill at +" + std::to_string(kill_after_ms[k]) + " ms: " + n);
+        if (n != "killed.pcd") continue;
         try {
-          const auto s = io::legacy::readScan(out + "/killed.ply");
+          const auto s = io::readScan(out + "/killed.pcd");
           r.check(s.meta.count("checksum") && s.meta.at("checksum") == bridge::scanChecksum(s), "a renamed file is not whole");
         } catch (const std::exception& e) {
           r.check(false, std::string("a partial scan file under the final name: ") + e.what());
         }
-        fs::remove(out + "/killed.ply");
+        fs::remove(out + "/killed.pcd");
       }
     }
     std::fprintf(stderr, "%d of %zu kills caught the writer with its temporary file open\n", caught_writing, kill_after_ms.size());
@@ -475,7 +486,7 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
     w.done.clear();
     publishRequest(bus, 99, "whole");
     r.check(until(lcm, [&] { pump(0.01); return !w.done.empty(); }, 30), "no SCAN_DONE");
-    if (!w.done.empty()) r.check(bridge::scanChecksum(io::legacy::readScan(w.done[0].path)) == w.done[0].checksum, "checksum mismatch");
+    if (!w.done.empty()) r.check(bridge::scanChecksum(io::readScan(w.done[0].path)) == w.done[0].checksum, "checksum mismatch");
     kill(leica, SIGTERM);
     r.check(waitExit(leica, 10) == 0, "ess-leica did not stop on SIGTERM");
   });

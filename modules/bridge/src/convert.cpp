@@ -250,7 +250,7 @@ Result<CameraImage> fromLcm(const ess_msgs::image_t& m) {
   return Result<CameraImage>::ok(std::move(im));
 }
 
-std::string scanChecksum(const io::legacy::ScanData& scan) {
+std::string scanChecksum(const io::Scan& scan) {
   std::uint64_t h = 1469598103934665603ULL;
   auto feed = [&h](const void* p, std::size_t n) {
     const auto* b = static_cast<const unsigned char*>(p);
@@ -259,8 +259,15 @@ std::string scanChecksum(const io::legacy::ScanData& scan) {
       h *= 1099511628211ULL;
     }
   };
-  for (const auto& p : scan.points_world) feed(p.data(), 3 * sizeof(float));
-  for (auto l : scan.labels) feed(&l, sizeof(l));
+  const std::uint64_t dims[2] = {scan.rows, scan.cols};
+  feed(dims, sizeof dims);
+  for (std::size_t i = 0; i < scan.points.size(); ++i) {  // the returns (cell index, point, intensity)
+    if (!scan.hasReturn(i)) continue;
+    const std::uint64_t k = i;
+    feed(&k, sizeof k);
+    feed(scan.points[i].data(), 3 * sizeof(float));
+    if (i < scan.intensity.size()) feed(&scan.intensity[i], 1);
+  }
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
   return std::string("fnv1a64:") + hex;

@@ -6,6 +6,7 @@
 #include "ess/io/fs.hpp"
 
 #include <algorithm>
+#include <map>
 #include <set>
 #include <cmath>
 #include <filesystem>
@@ -81,8 +82,84 @@ std::vector<std::string> listScans(const std::string& run_dir) {
     if (ext == ".ply" || ext == ".pcd") out.push_back(e.path().string());
   }
   std::sort(out.begin(), out.end());
-  if (out.empty()) throw IoError(run_dir + ": no scans (expected scans/*.ply or scans/*.pcd)");
+  if (out.empty()) throw IoError(run_dir + ": no scans (expected scans/*.pcd)");
   return out;
+}
+
+RunScans resolveRunScans(const std::string& run_dir, std::vector<std::string> files, const std::string& poses_file,
+                         bool use_estimated) {
+  RunScans R;
+  R.run_dir = run_dir;
+  R.poses_file = poses_file;
+  if (R.poses_file.empty() && fs::is_regular_file(run_dir + "/registration/poses.csv"))
+    R.poses_file = run_dir + "/registration/poses.csv";
+  std::map<std::string, io::ScanPoseRow> poses;
+  if (!R.poses_file.empty())
+    for (auto& row : io::readScanPoses(R.poses_file)) poses[row.scan] = row;
+  // Every header first: a bad scan, or scans of different scanners, fail before any data is read.
+  std::vector<io::ScanHeader> headers;
+  const std::vector<std::string> same = {"sensor", "h_res_deg", "v_res_deg"};
+  auto metaOf = [](const io::ScanHeader& h, const std::string& k) { return h.meta.count(k) ? h.meta.at(k) : "?"; };
+  for (const auto& f : files) {
+    headers.push_back(io::readScanHeader(f));
+    const auto& h = headers.back(), &h0 = headers.front();
+    if (h.rows != h0.rows || h.cols != h0.cols)
+      throw ParseError(f, 0, "a " + std::to_string(h.rows) + " x " + std::to_string(h.cols) + " grid beside the " +
+                                 std::to_string(h0.rows) + " x " + std::to_string(h0.cols) + " of " + files.front() +
+                                 ": scans of different scanners are not mixed");
+    for (const auto& k : same)
+      if (metaOf(h, k) != metaOf(h0, k))
+        throw ParseError(f, 0, "meta " + k + " '" + metaOf(h, k) + "' differs from " + files.front() + "'s '" + metaOf(h0, k) +
+                                   "': scans of different scanners are not mixed");
+  }
+  std::vector<std::string> refused;
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    const std::string name = fs::path(files[k]).filename().string();
+    ScanInput in;
+    in.path = files[k];
+    const auto it = poses.find(name);
+    if (it != poses.end()) {
+      if (!it->second.registered) {
+        R.failed.push_back(name);
+        continue;
+      }
+      in.pose = it->second.pose;
+      in.source = io::PoseKind::Registered;
+      poses.erase(it);
+    } else {
+      in.pose = headers[k].pose;
+      in.source = headers[k].pose_kind;
+      if (in.source == io::PoseKind::Estimated && !use_estimated) {
+        refused.push_back(name);
+        continue;
+      }
+    }
+    ++(in.source == io::PoseKind::Registered ? R.registered : in.source == io::PoseKind::Estimated ? R.estimated : R.ground_truth);
+    R.scans.push_back(in);
+  }
+  if (!refused.empty())
+    throw ParseError(files.front(), 0,
+                     std::to_string(refused.size()) + " scan(s) of " + run_dir + " carry only an unregistered estimated pose (" +
+                         refused.front() + (refused.size() > 1 ? ", ..." : "") + ")" +
+                         (R.poses_file.empty() ? std::string(" and there is no registration/poses.csv")
+                                               : " and " + R.poses_file + " does not name them") +
+                         ": register the scans (ess-register), give --poses FILE, or check on the estimated poses with "
+                         "--use-estimated-poses (the report then says so)");
+  for (const auto& [name, row] : poses)
+    R.notes.push_back(R.poses_file + ":" + std::to_string(row.line) + " names " + name + ", which is not among the scans");
+  if (!R.failed.empty()) {
+    std::string l;
+    for (const auto& f : R.failed) l += (l.empty() ? "" : ", ") + f;
+    R.notes.push_back(std::to_string(R.failed.size()) + " scan(s) left out: their registration failed (" + l + ")");
+  }
+  if (R.ground_truth > 0)
+    R.notes.push_back(std::to_string(R.ground_truth) + " scan(s) carry the simulator's ground-truth pose (flagged ground_truth: "
+                      "ess-leica until a localization pose is published); used as they are");
+  if (R.estimated > 0)
+    R.notes.push_back("WARNING: " + std::to_string(R.estimated) + " scan(s) checked on their UNREGISTERED estimated poses "
+                      "(--use-estimated-poses): pose errors of centimetres make objects look shifted or unseen");
+  if (R.scans.empty()) throw ParseError(files.front(), 0, run_dir + ": no scan left to check (every registration failed)");
+  return R;
 }
 
 TruthInput readTruthInput(const std::string& truth) {

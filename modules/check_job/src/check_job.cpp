@@ -6,7 +6,7 @@
 #include "ess/check_job/check_report.hpp"
 #include "ess/common/error.hpp"
 #include "ess/io/fs.hpp"
-#include "ess/io/legacy_scan_io.hpp"
+#include "ess/io/scan_io.hpp"
 #include "ess/io/world_io.hpp"
 
 #include <algorithm>
@@ -37,13 +37,16 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 using Log = std::function<void(const std::string&)>;
 
 
-// The scan lists of every run, cut to max_scans.
-std::vector<std::vector<std::string>> scanLists(const CheckJobOptions& opt) {
-  std::vector<std::vector<std::string>> scans;
-  for (const auto& r : opt.run_dirs) {
+// The scans of every run, cut to max_scans, with their poses (the main run's from opt.poses_file
+// or its registration/poses.csv; the other runs' from their own registration/poses.csv).
+std::vector<RunScans> scanLists(const CheckJobOptions& opt) {
+  std::vector<RunScans> scans;
+  for (std::size_t k = 0; k < opt.run_dirs.size(); ++k) {
+    const auto& r = opt.run_dirs[k];
     auto s = listScans(r);
     if (opt.max_scans > 0 && static_cast<int>(s.size()) > opt.max_scans) s.resize(static_cast<std::size_t>(opt.max_scans));
-    scans.push_back(std::move(s));
+    const bool main = k + 1 == opt.run_dirs.size();
+    scans.push_back(resolveRunScans(r, std::move(s), main ? opt.poses_file : std::string(), opt.use_estimated_poses));
   }
   return scans;
 }
@@ -57,11 +60,11 @@ class ScanFeed {
   ScanFeed(check::MeasuredCloudBuilder& main, check::MeasuredCloudBuilder* density) : main_(main), density_(density) {}
 
   /// Reads `files` in order; `after(k)` runs after the k-th scan (1-based).
-  void run(const std::vector<std::string>& files, bool bars, const std::function<void(std::size_t)>& after,
+  void run(const std::vector<ScanInput>& files, bool bars, const std::function<void(std::size_t)>& after,
            const Log& say) {
     ProgressBar bar("scans");
     double wait_s = 0, add_s = 0;
-    std::vector<std::future<io::legacy::ScanPoints>> ahead(files.size());
+    std::vector<std::future<io::ScanPoints>> ahead(files.size());
     auto launch = [&](std::size_t k) {
       if (k < files.size()) ahead[k] = std::async(std::launch::async, [this, &files, k] { return read(files[k]); });
     };
@@ -69,7 +72,7 @@ class ScanFeed {
     launch(1);
     for (std::size_t k = 0; k < files.size(); ++k) {
       auto tw = Clock::now();
-      const io::legacy::ScanPoints s = ahead[k].get();
+      const io::ScanPoints s = ahead[k].get();
       wait_s += since(tw);
       launch(k + 2);
       tw = Clock::now();
@@ -82,10 +85,11 @@ class ScanFeed {
   }
 
  private:
-  io::legacy::ScanPoints read(const std::string& path) const {
-    return io::legacy::readScanPoints(path, [this](const Eigen::Vector3f& p) { return main_.keeps(p) || (density_ && density_->keeps(p)); });
+  io::ScanPoints read(const ScanInput& in) const {
+    return io::readScanPoints(in.path, [this](const Eigen::Vector3f& p) { return main_.keeps(p) || (density_ && density_->keeps(p)); },
+                              &in.pose);
   }
-  void add(const io::legacy::ScanPoints& s) {
+  void add(const io::ScanPoints& s) {
     if (!density_) {
       main_.addKept(s.points, s.points_in_file);
       return;
@@ -109,7 +113,7 @@ struct Inputs {
   std::shared_ptr<const world::Scene> density_scene;  ///< == prior without truth
   bool have_truth = false;
   TruthInput truth;
-  std::vector<std::vector<std::string>> scans;
+  std::vector<RunScans> scans;
 };
 
 Inputs readInputs(const CheckJobOptions& opt, const Log& say) {
@@ -147,12 +151,12 @@ SeriesPoint seriesPoint(int nsp, const std::vector<check::ObjectResult>& objs, c
 void extraRuns(const CheckJobOptions& opt, const Inputs& in, const CheckParams& params, bool bars, const Log& say,
                std::vector<SeriesPoint>& series) {
   for (std::size_t r = 0; r + 1 < opt.run_dirs.size(); ++r) {
-    say("run " + opt.run_dirs[r] + ": " + std::to_string(in.scans[r].size()) + " scans");
+    say("run " + opt.run_dirs[r] + ": " + std::to_string(in.scans[r].scans.size()) + " scans");
     check::MeasuredCloudBuilder b(*in.prior, params.check);
-    ScanFeed(b, nullptr).run(in.scans[r], bars, {}, say);
+    ScanFeed(b, nullptr).run(in.scans[r].scans, bars, {}, say);
     ProgressBar bar("objects");
     const auto objs = check::registerObjects(*in.prior, b.build(), params.check, bars ? bar.fn() : ProgressFn{});
-    series.push_back(seriesPoint(static_cast<int>(in.scans[r].size()), objs, in.truth.offsets, params));
+    series.push_back(seriesPoint(static_cast<int>(in.scans[r].scans.size()), objs, in.truth.offsets, params));
   }
 }
 
@@ -181,7 +185,7 @@ struct MainClouds {
 
 MainClouds readMainRun(const CheckJobOptions& opt, const Inputs& in, const CheckParams& params, bool bars,
                        const Log& say, std::vector<SeriesPoint>& series) {
-  const auto& files = in.scans.back();
+  const auto& files = in.scans.back().scans;
   say("main run " + opt.run_dirs.back() + ": " + std::to_string(files.size()) + " scans");
   const bool own_density =
       in.density_scene != in.prior && !priorRegionHolds(*in.prior, *in.density_scene, params.check);
@@ -246,7 +250,9 @@ CheckJobResult computeCheck(const CheckJobOptions& opt, const CheckParams& param
   CheckJobResult r;
   r.prior_dir = opt.prior_dir;
   r.run_dir = opt.run_dirs.back();
-  r.scans = in.scans.back().size();
+  r.scans = in.scans.back().scans.size();
+  r.scan_poses = in.scans.back();
+  for (const auto& n : r.scan_poses.notes) say("scans: " + n);
   r.params = params;
   r.prior = in.prior;
   r.have_truth = in.have_truth;

@@ -65,6 +65,14 @@ Json summaryJson(const CheckJobResult& r) {
   s["check.density_model"] = toString(r.density_model);
   s["check.density_median_m"] = r.density.overall.median_m;
   s["check.density_within_1cm"] = r.density.overall.within_1cm;
+  const RunScans& sp = r.scan_poses;
+  const int kinds = (sp.registered > 0) + (sp.estimated > 0) + (sp.ground_truth > 0);
+  s["check.scan_poses"] = kinds > 1 ? "mixed" : sp.estimated > 0 ? "estimated" : sp.ground_truth > 0 ? "ground_truth" : "registered";
+  s["check.scans_registered"] = sp.registered;
+  s["check.scans_estimated"] = sp.estimated;
+  s["check.scans_ground_truth"] = sp.ground_truth;
+  s["check.scans_left_out"] = static_cast<unsigned long>(sp.failed.size());
+  s["check.poses_file"] = sp.poses_file;
   if (r.have_truth) addTruthKeys(s, r);
   s["check.read_s"] = r.timings.read_s;
   s["check.density_s"] = r.timings.density_s;
@@ -125,6 +133,24 @@ void addIntro(doc::Document& d, const CheckJobResult& r) {
   }
   p.push_back(text("."));
   d.paragraph(p);
+}
+
+// Where the scans' poses came from (issue #13 item 4): prominent when unregistered.
+void addScanPoses(doc::Document& d, const CheckJobResult& r) {
+  const RunScans& sp = r.scan_poses;
+  if (sp.estimated > 0)
+    d.paragraph({doc::strong("Warning: " + std::to_string(sp.estimated) + " of " + std::to_string(r.scans) +
+                        " scans were checked on their UNREGISTERED estimated poses (--use-estimated-poses). Pose errors "
+                        "of centimetres make objects look shifted or unseen: register the scans first (ess-register).")});
+  Inline p = {text("Scan poses: " + std::to_string(sp.registered) + " registered, " + std::to_string(sp.estimated) +
+                   " estimated, " + std::to_string(sp.ground_truth) + " ground truth (flagged)")};
+  if (!sp.poses_file.empty()) {
+    p.push_back(text("; registered poses from "));
+    p.push_back(doc::code(sp.poses_file));
+  }
+  p.push_back(text("; " + std::to_string(sp.failed.size()) + " left out."));
+  d.paragraph(p);
+  for (const auto& n : sp.notes) d.paragraph({text(n)});
 }
 
 // Shifted objects first, the largest offset first (Sec. 3.6.2).
@@ -260,6 +286,7 @@ doc::Document reportDocument(const CheckJobResult& r) {
   doc::Document d;
   d.title = "Installation check";
   addIntro(d, r);
+  addScanPoses(d, r);
   addShifted(d, r);
   addNotEnoughData(d, r);
   if (r.have_truth) addClassification(d, r);

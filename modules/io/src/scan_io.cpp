@@ -1,6 +1,7 @@
 #include "ess/io/scan_io.hpp"
 
 #include "ess/common/error.hpp"
+#include "ess/io/csv.hpp"
 #include "ess/io/fs.hpp"
 #include "lzf.hpp"
 #include "pcd_codec.hpp"
@@ -9,6 +10,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <sstream>
@@ -457,6 +459,75 @@ ScanTruth readScanTruth(const std::string& path) {
   }
   if (t.labels.size() != n) throw ParseError(path, 0, "label runs cover " + std::to_string(t.labels.size()) + " of " + std::to_string(n) + " cells");
   return t;
+}
+
+}  // namespace ess::io
+
+// ---- registered poses (poses.csv) ----
+
+namespace ess::io {
+
+const std::vector<std::string>& scanPosesHeader() {
+  static const std::vector<std::string> h = {"scan", "status", "x_m", "y_m", "z_m", "qw", "qx", "qy", "qz"};
+  return h;
+}
+
+std::vector<ScanPoseRow> readScanPoses(const std::string& path) {
+  std::vector<int> lines;
+  const auto rows = readCsvFile(path, &lines);
+  if (rows.empty() || rows[0] != scanPosesHeader())
+    throw ParseError(path, rows.empty() ? 0 : lines[0], "expected the header scan,status,x_m,y_m,z_m,qw,qx,qy,qz");
+  std::vector<ScanPoseRow> out;
+  for (std::size_t k = 1; k < rows.size(); ++k) {
+    const auto& r = rows[k];
+    const int line = lines[k];
+    if (r.size() != 9) throw ParseError(path, line, std::to_string(r.size()) + " fields, expected 9");
+    ScanPoseRow p;
+    p.scan = r[0];
+    p.line = line;
+    if (p.scan.empty() || p.scan.find('/') != std::string::npos)
+      throw ParseError(path, line, "scan: '" + p.scan + "' is not a scan file's name");
+    if (r[1] == "registered") p.registered = true;
+    else if (r[1] != "failed") throw ParseError(path, line, "status: '" + r[1] + "' (registered or failed)");
+    for (const auto& q : out)
+      if (q.scan == p.scan) throw ParseError(path, line, p.scan + " is named twice (line " + std::to_string(q.line) + ")");
+    if (p.registered) {
+      double v[7];
+      for (int i = 0; i < 7; ++i) {
+        const std::string& f = r[2 + i];
+        char* end = nullptr;
+        v[i] = std::strtod(f.c_str(), &end);
+        if (f.empty() || *end != '\0') throw ParseError(path, line, scanPosesHeader()[2 + i] + ": '" + f + "' is not a number");
+        if (!std::isfinite(v[i])) throw ParseError(path, line, scanPosesHeader()[2 + i] + " is not finite (a NaN pose)");
+      }
+      Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
+      if (std::abs(q.norm() - 1.0) > 1e-3)
+        throw ParseError(path, line, "the quaternion is not a rotation (norm " + num(q.norm()) + ", not 1)");
+      q.normalize();
+      p.pose.linear() = q.toRotationMatrix();
+      p.pose.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
+    }
+    out.push_back(p);
+  }
+  return out;
+}
+
+void writeScanPoses(const std::string& path, const std::vector<ScanPoseRow>& rows) {
+  std::string s = csvRow(scanPosesHeader());
+  for (const auto& r : rows) {
+    std::vector<std::string> f = {r.scan, r.registered ? "registered" : "failed"};
+    if (r.registered) {
+      if (const std::string why = poseProblem(r.pose); !why.empty()) throw std::invalid_argument("writeScanPoses: " + r.scan + ": " + why);
+      Eigen::Quaterniond q(r.pose.linear());
+      q.normalize();
+      const Eigen::Vector3d t = r.pose.translation();
+      for (double v : {t.x(), t.y(), t.z(), q.w(), q.x(), q.y(), q.z()}) f.push_back(num(v));
+    } else {
+      f.resize(9);
+    }
+    s += csvRow(f);
+  }
+  writeFileAtomic(path, s);
 }
 
 }  // namespace ess::io

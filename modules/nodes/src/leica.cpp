@@ -1,6 +1,7 @@
 #include "ess/nodes/leica.hpp"
 
 #include "ess/bridge/convert.hpp"
+#include "ess/common/params.hpp"
 #include "ess/msgs/channels.hpp"
 
 #include <ess_msgs/controller_state_t.hpp>
@@ -16,24 +17,33 @@
 
 namespace ess::nodes {
 
-io::legacy::ScanData SimScanBackend::acquire(const Eigen::Isometry3d& pose, std::uint64_t seed) {
-  auto s = sim::simulateScan(scene_, spec_, pose, seed);
-  io::legacy::ScanData d;
-  d.points_world = std::move(s.points_world);
-  d.labels = std::move(s.labels);
-  d.sensor_pose_world = pose;
-  d.meta["sensor"] = spec_.model.name;
-  d.meta["h_res_deg"] = std::to_string(spec_.model.h_res_deg);
-  d.meta["v_res_deg"] = std::to_string(spec_.model.v_res_deg);
-  d.meta["rays"] = std::to_string(s.num_rays);
-  return d;
+AcquiredScan toAcquiredScan(const sim::SimulatedScan& s, const sim::ScanSpec& spec) {
+  sim::ScanGrid g = sim::toGrid(s, spec.model);
+  AcquiredScan a;
+  a.scan.rows = a.truth.rows = g.rows;
+  a.scan.cols = a.truth.cols = g.cols;
+  a.scan.points = std::move(g.points_sensor);
+  a.scan.intensity = std::move(g.intensity);
+  a.scan.meta["sensor"] = spec.model.name;
+  a.scan.meta["h_res_deg"] = params::formatNumber(spec.model.h_res_deg);
+  a.scan.meta["v_res_deg"] = params::formatNumber(spec.model.v_res_deg);
+  a.scan.meta["rays"] = std::to_string(s.num_rays);
+  a.truth.pose = s.sensor_pose_world;
+  a.truth.labels = std::move(g.labels);
+  return a;
+}
+
+AcquiredScan SimScanBackend::acquire(const Eigen::Isometry3d& pose, std::uint64_t seed) {
+  return toAcquiredScan(sim::simulateScan(scene_, spec_, pose, seed), spec_);
 }
 
 void LeicaConfig::checkValid() const {
   if (!(duration_s >= 0) || !(duration_s * 1e6 <= static_cast<double>(bridge::kMaxScanDurationUs)))
     throw std::invalid_argument("LeicaConfig: duration_s must be in [0, " + std::to_string(bridge::kMaxScanDurationUs / 1000000) + "]");
   if (sectors < 1) throw std::invalid_argument("LeicaConfig: sectors must be >= 1");
-  if (format != "ply" && format != "pcd") throw std::invalid_argument("LeicaConfig: format must be ply or pcd");
+  if (format != "pcd")
+    throw std::invalid_argument("LeicaConfig: format must be pcd (the organised scanner-frame grid; world-frame .ply "
+                                "scans are no longer written)");
   if (out_dir.empty()) throw std::invalid_argument("LeicaConfig: empty out_dir");
 }
 
@@ -137,25 +147,29 @@ void LeicaNode::finish(std::int64_t utime) {
   Job j = *job_;
   j.sectors_done = cfg_.sectors;
   progress(j, ess_msgs::scan_progress_t::STATE_WRITING, utime);
-  io::legacy::ScanData d;
+  AcquiredScan d;
   try {
     d = backend_.acquire(j.sensor_pose, cfg_.seed + static_cast<std::uint64_t>(j.request_id));
   } catch (const std::exception& e) {
     job_.reset();
     return fail(j.request_id, ess_msgs::scan_failed_t::SIM_FAILED, std::string("acquisition failed: ") + e.what());
   }
-  if (d.points_world.empty()) {
+  const std::size_t returns = d.scan.rows * d.scan.cols == d.scan.points.size() ? d.scan.returns() : 0;
+  if (returns == 0) {
     job_.reset();
     return fail(j.request_id, ess_msgs::scan_failed_t::SIM_FAILED, "the scan has no points (nothing in range of the sensor)");
   }
-  d.sensor_pose_world = j.sensor_pose;
-  const std::string sum = bridge::scanChecksum(d);
-  d.meta["checksum"] = sum;
-  d.meta["request_id"] = std::to_string(j.request_id);
-  d.meta["utime"] = std::to_string(utime);
-  d.meta["backend"] = backend_.name();
+  // The pose the node was given: GROUND_TRUTH_POSE until localization publishes one - flagged.
+  d.scan.pose = j.sensor_pose;
+  d.scan.pose_kind = io::PoseKind::GroundTruth;
+  const std::string sum = bridge::scanChecksum(d.scan);
+  d.scan.meta["checksum"] = sum;
+  d.scan.meta["request_id"] = std::to_string(j.request_id);
+  d.scan.meta["utime"] = std::to_string(utime);
+  d.scan.meta["backend"] = backend_.name();
   try {
-    io::legacy::writeScan(j.path, d);  // temporary file, fsync, rename
+    if (d.truth.rows > 0) io::writeScanTruth(io::truthPathOf(j.path), d.truth);
+    io::writeScan(j.path, d.scan);  // temporary file, fsync, rename
   } catch (const std::exception& e) {
     job_.reset();
     return fail(j.request_id, ess_msgs::scan_failed_t::WRITE_FAILED, std::string("write failed: ") + e.what());
@@ -167,7 +181,7 @@ void LeicaNode::finish(std::int64_t utime) {
   m.utime = utime;
   m.request_id = j.request_id;
   m.path = j.path;
-  m.num_points = static_cast<std::int64_t>(d.points_world.size());
+  m.num_points = static_cast<std::int64_t>(returns);
   m.checksum = sum;
   bridge::poseToArrays(j.sensor_pose, m.sensor_position, m.sensor_orientation);
   m.duration_us = j.end_us - j.start_us;

@@ -55,7 +55,8 @@ void declareLeica(params::Schema& s, LeicaConfig& c) {
                      "its height [robot] terrestrial_height_m.");
   s.number("duration_s", c.duration_s, "s (simulated)", nonNegative(), "duration of one terrestrial scan (BLK360: about 3 min)");
   s.integer("sectors", c.sectors, "count", 1, 3600, "progress steps (the BLK360 turns through 12 sectors of 30 deg)");
-  s.choice("format", c.format, {{"ply", std::string("ply")}, {"pcd", std::string("pcd")}}, "scan file format");
+  s.choice("format", c.format, {{"pcd", std::string("pcd")}},
+           "scan file format: pcd, the organised scanner-frame grid with the pose (docs/scan-format.md)");
   s.count("seed", c.seed, "integer", "noise seed (request k uses seed + k)");
   s.number("moving_v_mps", c.moving_v_mps, "m/s", nonNegative(), "the base counts as moving above this speed");
   s.number("moving_w_radps", c.moving_w_radps, "rad/s", nonNegative(), "or above this turn rate");

@@ -3,7 +3,7 @@
 #include "ess/common/error.hpp"
 #include "ess/common/log.hpp"
 #include "ess/io/fs.hpp"
-#include "ess/io/legacy_scan_io.hpp"
+#include "ess/io/scan_io.hpp"
 #include "ess/io/sps_csv.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/offline_robot.hpp"
@@ -63,8 +63,11 @@ mission::MissionCore::Stopwatch steadyStopwatch() {
 std::string saveScan(const std::string& run_dir, const OfflineRobot::SpScans& s) {
   const std::string name = offlineScanName(static_cast<std::uint64_t>(s.record.index));
   if (s.reused) return name;  // read back from this very file (resume)
-  io::legacy::writeScan(run_dir + "/" + name, s.terrestrial.points_world, s.terrestrial.labels, s.terrestrial_pose,
-                {{"sensor", "terrestrial"}, {"phase", s.record.phase}, {"index", std::to_string(s.record.index)}});
+  io::Scan f = s.file;
+  f.meta["phase"] = s.record.phase;
+  // The truth first: a scan file without its truth would be a scan a resume cannot use.
+  io::writeScanTruth(io::truthPathOf(run_dir + "/" + name), s.truth);
+  io::writeScan(run_dir + "/" + name, f);
   return name;
 }
 
@@ -127,7 +130,8 @@ std::map<std::string, std::string> readStatus(const std::string& run_dir) {
 std::size_t scansIn(const std::string& run_dir) {
   std::size_t n = 0;
   std::error_code ec;
-  for (fs::directory_iterator it(run_dir + "/scans", ec), end; !ec && it != end; it.increment(ec)) ++n;
+  for (fs::directory_iterator it(run_dir + "/scans", ec), end; !ec && it != end; it.increment(ec))
+    n += it->path().extension() == ".pcd";
   return n;
 }
 
@@ -235,7 +239,7 @@ OfflineResult runMission(const std::string& prior_dir, const std::string& truth_
   const OfflineWorlds w = loadOfflineWorlds(prior_dir, truth_dir, P.resolution_m);
   const sim::AngComb comb = offlineScanners(P);
   mission::MissionCore core(w.prior, w.start_xy, missionConfigOf(P, comb), steadyStopwatch());
-  OfflineRobot robot(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m);
+  OfflineRobot robot(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m, P.pose_error);
   // Scans of an interrupted run that prepareOfflineRunDir(..., resume) kept are read back.
   if (P.save_scans) robot.reuseScansFrom(run_dir + "/scans");
 

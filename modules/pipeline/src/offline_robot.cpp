@@ -2,11 +2,14 @@
 #include <cstdio>
 #include <filesystem>
 #include "ess/common/log.hpp"
-#include "ess/io/legacy_scan_io.hpp"
+#include "ess/common/params.hpp"
+#include "ess/common/rng.hpp"
+#include "ess/io/scan_io.hpp"
 
 #include "ess/nbs/coverage.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace ess::pipeline {
 
@@ -15,12 +18,29 @@ namespace {
 // while driving.
 constexpr std::uint64_t kSeedStride = 1000003ULL;
 constexpr std::uint64_t kDriveSeedOffset = 1000000ULL;
+constexpr std::uint64_t kPoseErrorSeedOffset = 500000ULL;
 }  // namespace
 
+Eigen::Isometry3d disturbedPose(const Eigen::Isometry3d& true_pose, const PoseErrorModel& e, std::uint64_t seed) {
+  Rng rng(seed);
+  const double k = M_PI / 180.0;
+  const double dx = e.xy_m * rng.normal(), dy = e.xy_m * rng.normal(), dz = e.z_m * rng.normal();
+  const double yaw = e.yaw_deg * k * rng.normal(), pitch = e.rollpitch_deg * k * rng.normal(),
+               roll = e.rollpitch_deg * k * rng.normal();
+  Eigen::Isometry3d p = true_pose;
+  p.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix() *
+               true_pose.linear();
+  p.translation() += Eigen::Vector3d(dx, dy, dz);
+  return p;
+}
+
 OfflineRobot::OfflineRobot(const sim::MeshScene& truth_mesh, const raycast::StateGrid& truth,
-                           const sim::AngComb& scanners, std::uint64_t seed, double lidar_spacing_m)
+                           const sim::AngComb& scanners, std::uint64_t seed, double lidar_spacing_m,
+                           PoseErrorModel pose_error)
     : mesh_(truth_mesh), truth_(truth), comb_(scanners), seed_(seed), lidar_spacing_m_(lidar_spacing_m),
-      ter_(truth.geometry()) {
+      pose_error_(pose_error), ter_(truth.geometry()) {
   ter_opt_.operator_filter = false;
   ter_opt_.eraser_period = 0;
   ter_opt_.max_range_m = comb_.terrestrial.model.max_range_m;
@@ -49,7 +69,7 @@ void OfflineRobot::drive(const mission::Action& go, mission::MissionCore& core) 
 
 std::string offlineScanName(std::uint64_t index) {
   char name[64];
-  std::snprintf(name, sizeof name, "scans/scan_%02llu.ply", static_cast<unsigned long long>(index));
+  std::snprintf(name, sizeof name, "scans/scan_%02llu.pcd", static_cast<unsigned long long>(index));
   return name;
 }
 
@@ -59,16 +79,30 @@ bool OfflineRobot::readBack(std::uint64_t index, SpScans& s) const {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return false;
   try {
-    io::legacy::ScanData d = io::legacy::readScan(path);
-    const bool same_pose = (d.sensor_pose_world.translation() - s.terrestrial_pose.translation()).norm() < 1e-6 &&
-                           (d.sensor_pose_world.linear() - s.terrestrial_pose.linear()).norm() < 1e-6;
+    io::Scan f = io::readScan(path);
+    io::ScanTruth t = io::readScanTruth(io::truthPathOf(path));
+    const bool same_pose = (t.pose.translation() - s.terrestrial_pose.translation()).norm() < 1e-6 &&
+                           (t.pose.linear() - s.terrestrial_pose.linear()).norm() < 1e-6;
     if (!same_pose) {
       log::warn("resume: ", path, " was taken at another pose; scanning again");
       return false;
     }
-    s.terrestrial.sensor_pose_world = s.terrestrial_pose;
-    s.terrestrial.points_world = std::move(d.points_world);
-    s.terrestrial.labels = std::move(d.labels);
+    if (t.rows != f.rows || t.cols != f.cols) throw std::runtime_error("the truth file's grid differs from the scan's");
+    // The simulation's result as it was: the returns in grid order, at the true pose.
+    sim::SimulatedScan& r = s.terrestrial;
+    r = sim::SimulatedScan{};
+    r.sensor_pose_world = s.terrestrial_pose;
+    r.num_rays = f.points.size();
+    for (std::size_t i = 0; i < f.points.size(); ++i) {
+      if (!f.hasReturn(i)) continue;
+      r.points_sensor.push_back(f.points[i]);
+      r.points_world.push_back((s.terrestrial_pose * f.points[i].cast<double>()).cast<float>());
+      r.labels.push_back(t.labels[i]);
+      r.intensity.push_back(f.intensity[i]);
+      r.ray_index.push_back(static_cast<std::uint32_t>(i));
+    }
+    s.file = std::move(f);
+    s.truth = std::move(t);
     log::info("resume: scan ", index, " read back from ", path);
     return true;
   } catch (const std::exception& e) {
@@ -84,8 +118,24 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
   s.terrestrial_pose = comb_.terrestrial.sensorPose(at.xy.x(), at.xy.y(), at.yaw_rad);
   const auto lscan = sim::simulateScan(mesh_, comb_.lidar, lpose, seed_ * kSeedStride + 2 * index);
   s.reused = readBack(index, s);
-  if (!s.reused)
+  if (!s.reused) {
     s.terrestrial = sim::simulateScan(mesh_, comb_.terrestrial, s.terrestrial_pose, seed_ * kSeedStride + 2 * index + 1);
+    // The files: the grid in the scanner frame with the pose as the robot knows it, and the truth.
+    sim::ScanGrid g = sim::toGrid(s.terrestrial, comb_.terrestrial.model);
+    s.file.rows = s.truth.rows = g.rows;
+    s.file.cols = s.truth.cols = g.cols;
+    s.file.points = std::move(g.points_sensor);
+    s.file.intensity = std::move(g.intensity);
+    s.file.pose = disturbedPose(s.terrestrial_pose, pose_error_, seed_ * kSeedStride + kPoseErrorSeedOffset + index);
+    s.file.pose_kind = io::PoseKind::Estimated;
+    const auto& m = comb_.terrestrial.model;
+    s.file.meta = {{"sensor", m.name},
+                   {"h_res_deg", params::formatNumber(m.h_res_deg)},
+                   {"v_res_deg", params::formatNumber(m.v_res_deg)},
+                   {"index", std::to_string(index)}};
+    s.truth.pose = s.terrestrial_pose;
+    s.truth.labels = std::move(g.labels);
+  }
   core.onLidarScan(lpose, lscan.points_world);
   ter_.integrateScan(s.terrestrial_pose, s.terrestrial.points_world, ter_opt_);
   core.onTerrestrialScanDone();

@@ -70,6 +70,14 @@ void declare(params::Schema& s, EssParams& p) {
             "model division in the NBS phase (Sec. 3.4.7, variant 2): with [pk] parts_x * parts_y > 1 the next SP is "
             "chosen inside the current part until its best gain is under min_gain, then in the nearest unfinished part; "
             "when all parts are done the whole hall is open again");
+  auto& pe = p.pose_error;
+  s.number("pose_error_xy_m", pe.xy_m, "m", nonNegative(),
+           "sigma of the error in x and in y (each) of the pose written with each terrestrial scan (the robot's "
+           "estimate; the scan itself is simulated at the true pose); seeded by seed and the scan's index; 0 = exact");
+  s.number("pose_error_z_m", pe.z_m, "m", nonNegative(), "sigma of the written pose's error in z");
+  s.number("pose_error_yaw_deg", pe.yaw_deg, "deg", nonNegative(), "sigma of the written pose's error in yaw");
+  s.number("pose_error_rollpitch_deg", pe.rollpitch_deg, "deg", nonNegative(),
+           "sigma of the written pose's error in roll and in pitch (each)");
 }
 
 PlanParams EssParams::plan() const {
@@ -96,6 +104,7 @@ OfflineParams EssParams::offline() const {
   o.resolution_m = resolution_m;
   o.save_scans = save_scans;
   o.lidar_spacing_m = lidar_spacing_m;
+  o.pose_error = pose_error;
   return o;
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -42,11 +43,11 @@ RangeNoise RangeNoise::lidarOs0() {
 }
 
 ScanSpec ScanSpec::terrestrial(double res_deg, double height_m) {
-  return ScanSpec{raycast::ScannerModel::terrestrial(res_deg, height_m), RangeNoise::terrestrialBlk360()};
+  return ScanSpec{raycast::ScannerModel::terrestrial(res_deg, height_m), RangeNoise::terrestrialBlk360(), ScanEffects::none()};
 }
 
 ScanSpec ScanSpec::lidar(double h_res_deg, double v_res_deg, double height_m) {
-  return ScanSpec{raycast::ScannerModel::lidar(h_res_deg, v_res_deg, height_m), RangeNoise::lidarOs0()};
+  return ScanSpec{raycast::ScannerModel::lidar(h_res_deg, v_res_deg, height_m), RangeNoise::lidarOs0(), ScanEffects::none()};
 }
 
 ScanSpec ScanSpec::os0_128(double height_m) {
@@ -95,30 +96,109 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
                   const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed, SimulatedScan& s) {
   spec.model.checkValid();
   if (directions_sensor.size() > 0xFFFFFFFFu) throw std::invalid_argument("simulateScan: too many directions");
+  const ScanEffects& fx = spec.effects;
   s.sensor_pose_world = sensor_pose_world;
   s.num_rays = directions_sensor.size();
-  s.points_world.clear();
+  for (auto* v : {&s.points_sensor, &s.points_world}) v->clear();
   s.labels.clear();
+  s.intensity.clear();
   s.ray_index.clear();
-  s.points_world.reserve(s.num_rays);
+  s.points_sensor.reserve(s.num_rays);
   s.labels.reserve(s.num_rays);
+  s.intensity.reserve(s.num_rays);
   s.ray_index.reserve(s.num_rays);
   const Eigen::Vector3d o = sensor_pose_world.translation();
   const Eigen::Matrix3d R = sensor_pose_world.linear();
   const double r_min = spec.model.min_range_m, r_max = spec.model.max_range_m;
   const bool noisy = !spec.noise.isZero();
-  Rng rng(seed);
+  const double ang_sigma = fx.angular_sigma_deg * M_PI / 180.0;
+  const double cos_max_inc = fx.max_incidence_deg >= 90.0 ? -1.0 : std::cos(fx.max_incidence_deg * M_PI / 180.0);
+  Rng rng(seed);                                   // range noise: one normal per kept point
+  Rng ang_rng(seed ^ 0x9E3779B97F4A7C15ULL);      // pointing error: two normals per ray
+  Rng mix_rng(seed ^ 0xC2B2AE3D27D4EB4FULL);      // mixed pixels
+  const auto& planes = scene.impl().planes;
+  // The beam: the nominal direction, off by the pointing error when there is one.
+  auto beam = [&](std::size_t i) -> Eigen::Vector3d {
+    const Eigen::Vector3d dn = directions_sensor[i].cast<double>().normalized();
+    if (ang_sigma <= 0.0) return (R * dn).normalized();
+    const Eigen::Vector3d e1 = (std::abs(dn.z()) < 0.9 ? dn.cross(Eigen::Vector3d::UnitZ()) : dn.cross(Eigen::Vector3d::UnitX())).normalized();
+    const Eigen::Vector3d e2 = dn.cross(e1);
+    const double a = ang_sigma * ang_rng.normal(), b = ang_sigma * ang_rng.normal();
+    return (R * (dn + a * e1 + b * e2)).normalized();
+  };
   // tnear 0: the first surface is what the beam meets, measured or not.
-  scene.impl().traceFan(
-      o, directions_sensor.size(), 0.0, r_max,
-      [&](std::size_t i) { return (R * directions_sensor[i].cast<double>()).normalized().eval(); },
-      [&](std::size_t i, const Eigen::Vector3d& d, double r, std::uint32_t, std::int32_t label) {
-        if (!(r >= r_min && r <= r_max)) return;
-        const double measured = noisy ? r + spec.noise.sigmaM(r) * rng.normal() : r;
-        s.points_world.push_back((o + d * measured).cast<float>());
-        s.labels.push_back(label);
-        s.ray_index.push_back(static_cast<std::uint32_t>(i));
-      });
+  scene.impl().traceFan(o, directions_sensor.size(), 0.0, r_max, beam,
+                        [&](std::size_t i, const Eigen::Vector3d& d, double r, std::uint32_t face, std::int32_t label) {
+    if (!(r >= r_min && r <= r_max)) return;
+    const double cos_inc = face < planes.size() ? std::abs(planes[face].head<3>().dot(d)) : 1.0;
+    const double refl = fx.reflectivityOf(label);
+    if (cos_inc < cos_max_inc) return;  // grazing: lost
+    if (fx.min_signal > 0.0 && refl * cos_inc * std::min(1.0, 100.0 / (r * r)) < fx.min_signal) return;  // too dark / far
+    const double measured = noisy ? r + spec.noise.sigmaM(r) * rng.normal() : r;
+    const Eigen::Vector3d dn = directions_sensor[i].cast<double>().normalized();
+    s.points_sensor.push_back((dn * measured).cast<float>());
+    s.labels.push_back(label);
+    s.intensity.push_back(static_cast<std::uint8_t>(std::clamp(std::lround(255.0 * refl * cos_inc), 0L, 255L)));
+    s.ray_index.push_back(static_cast<std::uint32_t>(i));
+  });
+  if (fx.mixed_pixel_probability > 0.0) {
+    const std::size_t cols = gridColumns(spec.model);
+    std::vector<double> range(s.points_sensor.size());  // as measured, before any mixing
+    for (std::size_t k = 0; k < range.size(); ++k) range[k] = s.points_sensor[k].cast<double>().norm();
+    for (std::size_t k = 1; k < s.points_sensor.size(); ++k) {
+      const std::uint32_t a = s.ray_index[k - 1], b = s.ray_index[k];
+      if (b != a + 1 || (cols > 0 && b % cols == 0)) continue;  // neighbours in one row only
+      const double ra = range[k - 1], rb = range[k];
+      if (std::abs(ra - rb) <= fx.mixed_pixel_min_jump_m) continue;
+      if (mix_rng.uniform() >= fx.mixed_pixel_probability) continue;
+      const std::size_t far = ra > rb ? k - 1 : k;
+      const double near_r = std::min(ra, rb), far_r = std::max(ra, rb);
+      const double mixed = near_r + mix_rng.uniform() * (far_r - near_r);
+      s.points_sensor[far] = (s.points_sensor[far].cast<double>() * (mixed / s.points_sensor[far].cast<double>().norm())).cast<float>();
+    }
+  }
+  s.points_world.resize(s.points_sensor.size());
+  for (std::size_t k = 0; k < s.points_sensor.size(); ++k)
+    s.points_world[k] = (sensor_pose_world * s.points_sensor[k].cast<double>()).cast<float>();
+}
+
+double ScanEffects::reflectivityOf(std::int32_t label) const {
+  if (label < 0) return reflectivity_shell;
+  return std::find(dark_objects.begin(), dark_objects.end(), label) != dark_objects.end() ? dark_reflectivity
+                                                                                           : reflectivity_objects;
+}
+
+ScanEffects ScanEffects::terrestrialBlk360() {
+  ScanEffects e;
+  e.angular_sigma_deg = 0.018;
+  e.max_incidence_deg = 85.0;
+  e.min_signal = 0.01;
+  e.mixed_pixel_probability = 0.3;
+  e.mixed_pixel_min_jump_m = 0.05;
+  return e;
+}
+
+std::size_t gridColumns(const raycast::ScannerModel& model) {
+  return static_cast<std::size_t>(std::ceil(model.h_fov_deg / model.h_res_deg - 1e-6));  // as raycast::directionSet
+}
+
+ScanGrid toGrid(const SimulatedScan& scan, const raycast::ScannerModel& model) {
+  ScanGrid g;
+  g.cols = gridColumns(model);
+  if (g.cols == 0 || scan.num_rays % g.cols != 0)
+    throw std::invalid_argument("toGrid: " + std::to_string(scan.num_rays) + " rays are not a grid of " + std::to_string(g.cols) + " columns");
+  g.rows = scan.num_rays / g.cols;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  g.points_sensor.assign(scan.num_rays, Eigen::Vector3f(nan, nan, nan));
+  g.intensity.assign(scan.num_rays, 0);
+  g.labels.assign(scan.num_rays, -2);
+  for (std::size_t k = 0; k < scan.points_sensor.size(); ++k) {
+    const std::uint32_t i = scan.ray_index[k];
+    g.points_sensor[i] = scan.points_sensor[k];
+    g.intensity[i] = scan.intensity[k];
+    g.labels[i] = scan.labels[k];
+  }
+  return g;
 }
 
 }  // namespace ess::sim

@@ -1,6 +1,23 @@
 #include "ess/sim/sensor_config.hpp"
 
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+
 namespace ess::sim {
+
+std::vector<std::int32_t> darkObjects(const std::string& ids) {
+  std::vector<std::int32_t> out;
+  std::istringstream in(ids);
+  for (std::string w; in >> w;) {
+    char* end = nullptr;
+    const long v = std::strtol(w.c_str(), &end, 10);
+    if (w.empty() || *end != '\0' || v < 0 || v > 0x7fffffff)
+      throw std::invalid_argument("dark_objects: '" + w + "' is not an object id (a non-negative integer)");
+    out.push_back(static_cast<std::int32_t>(v));
+  }
+  return out;
+}
 
 void declare(params::Schema& s, SensorsConfig& c) {
   world::declare(s, c.robot);
@@ -8,6 +25,26 @@ void declare(params::Schema& s, SensorsConfig& c) {
                                    "0.1/0.1 deg; Tab. 4.6 names 0.05 deg). Its height is [robot] terrestrial_height_m.");
   raycast::declare(s, c.terrestrial);
   s.boolean("noise", c.terrestrial_noise, "BLK360 range noise (4 mm at 10 m, at least 1 mm)");
+  auto& e = c.terrestrial_effects;
+  s.number("angular_sigma_deg", e.angular_sigma_deg, "deg", params::between(0, 1),
+           "beam-pointing error, one normal per axis across the beam; the point is reported along the nominal "
+           "direction (0.018: the datasheet's 6 mm 3D accuracy at 10 m beside its 4 mm range accuracy); 0 = off");
+  s.number("max_incidence_deg", e.max_incidence_deg, "deg", params::between(0, 90),
+           "returns whose incidence angle (beam to surface normal) exceeds this are lost (grazing); 90 = none lost");
+  s.number("min_signal", e.min_signal, "1", params::fraction(),
+           "a return is lost when reflectivity * cos(incidence) * min(1, (10 m / range)^2) is below this (dark, far "
+           "or grazing surfaces); 0 = never");
+  s.number("reflectivity_shell", e.reflectivity_shell, "1", params::fraction(), "reflectivity of the floor, walls, roof and pillars");
+  s.number("reflectivity_objects", e.reflectivity_objects, "1", params::fraction(), "reflectivity of the objects");
+  s.text("dark_objects", c.terrestrial_dark_objects,
+         "space-separated object ids (the layout's row index, the scans' label) with dark_reflectivity (black "
+         "machines); empty = none");
+  s.check([&c] { darkObjects(c.terrestrial_dark_objects); });
+  s.number("dark_reflectivity", e.dark_reflectivity, "1", params::fraction(), "reflectivity of the dark_objects");
+  s.number("mixed_pixel_probability", e.mixed_pixel_probability, "1", params::fraction(),
+           "at a depth edge (neighbours in a row more than mixed_pixel_min_jump_m apart) the farther return is, with "
+           "this probability, placed at a uniform random range between the two; 0 = off");
+  s.number("mixed_pixel_min_jump_m", e.mixed_pixel_min_jump_m, "m", params::positive(), "range jump that makes a depth edge");
   s.section("scanner.lidar", "The Ouster OS0-like LiDAR (10 Hz; Tab. 4.4 Ang comb 0: 0.2/0.7 deg). Its height is "
                              "[robot] lidar_height_m.");
   raycast::declare(s, c.lidar);
@@ -24,6 +61,9 @@ ScanSpec terrestrialSpec(const SensorsConfig& c) {
   s.model.name = "terrestrial";
   s.model.sensor_height_m = h;
   if (!c.terrestrial_noise) s.noise = RangeNoise::none();
+  s.effects = c.terrestrial_effects;
+  s.effects.dark_objects.clear();
+  s.effects.dark_objects = darkObjects(c.terrestrial_dark_objects);
   return s;
 }
 

@@ -4,7 +4,7 @@
 // instead of throwing; toLcm() throws std::invalid_argument on input that cannot be encoded.
 
 #include "ess/bridge/types.hpp"
-#include "ess/io/legacy_scan_io.hpp"
+#include "ess/io/scan_io.hpp"
 
 #include <ess_msgs/image_t.hpp>
 #include <ess_msgs/lidar_scan_t.hpp>
@@ -53,9 +53,10 @@ void poseToArrays(const Eigen::Isometry3d& pose, double position[3], double orie
 /// Rejects non-finite values and a quaternion whose norm is not 1 +- 1e-3 (it is normalised).
 Result<Eigen::Isometry3d> poseFromArrays(const double position[3], const double orientation[4]);
 
-/// The checksum of a scan's content (points, then labels, little-endian bytes), FNV-1a 64-bit,
+/// The checksum of a scan's content (rows, cols, then each return: cell index, x y z, intensity;
+/// little-endian bytes), FNV-1a 64-bit,
 /// as "fnv1a64:<16 lowercase hex digits>". Identical for the data written and read back.
-std::string scanChecksum(const io::legacy::ScanData& scan);
+std::string scanChecksum(const io::Scan& scan);
 
 /// The planar pose (x, y, yaw) of a 3D pose, and back (z = 0 unless given).
 Eigen::Vector3d toPlanar(const Eigen::Isometry3d& pose);

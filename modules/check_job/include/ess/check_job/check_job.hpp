@@ -24,6 +24,8 @@ struct CheckJobOptions {
   int max_scans = 0;                  ///< > 0: only the first N scans of each run
   std::vector<int> sp_series;         ///< first-k-scan checks of the main run (Fig. 4.18)
   bool overwrite = false;
+  std::string poses_file;             ///< registered poses of the main run ("" = RUN/registration/poses.csv if any)
+  bool use_estimated_poses = false;   ///< accept scans that carry only an unregistered estimated pose
 };
 
 /// Which model the density's reference points were sampled on (Sec. 4.1.2: "the point cloud
@@ -60,7 +62,8 @@ struct CheckTimings {
 struct CheckJobResult {
   // Inputs.
   std::string prior_dir, run_dir;
-  std::size_t scans = 0;                              ///< of the main run
+  std::size_t scans = 0;                              ///< of the main run (used)
+  RunScans scan_poses;                                ///< the main run's scans and where their poses came from
   CheckParams params;
   std::shared_ptr<const world::Scene> prior;          ///< the prior scene (pictures)
   bool have_truth = false;

@@ -109,3 +109,27 @@ ScanTruth readScanTruth(const std::string& path);
 std::string poseProblem(const Eigen::Isometry3d& pose);
 
 }  // namespace ess::io
+
+namespace ess::io {
+
+/// One row of a registration's poses file (<mission>/registration/poses.csv, written by
+/// ess-register): CSV (ess/io/csv.hpp) with the header `scan,status,x_m,y_m,z_m,qw,qx,qy,qz`;
+/// scan = the scan file's name (scan_03.pcd), status = registered | failed, the pose scanner ->
+/// hall (a failed row's pose fields may be empty).
+struct ScanPoseRow {
+  std::string scan;
+  bool registered = false;
+  Eigen::Isometry3d pose{Eigen::Isometry3d::Identity()};
+  int line = 0;  ///< where it was read (0: not read from a file)
+};
+/// Reads a poses file; every problem is an ess::ParseError naming the file and line: a missing or
+/// different header, a short row, an unknown status, a number that does not parse, a registered
+/// pose that is NaN or whose quaternion is not unit (not a rotation), a scan named twice.
+std::vector<ScanPoseRow> readScanPoses(const std::string& path);
+/// Writes a poses file atomically (%.17g numbers); throws std::invalid_argument for a registered
+/// row whose pose is not a finite rotation.
+void writeScanPoses(const std::string& path, const std::vector<ScanPoseRow>& rows);
+/// The header line's fields.
+const std::vector<std::string>& scanPosesHeader();
+
+}  // namespace ess::io

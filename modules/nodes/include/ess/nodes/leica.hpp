@@ -3,11 +3,13 @@
 // SCAN_REQUEST it accepts (or refuses with a reason on SCAN_FAILED: busy, moving, no pose, a bad
 // name), reports progress on SCAN_PROGRESS as the head turns through its sectors over the
 // configured duration of simulated time, then acquires the scan at the pose where the scanner
-// stands, writes it atomically (temporary file, fsync, rename) with its pose and checksum, and
-// only then publishes SCAN_DONE. Moving during the scan fails it; so does an empty scan. A base
+// stands, writes it atomically (temporary file, fsync, rename) in the scanner frame with the pose
+// it was given (today the ground truth of GROUND_TRUTH_POSE, flagged pose_kind ground_truth in the
+// file; the localization pose once a later issue publishes one) and its checksum, the simulator's
+// truth beside it (.truth), and only then publishes SCAN_DONE. Moving during the scan fails it; so does an empty scan. A base
 // pose outside the backend's workspace (the hall) is not used.
 
-#include "ess/io/legacy_scan_io.hpp"
+#include "ess/io/scan_io.hpp"
 #include "ess/nodes/bus.hpp"
 #include "ess/nodes/pose_gate.hpp"
 #include "ess/sim/scan_sim.hpp"
@@ -19,12 +21,24 @@
 
 namespace ess::nodes {
 
+/// A scan as acquired: the grid in the scanner frame (its pose set by the node) and, from a
+/// simulation, its truth (rows 0: none, as from a real scanner).
+struct AcquiredScan {
+  io::Scan scan;
+  io::ScanTruth truth;
+};
+
+/// A simulated scan as files hold it: the grid in the scanner frame (meta sensor, h_res_deg,
+/// v_res_deg, rays; pose and kind left to the caller) and its truth at `sim.sensor_pose_world`.
+AcquiredScan toAcquiredScan(const sim::SimulatedScan& sim, const sim::ScanSpec& spec);
+
 /// Where the points come from: the simulation here, the BLK360's SDK on the robot.
 class ScanBackend {
  public:
   virtual ~ScanBackend() = default;
-  /// The scan from `sensor_pose_world` (world-frame points). Throws on failure.
-  virtual io::legacy::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) = 0;
+  /// The scan from `sensor_pose_world` (the scanner's own frame: the pose is only where to
+  /// simulate it). Throws on failure.
+  virtual AcquiredScan acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) = 0;
   virtual std::string name() const = 0;
   /// Where the scanner can stand (the hall); a base pose outside it is not used. Unset: anywhere.
   virtual std::optional<Eigen::AlignedBox3d> workspace() const { return std::nullopt; }
@@ -34,7 +48,7 @@ class ScanBackend {
 class SimScanBackend : public ScanBackend {
  public:
   SimScanBackend(const sim::MeshScene& scene, sim::ScanSpec spec) : scene_(scene), spec_(std::move(spec)) {}
-  io::legacy::ScanData acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) override;
+  AcquiredScan acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) override;
   std::string name() const override { return "sim:" + spec_.model.name; }
   /// The mesh's box (the hall's shell).
   std::optional<Eigen::AlignedBox3d> workspace() const override { return scene_.bounds(); }
@@ -49,7 +63,7 @@ struct LeicaConfig {
   int sectors = 12;                ///< progress steps: 12 sectors of 30 deg (Sec. 2.3)
   double sensor_height_m = 1.0;    ///< scanner origin above the base's floor point
   std::string out_dir = "scans";   ///< where scan files go (created)
-  std::string format = "ply";      ///< ply or pcd
+  std::string format = "pcd";      ///< pcd: the organised scanner-frame grid (docs/scan-format.md)
   double moving_v_mps = 0.01;      ///< faster than this (or turning) counts as moving
   double moving_w_radps = 0.01;
   std::uint64_t seed = 1;          ///< noise seed; request k uses seed + request_id

@@ -21,6 +21,7 @@ struct EssParams {
   mission::MissionConfig mission;    ///< [pk] (mission.pk), [nbs], [offline]
   bool save_scans = true;            ///< [offline]
   double lidar_spacing_m = 1.0;      ///< [offline]
+  PoseErrorModel pose_error;         ///< [offline] pose_error_*
 
   /// What ess-plan uses: [pk] with the footprint radius of [robot] and the terrestrial scanner
   /// of [scanner.terrestrial] at its [robot] mount height.

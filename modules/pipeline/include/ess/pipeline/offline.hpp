@@ -22,14 +22,28 @@ using mission::Strategy;
 using mission::parseStrategy;
 using mission::toString;
 
+/// The robot's error on the pose it writes with each terrestrial scan (issue #13): the scan is
+/// simulated at the true pose, the file carries the true pose disturbed by zero-mean normals
+/// (sigmas below; x and y each, roll and pitch each), seeded per scan. All 0: the true pose
+/// (still written as "estimated").
+struct PoseErrorModel {
+  double xy_m = 0.03, z_m = 0.01;
+  double yaw_deg = 0.5, rollpitch_deg = 0.05;
+  bool isZero() const { return xy_m <= 0 && z_m <= 0 && yaw_deg <= 0 && rollpitch_deg <= 0; }
+};
+/// `true_pose` (scanner -> hall) disturbed by the model, from ess::Rng(seed): the translation
+/// plus (N(0, xy), N(0, xy), N(0, z)), the rotation premultiplied by Rz(yaw) Ry(pitch) Rx(roll).
+Eigen::Isometry3d disturbedPose(const Eigen::Isometry3d& true_pose, const PoseErrorModel& e, std::uint64_t seed);
+
 struct OfflineParams {
   /// [offline], [nbs] and [pk]: the mission itself. runOffline replaces its terrestrial scanner
   /// and LiDAR range by the simulated scanners' (missionConfigOf).
   mission::MissionConfig mission;
   double resolution_m = 0.1;        ///< [pk] voxel edge of the models
   sim::SensorsConfig sensors;       ///< [robot], [scanner.terrestrial], [scanner.lidar]: the simulated scanners
-  bool save_scans = true;           ///< write each terrestrial scan (PLY with pose)
+  bool save_scans = true;           ///< write each terrestrial scan (scans/scan_NN.pcd + .truth)
   double lidar_spacing_m = 1.0;     ///< m, LiDAR scans while driving, one per this much path (0: at SPs only)
+  PoseErrorModel pose_error;        ///< [offline] pose_error_*: the error of the pose each scan file carries
 };
 
 /// Reads [offline] and [nbs] (and [pk], [scanner.terrestrial]) of an INI file.

@@ -4,6 +4,7 @@
 // with the seeds of ess-offline; after every scan the coverage scores of both scanners' models
 // against the truth (evaluation: the mission core never sees the truth).
 
+#include "ess/io/scan_io.hpp"
 #include "ess/mission/mission_core.hpp"
 #include "ess/nbs/dynamic_model.hpp"
 #include "ess/pipeline/offline.hpp"
@@ -17,8 +18,9 @@ namespace ess::pipeline {
 class OfflineRobot {
  public:
   /// `truth_mesh` and `truth` must outlive the robot. `seed`: the scan noise (the mission seed).
+  /// `pose_error`: the error of the pose written with each terrestrial scan (SpScans::file).
   OfflineRobot(const sim::MeshScene& truth_mesh, const raycast::StateGrid& truth, const sim::AngComb& scanners,
-               std::uint64_t seed, double lidar_spacing_m);
+               std::uint64_t seed, double lidar_spacing_m, PoseErrorModel pose_error = {});
 
   /// GoTo / ReturnToStart: the LiDAR along the planned path (one scan every lidar_spacing_m,
   /// heading along the path) fed to the core, then the goal reached exactly.
@@ -27,13 +29,16 @@ class OfflineRobot {
   /// The scans of one ScanHere.
   struct SpScans {
     ScanRecord record;               ///< the core's SP with the points and the scores
-    sim::SimulatedScan terrestrial;  ///< world frame
-    Eigen::Isometry3d terrestrial_pose{Eigen::Isometry3d::Identity()};
+    sim::SimulatedScan terrestrial;  ///< points_world: the returns at the TRUE pose (the models, the scores)
+    Eigen::Isometry3d terrestrial_pose{Eigen::Isometry3d::Identity()};  ///< the true pose
+    io::Scan file;                   ///< what the scan file holds: the grid, the ESTIMATED pose (pose_error)
+    io::ScanTruth truth;             ///< its truth file: the true pose and the labels
     bool reused = false;             ///< read back from the scan file of an interrupted run
   };
-  /// Resuming an interrupted mission: a terrestrial scan whose file DIR/scan_NN.ply exists, reads
-  /// and was taken at the same pose is read back instead of simulated (the same points, so the
-  /// mission goes on exactly as it would have); the LiDAR, cheap, is simulated again.
+  /// Resuming an interrupted mission: a terrestrial scan whose files DIR/scan_NN.pcd and
+  /// scan_NN.truth exist, read, and were taken at the same true pose is read back instead of
+  /// simulated (the same points, so the mission goes on exactly as it would have); the LiDAR,
+  /// cheap, is simulated again.
   void reuseScansFrom(std::string dir) { reuse_dir_ = std::move(dir); }
   /// ScanHere: the LiDAR scan and the terrestrial scan at the SP, yaw along the last leg; the
   /// LiDAR fed to the core, the terrestrial scan to the terrestrial model, then the scan reported
@@ -50,13 +55,15 @@ class OfflineRobot {
   sim::AngComb comb_;
   std::uint64_t seed_;
   double lidar_spacing_m_;
+  PoseErrorModel pose_error_;
   std::string reuse_dir_;
   nbs::DynamicModel ter_;
   nbs::IntegrateOptions ter_opt_;
   std::uint64_t drive_scans_ = 0;
 };
 
-/// "scans/scan_NN.ply": where an offline mission keeps its terrestrial scan number `index`.
+/// "scans/scan_NN.pcd": where an offline mission keeps its terrestrial scan number `index` (its
+/// truth beside it: io::truthPathOf).
 std::string offlineScanName(std::uint64_t index);
 
 }  // namespace ess::pipeline

@@ -24,8 +24,13 @@ struct SensorsConfig {
   raycast::ScannerModel lidar = raycast::ScannerModel::lidar(0.2, 0.7, 1.0);
   LidarPattern lidar_pattern = LidarPattern::Grid;
   bool terrestrial_noise = true;  ///< BLK360 range noise
+  ScanEffects terrestrial_effects = ScanEffects::terrestrialBlk360();  ///< pointing, losses, mixed pixels
+  std::string terrestrial_dark_objects;  ///< space-separated object ids with dark_reflectivity ("": none)
   bool lidar_noise = true;        ///< OS0 range noise
 };
+
+/// The ids of [scanner.terrestrial] dark_objects ("3 17 40"); std::invalid_argument for a bad word.
+std::vector<std::int32_t> darkObjects(const std::string& ids);
 
 /// Declares [robot], [scanner.terrestrial] and [scanner.lidar].
 void declare(params::Schema& s, SensorsConfig& c);
