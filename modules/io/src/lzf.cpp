@@ -28,11 +28,21 @@ std::string lzfCompress(const char* in_c, std::size_t n) {
     const std::uint32_t v = (std::uint32_t(in[p]) << 16) | (std::uint32_t(in[p + 1]) << 8) | in[p + 2];
     return (v * 2654435761u) >> (32 - kHashLog);
   };
+  // Incompressible stretches (the noisy float coordinates of a scan) are skipped faster: after
+  // every 64 positions without a match the step between hashed positions grows by one (the
+  // bytes stepped over go out as literals), reset by the next match (LZ4's acceleration).
+  std::size_t misses = 0;
   while (i + 2 < n) {
     const std::uint32_t h = hashAt(i);
     const std::size_t ref = table[h];
     table[h] = static_cast<std::uint32_t>(i + 1);
-    if (ref > 0 && i - (ref - 1) <= kMaxOff && std::memcmp(in + ref - 1, in + i, 3) == 0) {
+    if (!(ref > 0 && i - (ref - 1) <= kMaxOff && std::memcmp(in + ref - 1, in + i, 3) == 0)) {
+      const std::size_t step = 1 + (++misses >> 6);
+      for (std::size_t k = 0; k < step && i + 2 < n; ++k) literal(in[i++]);
+      continue;
+    }
+    misses = 0;
+    {
       const std::size_t r = ref - 1, off = i - r - 1;
       const std::size_t max_len = std::min(kMaxLen, n - i);
       std::size_t len = 3;
@@ -53,8 +63,6 @@ std::string lzfCompress(const char* in_c, std::size_t n) {
       i = end;
       lit = 0;
       lit_ctrl = op++;
-    } else {
-      literal(in[i++]);
     }
   }
   while (i < n) literal(in[i++]);

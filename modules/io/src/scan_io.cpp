@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -205,11 +206,24 @@ Parsed parseHeader(const std::string& path, detail::DataFile& file) {
   return P;
 }
 
+// A byte buffer left uninitialised (every byte is written before it is read): no 70 MB memset.
+struct Bytes {
+  std::unique_ptr<char[]> p;
+  std::size_t n = 0;
+  void resize(std::size_t k) {
+    p.reset(new char[k]);
+    n = k;
+  }
+  char* data() { return p.get(); }
+  const char* data() const { return p.get(); }
+  std::size_t size() const { return n; }
+};
+
 // The uncompressed data of the file (AoS records, or the SoA columns of binary_compressed).
-std::vector<char> rawData(const std::string& path, detail::DataFile& file, const Parsed& P) {
+Bytes rawData(const std::string& path, detail::DataFile& file, const Parsed& P) {
   const std::size_t avail = file.availableFrom(P.pcd.data_offset);
   file.startData(P.pcd.data_offset);
-  std::vector<char> raw;
+  Bytes raw;
   if (!P.compressed) {
     if (P.raw_bytes > avail)
       throw ParseError(path, 0, "truncated: " + std::to_string(P.n) + " points need " + std::to_string(P.raw_bytes) +
@@ -227,7 +241,8 @@ std::vector<char> rawData(const std::string& path, detail::DataFile& file, const
   if (sizes[0] > avail - sizeof sizes)
     throw ParseError(path, 0, "truncated: " + std::to_string(sizes[0]) + " compressed bytes announced, the file has " +
                                   std::to_string(avail - sizeof sizes));
-  std::vector<char> packed(sizes[0]);
+  Bytes packed;
+  packed.resize(sizes[0]);
   if (!file.take(packed.data(), packed.size())) throw ParseError(path, 0, "truncated: the data ended early (the file shrank while read)");
   raw.resize(P.raw_bytes);
   if (!detail::lzfDecompress(packed.data(), packed.size(), raw.data(), raw.size()))
@@ -235,7 +250,7 @@ std::vector<char> rawData(const std::string& path, detail::DataFile& file, const
   return raw;
 }
 
-float f32At(const std::vector<char>& raw, const Col& c, std::size_t i) {
+float f32At(const Bytes& raw, const Col& c, std::size_t i) {
   float v;
   std::memcpy(&v, raw.data() + c.base + i * c.stride, 4);
   return v;
@@ -244,7 +259,7 @@ float f32At(const std::vector<char>& raw, const Col& c, std::size_t i) {
 // Calls sink(i, p_scanner) for each cell with a return, in grid order; an infinite coordinate (a
 // NaN one marks no return) is a ParseError. Returns the count of returns.
 template <class Sink>
-std::size_t eachReturn(const std::string& path, const std::vector<char>& raw, const Parsed& P, Sink&& sink) {
+std::size_t eachReturn(const std::string& path, const Bytes& raw, const Parsed& P, Sink&& sink) {
   std::size_t returns = 0;
   for (std::size_t i = 0; i < P.n; ++i) {
     const Eigen::Vector3f p(f32At(raw, P.x, i), f32At(raw, P.y, i), f32At(raw, P.z, i));
@@ -331,7 +346,7 @@ Scan readScan(const std::string& path) {
   detail::DataFile file(path);
   checkExtension(path);
   const Parsed P = parseHeader(path, file);
-  const std::vector<char> raw = rawData(path, file, P);
+  const Bytes raw = rawData(path, file, P);
   Scan s;
   s.rows = P.header.rows;
   s.cols = P.header.cols;
@@ -346,7 +361,7 @@ Scan readScan(const std::string& path) {
   eachReturn(path, raw, P, [&](std::size_t i, const Eigen::Vector3f& p) {
     s.points[i] = p;
     if (u8) {
-      s.intensity[i] = static_cast<std::uint8_t>(raw[P.intensity.base + i * P.intensity.stride]);
+      s.intensity[i] = static_cast<std::uint8_t>(raw.data()[P.intensity.base + i * P.intensity.stride]);
     } else if (other) {  // a float intensity in [0, 1] or an integer one: scaled to 8 bits
       const double v = detail::decode(raw.data() + P.intensity.base + i * P.intensity.stride, P.intensity.type);
       const double s8 = P.intensity.type == detail::Ty::F32 || P.intensity.type == detail::Ty::F64 ? v * 255.0 : v;
@@ -361,7 +376,7 @@ ScanPoints readScanPoints(const std::string& path, const std::function<bool(cons
   detail::DataFile file(path);
   checkExtension(path);
   const Parsed P = parseHeader(path, file);
-  const std::vector<char> raw = rawData(path, file, P);
+  const Bytes raw = rawData(path, file, P);
   ScanPoints out;
   out.header = P.header;
   out.pose = pose ? *pose : P.header.pose;
