@@ -7,7 +7,7 @@ ess_add_gtest(test_world SOURCES world/test_mesh.cpp world/test_layout.cpp world
 ess_add_gtest(test_world_catalogue SOURCES world/test_catalogue.cpp
   DEPS ess::world LABELS unit)
 ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_grid_io.cpp io/test_world_io.cpp io/test_sps_csv.cpp
-  io/test_codec.cpp io/test_fs.cpp
+  io/test_codec.cpp io/test_fs.cpp io/test_scan_io.cpp
   DEPS ess::io ess::world ess::octomap LABELS integration)
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")
@@ -19,7 +19,7 @@ ess_add_gtest(test_apps_plan SOURCES apps/test_ess_plan.cpp
 add_dependencies(test_apps_plan ess-plan ess-world)
 ess_add_gtest(test_raycast SOURCES raycast/test_raycast.cpp DEPS ess::raycast ess::world ess::octomap LABELS unit)
 ess_add_gtest(test_nbs SOURCES ess/test_nbs.cpp DEPS ess::ess ess::raycast ess::world LABELS unit)
-ess_add_gtest(test_sim SOURCES sim/test_sim.cpp DEPS ess::sim ess::io ess::world LABELS unit)
+ess_add_gtest(test_sim SOURCES sim/test_sim.cpp sim/test_scan_effects.cpp DEPS ess::sim ess::io ess::world LABELS unit)
 ess_add_gtest(test_nbs_models SOURCES ess/test_nbs_models.cpp DEPS ess::ess ess::raycast ess::world LABELS unit)
 ess_add_gtest(test_apps_offline SOURCES apps/test_ess_offline.cpp
   DEPS ess::io ess::common LABELS integration TIMEOUT 900)
@@ -34,7 +34,7 @@ add_dependencies(test_lcm_processes ess-launch ess-husky ess-leica ess-renderer)
 ess_add_gtest(test_check SOURCES check/test_check.cpp DEPS ess::check ess::world LABELS unit)
 ess_add_gtest(test_check_report SOURCES check/test_check_report.cpp DEPS ess::check_job ess::world LABELS unit)
 ess_add_gtest(test_apps_check SOURCES check/test_ess_check.cpp
-  DEPS ess::sim ess::io ess::world ess::common LABELS integration TIMEOUT 600)
+  DEPS ess::nodes ess::sim ess::io ess::world ess::common LABELS integration TIMEOUT 600)
 add_dependencies(test_apps_check ess-check)
 if(TARGET ess::render)
   ess_add_gtest(test_lcm_render SOURCES lcm/test_render.cpp DEPS ess::render ess::nodes LABELS integration)
@@ -81,4 +81,13 @@ if(TARGET ess::render)
   ess_add_gtest(test_localization SOURCES localization/test_localization.cpp
     DEPS ess::slamdrive ess::localization ess::render ess::io ess::world LABELS integration)
   target_include_directories(test_localization PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
+
+# PCL reads the scan files (docs/scan-format.md). VTK kept out as in apps/ess-bench.
+set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)
+find_package(PCL 1.13 QUIET COMPONENTS common io)
+if(PCL_FOUND)
+  ess_add_gtest(test_scan_pcl SOURCES io/test_scan_pcl.cpp DEPS ess::io LABELS unit)
+  target_include_directories(test_scan_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(test_scan_pcl PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_IO_LIBRARIES})
 endif()
