@@ -32,7 +32,7 @@ Commands:
                                  templates/) and ground_truth.csv (name, dx, dy, dz, dyaw, shifted).
       --preset P         small (1/3 of objects, N(0, 0.01 m^2)), medium (2/3, N(0, 0.25 m^2)),
                          big (all, N(0, 1 m^2)), nine (3 manipulators, 4 lifters, 2 others,
-                         0.10-0.20 m in x, y or both)
+                         0.10-0.20 m in x, y or both), real (also re-posed, removed, added)
       --seed N           random seed (default 1)
       --force            replace DIR if it exists
   check WORLD_DIR                Parse and place a world; report overlaps and a start inside an
@@ -90,7 +90,7 @@ int cmdDisturb(int argc, char** argv) {
   ess::Args a(argc, argv, 2, {"help", "force"}, {"out", "preset", "seed"});
   if (a.flag("help")) { std::cout << kUsage; return 0; }
   const std::string dir = requireOne(a, "WORLD_DIR"), out = requireOut(a);
-  if (!a.has("preset")) throw ess::UsageError("--preset is required (small, medium, big, nine)");
+  if (!a.has("preset")) throw ess::UsageError("--preset is required (small, medium, big, nine, real)");
   ess::world::DisturbConfig cfg;
   try { cfg.preset = ess::world::parseDisturbPreset(a.get("preset", "")); }
   catch (const std::invalid_argument& e) { throw ess::UsageError(e.what()); }

@@ -42,7 +42,35 @@ params::Schema hallSchema(HallFile& f) {
   return s;
 }
 
+// templates/<name>.parts.ini: the fixed base of an articulated template.
+params::Schema partsSchema(world::TemplateParts& p) {
+  params::Schema s;
+  s.section("parts", "The part of an articulated template fixed to the floor (docs/world-format.md).");
+  s.number("base_max_z_m", p.base_max_z_m, "m", params::positive(),
+           "the base is the part of the mesh below this height (template frame): it decides in place / shifted");
+  s.number("reach_m", p.reach_m, "m", params::nonNegative(),
+           "x-y radius about the base's centre that every configuration stays within (measured points there are "
+           "the object's, not unexpected equipment)");
+  return s;
+}
+
 }  // namespace
+
+world::TemplateParts readTemplateParts(const std::string& path) {
+  world::TemplateParts p;
+  p.base_max_z_m = 0.5;
+  const params::Schema schema = partsSchema(p);
+  const params::Document doc = params::Document::parse(readFile(path), path);
+  if (!doc.hasSection("parts")) throw ParseError(path, 0, "no [parts] section");
+  schema.apply(doc);
+  doc.rejectUnused(schema.known());
+  return p;
+}
+
+void writeTemplateParts(const std::string& path, const world::TemplateParts& parts, const std::string& title) {
+  world::TemplateParts p = parts;
+  writeFileAtomic(path, "# " + title + "\n" + partsSchema(p).print());
+}
 
 world::HallConfig readHallIni(const std::string& path) {
   if (!fs::is_regular_file(path)) throw IoError(path + ": missing (a world needs world.ini)");
@@ -135,6 +163,8 @@ WorldFiles loadWorld(const std::string& dir_in) {
     std::string first;
     for (int k = 0; k < 3 && std::getline(head, first); ++k)
       if (first.rfind("# category: ", 0) == 0) t.category = first.substr(12);
+    const std::string parts = w.templates_dir + "/" + stem + ".parts.ini";
+    if (fs::is_regular_file(parts)) t.parts = readTemplateParts(parts);
     w.templates.emplace(stem, std::move(t));
     loaded.insert(stem);
   }
@@ -145,7 +175,11 @@ void writeTemplates(const std::string& templates_dir, const std::vector<world::T
   std::error_code ec;
   fs::create_directories(templates_dir, ec);
   if (ec) throw IoError(templates_dir + ": cannot create: " + ec.message());
-  for (const auto& t : catalogue) writeObj(templates_dir + "/" + t.name + ".obj", t.mesh, "category: " + t.category);
+  for (const auto& t : catalogue) {
+    writeObj(templates_dir + "/" + t.name + ".obj", t.mesh, "category: " + t.category);
+    if (t.parts.articulated())
+      writeTemplateParts(templates_dir + "/" + t.name + ".parts.ini", t.parts, t.name + ": articulated template");
+  }
 }
 
 }  // namespace ess::io

@@ -64,6 +64,9 @@ int disturbWorldJob(const std::string& dir, const world::DisturbConfig& cfg, con
   std::printf("disturbed %s (%s, seed %llu): %zu of %zu objects shifted (max %.3f m), %zu could not be placed\n",
               dir.c_str(), world::toString(cfg.preset).c_str(), static_cast<unsigned long long>(cfg.seed),
               s.num_shifted, s.num_objects, s.max_offset_m, s.num_failed);
+  if (cfg.preset == world::DisturbPreset::Real)
+    std::printf("  %zu manipulators re-posed, %zu objects removed, %zu unknown objects added\n", s.num_reposed,
+                s.num_removed, s.num_added);
   std::printf("  world in %s, ground truth in %s/ground_truth.csv\n", out.c_str(), out.c_str());
   return 0;
 }

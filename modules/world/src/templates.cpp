@@ -10,6 +10,7 @@
 #include "ess/world/primitives.hpp"
 
 #include <cmath>
+#include <stdexcept>
 #include <utility>
 
 namespace ess::world {
@@ -71,7 +72,11 @@ class Builder {
   Builder& prismY(const std::vector<Vector2d>& outline_xz, double y0, double y1) {
     return add(prim::prismY(outline_xz, y0, y1));
   }
-  Mesh take() { return std::move(mesh_); }
+  Mesh take() {
+    Mesh m = std::move(mesh_);
+    mesh_ = Mesh{};
+    return m;
+  }
 
  private:
   Mesh mesh_;
@@ -100,7 +105,19 @@ struct ArmSpec {
   bool gripper = false;  ///< gripper (box jaws) instead of a spot-welding tip
 };
 
-Mesh buildManipulator(const ArmSpec& s) {
+// The part fixed to the floor: foot plate, pedestal and the rotating base's drum (A1 turns about
+// its axis, so the drum looks the same in every configuration). Its top, in the template frame.
+double baseTopZ(const ArmSpec& s) { return s.ped_h + s.base_h - 0.01; }
+// Farthest reach of any configuration from the A1 axis (x-y), with the tool and some margin.
+double reachOf(const ArmSpec& s) { return s.sh_off + 0.12 + s.l1 + s.l2 + 0.15 + s.tool + 0.2; }
+
+// `q` offsets the template's configuration: A1 turns everything above the base about the A1 axis
+// (the template's z axis before normalisation), A2, A3, A5 add to th1, th2, th3.
+Mesh buildManipulator(const ArmSpec& spec, const JointPose& q = {}) {
+  ArmSpec s = spec;
+  s.th1 += q.a2_rad * 180.0 / kPi;
+  s.th2 += q.a3_rad * 180.0 / kPi;
+  s.th3 += q.a5_rad * 180.0 / kPi;
   Builder b;
   const double hw = 0.5 * s.ped_w;
   // Foot plate and pedestal.
@@ -119,6 +136,7 @@ Mesh buildManipulator(const ArmSpec& s) {
   // Rotating base (A1) and carousel.
   b.cylZ(s.base_r, z_base, z_base + s.base_h, 0, 0, 24);
   const double z_top = z_base + s.base_h;
+  Mesh base = b.take();  // what A1 does not move
   const Vector3d S(s.sh_off, 0.0, z_top + s.sh_h);
   b.boxMM(-0.5 * s.base_r, -0.5 * s.sh_w, z_top, s.sh_off + 0.12, 0.5 * s.sh_w, S.z() + 0.05);
   // A1 motor at the back of the carousel
@@ -160,7 +178,10 @@ Mesh buildManipulator(const ArmSpec& s) {
   // Energy supply (dress pack) box on top of the upper arm.
   b.beam(S + 0.3 * s.l1 * d1 + Vector3d(0, 0, 1.1 * s.r1), S + 0.8 * s.l1 * d1 + Vector3d(0, 0, 1.1 * s.r1),
          0.12, 0.08);
-  return b.take();
+  Isometry3d turn = Isometry3d::Identity();
+  turn.linear() = Eigen::AngleAxisd(q.a1_rad, Vector3d::UnitZ()).toRotationMatrix();
+  base.append(b.take().transformed(turn));
+  return base;
 }
 
 std::vector<std::pair<std::string, ArmSpec>> manipulatorSpecs() {
@@ -611,9 +632,13 @@ std::vector<TemplateModel> buildTemplateCatalogue() {
   std::vector<TemplateModel> out;
   auto put = [&out](const std::string& name, const std::string& category, Mesh mesh) {
     normalizeTemplate(mesh);
-    out.push_back(TemplateModel{name, category, std::move(mesh)});
+    out.push_back(TemplateModel{name, category, std::move(mesh), {}});
   };
-  for (const auto& [name, spec] : manipulatorSpecs()) put(name, "manipulator", buildManipulator(spec));
+  for (const auto& [name, spec] : manipulatorSpecs()) {
+    put(name, "manipulator", buildManipulator(spec));
+    out.back().parts.base_max_z_m = baseTopZ(spec);
+    out.back().parts.reach_m = reachOf(spec);
+  }
   put("car_body_holder", "car_body_holder", buildCarBodyHolder());
   put("car_body_holder_loaded", "car_body_holder", buildCarBodyHolderLoaded());
   put("type_tag_reader", "type_tag_reader", buildTypeTagReader());
@@ -651,6 +676,27 @@ std::vector<TemplateModel> buildTemplateCatalogue() {
   put("tool_changer", "tool_changer", buildToolChanger());
   put("operator_panel", "operator_panel", buildOperatorPanel());
   return out;
+}
+
+bool isPoseableManipulator(const std::string& name) {
+  for (const auto& [n, spec] : manipulatorSpecs())
+    if (n == name) return true;
+  return false;
+}
+
+TemplateModel reposedManipulator(const std::string& name, const JointPose& q, const std::string& new_name) {
+  for (const auto& [n, spec] : manipulatorSpecs()) {
+    if (n != name) continue;
+    Mesh home = buildManipulator(spec);
+    const Eigen::Vector3d t = normalizeTemplate(home);  // the catalogue template's frame
+    Mesh posed = buildManipulator(spec, q);
+    posed.translate(t);
+    TemplateModel m{new_name, "manipulator", std::move(posed), {}};
+    m.parts.base_max_z_m = baseTopZ(spec);
+    m.parts.reach_m = reachOf(spec);
+    return m;
+  }
+  throw std::invalid_argument("reposedManipulator: '" + name + "' is no manipulator of the built-in catalogue");
 }
 
 }  // namespace ess::world

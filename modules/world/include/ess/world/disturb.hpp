@@ -15,9 +15,11 @@ enum class DisturbPreset {
   Medium,  ///< 2/3 of the objects, N(0, 0.25 m^2)
   Big,     ///< all objects, N(0, 1 m^2)
   Nine,    ///< 3 manipulators, 4 lifters, 2 others shifted by 0.10-0.20 m in x, y or both
+  Real,    ///< a real hall (issue #17): 4 manipulators re-posed (2 of them also shifted), 6 more objects
+           ///< shifted by 0.10-0.20 m, 3 objects removed, 4 unknown objects (0.35-1.2 m) added
 };
 
-/// Parses "small", "medium", "big", "nine"; throws std::invalid_argument otherwise.
+/// Parses "small", "medium", "big", "nine", "real"; throws std::invalid_argument otherwise.
 DisturbPreset parseDisturbPreset(const std::string& name);
 std::string toString(DisturbPreset p);
 
@@ -34,6 +36,17 @@ struct ObjectDeviation {
   double dx_m = 0, dy_m = 0, dz_m = 0, dyaw_rad = 0;
   bool shifted = false;        ///< selected and actually moved
   bool placement_failed = false;  ///< selected but no free spot found: left in place
+  bool removed = false;        ///< taken out of the hall (no row in the disturbed layout)
+  bool reposed = false;        ///< a manipulator in another joint configuration (its template: template_name)
+  JointPose joints;            ///< the joint offsets of a re-posed manipulator
+  std::string template_name;   ///< the re-posed template's name ("" when not re-posed)
+};
+
+/// An object the prior does not know, added to the disturbed layout.
+struct AddedObject {
+  std::string name, template_name;
+  double x_m = 0, y_m = 0, yaw_rad = 0;            ///< layout pose (z = 0)
+  double size_x_m = 0, size_y_m = 0, height_m = 0;  ///< template extent along its own axes
 };
 
 struct DisturbResult {
@@ -42,6 +55,9 @@ struct DisturbResult {
   std::size_t num_selected = 0;
   std::size_t num_shifted = 0;
   std::size_t num_failed = 0;
+  std::size_t num_removed = 0, num_reposed = 0;
+  std::vector<AddedObject> added;              ///< rows appended to the layout
+  std::vector<TemplateModel> new_templates;    ///< re-posed manipulators and added objects' meshes
 };
 
 /// Draws the disturbance. No moved object overlaps another footprint, a pillar, or leaves the
