@@ -32,6 +32,7 @@ ess_add_gtest(test_lcm_processes SOURCES lcm/test_processes.cpp DEPS ess::nodes 
 target_include_directories(test_lcm_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_lcm_processes ess-launch ess-husky ess-leica ess-renderer)
 ess_add_gtest(test_check SOURCES check/test_check.cpp DEPS ess::check ess::world LABELS unit)
+ess_add_gtest(test_check_real SOURCES check/test_check_real.cpp DEPS ess::check ess::sim ess::world LABELS unit)
 ess_add_gtest(test_check_report SOURCES check/test_check_report.cpp DEPS ess::check_job ess::world LABELS unit)
 ess_add_gtest(test_apps_check SOURCES check/test_ess_check.cpp
   DEPS ess::sim ess::io ess::world ess::common LABELS integration TIMEOUT 600)

@@ -5,6 +5,8 @@
 #include "ess/check/classify.hpp"
 #include "ess/io/scan_io.hpp"
 #include "ess/io/world_io.hpp"
+#include "ess/pipeline/offline.hpp"
+#include "ess/pipeline/world_disturb.hpp"
 #include "ess/sim/mesh_scene.hpp"
 #include "ess/sim/scan_sim.hpp"
 #include "ess/world/disturb.hpp"
@@ -280,10 +282,93 @@ Json benchCheckFactory(const std::string& source_dir, const std::string& scratch
   const double peak_rss_mb = static_cast<double>(u.ru_maxrss) / 1024.0;  // before the baseline's own memory
   {
     std::map<std::string, check::TruthOffset> tr;
-    for (const auto& o : d.deviations) tr[o.name] = check::TruthOffset{o.dx_m, o.dy_m, o.dz_m, o.dyaw_rad, o.shifted};
+    for (const auto& o : d.deviations)
+      tr[o.name] = check::TruthOffset{o.dx_m, o.dy_m, o.dz_m, o.dyaw_rad, o.shifted, false, false};
     pclBaseline(prior, r, params.check, tr, j);
   }
   j["check_factory.peak_rss_mb"] = peak_rss_mb;
+  fs::remove_all(dir);
+  return j;
+}
+
+Json benchCheckReal(const std::string& source_dir, const std::string& scratch_dir) {
+  const std::string prior_dir = source_dir + "/datasets/worlds/factory";
+  const std::string dir = scratch_dir + "/check_real";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  // The 'real' factory (seed 1) and the default mission on it (params/ess.ini), as ess-world
+  // disturb and ess-offline write them.
+  const auto t0 = Clock::now();
+  world::DisturbConfig dc;
+  dc.preset = world::DisturbPreset::Real;
+  dc.seed = 1;
+  pipeline::disturbWorld(io::loadWorld(prior_dir), dc, dir + "/truth", true);
+  const auto op = pipeline::readOfflineParams(source_dir + "/params/ess.ini");
+  pipeline::prepareOfflineRunDir(dir + "/mission", true);
+  const auto mission = pipeline::runOffline(prior_dir, dir + "/truth", op, dir + "/mission");
+  const auto t1 = Clock::now();
+  checkjob::CheckJobOptions opt;
+  opt.run_dirs = {dir + "/mission"};
+  opt.prior_dir = prior_dir;
+  opt.truth = dir + "/truth";
+  opt.out_dir = dir + "/report";
+  opt.overwrite = true;
+  const auto params = checkjob::readCheckParams(source_dir + "/params/check.ini");
+  const auto r = checkjob::runCheckJob(opt, params, {}, false);
+  const auto t2 = Clock::now();
+  const Json summary = checkjob::summaryJson(r);
+
+  Json j = Json::object();
+  j["check_real.mission_s"] = seconds(t0, t1);
+  j["check_real.seconds"] = seconds(t1, t2);
+  j["check_real.read_s"] = r.timings.read_s;
+  j["check_real.density_s"] = r.timings.density_s;
+  j["check_real.registration_s"] = r.timings.registration_s;
+  j["check_real.evidence_s"] = r.timings.evidence_s;
+  j["check_real.scans"] = static_cast<unsigned long>(mission.scans.size());
+  j["check_real.objects"] = static_cast<unsigned long>(r.objects.size());
+  for (const char* k : {"check.missing", "check.unexpected", "check.configuration_differs", "check.not_enough_data",
+                        "check.accuracy@0.005", "check.accuracy@0.01", "check.accuracy@0.02", "check.accuracy@0.05",
+                        "check.sensitivity@0.02", "check.median_xy_error_m", "check.p90_xy_error_m", "check.rays_cast",
+                        "check.missing_tp", "check.missing_fp", "check.missing_fn", "check.configuration_tp",
+                        "check.configuration_fp", "check.configuration_fn", "check.added_found",
+                        "check.added_max_centre_error_m", "check.added_max_size_error_m", "check.unexpected_unmatched"})
+    if (const Json* v = jsonFind(summary, k)) j[std::string("check_real.") + (k + 6)] = *v;
+  // The targets: every re-posed manipulator's base judged right at 0.02 m, every removed
+  // object missing, every added object of at least 0.3 m found, no false "shifted".
+  int reposed = 0, bases_right = 0, removed = 0, removed_missing = 0, false_shifted = 0;
+  for (const auto& o : r.objects) {
+    const check::TruthOffset* t = r.truthOf(o.name);
+    if (!t) continue;
+    const bool ok = o.status == check::ObjectStatus::Ok;
+    if (t->reposed) {
+      ++reposed;
+      bases_right += ok && check::isShifted(o.dx_m, o.dy_m, 0.02) == check::isShifted(t->dx_m, t->dy_m, 0.02);
+    }
+    if (t->removed) {
+      ++removed;
+      removed_missing += o.status == check::ObjectStatus::Missing;
+    }
+    false_shifted += ok && r.shifted(o) && !check::isShifted(t->dx_m, t->dy_m, 0.02);
+  }
+  int added_big = 0, added_big_found = 0;
+  for (std::size_t k = 0; k < r.truth.added.size() && k < r.added_matches.size(); ++k) {
+    const auto& a = r.truth.added[k];
+    if (std::max({a.size_x_m, a.size_y_m, a.height_m}) < 0.3) continue;
+    ++added_big;
+    added_big_found += r.added_matches[k].cluster != 0;
+  }
+  j["check_real.reposed"] = reposed;
+  j["check_real.reposed_bases_right"] = bases_right;
+  j["check_real.target_reposed_bases_right"] = reposed;
+  j["check_real.removed"] = removed;
+  j["check_real.removed_missing"] = removed_missing;
+  j["check_real.target_removed_missing"] = removed;
+  j["check_real.added_0_3m"] = added_big;
+  j["check_real.added_0_3m_found"] = added_big_found;
+  j["check_real.target_added_0_3m_found"] = added_big;
+  j["check_real.false_shifted"] = false_shifted;
+  j["check_real.target_false_shifted"] = 0;
   fs::remove_all(dir);
   return j;
 }

@@ -18,4 +18,14 @@ namespace ess::bench {
 /// *_index_s (building the reference cloud's index, part of the times), icp_align_speedup_vs_pcl*
 /// (without the index), *_mean_iterations, pcl_icp*_at_max_iterations.
 Json benchCheckFactory(const std::string& source_dir, const std::string& scratch_dir);
+
+/// The check of a real hall (issue #17): the default factory disturbed with the 'real' preset
+/// (seed 1: re-posed manipulators, removed and added objects, shifts), the default offline mission
+/// on it (params/ess.ini, as ess-offline; ~5-8 min on 2 cores), then ess-check's job with the truth.
+/// Keys check_real.*: mission_s, seconds (the check), read_s, density_s, registration_s,
+/// evidence_s, missing, unexpected, configuration_differs, not_enough_data, accuracy@..., the
+/// findings against the truth (missing_tp/fp/fn, configuration_tp/fp/fn, added_found, ...), and
+/// the targets beside the measured values: reposed_bases_right (of reposed), removed_missing (of
+/// removed), added_0_3m_found (of added_0_3m), false_shifted (target 0).
+Json benchCheckReal(const std::string& source_dir, const std::string& scratch_dir);
 }  // namespace ess::bench

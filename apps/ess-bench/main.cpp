@@ -53,6 +53,7 @@ Benchmarks:
   lcm_throughput      OS0-128 LiDAR-scan messages/s through LCM udpm on loopback without loss (private netns)
   lidar_render_egl    OS0-128 scans/s by EGL depth rendering (CFBORender) on the factory, vs Embree
   check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
+  check_real          the 'real' factory (re-posed, removed, added; issue #17): the default mission, then the check (slow)
 )";
 
 struct Context {
@@ -106,6 +107,7 @@ const std::map<std::string, Bench>& registry() {
       {"terrestrial_scan", [](const Context& c) { return ess::bench::benchTerrestrialScan(c.source_dir); }},
       {"lidar_render", [](const Context& c) { return ess::bench::benchLidarScan(c.source_dir); }},
       {"check_factory", [](const Context& c) { return ess::bench::benchCheckFactory(c.source_dir, c.scratch_dir); }},
+      {"check_real", [](const Context& c) { return ess::bench::benchCheckReal(c.source_dir, c.scratch_dir); }},
       {"lcm_throughput", [](const Context& c) { return ess::bench::benchLcmThroughput(c.source_dir); }},
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
   };

@@ -65,6 +65,35 @@ void declare(params::Schema& s, CheckConfig& c) {
            "smallest eigenvalue of sum(n_xy n_xy^T) over the inliers (1 cm thinned): how many points' worth of "
            "constraint the data give in the worst x-y direction");
   s.number("seen_distance_m", c.seen_distance_m, "m", positive(), "a model sample this close to a measured point counts as seen");
+  // articulated equipment
+  s.number("config_deviation_m", c.config_deviation_m, "m", positive(),
+           "articulated templates (templates/<name>.parts.ini): a measured point above the base farther than this "
+           "from the template's surface, at the base's estimated pose, deviates");
+  s.number("config_differs_fraction", c.config_differs_fraction, "unitless", fraction(),
+           "\"configuration differs\" when at least this fraction of the points above the base deviates");
+  s.integer("config_min_points", c.config_min_points, "count", 1, 1000000000, "points above the base needed to compare the configuration");
+  // missing equipment
+  s.integer("ray_stride", c.ray_stride, "count", 1, 1000000,
+            "every ray_stride-th point of each scan is cast from the scan's pose through the prior objects' surfaces");
+  s.number("ray_tolerance_m", c.ray_tolerance_m, "m", positive(),
+           "a return within this of the first prior surface on its ray hit that surface; farther beyond it, the ray "
+           "passed through where the surface should be");
+  s.integer("missing_min_rays", c.missing_min_rays, "count", 1, 1000000000,
+            "rays through an unjudged object's prior surface needed to call it missing (else: not enough data)");
+  s.number("missing_through_fraction", c.missing_through_fraction, "unitless", fraction(),
+           "of the rays that reached the object's prior surface (through or hit), at least this fraction passed through");
+  // unexpected equipment
+  s.number("unexpected_voxel_m", c.unexpected_voxel_m, "m", positive(), "voxel of the hall-wide occupancy for unexpected equipment");
+  s.integer("unexpected_stride", c.unexpected_stride, "count", 1, 1000000, "every n-th point of a scan enters the hall-wide occupancy");
+  s.number("unexpected_distance_m", c.unexpected_distance_m, "m", positive(),
+           "an occupied voxel farther than this from every object's surface (at its estimated pose when judged) is "
+           "unexplained");
+  s.number("unexpected_floor_band_m", c.unexpected_floor_band_m, "m", nonNegative(), "points below this height are floor");
+  s.number("unexpected_shell_band_m", c.unexpected_shell_band_m, "m", nonNegative(),
+           "points this close to a wall, a pillar or the roof are hall shell");
+  s.integer("unexpected_min_points", c.unexpected_min_points, "count", 1, 1000000000, "scan points an unexplained cluster needs to be reported");
+  s.number("unexpected_min_size_m", c.unexpected_min_size_m, "m", nonNegative(),
+           "an unexplained cluster is reported when its largest extent (footprint or height) reaches this");
   // density
   s.number("density_max_m", c.density_max_m, "m", positive(),
            "density distances are capped here; at the cap a reference point counts as unseen (Fig. 3.10, 4.17)");

@@ -161,6 +161,8 @@ void offsetsFromMotion(const Eigen::Isometry3d& motion, const Eigen::Vector3d& o
   r.dyaw_rad = std::atan2(R(1, 0), R(0, 0));
 }
 
-const char* toString(ObjectStatus s) { return s == ObjectStatus::Ok ? "ok" : "not_enough_data"; }
+const char* toString(ObjectStatus s) {
+  return s == ObjectStatus::Ok ? "ok" : s == ObjectStatus::Missing ? "missing" : "not_enough_data";
+}
 
 }  // namespace ess::check

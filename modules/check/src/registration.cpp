@@ -83,7 +83,33 @@ class Registrar {
       for (std::size_t j = 0; j < n; ++j)
         if (i != j && crop_[i].overlaps(claim_[j])) neighbours_[i].push_back(static_cast<int>(j));
     spacing_ = 1.0 / std::sqrt(c.icp_reference_density_per_m2);
+    // Articulated objects: the base's samples (below the band's top in the template frame).
+    base_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& o = s.objects[i];
+      if (!o.parts.articulated()) continue;
+      SurfaceSamples b;
+      const auto& all = models_[i]->samples();
+      const Eigen::Isometry3f inv = o.pose.inverse().cast<float>();
+      const float top = static_cast<float>(o.parts.base_max_z_m);
+      for (std::size_t k = 0; k < all.points.size(); ++k)
+        if ((inv * all.points[k]).z() <= top) {
+          b.points.push_back(all.points[k]);
+          b.normals.push_back(all.normals[k]);
+        }
+      if (b.points.size() < 50) continue;  // too small a base: judged as a whole
+      world::Aabb bb;
+      for (const auto& p : b.points) bb.extend(p.cast<double>());
+      auto part = std::make_unique<BasePart>();
+      part->bounds = bb;
+      part->crop = expand(bb, c.crop_margin_m, c.crop_margin_m, 0.0);
+      part->model = std::make_unique<SurfaceModel>(std::move(b));
+      part->ref = Eigen::Vector3d(bb.center().x(), bb.center().y(), o.pose.translation().z());
+      base_[i] = std::move(part);
+    }
   }
+
+  bool hasBase(std::size_t i) const { return static_cast<bool>(base_[i]); }
 
   const std::vector<int>& neighbours(std::size_t i) const { return neighbours_[i]; }
 
@@ -144,9 +170,67 @@ class Registrar {
   }
 
   // `motion[j]`: the current estimate of object j (true = motion * prior); `trusted[j]`: use it
-  // for claims (else the prior pose).
+  // for claims (else the prior pose). An articulated object: its base decides when judged.
   ObjectResult run(std::size_t i, const std::vector<Eigen::Isometry3d>& motion, const std::vector<char>& trusted,
                    bool second_pass) const {
+    const auto& o = scene_.objects[i];
+    const Part whole{models_[i].get(), crop_[i], o.bounds, o.pose.translation()};
+    if (!base_[i]) return runPart(i, whole, motion, trusted, second_pass);
+    const BasePart& B = *base_[i];
+    ObjectResult b = runPart(i, Part{B.model.get(), B.crop, B.bounds, B.ref}, motion, trusted, second_pass);
+    ObjectResult r;
+    if (b.status == ObjectStatus::Ok) {
+      r = std::move(b);
+      r.by_base = true;
+    } else {
+      r = runPart(i, whole, motion, trusted, second_pass);
+      if (r.status != ObjectStatus::Ok) {  // neither: the base's verdict, which decides
+        b.reason = "base: " + b.reason;
+        r = std::move(b);
+      }
+    }
+    r.articulated = true;
+    if (r.status == ObjectStatus::Ok) compareConfiguration(i, r, motion, trusted);
+    return r;
+  }
+
+  // The measured points above the base against the whole template at the estimated pose.
+  void compareConfiguration(std::size_t i, ObjectResult& r, const std::vector<Eigen::Isometry3d>& motion,
+                            const std::vector<char>& trusted) const {
+    const auto& o = scene_.objects[i];
+    const Eigen::Isometry3d to_model = r.motion.inverse();
+    Box box = crop_[i];
+    const Eigen::Vector3f t = (r.motion * base_[i]->ref - base_[i]->ref).cast<float>();
+    box.lo.head<2>() += t.head<2>();
+    box.hi.head<2>() += t.head<2>();
+    const Gathered g = gather(i, box, neighbours_[i], motion, trusted, to_model);
+    const Eigen::Isometry3d to_template = o.pose.inverse() * to_model;
+    const double top = o.parts.base_max_z_m + 0.03;
+    const float d2 = static_cast<float>(cfg_.config_deviation_m * cfg_.config_deviation_m);
+    const Eigen::Vector2d axis = base_[i]->ref.head<2>();
+    std::size_t upper = 0, dev = 0;
+    for (const auto& p : g.pts) {
+      const Eigen::Vector3d q = to_model * p.cast<double>();
+      if ((to_template * p.cast<double>()).z() <= top) continue;
+      if (o.parts.reach_m > 0 && (q.head<2>() - axis).norm() > o.parts.reach_m) continue;
+      ++upper;
+      if (models_[i]->nearestWithin(q.cast<float>(), d2).second >= d2) ++dev;
+    }
+    r.upper_points = upper;
+    r.deviating_fraction = upper ? static_cast<double>(dev) / static_cast<double>(upper) : 0.0;
+    r.configuration_differs =
+        static_cast<int>(upper) >= cfg_.config_min_points && r.deviating_fraction >= cfg_.config_differs_fraction;
+  }
+
+  struct Part {
+    const SurfaceModel* model;
+    Box crop;
+    world::Aabb bounds;
+    Eigen::Vector3d ref;  // the point whose offsets are reported
+  };
+
+  ObjectResult runPart(std::size_t i, const Part& P, const std::vector<Eigen::Isometry3d>& motion,
+                       const std::vector<char>& trusted, bool second_pass) const {
     const auto& o = scene_.objects[i];
     ObjectResult r;
     r.id = o.id;
@@ -154,8 +238,8 @@ class Registrar {
     r.template_name = o.template_name;
     r.category = o.category;
     const Eigen::Isometry3d start = (second_pass && trusted[i]) ? motion[i].inverse() : Eigen::Isometry3d::Identity();
-    Gathered g = gather(i, crop_[i], neighbours_[i], motion, trusted, start);
-    const SurfaceModel& model = *models_[i];
+    Gathered g = gather(i, P.crop, neighbours_[i], motion, trusted, start);
+    const SurfaceModel& model = *P.model;
     IcpResult best;
     bool have = false;
     if (static_cast<int>(g.pts.size()) >= cfg_.min_inliers) {
@@ -164,7 +248,7 @@ class Registrar {
       have = true;
       if (best.fitness < cfg_.coarse_below_fitness) {
         r.coarse_search = true;
-        const IcpResult c = coarse(model, o, g.pts, i, start, cfg_.coarse_window_m, cfg_.coarse_step_m,
+        const IcpResult c = coarse(model, P.bounds.center(), g.pts, i, start, cfg_.coarse_window_m, cfg_.coarse_step_m,
                                    cfg_.coarse_yaw_step_rad, std::max(2 * cfg_.inlier_distance_m, spacing_));
         if (better(c, best)) best = c;
       }
@@ -172,14 +256,15 @@ class Registrar {
     // Far moves (the 'medium' preset): a wider crop and a coarser grid around the prior.
     if (cfg_.wide_window_m > cfg_.coarse_window_m && (!have || best.fitness < cfg_.wide_below_fitness)) {
       const double m = cfg_.wide_window_m + cfg_.crop_margin_m;
-      const Box wide = expand(o.bounds, m, cfg_.crop_margin_m, cfg_.crop_margin_z_m);
+      Box wide = expand(P.bounds, m, cfg_.crop_margin_m, cfg_.crop_margin_z_m);
+      wide.hi.z() = P.crop.hi.z();
       std::vector<int> nbrs;
       for (std::size_t j = 0; j < scene_.objects.size(); ++j)
         if (j != i && wide.overlaps(claim_[j])) nbrs.push_back(static_cast<int>(j));
       Gathered gw = gather(i, wide, nbrs, motion, trusted, start);
       if (static_cast<int>(gw.pts.size()) >= cfg_.min_inliers) {
         r.coarse_search = true;
-        const IcpResult c = coarse(model, o, gw.pts, i, Eigen::Isometry3d::Identity(), cfg_.wide_window_m,
+        const IcpResult c = coarse(model, P.bounds.center(), gw.pts, i, Eigen::Isometry3d::Identity(), cfg_.wide_window_m,
                                    cfg_.wide_step_m, 2 * cfg_.coarse_yaw_step_rad, 0.5 * cfg_.wide_step_m);
         // Judge both on the wide crop's points (the same footing).
         const IcpResult cw = model.evaluate(gw.pts, c.measured_to_model, cfg_);
@@ -194,10 +279,10 @@ class Registrar {
     // Re-centre: after a move of more than a quarter of the margin part of the object may lie
     // outside the prior crop (ICP then slides a face along); crop again around the estimate.
     for (int rep = 0; rep < 2 && have; ++rep) {
-      const Eigen::Vector3d c0 = o.bounds.center();
+      const Eigen::Vector3d c0 = P.bounds.center();
       const Eigen::Vector3d t = best.measured_to_model.inverse() * c0 - c0;
       if (t.head<2>().norm() < 0.25 * cfg_.crop_margin_m) break;
-      Box b = crop_[i];
+      Box b = P.crop;
       b.lo.head<2>() += t.head<2>().cast<float>();
       b.hi.head<2>() += t.head<2>().cast<float>();
       std::vector<int> nbrs;
@@ -208,7 +293,7 @@ class Registrar {
       const auto icp_pts = subsample(gr.pts, static_cast<std::size_t>(cfg_.icp_max_points), cfg_.seed + 53ULL * i);
       IcpResult rc = model.icp(icp_pts, best.measured_to_model, cfg_);
       if (rc.fitness < cfg_.coarse_below_fitness) {  // a face slid along: search around the estimate
-        const IcpResult cc = coarse(model, o, gr.pts, i, best.measured_to_model, cfg_.coarse_window_m, cfg_.coarse_step_m,
+        const IcpResult cc = coarse(model, P.bounds.center(), gr.pts, i, best.measured_to_model, cfg_.coarse_window_m, cfg_.coarse_step_m,
                                     cfg_.coarse_yaw_step_rad, std::max(2 * cfg_.inlier_distance_m, spacing_));
         if (better(cc, rc)) rc = cc;
       }
@@ -244,7 +329,7 @@ class Registrar {
     std::size_t ns = 0;
     for (char c : seen) ns += c;
     r.seen_fraction = seen.empty() ? 0.0 : static_cast<double>(ns) / static_cast<double>(seen.size());
-    offsetsFromMotion(best.measured_to_model.inverse(), o.pose.translation(), r);
+    offsetsFromMotion(best.measured_to_model.inverse(), P.ref, r);
     char buf[96];
     if (static_cast<int>(r.inliers) < cfg_.min_inliers) {
       r.reason = "too few inliers (" + std::to_string(r.inliers) + ")";
@@ -272,11 +357,10 @@ class Registrar {
 
   // Grid search over (x, y, yaw) about `centre` (measured -> model), scoring the points within
   // `tol_m` of the model; the best separated hypotheses are refined by ICP.
-  IcpResult coarse(const SurfaceModel& model, const world::PlacedObject& o, const std::vector<Eigen::Vector3f>& pts,
+  IcpResult coarse(const SurfaceModel& model, const Eigen::Vector3d& c, const std::vector<Eigen::Vector3f>& pts,
                    std::size_t i, const Eigen::Isometry3d& centre, double window_m, double step_m, double yaw_step_rad,
                    double tol_m) const {
     const auto sp = subsample(pts, static_cast<std::size_t>(cfg_.coarse_max_points), cfg_.seed + 77ULL * i);
-    const Eigen::Vector3d c = o.bounds.center();
     const float tol2 = static_cast<float>(tol_m * tol_m);
     const int nxy = static_cast<int>(std::floor(window_m / step_m + 1e-9));
     const int nyaw = static_cast<int>(std::floor(cfg_.coarse_yaw_window_rad / yaw_step_rad + 1e-9));
@@ -341,6 +425,13 @@ class Registrar {
   std::vector<Box> crop_, claim_;
   std::vector<std::vector<int>> neighbours_;
   double spacing_ = 0.02;
+  struct BasePart {
+    std::unique_ptr<SurfaceModel> model;
+    Box crop;
+    world::Aabb bounds;
+    Eigen::Vector3d ref{Eigen::Vector3d::Zero()};
+  };
+  std::vector<std::unique_ptr<BasePart>> base_;  // null: rigid
 };
 
 }  // namespace

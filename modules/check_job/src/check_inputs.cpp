@@ -27,8 +27,9 @@ std::vector<std::string> splitCsv(const std::string& line) {
 
 // One data row of ground_truth.csv (after the header).
 std::pair<std::string, check::TruthOffset> parseTruthRow(const std::vector<std::string>& f, const std::string& path,
-                                                         int ln) {
-  if (f.size() != 6) throw ParseError(path, ln, "expected 6 columns, found " + std::to_string(f.size()));
+                                                         int ln, std::size_t columns) {
+  if (f.size() != columns)
+    throw ParseError(path, ln, "expected " + std::to_string(columns) + " columns, found " + std::to_string(f.size()));
   check::TruthOffset t;
   double* v[4] = {&t.dx_m, &t.dy_m, &t.dz_m, &t.dyaw_rad};
   const char* col[4] = {"dx_m", "dy_m", "dz_m", "dyaw_rad"};
@@ -40,6 +41,12 @@ std::pair<std::string, check::TruthOffset> parseTruthRow(const std::vector<std::
   }
   if (f[5] != "yes" && f[5] != "no") throw ParseError(path, ln, "column shifted: '" + f[5] + "' is not yes or no");
   t.shifted = f[5] == "yes";
+  // The 'real' preset's columns.
+  for (std::size_t k = 6; k < columns; ++k) {
+    const char* name = k == 6 ? "removed" : "reposed";
+    if (f[k] != "yes" && f[k] != "no") throw ParseError(path, ln, std::string("column ") + name + ": '" + f[k] + "' is not yes or no");
+    (k == 6 ? t.removed : t.reposed) = f[k] == "yes";
+  }
   if (f[0].empty()) throw ParseError(path, ln, "empty name");
   return {f[0], t};
 }
@@ -53,6 +60,7 @@ TruthMap readGroundTruth(const std::string& path) {
   std::string line;
   int ln = 0;
   bool header = false;
+  std::size_t columns = 6;
   while (std::getline(in, line)) {
     ++ln;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -60,14 +68,48 @@ TruthMap readGroundTruth(const std::string& path) {
     const auto f = splitCsv(line);
     if (!header) {
       if (f.size() < 6 || f[0] != "name" || f[1] != "dx_m" || f[2] != "dy_m")
-        throw ParseError(path, ln, "expected the header name,dx_m,dy_m,dz_m,dyaw_rad,shifted");
+        throw ParseError(path, ln, "expected the header name,dx_m,dy_m,dz_m,dyaw_rad,shifted[,removed,reposed]");
+      if (f.size() == 8 && f[6] == "removed" && f[7] == "reposed") columns = 8;
       header = true;
       continue;
     }
-    auto row = parseTruthRow(f, path, ln);
+    auto row = parseTruthRow(f, path, ln, columns);
     if (!out.emplace(row).second) throw ParseError(path, ln, "duplicate name '" + row.first + "'");
   }
   if (!header) throw ParseError(path, 0, "empty ground truth (no header)");
+  return out;
+}
+
+std::vector<check::TruthAdded> readAddedObjects(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot open the added objects");
+  std::vector<check::TruthAdded> out;
+  std::string line;
+  int ln = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    ++ln;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const auto f = splitCsv(line);
+    if (!header) {
+      if (f.size() != 8 || f[0] != "name" || f[2] != "x_m")
+        throw ParseError(path, ln, "expected the header name,template,x_m,y_m,yaw_rad,size_x_m,size_y_m,height_m");
+      header = true;
+      continue;
+    }
+    if (f.size() != 8) throw ParseError(path, ln, "expected 8 columns, found " + std::to_string(f.size()));
+    check::TruthAdded a;
+    a.name = f[0];
+    double* v[6] = {&a.x_m, &a.y_m, &a.yaw_rad, &a.size_x_m, &a.size_y_m, &a.height_m};
+    for (int k = 0; k < 6; ++k) {
+      char* end = nullptr;
+      *v[k] = std::strtod(f[k + 2].c_str(), &end);
+      if (f[k + 2].empty() || *end != '\0' || !std::isfinite(*v[k]))
+        throw ParseError(path, ln, "column " + std::to_string(k + 3) + ": '" + f[k + 2] + "' is not a number");
+    }
+    out.push_back(a);
+  }
   return out;
 }
 
@@ -91,6 +133,7 @@ TruthInput readTruthInput(const std::string& truth) {
   t.csv_path = dir ? truth + "/ground_truth.csv" : truth;
   t.offsets = readGroundTruth(t.csv_path);
   if (dir && fs::is_regular_file(truth + "/layout.tsv")) t.layout_path = truth + "/layout.tsv";
+  if (dir && fs::is_regular_file(truth + "/added.csv")) t.added = readAddedObjects(truth + "/added.csv");
   if (dir && fs::is_regular_file(truth + "/disturb.json"))
     if (const auto dj = Json::parse(io::readFile(truth + "/disturb.json")); jsonFind(dj, "preset")) t.preset = dj.at("preset").get<std::string>();
   return t;

@@ -55,13 +55,21 @@ std::vector<std::vector<std::string>> scanLists(const CheckJobOptions& opt) {
 class ScanFeed {
  public:
   ScanFeed(check::MeasuredCloudBuilder& main, check::MeasuredCloudBuilder* density) : main_(main), density_(density) {}
+  /// Also the hall-wide evidence (missing and unexpected equipment): every ray_stride-th point of a
+  /// scan is a ray from its pose, every unexpected_stride-th point off floor and shell is occupancy.
+  void evidence(check::RayEvidence* rays, check::HallOccupancy* occupancy, const check::CheckConfig& c) {
+    rays_ = rays;
+    occ_ = occupancy;
+    ray_stride_ = static_cast<std::size_t>(c.ray_stride);
+    occ_stride_ = static_cast<std::size_t>(c.unexpected_stride);
+  }
 
   /// Reads `files` in order; `after(k)` runs after the k-th scan (1-based).
   void run(const std::vector<std::string>& files, bool bars, const std::function<void(std::size_t)>& after,
            const Log& say) {
     ProgressBar bar("scans");
     double wait_s = 0, add_s = 0;
-    std::vector<std::future<io::ScanPoints>> ahead(files.size());
+    std::vector<std::future<Scan>> ahead(files.size());
     auto launch = [&](std::size_t k) {
       if (k < files.size()) ahead[k] = std::async(std::launch::async, [this, &files, k] { return read(files[k]); });
     };
@@ -69,7 +77,7 @@ class ScanFeed {
     launch(1);
     for (std::size_t k = 0; k < files.size(); ++k) {
       auto tw = Clock::now();
-      const io::ScanPoints s = ahead[k].get();
+      const Scan s = ahead[k].get();
       wait_s += since(tw);
       launch(k + 2);
       tw = Clock::now();
@@ -82,10 +90,23 @@ class ScanFeed {
   }
 
  private:
-  io::ScanPoints read(const std::string& path) const {
-    return io::readScanPoints(path, [this](const Eigen::Vector3f& p) { return main_.keeps(p) || (density_ && density_->keeps(p)); });
+  struct Scan : io::ScanPoints {
+    std::vector<Eigen::Vector3f> rays, loose;  // the evidence's samples (all points, in file order)
+  };
+  Scan read(const std::string& path) const {
+    Scan out;
+    std::size_t k = 0;
+    static_cast<io::ScanPoints&>(out) = io::readScanPoints(path, [&](const Eigen::Vector3f& p) {
+      ++k;
+      if (rays_ && k % ray_stride_ == 0) out.rays.push_back(p);
+      if (occ_ && k % occ_stride_ == 0 && occ_->keeps(p)) out.loose.push_back(p);
+      return main_.keeps(p) || (density_ && density_->keeps(p));
+    });
+    return out;
   }
-  void add(const io::ScanPoints& s) {
+  void add(const Scan& s) {
+    if (rays_) rays_->addScan(s.sensor_pose_world.translation(), s.rays);
+    if (occ_) occ_->add(s.loose);
     if (!density_) {
       main_.addKept(s.points, s.points_in_file);
       return;
@@ -100,6 +121,9 @@ class ScanFeed {
   }
   check::MeasuredCloudBuilder& main_;
   check::MeasuredCloudBuilder* density_;
+  check::RayEvidence* rays_ = nullptr;
+  check::HallOccupancy* occ_ = nullptr;
+  std::size_t ray_stride_ = 16, occ_stride_ = 2;
 };
 
 // The inputs, read (and checked) before any scan.
@@ -138,7 +162,7 @@ SeriesPoint seriesPoint(int nsp, const std::vector<check::ObjectResult>& objs, c
   p.p50 = check::quantile(e, 0.5);
   p.p75 = check::quantile(e, 0.75);
   p.p90 = check::quantile(e, 0.9);
-  for (const auto& o : objs) p.not_enough += o.status != check::ObjectStatus::Ok;
+  for (const auto& o : objs) p.not_enough += o.status == check::ObjectStatus::NotEnoughData;
   for (double t : params.check.thresholds_m) p.cls.push_back(check::classify(objs, truth, t, params.report_border_m));
   return p;
 }
@@ -175,6 +199,8 @@ bool priorRegionHolds(const world::Scene& prior, const world::Scene& truth, cons
 // first-k-scan series checks on the way.
 struct MainClouds {
   std::shared_ptr<const check::MeasuredCloud> measured, density;
+  std::shared_ptr<check::RayEvidence> rays;
+  std::shared_ptr<check::HallOccupancy> occupancy;
   std::size_t received = 0, kept = 0;
   double read_s = 0;
 };
@@ -188,9 +214,14 @@ MainClouds readMainRun(const CheckJobOptions& opt, const Inputs& in, const Check
   check::MeasuredCloudBuilder builder(*in.prior, params.check);
   std::unique_ptr<check::MeasuredCloudBuilder> dbuilder;
   if (own_density) dbuilder = std::make_unique<check::MeasuredCloudBuilder>(*in.density_scene, params.check);
+  MainClouds c;
+  c.rays = std::make_shared<check::RayEvidence>(*in.prior, params.check);
+  c.occupancy = std::make_shared<check::HallOccupancy>(in.prior->hall, params.check);
   const auto t_read = Clock::now();
   double series_s = 0;
-  ScanFeed(builder, dbuilder.get()).run(files, bars, [&](std::size_t k) {
+  ScanFeed feed(builder, dbuilder.get());
+  feed.evidence(c.rays.get(), c.occupancy.get(), params.check);
+  feed.run(files, bars, [&](std::size_t k) {
     const auto& sp = opt.sp_series;
     if (std::find(sp.begin(), sp.end(), static_cast<int>(k)) == sp.end() || k == files.size()) return;
     const auto t = Clock::now();
@@ -199,7 +230,6 @@ MainClouds readMainRun(const CheckJobOptions& opt, const Inputs& in, const Check
     series_s += since(t);
     say("series: " + std::to_string(k) + " scans checked");
   }, say);
-  MainClouds c;
   c.read_s = since(t_read) - series_s;
   c.measured = std::make_shared<const check::MeasuredCloud>(builder.build());
   c.density = own_density ? std::make_shared<const check::MeasuredCloud>(dbuilder->build()) : c.measured;
@@ -228,9 +258,19 @@ void classifyAgainstTruth(CheckJobResult& r) {
 
 void countObjects(CheckJobResult& r) {
   for (const auto& o : r.objects) {
-    r.not_enough_data += o.status != check::ObjectStatus::Ok;
+    r.not_enough_data += o.status == check::ObjectStatus::NotEnoughData;
+    r.missing += o.status == check::ObjectStatus::Missing;
+    r.configuration_differs += o.status == check::ObjectStatus::Ok && o.configuration_differs;
     r.shifted_at_report_threshold += r.shifted(o);
   }
+}
+
+// The new classes against the truth: missing, configuration differs, the added objects found.
+void evaluateFindings(CheckJobResult& r) {
+  if (!r.have_truth) return;
+  r.missing_eval = check::classifyMissing(r.objects, r.truth.offsets);
+  r.configuration_eval = check::classifyConfiguration(r.objects, r.truth.offsets);
+  r.added_matches = check::matchUnexpected(r.unexpected, r.truth.added);
 }
 
 }  // namespace
@@ -275,8 +315,16 @@ CheckJobResult computeCheck(const CheckJobOptions& opt, const CheckParams& param
   r.objects = check::registerObjects(*in.prior, *clouds.measured, params.check, bars ? rbar.fn() : ProgressFn{});
   r.timings.registration_s = since(t);
 
+  // Missing (rays through the prior surfaces) and unexpected equipment (unexplained occupancy).
+  t = Clock::now();
+  check::applyRayEvidence(r.objects, clouds.rays->counts(), params.check);
+  r.rays_cast = clouds.rays->rays();
+  r.unexpected = check::findUnexpected(*in.prior, r.objects, *clouds.occupancy, params.check);
+  r.timings.evidence_s = since(t);
+
   countObjects(r);
   classifyAgainstTruth(r);
+  evaluateFindings(r);
   if (r.have_truth || !series.empty()) series.push_back(seriesPoint(static_cast<int>(r.scans), r.objects, r.truth.offsets, params));
   std::sort(series.begin(), series.end(), [](const SeriesPoint& a, const SeriesPoint& b) { return a.sps < b.sps; });
   r.series = std::move(series);

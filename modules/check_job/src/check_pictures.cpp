@@ -92,7 +92,7 @@ void drawErrorMap(const std::string& path, const CheckJobResult& r) {
   std::string titles[3];
   for (int c = 0; c < 3; ++c)
     titles[c] = std::string(names[c]) + " " + what + (c == 2 ? ", rad" : ", m") + "; squares: shifted" +
-                (truth ? " (truth)" : " (estimate)") + ", grey x: not enough data";
+                (truth ? " (truth)" : " (estimate)") + ", grey x: not enough data, red: missing, magenta: unexpected";
   const int pw = std::max(f.w() + 40, widthFor(titles[2], 0.5)), ph = f.h() + 110;
   cv::Mat img(ph * 3 + 20, pw, CV_8UC3, cv::Scalar(255, 255, 255));
   for (int c = 0; c < 3; ++c) {
@@ -104,6 +104,13 @@ void drawErrorMap(const std::string& path, const CheckJobResult& r) {
       const auto& o = res[i];
       const cv::Point p = g.px(scene.objects[i].pose.translation().x(), scene.objects[i].pose.translation().y());
       const check::TruthOffset* t = r.truthOf(o.name);
+      if (o.status == check::ObjectStatus::Missing) {
+        std::vector<cv::Point> poly;
+        for (const auto& q : scene.objects[i].footprint) poly.push_back(g.px(q.x(), q.y()));
+        if (poly.size() >= 3) cv::polylines(img, poly, true, cv::Scalar(0, 0, 220), 2, cv::LINE_AA);
+        cv::drawMarker(img, p, cv::Scalar(0, 0, 220), cv::MARKER_TILTED_CROSS, 12, 2);
+        continue;
+      }
       if (o.status != check::ObjectStatus::Ok) {
         cv::drawMarker(img, p, kGrey, cv::MARKER_TILTED_CROSS, 10, 2);
         continue;
@@ -119,6 +126,16 @@ void drawErrorMap(const std::string& path, const CheckJobResult& r) {
         cv::circle(img, p, 5, col, cv::FILLED, cv::LINE_AA);
         cv::circle(img, p, 5, kBlack, 1, cv::LINE_AA);
       }
+    }
+    // Unexpected equipment: its footprint outline and id.
+    for (const auto& u : r.unexpected) {
+      std::vector<cv::Point> poly;
+      for (const auto& q : u.hull) poly.push_back(g.px(q.x(), q.y()));
+      const cv::Scalar magenta(200, 0, 200);
+      if (poly.size() >= 3) cv::fillPoly(img, std::vector<std::vector<cv::Point>>{poly}, magenta, cv::LINE_AA);
+      const cv::Point at = g.px(u.centre.x(), u.centre.y());
+      cv::circle(img, at, 7, magenta, 2, cv::LINE_AA);
+      text(img, "U" + std::to_string(u.id), at + cv::Point(8, -6), 0.4, magenta);
     }
     colourBar(img, {40, g.y0 + g.h() + 20}, 300, 14, c == 2 ? "-0.02" : "-2 cm", "0", c == 2 ? "+0.02" : "+2 cm", true);
   }

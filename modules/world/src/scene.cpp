@@ -45,6 +45,7 @@ Scene buildScene(const HallConfig& hall, const Layout& layout, const TemplateLib
     o.name = row.name;
     o.template_name = stem;
     o.category = it->second.category;
+    o.parts = it->second.parts;
     o.pose = poseFromXyzRpy(row.xyz, row.rpy);
     o.mesh = it->second.mesh.transformed(o.pose);
     o.bounds = o.mesh.bounds();

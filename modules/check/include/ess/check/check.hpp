@@ -99,6 +99,7 @@ DensityResult computeDensity(const world::Scene& prior, const MeasuredCloud& mea
 enum class ObjectStatus {
   Ok,             ///< registered: the offsets are meaningful
   NotEnoughData,  ///< seen too little to judge (never reported as in place)
+  Missing,        ///< the scanners saw through where its surface should be: it is not there
 };
 const char* toString(ObjectStatus s);
 
@@ -119,9 +120,22 @@ struct ObjectResult {
   double xy_constraint = 0;        ///< smallest eigenvalue of sum(n_xy n_xy^T) over inliers
   bool coarse_search = false;      ///< the coarse (x, y, yaw) search ran
   int iterations = 0;              ///< ICP iterations of the chosen solution
+  // Articulated templates (TemplateParts): the base decides; the rest is compared at its pose.
+  bool articulated = false;        ///< judged by its base (the pose above is the base's)
+  bool by_base = false;            ///< the base's registration gave the pose (else the whole template's)
+  bool configuration_differs = false;  ///< the part above the base deviates from the template
+  std::size_t upper_points = 0;    ///< measured points above the base compared with the template
+  double deviating_fraction = 0;   ///< of those, farther than config_deviation_m from its surface
+  // Ray evidence (missing equipment): scan rays through the prior surface.
+  std::size_t rays_through = 0;    ///< rays whose measured return lies beyond its prior surface
+  std::size_t rays_hit = 0;        ///< rays that ended on its prior surface
 };
 
-/// Registers every object of `prior` against the measured cloud. Progress counts objects (both
+/// Registers every object of `prior` against the measured cloud. An articulated object (its
+/// template's parts) is registered twice: its base alone (crop, model and ICP restricted to the
+/// base's height band), which decides the pose when it is Ok, and the whole template (the pose
+/// when the base is not judged); then the measured points above the base are compared with the
+/// template at that pose (configuration_differs). Progress counts objects (both
 /// passes). Results in scene order.
 std::vector<ObjectResult> registerObjects(const world::Scene& prior, const MeasuredCloud& measured,
                                           const CheckConfig& config, const ProgressFn& progress = {});

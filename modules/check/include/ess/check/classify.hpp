@@ -3,6 +3,7 @@
 // |dy| exceeds the threshold; its true class uses a border value on the true offsets.
 
 #include "ess/check/check.hpp"
+#include "ess/check/evidence.hpp"
 
 #include <map>
 #include <string>
@@ -14,6 +15,14 @@ namespace ess::check {
 struct TruthOffset {
   double dx_m = 0, dy_m = 0, dz_m = 0, dyaw_rad = 0;
   bool shifted = false;
+  bool removed = false;  ///< taken out of the hall ('real' preset)
+  bool reposed = false;  ///< a manipulator in another joint configuration ('real' preset)
+};
+
+/// An object of the true hall that the prior does not know (added.csv of 'ess-world disturb').
+struct TruthAdded {
+  std::string name;
+  double x_m = 0, y_m = 0, yaw_rad = 0, size_x_m = 0, size_y_m = 0, height_m = 0;
 };
 
 /// Confusion matrix written as TN FP / FN TP; positive = shifted.
@@ -34,8 +43,31 @@ struct Classification {
   double threshold_m = 0, border_m = 0;
   Confusion matrix;
   int not_enough_data = 0;  ///< objects left out of the matrix (not judged)
+  int missing = 0;          ///< objects judged missing, left out of the matrix
   int no_truth = 0;         ///< objects without a ground-truth row, left out
 };
+
+/// A yes/no finding against the truth (missing, configuration differs): positive = the finding.
+struct EventCounts {
+  int tp = 0, fp = 0, fn = 0, tn = 0;
+};
+/// Predicted Missing against the truth's removed.
+EventCounts classifyMissing(const std::vector<ObjectResult>& results, const std::map<std::string, TruthOffset>& truth);
+/// Predicted configuration_differs (judged objects) against the truth's reposed; a re-posed object
+/// that is not judged counts as a miss.
+EventCounts classifyConfiguration(const std::vector<ObjectResult>& results, const std::map<std::string, TruthOffset>& truth);
+
+/// An added object of the truth and the unexpected cluster nearest to it (cluster 0: none within
+/// max_distance_m of its centre).
+struct AddedMatch {
+  std::string name;
+  int cluster = 0;
+  double centre_error_m = 0;     ///< x-y distance of the centres
+  double size_error_m = 0;       ///< largest difference of the footprint's sides (sorted)
+  double height_error_m = 0;     ///< |z_max - height|
+};
+std::vector<AddedMatch> matchUnexpected(const std::vector<UnexpectedCluster>& clusters, const std::vector<TruthAdded>& added,
+                                        double max_distance_m = 0.5);
 
 /// The matrix for one threshold and border: objects with status Ok and a truth row count.
 Classification classify(const std::vector<ObjectResult>& results, const std::map<std::string, TruthOffset>& truth,

@@ -59,6 +59,28 @@ struct CheckConfig {
                                                ///< (points worth of x-y constraint) (default 15)
   double seen_distance_m = 0.015;              ///< a model sample within this of a measured point is seen (default 0.015)
 
+  // --- articulated equipment (templates with a fixed base) ---------------------------------
+  double config_deviation_m = 0.03;            ///< a measured point above the base farther than this from the
+                                               ///< template's surface deviates (default 0.03)
+  double config_differs_fraction = 0.2;        ///< configuration differs at this deviating fraction (default 0.2)
+  int config_min_points = 50;                  ///< points above the base needed to compare (default 50)
+
+  // --- missing equipment (ray evidence) ----------------------------------------------------
+  int ray_stride = 16;                         ///< every ray_stride-th point of a scan is cast (default 16)
+  double ray_tolerance_m = 0.1;                ///< a return within this of the prior surface hit it (default 0.1)
+  int missing_min_rays = 20;                   ///< rays through the prior surface needed for "missing" (default 20)
+  double missing_through_fraction = 0.8;       ///< of the rays reaching the surface, this many passed through (default 0.8)
+
+  // --- unexpected equipment ----------------------------------------------------------------
+  double unexpected_voxel_m = 0.04;            ///< voxel of the hall-wide occupancy (default 0.04)
+  int unexpected_stride = 2;                   ///< every n-th scan point enters it (default 2)
+  double unexpected_distance_m = 0.15;         ///< a voxel farther than this from every (estimated) object surface
+                                               ///< is unexplained (default 0.15)
+  double unexpected_floor_band_m = 0.05;       ///< points below are floor (default 0.05)
+  double unexpected_shell_band_m = 0.1;        ///< points this close to a wall, pillar or the roof are shell (default 0.1)
+  int unexpected_min_points = 40;              ///< scan points a cluster needs (default 40)
+  double unexpected_min_size_m = 0.2;          ///< a cluster's largest extent must reach this (default 0.2)
+
   // --- density -----------------------------------------------------------------------------
   double density_max_m = 0.10;                 ///< distances are capped here; above = unseen (default 0.10)
   double density_map_cell_m = 0.25;            ///< heat-map cell (default 0.25)

@@ -13,9 +13,12 @@ namespace ess::checkjob {
 
 using TruthMap = std::map<std::string, check::TruthOffset>;
 
-/// ground_truth.csv of ess-world disturb: name,dx_m,dy_m,dz_m,dyaw_rad,shifted. ParseError with
-/// file and line on a bad row; IoError when missing.
+/// ground_truth.csv of ess-world disturb: name,dx_m,dy_m,dz_m,dyaw_rad,shifted (the 'real' preset
+/// adds removed,reposed). ParseError with file and line on a bad row; IoError when missing.
 TruthMap readGroundTruth(const std::string& path);
+
+/// added.csv of the 'real' preset: name,template,x_m,y_m,yaw_rad,size_x_m,size_y_m,height_m.
+std::vector<check::TruthAdded> readAddedObjects(const std::string& path);
 
 /// The scan files of a run directory (RUN/scans/*.ply|*.pcd, or RUN/*.ply|*.pcd), sorted by name.
 std::vector<std::string> listScans(const std::string& run_dir);
@@ -27,6 +30,7 @@ struct TruthInput {
   TruthMap offsets;
   std::string layout_path;  ///< the disturbed world's layout.tsv ("" when --truth is a CSV)
   std::string preset;       ///< disturb.json's "preset" ("" when unknown)
+  std::vector<check::TruthAdded> added;  ///< added.csv (objects the prior does not know), when present
 };
 TruthInput readTruthInput(const std::string& truth);
 

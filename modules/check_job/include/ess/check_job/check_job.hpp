@@ -5,6 +5,7 @@
 
 #include "ess/check/check.hpp"
 #include "ess/check/classify.hpp"
+#include "ess/check/evidence.hpp"
 #include "ess/check_job/check_inputs.hpp"
 #include "ess/check_job/check_params.hpp"
 #include "ess/world/scene.hpp"
@@ -53,6 +54,7 @@ struct CheckTimings {
   double read_s = 0;          ///< reading and downsampling the main run's scans
   double density_s = 0;
   double registration_s = 0;
+  double evidence_s = 0;      ///< missing and unexpected equipment after the registration
   double total_s = 0;
 };
 
@@ -71,7 +73,12 @@ struct CheckJobResult {
   // Per object (prior scene order).
   std::vector<check::ObjectResult> objects;
   int not_enough_data = 0;
+  int missing = 0;                                    ///< status Missing (rays passed through)
+  int configuration_differs = 0;                      ///< judged articulated objects whose configuration differs
   int shifted_at_report_threshold = 0;
+  // Unexpected equipment: clusters of unexplained occupancy, by decreasing size.
+  std::vector<check::UnexpectedCluster> unexpected;
+  std::size_t rays_cast = 0;                          ///< of the main run, through the prior surfaces
   // Density (Fig. 3.10, 4.17).
   check::DensityResult density;
   DensityModel density_model = DensityModel::Prior;
@@ -80,6 +87,8 @@ struct CheckJobResult {
   std::vector<std::vector<check::Classification>> classification;
   std::size_t report_border_index = 0;                ///< borders_m index of params.report_border_m
   std::vector<double> xy_errors;
+  check::EventCounts missing_eval, configuration_eval;  ///< with truth: the new findings against it
+  std::vector<check::AddedMatch> added_matches;       ///< with truth: each added object's cluster
   std::vector<SeriesPoint> series;                    ///< sorted by SPs; empty without series or truth
   ThesisReference thesis = ThesisReference::None;
   CheckTimings timings;

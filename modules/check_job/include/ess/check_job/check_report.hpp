@@ -17,7 +17,8 @@ Json summaryJson(const CheckJobResult& r);
 /// truth, errors).
 std::string objectsCsv(const CheckJobResult& r);
 
-/// The report's content: the shifted objects first, then not enough data, the classification
+/// The report's content: what to act on first (shifted, missing, configuration differs, unexpected,
+/// not enough data with where to scan again), then the classification
 /// against the truth (Tab. 4.1, 4.7) and the thesis's figures where they apply, density, pictures,
 /// the series, timings. Pictures are named by file (those writeCheckReport draws).
 doc::Document reportDocument(const CheckJobResult& r);
@@ -34,8 +35,19 @@ struct ShiftedDensity {
 };
 ShiftedDensity shiftedDensity(const CheckJobResult& r);
 
+/// Where to scan an object again: of 16 spots around it (its box's half diagonal + 1.2 m away,
+/// inside the hall), the one farthest from every other object and pillar.
+Eigen::Vector2d rescanPosition(const world::Scene& prior, std::size_t object);
+
+/// The unexpected clusters as layout rows (name unexpected_<id>, the footprint rectangle's centre
+/// and yaw, Filename unexpected_<id>.obj): what a planner pastes into the twin.
+world::Layout candidateLayout(const CheckJobResult& r);
+/// dir/layout.tsv (the candidate rows) and dir/templates/unexpected_<id>.obj (boxes of the
+/// measured footprint and height).
+void writeCandidates(const CheckJobResult& r, const std::string& dir);
+
 /// Every file into `dir` (an existing directory): pictures, objects.csv, report.md, report.html
-/// (pictures inline), summary.json.
+/// (pictures inline), summary.json, candidates/ (the unexpected equipment's layout rows).
 void writeCheckReport(const CheckJobResult& r, const std::string& dir);
 
 }  // namespace ess::checkjob

@@ -26,6 +26,7 @@ struct PlacedObject {
   Mesh mesh;                  ///< in the world frame
   Aabb bounds;                ///< of `mesh`
   Polygon2 footprint;         ///< convex hull of `mesh` on x-y, world frame
+  TemplateParts parts;        ///< the template's fixed base, when articulated
 };
 
 struct Scene {
