@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -160,6 +162,44 @@ TEST(EssWorld, DisturbNineOnTheFactory) {
   const auto r2 = run("disturb " + dataset("factory") + " --preset nine --seed 1 --out " + (t / "nine2"), t);
   ASSERT_EQ(r2.status, 0);
   EXPECT_EQ(ess::io::readFile(out + "/ground_truth.csv"), ess::io::readFile(t / "nine2/ground_truth.csv"));
+}
+
+// Issue #17: the 'real' preset re-poses, removes and adds, and records each.
+TEST(EssWorld, DisturbRealRecordsReposedRemovedAndAddedObjects) {
+  TempDir t;
+  const std::string out = t / "real";
+  const auto r = run("disturb " + dataset("factory") + " --preset real --seed 1 --out " + out, t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::ifstream csv(out + "/ground_truth.csv");
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "name,dx_m,dy_m,dz_m,dyaw_rad,shifted,removed,reposed");
+  int removed = 0, reposed = 0, rows = 0;
+  std::vector<std::string> removed_names;
+  while (std::getline(csv, line)) {
+    ++rows;
+    if (line.size() > 7 && line.substr(line.size() - 7) == ",yes,no") {
+      ++removed;
+      removed_names.push_back(line.substr(0, line.find(',')));
+    }
+    if (line.size() > 4 && line.substr(line.size() - 4) == ",yes" ) ++reposed;
+  }
+  EXPECT_EQ(removed, 3);
+  EXPECT_EQ(reposed, 4);
+  EXPECT_GE(rows, 250);
+  const std::string layout = ess::io::readFile(out + "/layout.tsv");
+  for (const auto& n : removed_names) EXPECT_EQ(layout.find("\n" + n + "\t"), std::string::npos) << n;
+  EXPECT_NE(layout.find("_posed_1"), std::string::npos);
+  EXPECT_NE(layout.find("unknown_crate_1"), std::string::npos);
+  EXPECT_TRUE(fs::is_regular_file(out + "/templates/unknown_crate.obj"));
+  EXPECT_TRUE(fs::is_regular_file(out + "/templates/kuka_type1.parts.ini"));  // sidecars travel with the world
+  const std::string added = ess::io::readFile(out + "/added.csv");
+  EXPECT_EQ(std::count(added.begin(), added.end(), '\n'), 5);  // header + 4 objects
+  const std::string rp = ess::io::readFile(out + "/reposed.csv");
+  EXPECT_EQ(std::count(rp.begin(), rp.end(), '\n'), 5);
+  // The true hall is a valid world without overlaps.
+  const auto check = run("check " + out, t);
+  EXPECT_EQ(check.status, 0) << check.out << check.err;
 }
 
 TEST(EssWorld, CommittedDatasetsMatchTheGenerators) {

@@ -98,3 +98,20 @@ TEST(WorldIo, BadIni) {
   std::filesystem::remove(d / "world.ini");
   EXPECT_THROW(io::loadWorld(d.str()), IoError);
 }
+
+// Issue #17: a template's sidecar templates/<name>.parts.ini declares its fixed base.
+TEST(WorldIo, TemplatePartsSidecarIsReadAndABadKeyNamesItsLine) {
+  test::TempDir d;
+  makeWorld(d, "a\t2\t2\t0\t0\t0\t0\tbox\n");
+  EXPECT_FALSE(io::loadWorld(d.str()).templates.at("box").parts.articulated());
+  world::TemplateParts p;
+  p.base_max_z_m = 0.4;
+  p.reach_m = 1.5;
+  io::writeTemplateParts(d / "templates/box.parts.ini", p, "box");
+  const auto w = io::loadWorld(d.str());
+  EXPECT_TRUE(w.templates.at("box").parts.articulated());
+  EXPECT_DOUBLE_EQ(w.templates.at("box").parts.base_max_z_m, 0.4);
+  EXPECT_DOUBLE_EQ(w.templates.at("box").parts.reach_m, 1.5);
+  test::writeText(d / "templates/box.parts.ini", "[parts]\nbase_max_z_m = 0.4\nbase_top = 3\n");
+  expectParseError(d, "templates/box.parts.ini", 3, "base_top");
+}

@@ -104,7 +104,8 @@ class Registrar {
       part->bounds = bb;
       part->crop = expand(bb, c.crop_margin_m, c.crop_margin_m, 0.0);
       part->model = std::make_unique<SurfaceModel>(std::move(b));
-      part->ref = Eigen::Vector3d(bb.center().x(), bb.center().y(), o.pose.translation().z());
+      part->ref = o.pose.translation();  // offsets of the layout origin, as the whole template's
+      part->axis = Eigen::Vector3d(bb.center().x(), bb.center().y(), o.pose.translation().z());
       base_[i] = std::move(part);
     }
   }
@@ -175,16 +176,23 @@ class Registrar {
                    bool second_pass) const {
     const auto& o = scene_.objects[i];
     const Part whole{models_[i].get(), crop_[i], o.bounds, o.pose.translation()};
-    if (!base_[i]) return runPart(i, whole, motion, trusted, second_pass);
-    const BasePart& B = *base_[i];
-    ObjectResult b = runPart(i, Part{B.model.get(), B.crop, B.bounds, B.ref}, motion, trusted, second_pass);
+    ObjectResult w = runPart(i, whole, motion, trusted, second_pass);
+    if (!base_[i]) return w;
+    // The whole template fits (the twin's configuration): its pose, from all of the surface.
+    // Else the base alone decides; the whole template's pose only when the base is not judged.
     ObjectResult r;
-    if (b.status == ObjectStatus::Ok) {
-      r = std::move(b);
-      r.by_base = true;
+    if (w.status == ObjectStatus::Ok && w.fitness >= cfg_.coarse_below_fitness) {
+      r = std::move(w);
     } else {
-      r = runPart(i, whole, motion, trusted, second_pass);
-      if (r.status != ObjectStatus::Ok) {  // neither: the base's verdict, which decides
+      const BasePart& B = *base_[i];
+      ObjectResult b = runPart(i, Part{B.model.get(), B.crop, B.bounds, B.ref}, motion, trusted, second_pass);
+      if (b.status == ObjectStatus::Ok) {
+        r = std::move(b);
+        r.by_base = true;
+        r.coarse_search |= w.coarse_search;
+      } else if (w.status == ObjectStatus::Ok) {
+        r = std::move(w);
+      } else {  // neither: the base's verdict, which decides
         b.reason = "base: " + b.reason;
         r = std::move(b);
       }
@@ -200,14 +208,14 @@ class Registrar {
     const auto& o = scene_.objects[i];
     const Eigen::Isometry3d to_model = r.motion.inverse();
     Box box = crop_[i];
-    const Eigen::Vector3f t = (r.motion * base_[i]->ref - base_[i]->ref).cast<float>();
+    const Eigen::Vector3f t = (r.motion * base_[i]->axis - base_[i]->axis).cast<float>();
     box.lo.head<2>() += t.head<2>();
     box.hi.head<2>() += t.head<2>();
     const Gathered g = gather(i, box, neighbours_[i], motion, trusted, to_model);
     const Eigen::Isometry3d to_template = o.pose.inverse() * to_model;
     const double top = o.parts.base_max_z_m + 0.03;
     const float d2 = static_cast<float>(cfg_.config_deviation_m * cfg_.config_deviation_m);
-    const Eigen::Vector2d axis = base_[i]->ref.head<2>();
+    const Eigen::Vector2d axis = base_[i]->axis.head<2>();
     std::size_t upper = 0, dev = 0;
     for (const auto& p : g.pts) {
       const Eigen::Vector3d q = to_model * p.cast<double>();
@@ -429,7 +437,8 @@ class Registrar {
     std::unique_ptr<SurfaceModel> model;
     Box crop;
     world::Aabb bounds;
-    Eigen::Vector3d ref{Eigen::Vector3d::Zero()};
+    Eigen::Vector3d ref{Eigen::Vector3d::Zero()};   // the reported point (the layout origin)
+    Eigen::Vector3d axis{Eigen::Vector3d::Zero()};  // the base's centre (prior)
   };
   std::vector<std::unique_ptr<BasePart>> base_;  // null: rigid
 };

@@ -261,10 +261,13 @@ void addNotEnoughData(doc::Document& d, const CheckJobResult& r) {
   for (std::size_t i = 0; i < r.objects.size(); ++i) {
     const auto& x = r.objects[i];
     if (x.status != check::ObjectStatus::NotEnoughData) continue;
-    const Eigen::Vector2d p = rescanPosition(*r.prior, i);
+    std::string where;
+    if (r.prior && i < r.prior->objects.size()) {
+      const Eigen::Vector2d p = rescanPosition(*r.prior, i);
+      where = fmt("%.1f", p.x()) + ", " + fmt("%.1f", p.y());
+    }
     t.rows.push_back({cell(x.name), cell(x.reason), cell(std::to_string(x.crop_points)), cell(fmt("%.0f %%", 100 * x.seen_fraction)),
-                      cell(std::to_string(x.rays_through) + " / " + std::to_string(x.rays_hit)),
-                      cell(fmt("%.1f", p.x()) + ", " + fmt("%.1f", p.y()))});
+                      cell(std::to_string(x.rays_through) + " / " + std::to_string(x.rays_hit)), cell(where)});
   }
   d.table(std::move(t));
 }
@@ -279,9 +282,10 @@ void addMissing(doc::Document& d, const CheckJobResult& r) {
   for (std::size_t i = 0; i < r.objects.size(); ++i) {
     const auto& x = r.objects[i];
     if (x.status != check::ObjectStatus::Missing) continue;
-    const auto& o = r.prior->objects[i];
-    t.rows.push_back({cell(x.name), cell(x.template_name), cell(fmt("%.2f", o.pose.translation().x())),
-                      cell(fmt("%.2f", o.pose.translation().y())), cell(std::to_string(x.rays_through)),
+    const bool have = r.prior && i < r.prior->objects.size();
+    const Eigen::Vector3d o = have ? Eigen::Vector3d(r.prior->objects[i].pose.translation()) : Eigen::Vector3d::Constant(NAN);
+    t.rows.push_back({cell(x.name), cell(x.template_name), cell(have ? fmt("%.2f", o.x()) : ""),
+                      cell(have ? fmt("%.2f", o.y()) : ""), cell(std::to_string(x.rays_through)),
                       cell(std::to_string(x.rays_hit)), cell(x.reason)});
   }
   d.table(std::move(t));
