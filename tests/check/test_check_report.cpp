@@ -216,3 +216,52 @@ TEST(CheckReport, CsvAndTableCellsQuoteNames) {
   const std::string md = ck::doc::toMarkdown(ck::reportDocument(r));
   EXPECT_NE(md.find("\\|one\\|"), std::string::npos);
 }
+
+// Issue #17: the report opens with what an integrator acts on, in this order; the unexpected
+// equipment's candidate rows are a layout the twin's reader takes.
+TEST(CheckReport, ActionSectionsComeFirstAndCandidatesAreLayoutRows) {
+  ck::CheckJobResult r = handMadeResult();
+  r.objects.push_back(object("gone", 0, 0));
+  r.objects.back().status = ess::check::ObjectStatus::Missing;
+  r.objects.back().rays_through = 321;
+  r.objects.back().reason = "321 scan rays passed through";
+  r.missing = 1;
+  r.objects[1].articulated = r.objects[1].by_base = r.objects[1].configuration_differs = true;
+  r.objects[1].deviating_fraction = 0.7;
+  r.configuration_differs = 1;
+  ess::check::UnexpectedCluster u;
+  u.id = 1;
+  u.centre = {2.5, -1.0};
+  u.size_x_m = 0.5;
+  u.size_y_m = 0.4;
+  u.yaw_rad = 0.2;
+  u.z_min_m = 0.05;
+  u.z_max_m = 0.5;
+  u.points = 900;
+  r.unexpected = {u};
+  const std::string md = ck::doc::toMarkdown(ck::reportDocument(r));
+  const auto at = [&](const char* h) { return md.find(h); };
+  ASSERT_NE(at("## What to act on"), std::string::npos) << md;
+  EXPECT_LT(at("## What to act on"), at("## Shifted objects"));
+  EXPECT_LT(at("## Shifted objects"), at("## Missing objects"));
+  EXPECT_LT(at("## Missing objects"), at("## Configuration differs"));
+  EXPECT_LT(at("## Configuration differs"), at("## Unexpected equipment"));
+  EXPECT_LT(at("## Unexpected equipment"), at("## Not enough data"));
+  EXPECT_LT(at("## Not enough data"), at("## Classification against the ground truth"));
+  EXPECT_NE(md.find("| gone | tpl_gone |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| kuka_1 | tpl_kuka_1 | in place |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| unexpected_1 | 2.50 | -1.00 | 0.50 x 0.40 |"), std::string::npos) << md;
+  const auto s = ck::summaryJson(r);
+  EXPECT_EQ(s.at("check.missing").get<int>(), 1);
+  EXPECT_EQ(s.at("check.unexpected").get<int>(), 1);
+  EXPECT_EQ(s.at("check.configuration_differs").get<int>(), 1);
+  // The candidate rows: a layout (Fig. A.3 format) that parses back.
+  std::stringstream tsv;
+  ess::world::writeLayout(tsv, ck::candidateLayout(r));
+  const auto l = ess::world::parseLayout(tsv, "candidates");
+  ASSERT_EQ(l.objects.size(), 1u);
+  EXPECT_EQ(l.objects[0].name, "unexpected_1");
+  EXPECT_NEAR(l.objects[0].xyz.x(), 2.5, 1e-6);
+  EXPECT_NEAR(l.objects[0].xyz.z(), 0.0, 1e-9);  // stands on the floor
+  EXPECT_NEAR(l.objects[0].rpy.z(), 0.2, 1e-6);
+}
