@@ -59,6 +59,7 @@ Benchmarks:
   lidar_render_egl    OS0-128 scans/s by EGL depth rendering (CFBORender) on the factory, vs Embree
   slam                the localizer on the factory drive (PK path, 200 m, OS0-128 10 Hz) and the corridor: ms/scan, ATE
   check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
+  check_real          the 'real' factory (re-posed, removed, added; issue #17): the default mission, then the check (slow)
 )";
 
 struct Context {
@@ -114,6 +115,7 @@ const std::map<std::string, Bench>& registry() {
       {"lidar_render", [](const Context& c) { return ess::bench::benchLidarScan(c.source_dir); }},
       {"check_factory", [](const Context& c) { return ess::bench::benchCheckFactory(c.source_dir, c.scratch_dir); }},
       {"scan_io", [](const Context& c) { return ess::bench::benchScanIo(c.source_dir, c.scratch_dir); }},
+      {"check_real", [](const Context& c) { return ess::bench::benchCheckReal(c.source_dir, c.scratch_dir); }},
       {"lcm_throughput", [](const Context& c) { return ess::bench::benchLcmThroughput(c.source_dir); }},
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
       {"slam", [](const Context& c) { return ess::bench::benchSlam(c.source_dir); }},
