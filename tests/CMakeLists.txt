@@ -77,4 +77,4 @@ add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)
 set_tests_properties(apps_mains_are_wiring PROPERTIES LABELS unit)
 # Navigation, the mission-state controller and teleop (issue #14).
-ess_add_gtest(test_navigation SOURCES navigation/test_navigation.cpp DEPS ess::navigation LABELS unit)
+ess_add_gtest(test_navigation SOURCES navigation/test_navigation.cpp navigation/test_mission_fsm.cpp DEPS ess::navigation LABELS unit)

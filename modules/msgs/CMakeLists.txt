@@ -3,7 +3,8 @@
 set(ESS_MSGS_TYPES
   pose_cov_t wheel_odom_t velocity_cmd_t lidar_scan_t image_t
   scan_request_t scan_progress_t scan_done_t scan_failed_t
-  nav_goal_t nav_status_t controller_state_t teleop_t heartbeat_t sim_clock_t sim_ack_t)
+  nav_goal_t nav_status_t controller_state_t teleop_t heartbeat_t sim_clock_t sim_ack_t
+  nav_command_t next_sp_request_t next_sp_reply_t mission_state_t)
 set(_gen_dir ${CMAKE_CURRENT_BINARY_DIR}/include)
 set(_lcm_files)
 set(_headers)

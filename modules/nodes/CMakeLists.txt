@@ -4,6 +4,6 @@
 # usable alone; the sensors the renderer drives are in ess::sensors.
 find_package(mrpt-kinematics REQUIRED)
 ess_add_module(nodes
-  SOURCES src/app.cpp src/bus.cpp src/diff_drive.cpp src/husky.cpp src/leica.cpp src/renderer.cpp src/map_picture.cpp src/params.cpp src/pose_gate.cpp
-  PUBLIC_DEPS ess::sensors ess::bridge ess::msgs ess::sim ess::io ess::world ess::common Eigen3::Eigen
+  SOURCES src/app.cpp src/bus.cpp src/command_arbiter.cpp src/controller.cpp src/nav.cpp src/teleop.cpp src/diff_drive.cpp src/husky.cpp src/leica.cpp src/renderer.cpp src/map_picture.cpp src/params.cpp src/pose_gate.cpp
+  PUBLIC_DEPS ess::navigation ess::sensors ess::bridge ess::msgs ess::sim ess::io ess::world ess::common Eigen3::Eigen
   PRIVATE_DEPS mrpt::kinematics opencv_core opencv_imgproc opencv_imgcodecs)

@@ -235,7 +235,39 @@ std::string validate(const ess_msgs::nav_goal_t& m) {
 std::string validate(const ess_msgs::nav_status_t& m) {
   ESS_CHECK(header(m));
   if (m.state < ess_msgs::nav_status_t::IDLE || m.state > ess_msgs::nav_status_t::CANCELLED) return bad(m, "unknown state");
+  if (m.reason < ess_msgs::nav_status_t::REASON_NONE || m.reason > ess_msgs::nav_status_t::REASON_STALE_POSE) return bad(m, "unknown reason");
   if (!std::isfinite(m.distance_remaining_m)) return bad(m, "distance is not finite");
+  if (!std::isfinite(m.checkpoint_x_m) || !std::isfinite(m.checkpoint_y_m)) return bad(m, "checkpoint is not finite");
+  return {};
+}
+
+std::string validate(const ess_msgs::nav_command_t& m) {
+  ESS_CHECK(header(m));
+  if (m.command != ess_msgs::nav_command_t::CANCEL && m.command != ess_msgs::nav_command_t::CLEAR_MAP) return bad(m, "unknown command");
+  return {};
+}
+
+std::string validate(const ess_msgs::next_sp_request_t& m) {
+  ESS_CHECK(header(m));
+  if (!std::isfinite(m.x_m) || !std::isfinite(m.y_m)) return bad(m, "position is not finite");
+  if (m.sps_done < 0) return bad(m, "negative sps_done");
+  return {};
+}
+
+std::string validate(const ess_msgs::next_sp_reply_t& m) {
+  ESS_CHECK(header(m));
+  if (m.status != ess_msgs::next_sp_reply_t::GO && m.status != ess_msgs::next_sp_reply_t::DONE) return bad(m, "unknown status");
+  const double v[] = {m.x_m, m.y_m, m.gain};
+  if (!finite(v, 3)) return bad(m, "SP or gain is not finite");
+  return {};
+}
+
+std::string validate(const ess_msgs::mission_state_t& m) {
+  ESS_CHECK(header(m));
+  if (m.state < 0 || m.state > ess_msgs::mission_state_t::END_OF_EXPERIMENT) return bad(m, "unknown state");
+  if (m.previous < 0 || m.previous > ess_msgs::mission_state_t::END_OF_EXPERIMENT) return bad(m, "unknown previous state");
+  if (m.sps_done < 0) return bad(m, "negative sps_done");
+  if (!std::isfinite(m.target_x_m) || !std::isfinite(m.target_y_m)) return bad(m, "target is not finite");
   return {};
 }
 

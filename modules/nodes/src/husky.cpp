@@ -70,11 +70,12 @@ std::string huskyStateFile(const std::string& name) {
 }
 
 HuskySim::HuskySim(Bus& bus, const HuskyConfig& cfg, CollisionMap map)
-    : bus_(bus), cfg_(cfg), time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }) {
+    : bus_(bus), cfg_(cfg), time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }), arbiter_(cfg.teleop_priority_us) {
   resume(map);
   if (!base_) base_ = std::make_unique<DiffDriveBase>(cfg.base, std::move(map), cfg.start_pose);
   bus_.subscribe<ess_msgs::velocity_cmd_t>(msgs::kCmdVel, [this](const ess_msgs::velocity_cmd_t& m) {
     const auto c = bridge::fromLcm(m);
+    if (!arbiter_.accept(c->source, time_.started() ? time_.nowUs() : 0)) return;  // the operator has priority
     base_->command(c->v_mps, c->w_radps);
     last_cmd_us_ = time_.started() ? time_.nowUs() : 0;
     cmd_timeout_us_ = c->timeout_us > 0 ? c->timeout_us : cfg_.cmd_timeout_us;

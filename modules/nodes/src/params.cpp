@@ -39,6 +39,8 @@ void declareHusky(params::Schema& s, NodesParams& p) {
   s.count("seed", b.seed, "integer", "seed of the odometry noise");
   s.scaledInt("cmd_timeout_s", p.husky.cmd_timeout_us, 1e6, "s (simulated)", {0, 10, true, false},
               "stop when no CMD_VEL arrived for this long (the dead-man)");
+  s.scaledInt("teleop_priority_s", p.husky.teleop_priority_us, 1e6, "s (simulated)", {0, 10, true, false},
+              "after a CMD_VEL from source teleop, the others are ignored this long (the operator overrides the autonomy)");
   s.scaledInt("publish_period_ms", p.husky.publish_period_us, 1e3, "ms (simulated)", {0, 10000, true, false},
               "period of GROUND_TRUTH_POSE, ODOMETRY, BASE_STATE");
   s.optionalNumber("start_x_m", p.start_x_m, "m", any(), "start pose x (unset: the world's start_x_m)");
@@ -90,6 +92,61 @@ void declareCamera(params::Schema& s, CameraParams& c) {
   s.integer("supersample", c.supersample, "count", 1, 4, "render at this multiple and average down (anti-aliasing)");
 }
 
+void declareNav(params::Schema& s, NavConfig& c) {
+  s.section("nav", "The navigation (ess-nav, Sec. 2.5, 2.6): the traversability grid from LIDAR_SCAN placed with "
+                   "LOCALIZATION_POSE, the global path, MRPT's reactive navigation, stuck detection. Its robot radius is "
+                   "[robot] footprint_radius_m, the LiDAR's mount [robot] lidar_height_m.");
+  s.number("resolution_m", c.grid.resolution_m, "m", {0.02, 1, false, false}, "grid cell edge");
+  s.number("floor_tolerance_m", c.grid.floor_tolerance_m, "m", nonNegative(), "points lower than the floor by more are reflections: dropped");
+  s.number("max_step_m", c.grid.max_step_m, "m", positive(), "a height difference between neighbouring cells above this is an obstacle");
+  s.number("max_obstacle_z_m", c.grid.max_obstacle_z_m, "m", positive(), "points higher above the floor do not block (the robot passes under)");
+  s.number("max_range_m", c.grid.max_range_m, "m", positive(), "the local grid's radius around the LiDAR");
+  s.number("cost_distance_m", c.planner.cost_distance_m, "m", nonNegative(), "the path's extra cost fades out at this clearance beyond the robot radius");
+  s.number("cost_weight", c.planner.cost_weight, "factor", nonNegative(), "extra cost of a step at the robot radius from an obstacle (0: shortest path)");
+  s.number("footprint_length_m", c.reactive.footprint_length_m, "m", positive(), "the PTGs' robot rectangle, length (Husky: 0.99)");
+  s.number("footprint_width_m", c.reactive.footprint_width_m, "m", positive(), "and width (Husky: 0.67)");
+  s.number("max_v_mps", c.reactive.max_v_mps, "m/s", {0, 1, true, false}, "reactive navigation's top speed (Husky: 1)");
+  s.number("max_w_degps", c.reactive.max_w_degps, "deg/s", positive(), "reactive navigation's top turn rate");
+  s.number("ref_distance_m", c.reactive.ref_distance_m, "m", {0.5, 20, false, false}, "obstacles beyond this are not considered (PTG range)");
+  s.number("ptg_resolution_m", c.reactive.ptg_resolution_m, "m", {0.01, 0.5, false, false}, "the PTGs' collision-grid cell");
+  s.integer("num_paths", c.reactive.num_paths, "count", 5, 1000, "trajectories per PTG");
+  s.number("waypoint_spacing_m", c.reactive.waypoint_spacing_m, "m", positive(), "the global path is handed to MRPT sampled at this spacing");
+  s.number("tolerance_m", c.default_tolerance_m, "m", positive(), "a goal without its own tolerance is reached within this");
+  s.number("stuck_time_s", c.progress.stuck_time_s, "s (simulated)", positive(), "no progress for this long while driving: FAILED (stuck)");
+  s.number("progress_m", c.progress.progress_m, "m", positive(), "what counts as progress (closer to the goal, or moved)");
+  s.number("checkpoint_spacing_m", c.progress.checkpoint_spacing_m, "m", positive(), "a safe checkpoint every this much driven path");
+  s.scaledInt("stale_pose_ms", c.stale_pose_us, 1e3, "ms (simulated)", {1, 10000, false, false}, "no LOCALIZATION_POSE for this long: stop and hold");
+  s.scaledInt("control_period_ms", c.control_period_us, 1e3, "ms (simulated)", {1, 1000, false, false}, "reactive navigation step period");
+  s.scaledInt("replan_period_ms", c.replan_period_us, 1e3, "ms (simulated)", {1, 60000, false, false}, "the path is checked against the map this often");
+  s.number("goal_timeout_s", c.goal_timeout_s, "s (simulated)", positive(), "a goal not reached in this long: FAILED (timeout)");
+  s.scaledInt("cmd_timeout_ms", c.cmd_timeout_us, 1e3, "ms (simulated)", {1, 1000, false, false}, "CMD_VEL's dead-man");
+}
+
+void declareController(params::Schema& s, ControllerConfig& c) {
+  s.section("controller", "The mission-state controller (ess-controller, Sec. 3.5.1, Fig. 3.8).");
+  s.boolean("start_is_sp", c.mission.start_is_sp, "the start is a scanning position (IDLE -> SCANNING)");
+  s.number("reach_timeout_s", c.mission.reach_timeout_s, "s (simulated)", positive(), "MOVING this long: scan where it stands");
+  s.number("go_back_timeout_s", c.mission.go_back_timeout_s, "s (simulated)", positive(), "GOING BACK this long: scan where it stands");
+  s.number("experiment_timeout_s", c.mission.experiment_timeout_s, "s (simulated)", positive(), "then back to the start (END OF EXPERIMENT)");
+  s.integer("max_sps", c.mission.max_sps, "count", 1, 10000, "scans in all, then back to the start");
+  s.boolean("autostart", c.autostart, "start once a LOCALIZATION_POSE arrived (else --start or button B)");
+  s.number("goal_tolerance_m", c.goal_tolerance_m, "m", positive(), "the SPs' tolerance in NAV_GOAL");
+  s.number("retry_s", c.retry_s, "s (simulated)", positive(), "an unanswered next-SP or scan request is sent again after this");
+  s.integer("scan_retries", c.scan_retries, "count", 0, 100, "a refused scan is asked again this often, then counted (noted)");
+  s.number("state_period_s", c.state_period_s, "s (simulated)", positive(), "MISSION_STATE period (and on every transition)");
+}
+
+void declareTeleop(params::Schema& s, NodesParams& p) {
+  auto& c = p.teleop;
+  s.section("teleop", "The operator's game pad (ess-teleop, Sec. 3.5.2): an Xbox 360 pad under the Linux joystick interface.");
+  s.text("device", p.teleop_device, "the joystick device");
+  s.number("max_v_mps", c.pad.max_v_mps, "m/s", {0, 1, false, false}, "speed at full stick");
+  s.number("max_w_radps", c.pad.max_w_radps, "rad/s", nonNegative(), "turn rate at full stick");
+  s.number("deadzone", c.pad.deadzone, "fraction", {0, 1, false, true}, "stick deflection below this is 0");
+  s.scaledInt("cmd_period_ms", c.cmd_period_us, 1e3, "ms (simulated)", {1, 1000, false, false}, "CMD_VEL period while driving or holding");
+  s.scaledInt("state_period_ms", c.state_period_us, 1e3, "ms (simulated)", {1, 10000, false, false}, "TELEOP period (and on every change)");
+}
+
 }  // namespace
 
 void declare(params::Schema& s, NodesParams& p) {
@@ -99,12 +156,18 @@ void declare(params::Schema& s, NodesParams& p) {
   declareLeica(s, p.leica);
   declareRenderer(s, p);
   declareCamera(s, p.camera);
+  declareNav(s, p.nav);
+  declareController(s, p.controller);
+  declareTeleop(s, p);
 }
 
 void NodesParams::applySensors() {
   husky.base.robot_radius_m = sensors.robot.footprint_radius_m;
   leica.sensor_height_m = sensors.robot.terrestrial_height_m;
   renderer.lidar_height_m = sensors.robot.lidar_height_m;
+  nav.lidar_height_m = sensors.robot.lidar_height_m;
+  nav.planner.robot_radius_m = sensors.robot.footprint_radius_m;
+  controller.pad = teleop.pad;
 }
 
 Eigen::Vector3d NodesParams::startPose(const Eigen::Vector2d& world_start) const {

@@ -7,8 +7,12 @@
 #include <ess_msgs/heartbeat_t.hpp>
 #include <ess_msgs/image_t.hpp>
 #include <ess_msgs/lidar_scan_t.hpp>
+#include <ess_msgs/mission_state_t.hpp>
+#include <ess_msgs/nav_command_t.hpp>
 #include <ess_msgs/nav_goal_t.hpp>
 #include <ess_msgs/nav_status_t.hpp>
+#include <ess_msgs/next_sp_reply_t.hpp>
+#include <ess_msgs/next_sp_request_t.hpp>
 #include <ess_msgs/pose_cov_t.hpp>
 #include <ess_msgs/scan_done_t.hpp>
 #include <ess_msgs/scan_failed_t.hpp>
@@ -43,6 +47,10 @@ std::string validate(const ess_msgs::scan_failed_t& m);
 std::string validate(const ess_msgs::nav_goal_t& m);
 std::string validate(const ess_msgs::nav_status_t& m);
 std::string validate(const ess_msgs::controller_state_t& m);
+std::string validate(const ess_msgs::nav_command_t& m);
+std::string validate(const ess_msgs::next_sp_request_t& m);
+std::string validate(const ess_msgs::next_sp_reply_t& m);
+std::string validate(const ess_msgs::mission_state_t& m);
 std::string validate(const ess_msgs::teleop_t& m);
 std::string validate(const ess_msgs::heartbeat_t& m);
 std::string validate(const ess_msgs::sim_clock_t& m);

@@ -66,6 +66,7 @@ class Bus {
       if (d == bridge::Decoded::Invalid && invalid) invalid(msg, err);
     };
     subs_.push_back(lcm_.subscribeFunction(channel, &Bus::dispatch, h.get()));
+    channels_.push_back(channel);
     handlers_.push_back(std::move(h));
   }
 
@@ -89,6 +90,8 @@ class Bus {
   }
 
   std::size_t rejected() const { return rejected_; }
+  /// Every channel subscribed to through this bus (in order; tests prove what a process reads).
+  const std::vector<std::string>& subscribedChannels() const { return channels_; }
 
   /// Runs `f` (a handler's work for `channel`) and catches every exception: it is logged with the
   /// channel (the first of a burst) and counted, and false returned. Every subscription runs
@@ -134,6 +137,7 @@ class Bus {
   lcm::LCM& lcm_;
   std::string process_;
   std::vector<lcm::Subscription*> subs_;
+  std::vector<std::string> channels_;
   std::vector<std::unique_ptr<Handler>> handlers_;
   std::size_t rejected_ = 0, handler_errors_ = 0;
   std::map<std::string, Burst> failing_;

@@ -6,6 +6,7 @@
 // resumes from it: the pose, the odometry and the simulated time of its run, not the start at 0.
 
 #include "ess/nodes/bus.hpp"
+#include "ess/nodes/command_arbiter.hpp"
 #include "ess/nodes/diff_drive.hpp"
 
 #include <memory>
@@ -16,6 +17,7 @@ struct HuskyConfig {
   DiffDriveConfig base;
   Eigen::Vector3d start_pose{Eigen::Vector3d::Zero()};  ///< x, y (m), yaw (rad)
   std::int64_t cmd_timeout_us = 500000;  ///< stop without a command for this long (sim time)
+  std::int64_t teleop_priority_us = 1000000;  ///< after a teleop command, others are ignored this long (sim time)
   std::int64_t publish_period_us = 20000;  ///< pose/odometry/state period (sim time; 50 Hz)
   /// Where the state is kept for a respawn ("": nowhere). A file written under another parent
   /// process (another ess-launch run reusing the directory) is not resumed from.
@@ -42,6 +44,8 @@ class HuskySim {
   bool saveState();
   const SimTime& time() const { return time_; }
   std::size_t collisions() const { return collisions_; }
+  /// Commands ignored because the operator's had priority.
+  std::size_t commandsOverridden() const { return arbiter_.overridden(); }
 
  private:
   void onTick(std::int64_t utime, std::int64_t step_us);
@@ -54,6 +58,7 @@ class HuskySim {
   SimTime time_;
   std::int64_t last_cmd_us_ = -1, cmd_timeout_us_ = 0, last_pub_us_ = -1, seq_ = 0;
   std::string cmd_source_;
+  CommandArbiter arbiter_;
   bool was_collided_ = false, resumed_ = false;
   std::size_t collisions_ = 0;
   std::int64_t resume_utime_ = 0, state_utime_ = 0, last_save_wall_us_ = 0;

@@ -1,11 +1,14 @@
 #pragma once
 // The processes' parameter file (params/deploy/nodes.ini) declared once: [clock], [husky], [leica],
-// [renderer], [camera], and the shared [robot], [scanner.terrestrial], [scanner.lidar] that it
+// [renderer], [camera], [nav], [controller], [teleop], and the shared [robot], [scanner.terrestrial], [scanner.lidar] that it
 // includes from params/robot.ini. Every simulated process reads the whole file, so a misspelled
 // key in any section is an error naming FILE:LINE, and --print-params shows every effective value.
 
 #include "ess/common/params.hpp"
 #include "ess/nodes/bus.hpp"
+#include "ess/nodes/controller.hpp"
+#include "ess/nodes/nav.hpp"
+#include "ess/nodes/teleop.hpp"
 #include "ess/nodes/husky.hpp"
 #include "ess/nodes/leica.hpp"
 #include "ess/nodes/renderer.hpp"
@@ -39,6 +42,10 @@ struct NodesParams {
   LidarBackend lidar_backend = LidarBackend::Embree;
   std::uint64_t renderer_seed = 1;
   CameraParams camera;
+  NavConfig nav;                 ///< [nav] (ess-nav)
+  ControllerConfig controller;   ///< [controller] (ess-controller; its pad mapping is [teleop]'s)
+  TeleopConfig teleop;           ///< [teleop] (ess-teleop)
+  std::string teleop_device = "/dev/input/js0";
 
   /// The values [robot] and [scanner.*] give the processes (collision radius, mount heights).
   void applySensors();

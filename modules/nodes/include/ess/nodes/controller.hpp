@@ -1,0 +1,81 @@
+#pragma once
+// ess-controller's node (issue #14): the mission-state machine of Sec. 3.5.1 / Fig. 3.8
+// (navigation::MissionFsm) on the bus. It asks the planner for the next SP (NEXT_SP_REQUEST /
+// NEXT_SP_REPLY), sends it to the navigation (NAV_GOAL, NAV_COMMAND) and follows NAV_STATUS,
+// triggers the Leica (SCAN_REQUEST, SCAN_DONE / SCAN_FAILED), reads the operator's game pad
+// (TELEOP, through navigation::GamepadMapper: RT safety, LT teleop, A B X Y, Start clears the
+// navigation's map), the base's BASE_STATE and the robot's LOCALIZATION_POSE (never the ground
+// truth). It publishes MISSION_STATE on every transition and once a second, logs every
+// transition with its cause, and writes its journal (atomically) after each: a controller
+// started on an existing journal continues from it.
+
+#include "ess/navigation/gamepad.hpp"
+#include "ess/navigation/mission_fsm.hpp"
+#include "ess/nodes/bus.hpp"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ess::nodes {
+
+struct ControllerConfig {
+  navigation::MissionConfig mission;
+  navigation::GamepadConfig pad;
+  std::string journal_path;        ///< "" : no journal
+  bool autostart = true;           ///< Start once a LOCALIZATION_POSE arrived (else start() or button B)
+  double goal_tolerance_m = 0.3;   ///< NAV_GOAL's tolerance
+  double stopped_v_mps = 0.02;     ///< the base counts as stopped below this speed
+  double state_period_s = 1.0;     ///< MISSION_STATE period
+  double retry_s = 3.0;            ///< a request (next SP, scan) not answered in this long is sent again
+  int scan_retries = 3;            ///< a refused scan is asked again this often, then counted as done (noted)
+  void checkValid() const;
+};
+
+/// The journal's text (JSON) for a snapshot and the ids the controller has used.
+std::string formatJournal(const navigation::MissionSnapshot& s, std::int64_t next_id);
+/// A snapshot read back; throws ess::ParseError naming `path` on a bad journal.
+navigation::MissionSnapshot parseJournal(const std::string& text, const std::string& path, std::int64_t& next_id);
+
+class ControllerNode {
+ public:
+  /// `start`: where the experiment starts (and ends).
+  ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vector2d& start);
+  ControllerNode(const ControllerNode&) = delete;
+  ControllerNode& operator=(const ControllerNode&) = delete;
+  /// The Start event (the process's --start, or autostart).
+  void start();
+  navigation::MissionState state() const { return fsm_.state(); }
+  const navigation::MissionFsm& fsm() const { return fsm_; }
+  bool resumed() const { return resumed_; }
+  /// This run's transitions with their simulated time.
+  const std::vector<navigation::Transition>& transitions() const { return fsm_.transitions(); }
+  /// The mission-state timeline of this run as a PNG (OpenCV), written atomically.
+  void writeTimeline(const std::string& path) const;
+
+ private:
+  void handle(const navigation::Event& e);
+  void apply(const std::vector<navigation::Action>& actions);
+  void onTick(std::int64_t utime);
+  void publishState();
+  void saveJournal();
+  double nowS() const;
+  navigation::Event event(navigation::EventKind k, const std::string& reason = "") const;
+
+  Bus& bus_;
+  ControllerConfig cfg_;
+  SimTime time_;
+  navigation::MissionFsm fsm_;
+  navigation::GamepadMapper pad_;
+  bool resumed_ = false, resume_done_ = false, have_pose_ = false, started_ = false, base_moving_ = true;
+  std::int64_t next_id_ = 1, goal_id_ = -1, scan_id_ = -1, sp_request_id_ = -1;
+  double scan_sent_s_ = -1, sp_sent_s_ = -1, last_state_pub_s_ = -1e9;
+  int scan_tries_ = 0;
+  std::string last_result_ = "start";
+  std::size_t logged_ = 0;
+};
+
+/// The timeline picture: one row per state, the time spent in each as bars, transitions marked.
+void drawMissionTimeline(const std::vector<navigation::Transition>& transitions, double end_s, const std::string& path);
+
+}  // namespace ess::nodes

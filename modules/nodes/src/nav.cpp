@@ -1,0 +1,279 @@
+#include "ess/nodes/nav.hpp"
+
+#include "ess/bridge/convert.hpp"
+#include "ess/msgs/channels.hpp"
+
+#include <ess_msgs/controller_state_t.hpp>
+#include <ess_msgs/lidar_scan_t.hpp>
+#include <ess_msgs/nav_command_t.hpp>
+#include <ess_msgs/nav_goal_t.hpp>
+#include <ess_msgs/pose_cov_t.hpp>
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace ess::nodes {
+
+using S = ess_msgs::nav_status_t;
+
+void NavConfig::checkValid() const {
+  grid.checkValid();
+  planner.checkValid();
+  reactive.checkValid();
+  progress.checkValid();
+  if (!(map_x_max_m > map_x_min_m) || !(map_y_max_m > map_y_min_m)) throw std::invalid_argument("nav: empty map extent");
+  if (stale_pose_us <= 0 || control_period_us <= 0 || replan_period_us <= 0 || cmd_timeout_us <= 0)
+    throw std::invalid_argument("nav: the periods and timeouts must be > 0");
+  if (!(goal_timeout_s > 0) || !(default_tolerance_m > 0) || !(status_period_s > 0)) throw std::invalid_argument("nav: goal_timeout_s, default_tolerance_m, status_period_s must be > 0");
+}
+
+namespace {
+NavConfig checked(NavConfig c) {
+  c.checkValid();
+  return c;
+}
+std::string fmt(double v) {
+  std::ostringstream o;
+  o.precision(3);
+  o << v;
+  return o.str();
+}
+}  // namespace
+
+NavNode::NavNode(Bus& bus, NavConfig cfg)
+    : bus_(bus),
+      cfg_(checked(std::move(cfg))),
+      time_(bus, [this](std::int64_t u, std::int64_t) { onTick(u); }),
+      grid_(cfg_.map_x_min_m, cfg_.map_x_max_m, cfg_.map_y_min_m, cfg_.map_y_max_m, cfg_.grid.resolution_m),
+      follower_(cfg_.reactive),
+      progress_(cfg_.progress) {
+  bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) {
+    const auto p = bridge::fromLcm(m);
+    if (!p) return;
+    pose_ = p->pose;
+    pose_rx_us_ = time_.started() ? time_.nowUs() : 0;
+  });
+  bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
+    v_ = m.v_mps;
+    w_ = m.w_radps;
+  });
+  bus_.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [this](const ess_msgs::lidar_scan_t& m) { onScan(m); });
+  bus_.subscribe<ess_msgs::nav_goal_t>(msgs::kNavGoal, [this](const ess_msgs::nav_goal_t& g) { onGoal(g); });
+  bus_.subscribe<ess_msgs::nav_command_t>(msgs::kNavCommand, [this](const ess_msgs::nav_command_t& c) {
+    if (c.command == ess_msgs::nav_command_t::CLEAR_MAP) {
+      grid_.clear();
+      ess::log::info(bus_.process(), ": the map was cleared (", ess::log::sanitize(c.requester, 40), ")");
+      return;
+    }
+    if (goal_ && (c.goal_id < 0 || c.goal_id == goal_->id)) {
+      ess::log::info(bus_.process(), ": goal ", goal_->id, " cancelled (", ess::log::sanitize(c.requester, 40), ")");
+      finish(S::CANCELLED, S::REASON_NONE, "cancelled");
+    }
+  });
+}
+
+NavNode::~NavNode() = default;
+
+double NavNode::nowS() const { return static_cast<double>(time_.nowUs()) * 1e-6; }
+
+bool NavNode::poseFresh() const { return pose_ && pose_rx_us_ >= 0 && time_.nowUs() - pose_rx_us_ <= cfg_.stale_pose_us; }
+
+void NavNode::onScan(const ess_msgs::lidar_scan_t& m) {
+  // Points are placed with the localization's pose only, never with the scan's sensor_position.
+  if (!poseFresh()) {
+    ++scans_stale_;
+    return;
+  }
+  const auto img = bridge::fromLcm(m);
+  if (!img) return;
+  const Eigen::Isometry3d sensor = *pose_ * Eigen::Translation3d(0, 0, cfg_.lidar_height_m);
+  std::vector<Eigen::Vector3f> pts;
+  pts.reserve(img->range_m.size());
+  const Eigen::Matrix3f R = sensor.rotation().cast<float>();
+  const Eigen::Vector3f t = sensor.translation().cast<float>();
+  for (int r = 0; r < img->rows; ++r)
+    for (int c = 0; c < img->cols; ++c) {
+      const float d = img->range_m[static_cast<std::size_t>(r) * img->cols + c];
+      if (!(d > 0)) continue;
+      pts.push_back(R * (img->direction(r, c) * d) + t);
+    }
+  const auto local = navigation::localTraversability(grid_, pts, sensor.translation().head<2>(), cfg_.grid);
+  navigation::merge(grid_, local);
+  ++scans_used_;
+}
+
+void NavNode::publishStatus(std::int64_t goal_id, std::int8_t state, std::int8_t reason, const std::string& msg, double dist,
+                            const std::optional<Eigen::Vector2d>& checkpoint) {
+  S s;
+  s.version = S::kVersion;
+  s.utime = time_.nowUs();
+  s.goal_id = goal_id;
+  s.state = state;
+  s.reason = reason;
+  s.distance_remaining_m = std::isfinite(dist) ? dist : 0.0;
+  s.has_checkpoint = checkpoint.has_value();
+  s.checkpoint_x_m = checkpoint ? checkpoint->x() : 0.0;
+  s.checkpoint_y_m = checkpoint ? checkpoint->y() : 0.0;
+  s.message = msg;
+  bus_.publish(msgs::kNavStatus, s);
+}
+
+void NavNode::sendCmd(double v, double w) {
+  bridge::VelocityCommand c;
+  c.utime = time_.nowUs();
+  c.source = "nav";
+  c.v_mps = v;
+  c.w_radps = w;
+  c.timeout_us = cfg_.cmd_timeout_us;
+  bus_.publish(msgs::kCmdVel, bridge::toLcm(c));
+  ++commands_;
+}
+
+void NavNode::finish(std::int8_t state, std::int8_t reason, const std::string& msg) {
+  if (!goal_) return;
+  const auto id = goal_->id;
+  const Eigen::Vector2d here = pose_ ? Eigen::Vector2d(pose_->translation().head<2>()) : goal_->xy;
+  const double dist = (goal_->xy - here).norm();
+  std::optional<Eigen::Vector2d> cp;
+  if (state == S::FAILED) cp = progress_.checkpoint(here, cfg_.progress.checkpoint_spacing_m);
+  follower_.cancel();
+  goal_.reset();
+  sendCmd(0, 0);  // a safe stop whatever the outcome
+  publishStatus(id, state, reason, msg, dist, cp);
+  if (state == S::FAILED) ess::log::warn(bus_.process(), ": goal ", id, " FAILED: ", msg);
+  else ess::log::info(bus_.process(), ": goal ", id, " ", state == S::REACHED ? "REACHED" : "ended", ": ", msg);
+}
+
+void NavNode::onGoal(const ess_msgs::nav_goal_t& g) {
+  auto refuse = [&](std::int8_t reason, const std::string& why) {
+    ess::log::warn(bus_.process(), ": goal ", g.goal_id, " refused: ", why);
+    publishStatus(g.goal_id, S::FAILED, reason, why, 0.0);
+  };
+  if (goal_) {
+    if (g.goal_id == goal_->id) return;  // a repeated goal: it is being driven to
+    return refuse(S::REASON_BUSY, "goal " + std::to_string(goal_->id) + " is active (cancel it first)");
+  }
+  const Eigen::Vector2d xy(g.x_m, g.y_m);
+  if (!grid_.inside(xy)) return refuse(S::REASON_OUTSIDE_MAP, "(" + fmt(g.x_m) + ", " + fmt(g.y_m) + ") is outside the map");
+  if (!poseFresh()) return refuse(S::REASON_STALE_POSE, "no fresh LOCALIZATION_POSE: not moving on stale data");
+  const Eigen::Vector2d here = pose_->translation().head<2>();
+  const auto plan = navigation::planPath(grid_, here, xy, cfg_.planner);
+  if (plan.status == navigation::PlanStatus::GoalBlocked) return refuse(S::REASON_IN_OBSTACLE, "(" + fmt(g.x_m) + ", " + fmt(g.y_m) + ") is inside an obstacle");
+  if (plan.status == navigation::PlanStatus::GoalOutside) return refuse(S::REASON_OUTSIDE_MAP, plan.reason);
+  if (!plan.ok()) return refuse(S::REASON_UNREACHABLE, std::string("unreachable: ") + plan.reason);
+  Goal goal;
+  goal.id = g.goal_id;
+  goal.xy = xy;
+  goal.tolerance_m = g.tolerance_m > 0 ? g.tolerance_m : cfg_.default_tolerance_m;
+  goal.start_s = nowS();
+  goal_ = goal;
+  path_ = plan.path;
+  follower_.follow(path_, goal.tolerance_m);
+  progress_.reset(nowS(), here, (xy - here).norm());
+  next_control_us_ = time_.nowUs();
+  next_replan_us_ = time_.nowUs() + cfg_.replan_period_us;
+  next_status_us_ = time_.nowUs() + static_cast<std::int64_t>(cfg_.status_period_s * 1e6);
+  holding_ = false;
+  ess::log::info(bus_.process(), ": goal ", g.goal_id, " ACTIVE: (", fmt(g.x_m), ", ", fmt(g.y_m), "), path ", fmt(plan.length_m), " m");
+  publishStatus(g.goal_id, S::ACTIVE, S::REASON_NONE, "accepted: path " + fmt(plan.length_m) + " m", plan.length_m);
+}
+
+bool NavNode::pathBlocked() const {
+  const double r = cfg_.planner.robot_radius_m;
+  const Eigen::Vector2d here = pose_->translation().head<2>();
+  for (const auto& p : path_) {
+    if ((p - here).norm() < r + grid_.resolution()) continue;  // where the robot stands now
+    const int i0 = grid_.ix(p.x()), j0 = grid_.iy(p.y());
+    const int k = static_cast<int>(std::ceil(r / grid_.resolution()));
+    for (int j = j0 - k; j <= j0 + k; ++j)
+      for (int i = i0 - k; i <= i0 + k; ++i) {
+        if (i < 0 || j < 0 || i >= grid_.nx() || j >= grid_.ny()) continue;
+        if (grid_.at(i, j) == navigation::Cell::Obstacle && (grid_.centre(i, j) - p).norm() < r) return true;
+      }
+  }
+  return false;
+}
+
+std::vector<Eigen::Vector2f> NavNode::obstaclesAround() const {
+  std::vector<Eigen::Vector2f> out;
+  const Eigen::Vector3d p = bridge::toPlanar(*pose_);
+  const double c = std::cos(p.z()), s = std::sin(p.z()), R = cfg_.reactive.ref_distance_m;
+  const int k = static_cast<int>(std::ceil(R / grid_.resolution()));
+  const int i0 = grid_.ix(p.x()), j0 = grid_.iy(p.y());
+  for (int j = j0 - k; j <= j0 + k; ++j)
+    for (int i = i0 - k; i <= i0 + k; ++i) {
+      if (i < 0 || j < 0 || i >= grid_.nx() || j >= grid_.ny() || grid_.at(i, j) != navigation::Cell::Obstacle) continue;
+      const Eigen::Vector2d d = grid_.centre(i, j) - p.head<2>();
+      if (d.norm() > R) continue;
+      out.emplace_back(static_cast<float>(c * d.x() + s * d.y()), static_cast<float>(-s * d.x() + c * d.y()));
+    }
+  return out;
+}
+
+void NavNode::onTick(std::int64_t utime) {
+  bus_.work().handled++;
+  if (!goal_ || utime < next_control_us_) return;
+  next_control_us_ = utime + cfg_.control_period_us;
+  const double t = nowS();
+  if (!poseFresh()) {
+    // Never motion on stale data: hold still, say why, go on once the pose is back.
+    sendCmd(0, 0);
+    if (!holding_) {
+      holding_ = true;
+      ess::log::warn(bus_.process(), ": no LOCALIZATION_POSE for ", fmt(cfg_.stale_pose_us * 1e-6), " s: stopped, goal ", goal_->id, " holds");
+      publishStatus(goal_->id, S::ACTIVE, S::REASON_STALE_POSE, "holding: stale pose (no LOCALIZATION_POSE for " + fmt(cfg_.stale_pose_us * 1e-6) + " s)", 0.0);
+    }
+    progress_.reset(t, pose_ ? Eigen::Vector2d(pose_->translation().head<2>()) : goal_->xy, 1e9);
+    return;
+  }
+  if (holding_) {
+    holding_ = false;
+    ess::log::info(bus_.process(), ": LOCALIZATION_POSE is back: goal ", goal_->id, " goes on");
+  }
+  const Eigen::Vector3d p = bridge::toPlanar(*pose_);
+  const Eigen::Vector2d here = p.head<2>();
+  const double dist = (goal_->xy - here).norm();
+  if (dist <= goal_->tolerance_m) return finish(S::REACHED, S::REASON_NONE, "reached within " + fmt(dist) + " m");
+  if (t - goal_->start_s > cfg_.goal_timeout_s) return finish(S::FAILED, S::REASON_TIMEOUT, "timeout: not reached in " + fmt(cfg_.goal_timeout_s) + " s");
+  if (utime >= next_replan_us_) {
+    next_replan_us_ = utime + cfg_.replan_period_us;
+    if (pathBlocked()) {
+      const auto plan = navigation::planPath(grid_, here, goal_->xy, cfg_.planner);
+      if (plan.status == navigation::PlanStatus::GoalBlocked)
+        return finish(S::FAILED, S::REASON_BLOCKED, "blocked: the goal is inside an obstacle now");
+      if (!plan.ok()) return finish(S::FAILED, S::REASON_BLOCKED, std::string("blocked: the path is blocked and ") + plan.reason);
+      path_ = plan.path;
+      follower_.follow(path_, goal_->tolerance_m);
+      ess::log::info(bus_.process(), ": goal ", goal_->id, ": the path was blocked, replanned (", fmt(plan.length_m), " m)");
+    }
+  }
+  navigation::ReactiveInput in;
+  in.time_s = t;
+  in.pose = p;
+  in.v_mps = v_;
+  in.w_radps = w_;
+  in.obstacles = obstaclesAround();
+  auto out = follower_.step(in);
+  if (out.state == navigation::ReactiveState::Reached && dist > goal_->tolerance_m) {
+    // MRPT stopped short of the goal (its last waypoint is judged on its own estimate): go on.
+    follower_.follow({here, goal_->xy}, goal_->tolerance_m);
+    out = follower_.step(in);
+  }
+  if (out.state == navigation::ReactiveState::Failed) {
+    const auto plan = navigation::planPath(grid_, here, goal_->xy, cfg_.planner);
+    if (!plan.ok()) return finish(S::FAILED, S::REASON_BLOCKED, "blocked: " + out.error + "; " + plan.reason);
+    path_ = plan.path;
+    follower_.follow(path_, goal_->tolerance_m);
+    out.v_mps = out.w_radps = 0;
+  }
+  sendCmd(out.v_mps, out.w_radps);
+  if (progress_.update(t, here, dist, out.v_mps, out.w_radps))
+    return finish(S::FAILED, S::REASON_STUCK, "stuck: no progress for " + fmt(cfg_.progress.stuck_time_s) + " s while driving");
+  if (utime >= next_status_us_) {
+    next_status_us_ = utime + static_cast<std::int64_t>(cfg_.status_period_s * 1e6);
+    publishStatus(goal_->id, S::ACTIVE, S::REASON_NONE, "driving", dist);
+  }
+}
+
+}  // namespace ess::nodes
