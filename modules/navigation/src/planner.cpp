@@ -10,6 +10,7 @@ namespace ess::navigation {
 
 void PlannerConfig::checkValid() const {
   if (!(std::isfinite(robot_radius_m) && robot_radius_m >= 0)) throw std::invalid_argument("planner: robot_radius_m must be >= 0");
+  if (!(std::isfinite(extra_margin_m) && extra_margin_m >= 0)) throw std::invalid_argument("planner: extra_margin_m must be >= 0");
   if (!(std::isfinite(cost_distance_m) && cost_distance_m >= 0)) throw std::invalid_argument("planner: cost_distance_m must be >= 0");
   if (!(std::isfinite(cost_weight) && cost_weight >= 0)) throw std::invalid_argument("planner: cost_weight must be >= 0");
 }
@@ -73,7 +74,8 @@ PlanResult planPath(const Grid& grid, const Eigen::Vector2d& start, const Eigen:
   };
   if (!grid.inside(start)) return fail(PlanStatus::StartOutside);
   if (!grid.inside(goal)) return fail(PlanStatus::GoalOutside);
-  const double margin = cfg.robot_radius_m;
+  // Half a cell more: an obstacle cell's centre may lie that far inside the obstacle's edge.
+  const double margin = cfg.robot_radius_m + cfg.extra_margin_m + 0.5 * grid.resolution();
   const auto field = clearance(grid, margin + cfg.cost_distance_m + grid.resolution());
   const int nx = grid.nx(), ny = grid.ny();
   const int s = grid.iy(start.y()) * nx + grid.ix(start.x()), g = grid.iy(goal.y()) * nx + grid.ix(goal.x());

@@ -20,6 +20,7 @@ void ReactiveConfig::checkValid() const {
   };
   pos(footprint_length_m, "footprint_length_m");
   pos(footprint_width_m, "footprint_width_m");
+  if (!(std::isfinite(footprint_margin_m) && footprint_margin_m >= 0)) throw std::invalid_argument("reactive: footprint_margin_m must be >= 0");
   pos(max_v_mps, "max_v_mps");
   pos(max_w_degps, "max_w_degps");
   pos(ref_distance_m, "ref_distance_m");
@@ -109,7 +110,7 @@ class QuietNavigator : public mrpt::nav::CReactiveNavigationSystem {
 };
 
 std::string configText(const ReactiveConfig& c) {
-  const double hl = c.footprint_length_m / 2, hw = c.footprint_width_m / 2;
+  const double hl = c.footprint_length_m / 2, hw = c.footprint_width_m / 2 + c.footprint_margin_m;
   std::ostringstream o;
   o << "[CAbstractNavigator]\n"
        "dist_to_target_for_sending_event = 0\n"
@@ -158,16 +159,18 @@ std::string configText(const ReactiveConfig& c) {
        "scalar_score_formula = ptg_priority_score*(0.3*target_distance + 0.5*collision_free_distance_score + "
        "8.0*euclidean_nearness + 0.1*hysteresis_score + 0.2*path_index_near_target)\n"
        "[CReactiveNavigationSystem]\n"
-       "min_obstacles_height = 0\nmax_obstacles_height = 10\nPTG_COUNT = 3\n";
-  const char* types[] = {"CPTG_DiffDrive_C", "CPTG_DiffDrive_alpha", "CPTG_DiffDrive_C"};
-  for (int i = 0; i < 3; ++i) {
+       "min_obstacles_height = 0\nmax_obstacles_height = 10\nPTG_COUNT = 2\n";
+  // Forward circular arcs and the "alpha" trajectories (which turn on the spot toward a target
+  // behind). MRPT's demo adds backward arcs (C, K = -1); with them the Husky drove long stretches
+  // backwards and dithered between forward and backward near its goal, so they are left out.
+  const char* types[] = {"CPTG_DiffDrive_C", "CPTG_DiffDrive_alpha"};
+  for (int i = 0; i < 2; ++i) {
     o << "PTG" << i << "_Type = " << types[i] << "\nPTG" << i << "_resolution = " << c.ptg_resolution_m << "\nPTG" << i
       << "_refDistance = " << c.ref_distance_m << "\nPTG" << i << "_num_paths = " << c.num_paths << "\nPTG" << i
       << "_v_max_mps = " << c.max_v_mps << "\nPTG" << i << "_w_max_dps = " << c.max_w_degps << "\n";
   }
   o << "PTG0_K = 1.0\nPTG0_score_priority = 1.0\n"
-       "PTG1_cte_a0v_deg = 57\nPTG1_cte_a0w_deg = 57\nPTG1_score_priority = 1.0\n"
-       "PTG2_K = -1.0\nPTG2_score_priority = 0.2\n";
+       "PTG1_cte_a0v_deg = 57\nPTG1_cte_a0w_deg = 57\nPTG1_score_priority = 1.0\n";
   o << "RobotModel_shape2D_xs = " << -hl << " " << hl << " " << hl << " " << -hl << "\n"
     << "RobotModel_shape2D_ys = " << hw << " " << hw << " " << -hw << " " << -hw << "\n";
   return o.str();

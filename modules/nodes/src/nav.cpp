@@ -267,8 +267,28 @@ void NavNode::onTick(std::int64_t utime) {
     follower_.follow(path_, goal_->tolerance_m);
     out.v_mps = out.w_radps = 0;
   }
+  // MRPT finds no free trajectory toward its waypoint (typically one behind the robot in a narrow
+  // place): turn on the spot toward it when the swept circle is free.
+  if (out.state == navigation::ReactiveState::Navigating && out.v_mps == 0 && out.w_radps == 0) {
+    if (zero_since_s_ < 0) zero_since_s_ = t;
+    if (t - zero_since_s_ > 0.5) {
+      Eigen::Vector2d aim = goal_->xy;
+      for (const auto& wp : follower_.waypoints())
+        if ((wp - here).norm() > 0.5) { aim = wp; break; }
+      const double want = std::atan2(aim.y() - here.y(), aim.x() - here.x());
+      const double err = std::remainder(want - p.z(), 2 * M_PI);
+      const auto& rc = cfg_.reactive;
+      const double sweep = std::hypot(rc.footprint_length_m / 2, rc.footprint_width_m / 2 + rc.footprint_margin_m) + 0.05;
+      bool free = true;
+      for (const auto& o : in.obstacles) free = free && o.norm() > sweep;
+      if (free && std::abs(err) > 0.2) out.w_radps = std::copysign(std::min(0.6, 1.5 * std::abs(err)), err);
+    }
+  } else {
+    zero_since_s_ = -1;
+  }
   sendCmd(out.v_mps, out.w_radps);
-  if (progress_.update(t, here, dist, out.v_mps, out.w_radps))
+  // The goal wants motion: no progress counts whether MRPT commands motion or finds none.
+  if (progress_.update(t, here, dist, std::max(std::abs(out.v_mps), 1.0), out.w_radps))
     return finish(S::FAILED, S::REASON_STUCK, "stuck: no progress for " + fmt(cfg_.progress.stuck_time_s) + " s while driving");
   if (utime >= next_status_us_) {
     next_status_us_ = utime + static_cast<std::int64_t>(cfg_.status_period_s * 1e6);

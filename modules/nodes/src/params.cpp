@@ -101,10 +101,13 @@ void declareNav(params::Schema& s, NavConfig& c) {
   s.number("max_step_m", c.grid.max_step_m, "m", positive(), "a height difference between neighbouring cells above this is an obstacle");
   s.number("max_obstacle_z_m", c.grid.max_obstacle_z_m, "m", positive(), "points higher above the floor do not block (the robot passes under)");
   s.number("max_range_m", c.grid.max_range_m, "m", positive(), "the local grid's radius around the LiDAR");
+  s.number("path_margin_m", c.planner.extra_margin_m, "m", nonNegative(), "the path keeps this much more than the robot radius from obstacles (room to manoeuvre)");
   s.number("cost_distance_m", c.planner.cost_distance_m, "m", nonNegative(), "the path's extra cost fades out at this clearance beyond the robot radius");
   s.number("cost_weight", c.planner.cost_weight, "factor", nonNegative(), "extra cost of a step at the robot radius from an obstacle (0: shortest path)");
   s.number("footprint_length_m", c.reactive.footprint_length_m, "m", positive(), "the PTGs' robot rectangle, length (Husky: 0.99)");
   s.number("footprint_width_m", c.reactive.footprint_width_m, "m", positive(), "and width (Husky: 0.67)");
+  s.number("footprint_margin_m", c.reactive.footprint_margin_m, "m", nonNegative(),
+           "the rectangle widened by this on both sides (the simulated base collides as a disc of [robot] footprint_radius_m)");
   s.number("max_v_mps", c.reactive.max_v_mps, "m/s", {0, 1, true, false}, "reactive navigation's top speed (Husky: 1)");
   s.number("max_w_degps", c.reactive.max_w_degps, "deg/s", positive(), "reactive navigation's top turn rate");
   s.number("ref_distance_m", c.reactive.ref_distance_m, "m", {0.5, 20, false, false}, "obstacles beyond this are not considered (PTG range)");

@@ -21,7 +21,7 @@ struct TraversabilityConfig {
   double floor_z_m = 0.0;           ///< floor level in the world frame
   double floor_tolerance_m = 0.05;  ///< points lower than floor_z_m - this are reflections: dropped
   double max_step_m = 0.08;         ///< a height difference above this makes the higher cell an obstacle
-  double max_obstacle_z_m = 1.2;    ///< points higher than this above the floor do not block (the robot passes under)
+  double max_obstacle_z_m = 2.5;    ///< points higher than this above the floor do not block (the robot and its scanner mast pass under)
   double max_range_m = 8.0;         ///< the local grid's radius around the sensor
   /// Throws std::invalid_argument naming the bad field.
   void checkValid() const;

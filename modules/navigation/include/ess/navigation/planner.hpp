@@ -4,6 +4,7 @@
 // inside that margin, toward more clearance); within cost_distance_m of an obstacle a step costs
 // more, growing linearly to (1 + cost_weight) at the margin, so that the path keeps away from
 // obstacles where there is room. Unknown cells count as free (the map is built while driving).
+// The forbidden margin is robot_radius_m + extra_margin_m plus half a cell.
 
 #include "ess/navigation/grid.hpp"
 
@@ -16,6 +17,7 @@ namespace ess::navigation {
 
 struct PlannerConfig {
   double robot_radius_m = 0.45;    ///< forbidden closer than this to an obstacle (the base's disc)
+  double extra_margin_m = 0.15;    ///< and this much more (room for the reactive navigation to manoeuvre)
   double cost_distance_m = 1.0;    ///< the extra cost fades out at this clearance beyond the radius
   double cost_weight = 4.0;        ///< extra cost factor at the margin (0: plain shortest path)
   bool use_heuristic = true;       ///< A* (octile distance); false: Dijkstra

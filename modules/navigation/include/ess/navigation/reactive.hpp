@@ -4,7 +4,7 @@
 // step() hands it plain inputs through a CRobot2NavInterface implemented over them (the pose, the
 // velocity, the obstacles around the robot, the time) and returns the velocity command it chose.
 // The PTGs are the Husky's: a 0.99 x 0.67 m rectangle, 1 m/s, differential drive (circular arcs
-// forward and backward, and the "alpha" trajectories). Their collision grids are computed in
+// forward and the "alpha" trajectories). Their collision grids are computed in
 // memory, never cached in a file.
 
 #include <Eigen/Core>
@@ -18,6 +18,9 @@ namespace ess::navigation {
 struct ReactiveConfig {
   double footprint_length_m = 0.99;  ///< the Husky's length (x)
   double footprint_width_m = 0.67;   ///< and width (y), centred on the base frame
+  /// Widens the rectangle on both sides for the collision checks: the simulated base collides as
+  /// a disc of [robot] footprint_radius_m (0.45 m), wider than the Husky's half width (0.335 m).
+  double footprint_margin_m = 0.12;
   double max_v_mps = 1.0;            ///< forward speed limit
   double max_w_degps = 60.0;         ///< turn-rate limit
   double ref_distance_m = 4.0;       ///< obstacles farther than this are not considered (D_max)

@@ -88,6 +88,7 @@ class NavNode {
   std::vector<Eigen::Vector2d> path_;
   std::int64_t next_control_us_ = -1, next_replan_us_ = -1, next_status_us_ = -1;
   bool holding_ = false;
+  double zero_since_s_ = -1;  ///< since when MRPT commands nothing (s)
   std::size_t scans_used_ = 0, scans_stale_ = 0, commands_ = 0;
 };
 
