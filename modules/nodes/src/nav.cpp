@@ -281,7 +281,10 @@ void NavNode::onTick(std::int64_t utime) {
       const double sweep = std::hypot(rc.footprint_length_m / 2, rc.footprint_width_m / 2 + rc.footprint_margin_m) + 0.05;
       bool free = true;
       for (const auto& o : in.obstacles) free = free && o.norm() > sweep;
-      if (free && std::abs(err) > 0.2) out.w_radps = std::copysign(std::min(0.6, 1.5 * std::abs(err)), err);
+      if (free && std::abs(err) > 0.2) {
+        out.w_radps = std::copysign(std::min(1.0, 1.5 * std::abs(err)), err);
+        progress_.reset(t, here, dist);  // turning toward the way on is progress (it ends: |err| shrinks)
+      }
     }
   } else {
     zero_since_s_ = -1;
