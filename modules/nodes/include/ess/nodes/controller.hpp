@@ -64,11 +64,13 @@ class ControllerNode {
 
   Bus& bus_;
   ControllerConfig cfg_;
+  bool resumed_ = false;      // (before fsm_: its initializer sets them from the journal)
+  std::int64_t next_id_ = 1;
   SimTime time_;
   navigation::MissionFsm fsm_;
   navigation::GamepadMapper pad_;
-  bool resumed_ = false, resume_done_ = false, have_pose_ = false, started_ = false, base_moving_ = true;
-  std::int64_t next_id_ = 1, goal_id_ = -1, scan_id_ = -1, sp_request_id_ = -1;
+  bool resume_done_ = false, have_pose_ = false, started_ = false, base_moving_ = true;
+  std::int64_t goal_id_ = -1, scan_id_ = -1, sp_request_id_ = -1;
   double scan_sent_s_ = -1, sp_sent_s_ = -1, last_state_pub_s_ = -1e9;
   int scan_tries_ = 0;
   std::string last_result_ = "start";
