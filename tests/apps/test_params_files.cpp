@@ -58,6 +58,9 @@ const std::vector<Tool> kTools = {
     {"ess-husky", "", "params/deploy/nodes.ini", "x", {"params/deploy/nodes.ini", "params/robot.ini"}, "husky", "", "max_v_mp", "max_v_mps"},
     {"ess-leica", "", "params/deploy/nodes.ini", "x --out OUT", {"params/deploy/nodes.ini", "params/robot.ini"}, "leica", "", "duraton_s", "duration_s"},
     {"ess-renderer", "", "params/deploy/nodes.ini", "x --run-dir OUT", {"params/deploy/nodes.ini", "params/robot.ini"}, "renderer", "", "lidar_period", "lidar_period_ms"},
+    {"ess-nav", "", "params/deploy/nodes.ini", "x", {"params/deploy/nodes.ini", "params/robot.ini"}, "nav", "", "max_step", "max_step_m"},
+    {"ess-controller", "", "params/deploy/nodes.ini", "x --run-dir OUT", {"params/deploy/nodes.ini", "params/robot.ini"}, "controller", "", "max_sp", "max_sps"},
+    {"ess-teleop", "", "params/deploy/nodes.ini", "", {"params/deploy/nodes.ini", "params/robot.ini"}, "teleop", "", "deadzon", "deadzone"},
 };
 
 }  // namespace

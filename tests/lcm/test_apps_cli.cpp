@@ -8,7 +8,7 @@ using ess::test::runTool;
 
 TEST(LcmAppsCliTest, HelpAndUsage) {
   ess::test::TempDir t;
-  for (const std::string tool : {"ess-husky", "ess-leica", "ess-renderer", "ess-launch"}) {
+  for (const std::string tool : {"ess-husky", "ess-leica", "ess-renderer", "ess-launch", "ess-nav", "ess-controller", "ess-teleop"}) {
     const auto h = runTool(tool, "--help", t);
     EXPECT_EQ(h.status, 0) << tool;
     EXPECT_NE(h.out.find("usage: " + tool), std::string::npos) << tool;
@@ -16,6 +16,8 @@ TEST(LcmAppsCliTest, HelpAndUsage) {
     EXPECT_EQ(u.status, 2) << tool << ": " << u.err;
   }
   EXPECT_EQ(runTool("ess-leica", std::string(ESS_SOURCE_DIR) + "/datasets/worlds/cell", t).status, 2);  // --out missing
+  EXPECT_EQ(runTool("ess-controller", std::string(ESS_SOURCE_DIR) + "/datasets/worlds/cell", t).status, 2);  // --run-dir missing
+  EXPECT_EQ(runTool("ess-teleop", "--device " + (t / "no-such-js") + " --url memq://", t).status, 1);  // no joystick
 }
 
 TEST(LcmAppsCliTest, BadInputIsAnErrorWithAReason) {

@@ -1,0 +1,1 @@
+ess_add_app(controller SOURCES main.cpp DEPS ess::nodes ess::common)

@@ -1,0 +1,1 @@
+ess_add_app(teleop SOURCES main.cpp DEPS ess::nodes ess::common)
