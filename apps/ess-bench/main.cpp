@@ -10,6 +10,7 @@
 #include "ess/pipeline/world_generate.hpp"
 #include "bench_check.hpp"
 #include "bench_lcm.hpp"
+#include "bench_nav.hpp"
 #include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
 #include "bench_raycast.hpp"
@@ -53,6 +54,7 @@ Benchmarks:
   lcm_throughput      OS0-128 LiDAR-scan messages/s through LCM udpm on loopback without loss (private netns)
   lidar_render_egl    OS0-128 scans/s by EGL depth rendering (CFBORender) on the factory, vs Embree
   check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
+  nav                 a factory-wide path (A* with the obstacle cost vs plain Dijkstra) and MRPT's reactive step: ms, lengths
 )";
 
 struct Context {
@@ -108,6 +110,7 @@ const std::map<std::string, Bench>& registry() {
       {"check_factory", [](const Context& c) { return ess::bench::benchCheckFactory(c.source_dir, c.scratch_dir); }},
       {"lcm_throughput", [](const Context& c) { return ess::bench::benchLcmThroughput(c.source_dir); }},
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
+      {"nav", [](const Context& c) { return ess::bench::benchNav(c.source_dir); }},
   };
   return r;
 }
