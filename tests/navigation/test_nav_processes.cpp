@@ -83,7 +83,9 @@ TEST(NavNetnsTest, ProcessesReachAGoalOnTheLocalizationPose) {
       const auto end = Clock::now() + std::chrono::duration<double>(s);
       while (Clock::now() < end) lcm.handleTimeout(20);
     };
-    pump(3.0);
+    const auto up = Clock::now() + std::chrono::seconds(30);
+    while (poses <= 10 && Clock::now() < up) pump(0.1);  // the processes come up (slower on a loaded machine)
+    pump(1.0);
     r.check(poses > 10, "no GROUND_TRUTH_POSE from ess-husky");
     ess_msgs::nav_goal_t g{};
     g.version = g.kVersion;
