@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 using namespace ess::navigation;
 
@@ -141,4 +142,6 @@ TEST(ReactiveTest, MrptFollowsThePathAroundAWallWithoutContact) {
   EXPECT_EQ(out.state, ReactiveState::Reached) << out.error << " after " << k << " steps at " << pose.transpose();
   EXPECT_LT((pose.head<2>() - goal).norm(), 0.5);
   EXPECT_GT(min_clear, 0.34);  // half the Husky's width: no contact
+  // The module writes no file: MRPT's PTG collision-grid cache (ReacNavGrid_*.dat.gz) is kept off.
+  for (const char* f : {"ReacNavGrid_000.dat.gz", "ReacNavGrid_001.dat.gz"}) EXPECT_FALSE(std::filesystem::exists(f)) << f;
 }

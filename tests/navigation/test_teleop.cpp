@@ -183,7 +183,10 @@ TEST(TeleopTest, ControllerContinuesFromItsJournalAfterARestart) {
   ControllerRig rig;
   Eigen::Vector2d target;
   {
-    nodes::ControllerNode a(rig.bus, cc, {0, 0});
+    // Each controller on its own Bus (of the same memq:// LCM): a Bus unsubscribes its handlers
+    // when it goes, so that a dead controller is never called.
+    nodes::Bus abus(rig.lcm, "controller-a");
+    nodes::ControllerNode a(abus, cc, {0, 0});
     rig.run(0.5);
     ASSERT_EQ(a.state(), M::Scanning);
     ess_msgs::scan_done_t d{};
@@ -198,7 +201,8 @@ TEST(TeleopTest, ControllerContinuesFromItsJournalAfterARestart) {
     target = a.fsm().snapshot().target;
   }  // the controller dies while MOVING
   const auto goals_before = rig.goals.size();
-  nodes::ControllerNode b(rig.bus, cc, {0, 0});
+  nodes::Bus bbus(rig.lcm, "controller-b");
+  nodes::ControllerNode b(bbus, cc, {0, 0});
   EXPECT_TRUE(b.resumed());
   EXPECT_EQ(b.state(), M::Moving);
   EXPECT_EQ(b.fsm().snapshot().sps_done, 1);
@@ -214,7 +218,8 @@ TEST(TeleopTest, ControllerContinuesFromItsJournalAfterARestart) {
   nodes::ControllerConfig bad = cc;
   bad.journal_path = dir / "bad.json";
   try {
-    nodes::ControllerNode c(rig.bus, bad, {0, 0});
+    nodes::Bus cbus(rig.lcm, "controller-c");
+    nodes::ControllerNode c(cbus, bad, {0, 0});
     FAIL() << "accepted a bad journal";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();

@@ -127,8 +127,6 @@ std::string configText(const ReactiveConfig& c) {
     << "holonomic_method = CHolonomicFullEval\n"
        "motion_decider_method = CMultiObjMotionOpt_Scalarization\n"
     << "ref_distance = " << c.ref_distance_m << "\n"
-    // A path that cannot exist: the collision grids are computed in memory, never read or written.
-    << "ptg_cache_files_directory = /proc/self/ess-no-ptg-cache\n"
        "secure_distance_start = 0.05\nsecure_distance_end = 0.15\nuse_delays_model = false\n"
        "max_distance_predicted_actual_path = 0.15\n"
        // PTG continuations (NOP commands) are never taken: MRPT predicts them with the wall clock,
@@ -199,6 +197,10 @@ ReactiveFollower::ReactiveFollower(const ReactiveConfig& cfg) : cfg_(cfg), impl_
   impl_->robot.setMinLoggingLevel(mrpt::system::LVL_ERROR);
   mrpt::config::CConfigFileMemory ini(configText(cfg_));
   impl_->nav->loadConfigFile(ini);
+  // The PTGs' collision grids are computed in memory, never read from or written to a cache
+  // file (MRPT's default is the working directory; the INI key is not read by MRPT 2.5): a path
+  // under /proc cannot be created, so loading and saving both fail quietly.
+  impl_->nav->params_abstract_ptg_navigator.ptg_cache_files_directory = "/proc/self/ess-no-ptg-cache";
   impl_->nav->initialize();
 }
 
