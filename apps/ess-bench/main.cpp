@@ -10,6 +10,7 @@
 #include "ess/pipeline/world_generate.hpp"
 #include "bench_check.hpp"
 #include "bench_lcm.hpp"
+#include "bench_nav.hpp"
 #include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
 #include "bench_pk_exact.hpp"
@@ -60,6 +61,7 @@ Benchmarks:
   slam                the localizer on the factory drive (PK path, 200 m, OS0-128 10 Hz) and the corridor: ms/scan, ATE
   check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
   check_real          the 'real' factory (re-posed, removed, added; issue #17): the default mission, then the check (slow)
+  nav                 a factory-wide path (A* with the obstacle cost vs plain Dijkstra) and MRPT's reactive step: ms, lengths
 )";
 
 struct Context {
@@ -119,6 +121,7 @@ const std::map<std::string, Bench>& registry() {
       {"lcm_throughput", [](const Context& c) { return ess::bench::benchLcmThroughput(c.source_dir); }},
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
       {"slam", [](const Context& c) { return ess::bench::benchSlam(c.source_dir); }},
+      {"nav", [](const Context& c) { return ess::bench::benchNav(c.source_dir); }},
   };
   return r;
 }
