@@ -19,6 +19,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 
@@ -112,6 +113,40 @@ TEST(HuskyTest, OdometryDriftsButIsSeeded) {
   EXPECT_TRUE(a.second.isApprox(b.second, 1e-12));
   EXPECT_GT((a.first - a.second).head<2>().norm(), 1e-4);  // drift
   EXPECT_LT((a.first - a.second).head<2>().norm(), 0.5);
+}
+
+TEST(HuskyTest, SlipMakesTheOdometryDriftMoreAndLeavesTheTruth) {
+  // A drive with hard accelerations and turns: stop-and-go along a zig-zag.
+  auto run = [](bool slip) {
+    Rig rig;
+    auto cfg = exactHusky();
+    cfg.base.odometry_errors = true;
+    cfg.base.slip = slip;
+    cfg.base.slip_rate_hz = 2.0;
+    cfg.base.seed = 7;
+    nodes::HuskySim husky(rig.bus, cfg, nodes::CollisionMap::box(-50, 50, -50, 50));
+    rig.tick();
+    double worst = 0;
+    for (int leg = 0; leg < 8; ++leg) {
+      rig.cmd(1.0, leg % 2 ? 0.8 : -0.8);
+      rig.tick(150);
+      rig.cmd(0.0, 0.0);
+      rig.tick(60);
+      const auto& s = husky.base().state();
+      worst = std::max(worst, (s.gt_pose - s.odo_pose).head<2>().norm());
+    }
+    const auto& s = husky.base().state();
+    return std::make_tuple(s.gt_pose, worst, s.slip_events);
+  };
+  const auto [gt_off, err_off, ev_off] = run(false);
+  const auto [gt_on, err_on, ev_on] = run(true);
+  std::printf("odometry error (max over the legs): %.3f m with %ld slip events, %.3f m without slip\n", err_on, ev_on, err_off);
+  EXPECT_EQ(ev_off, 0);
+  EXPECT_GT(ev_on, 3);
+  EXPECT_TRUE(gt_on.isApprox(gt_off, 1e-12)) << gt_on.transpose() << " vs " << gt_off.transpose();  // the truth does not slip
+  EXPECT_GT(err_on, 2.0 * err_off) << "odometry error with slip " << err_on << " m, without " << err_off << " m";
+  // Seeded: the same events again.
+  EXPECT_EQ(std::get<2>(run(true)), ev_on);
 }
 
 using test::LeicaRig;

@@ -85,11 +85,15 @@ void DiffDriveConfig::checkValid() const {
   pos(robot_radius_m, "robot_radius_m");
   pos(wheel_base_m, "wheel_base_m");
   if (odo_xy_std_mps < 0 || odo_yaw_std_radps < 0 || !std::isfinite(odo_scale_error) || !std::isfinite(odo_yaw_scale_error)) throw std::invalid_argument("DiffDriveConfig: negative odometry sigma");
+  if (!(slip_min_acc_mps2 >= 0) || !(slip_min_w_radps >= 0) || !(slip_rate_hz >= 0) || !(slip_duration_s >= 0) ||
+      !(slip_max_fraction >= 0 && slip_max_fraction <= 1))
+    throw std::invalid_argument("DiffDriveConfig: slip_* must be non-negative (slip_max_fraction at most 1)");
 }
 
 struct DiffDriveBase::Impl {
   mrpt::kinematics::CVehicleSimul_DiffDriven sim;
   Rng rng{1};
+  Rng slip_rng{1};  ///< its own stream: slip on or off leaves the other odometry noise as it was
 };
 
 DiffDriveBase::DiffDriveBase(const DiffDriveConfig& cfg, CollisionMap map, const Eigen::Vector3d& start)
@@ -103,6 +107,7 @@ DiffDriveBase::DiffDriveBase(const DiffDriveConfig& cfg, CollisionMap map, const
   s.setCurrentOdometricPose(mrpt::math::TPose2D(start.x(), start.y(), start.z()));
   s.setOdometryErrors(false);  // drift is ours (seeded, scaled by dt): MRPT's is per firmware step
   impl_->rng = Rng(cfg_.seed);
+  impl_->slip_rng = Rng(cfg_.seed ^ 0x5eed51f0ull);
   state_.gt_pose = start;
   state_.odo_pose = start;
 }
@@ -172,10 +177,11 @@ void DiffDriveBase::step(double dt) {
     const double dyaw_true = std::atan2(std::sin(gt1.phi - gt0.phi), std::cos(gt1.phi - gt0.phi));
     const double ds_true = std::hypot(gt1.x - gt0.x, gt1.y - gt0.y) * ((v0 + v1) >= 0 ? 1.0 : -1.0);
     double ds = ds_true, dyaw = dyaw_true;
+    if (cfg_.odometry_errors && cfg_.slip) slipStep(dt, (v1 - v0) / dt, 0.5 * (w0 + w1), ds, dyaw);
     if (cfg_.odometry_errors) {
       auto& rng = impl_->rng;
-      ds = ds_true * (1.0 + cfg_.odo_scale_error) + cfg_.odo_xy_std_mps * std::sqrt(dt) * rng.normal() * (std::abs(ds_true) > 0 ? 1.0 : 0.0);
-      dyaw = dyaw_true * (1.0 + cfg_.odo_yaw_scale_error) + cfg_.odo_yaw_bias_radps * dt * (std::abs(ds_true) + std::abs(dyaw_true) > 0 ? 1.0 : 0.0) +
+      ds = ds * (1.0 + cfg_.odo_scale_error) + cfg_.odo_xy_std_mps * std::sqrt(dt) * rng.normal() * (std::abs(ds_true) > 0 ? 1.0 : 0.0);
+      dyaw = dyaw * (1.0 + cfg_.odo_yaw_scale_error) + cfg_.odo_yaw_bias_radps * dt * (std::abs(ds_true) + std::abs(dyaw_true) > 0 ? 1.0 : 0.0) +
              cfg_.odo_yaw_std_radps * std::sqrt(dt) * rng.normal() * (std::abs(ds_true) + std::abs(dyaw_true) > 0 ? 1.0 : 0.0);
     }
     const double mid = state_.odo_pose.z() + 0.5 * dyaw;
@@ -188,6 +194,30 @@ void DiffDriveBase::step(double dt) {
   state_.time_s += dt;
   const auto g = s.getCurrentGTPose();
   state_.gt_pose = Eigen::Vector3d(g.x, g.y, g.phi);
+}
+
+void DiffDriveBase::slipStep(double dt, double acc_mps2, double w_radps, double& ds, double& dyaw) {
+  auto& rng = impl_->slip_rng;
+  // One draw per step whatever happens, so that the event times depend on the time only.
+  const double u = rng.uniform(), frac = rng.uniform(0.0, cfg_.slip_max_fraction);
+  const int wheel = rng.uniform() < 0.5 ? 0 : 1;
+  if (slip_left_s_ <= 0.0) {
+    const bool hard = std::abs(acc_mps2) >= cfg_.slip_min_acc_mps2 || std::abs(w_radps) >= cfg_.slip_min_w_radps;
+    if (hard && u < 1.0 - std::exp(-cfg_.slip_rate_hz * dt)) {
+      slip_left_s_ = cfg_.slip_duration_s;
+      slip_fraction_ = frac;
+      slip_wheel_ = wheel;
+      ++state_.slip_events;
+    }
+  }
+  state_.slipping = slip_left_s_ > 0.0;
+  if (!state_.slipping) return;
+  slip_left_s_ -= dt;
+  // The wheels' true travel; the slipping one reports (1 + fraction) of its own.
+  double left = ds - 0.5 * cfg_.wheel_base_m * dyaw, right = ds + 0.5 * cfg_.wheel_base_m * dyaw;
+  (slip_wheel_ == 0 ? left : right) *= 1.0 + slip_fraction_;
+  ds = 0.5 * (left + right);
+  dyaw = (right - left) / cfg_.wheel_base_m;
 }
 
 }  // namespace ess::nodes

@@ -36,7 +36,15 @@ void declareHusky(params::Schema& s, NodesParams& p) {
   s.number("odo_xy_std_mps", b.odo_xy_std_mps, "m per sqrt(s)", nonNegative(), "white noise on the distance while moving");
   s.number("odo_yaw_bias_radps", b.odo_yaw_bias_radps, "rad/s", any(), "yaw bias while moving");
   s.number("odo_yaw_std_radps", b.odo_yaw_std_radps, "rad per sqrt(s)", nonNegative(), "white noise on the yaw while moving");
-  s.count("seed", b.seed, "integer", "seed of the odometry noise");
+  s.boolean("slip", b.slip, "wheel slip events (with odometry_errors): while accelerating or turning hard a wheel "
+                            "reports more travel than it made; the ground truth is unchanged");
+  s.number("slip_min_acc_mps2", b.slip_min_acc_mps2, "m/s^2", nonNegative(), "|linear acceleration| from which a slip may start");
+  s.number("slip_min_w_radps", b.slip_min_w_radps, "rad/s", nonNegative(), "or |yaw rate| from which a slip may start");
+  s.number("slip_rate_hz", b.slip_rate_hz, "1/s", nonNegative(), "slip events per second while a condition holds (Poisson)");
+  s.number("slip_duration_s", b.slip_duration_s, "s (simulated)", nonNegative(), "length of one slip event");
+  s.number("slip_max_fraction", b.slip_max_fraction, "relative", {0, 1, true, true},
+           "per event the slipping wheel reports (1 + U(0, this)) times its true travel");
+  s.count("seed", b.seed, "integer", "seed of the odometry noise and of the slip events");
   s.scaledInt("cmd_timeout_s", p.husky.cmd_timeout_us, 1e6, "s (simulated)", {0, 10, true, false},
               "stop when no CMD_VEL arrived for this long (the dead-man)");
   s.scaledInt("publish_period_ms", p.husky.publish_period_us, 1e3, "ms (simulated)", {0, 10000, true, false},

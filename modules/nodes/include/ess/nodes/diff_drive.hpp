@@ -49,6 +49,15 @@ struct DiffDriveConfig {
   double odo_yaw_bias_radps = 1e-4;   ///< yaw bias while moving, rad/s
   double odo_yaw_std_radps = 0.002;   ///< white noise on the yaw, rad per sqrt(s) while moving
   std::uint64_t seed = 1;          ///< of the odometry errors
+  // Wheel slip (seeded events): while accelerating or turning hard, a wheel may slip: it turns
+  // (and reports) more than it travels over the floor. The true motion is unchanged; only the
+  // odometry carries the error.
+  bool slip = true;                   ///< simulate slip events (with odometry_errors only)
+  double slip_min_acc_mps2 = 1.0;     ///< |linear acceleration| from which a slip may start
+  double slip_min_w_radps = 0.3;      ///< or |yaw rate| from which a slip may start
+  double slip_rate_hz = 0.5;          ///< events per second while a condition holds (Poisson)
+  double slip_duration_s = 0.3;       ///< length of one event
+  double slip_max_fraction = 0.15;    ///< per event, the slipping wheel's reported travel exceeds its true one by U(0, this) of it
   /// Throws std::invalid_argument naming the bad field.
   void checkValid() const;
 };
@@ -62,6 +71,8 @@ struct BaseState {
   double left_m = 0.0, right_m = 0.0;                  ///< cumulative wheel travel (odometry)
   bool collided = false;
   std::string collision;                               ///< what it hit
+  bool slipping = false;                               ///< a slip event is on (simulation only)
+  long slip_events = 0;                                ///< slip events so far
 };
 
 class DiffDriveBase {
@@ -86,6 +97,10 @@ class DiffDriveBase {
   const DiffDriveConfig& config() const { return cfg_; }
 
  private:
+  /// A slip event: starts one (seeded) while accelerating or turning hard, and while one is on
+  /// turns the true step (ds, dyaw) into what the wheels report.
+  void slipStep(double dt_s, double acc_mps2, double w_radps, double& ds_m, double& dyaw_rad);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
   DiffDriveConfig cfg_;
@@ -93,6 +108,9 @@ class DiffDriveBase {
   BaseState state_;
   double cmd_v_ = 0.0, cmd_w_ = 0.0;
   double t0_s_ = 0.0;  ///< state_.time_s when MRPT's clock was 0 (restore())
+  double slip_left_s_ = 0.0;      ///< time left of the current slip event
+  double slip_fraction_ = 0.0;    ///< its extra reported travel (relative)
+  int slip_wheel_ = 0;            ///< 0 left, 1 right
 };
 
 }  // namespace ess::nodes
