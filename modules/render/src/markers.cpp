@@ -48,11 +48,12 @@ params::Schema markerSchema(const std::string& section, MarkerEntry& m) {
   s.section(section);
   s.choice("family", m.family, {{"tag36h11", std::string("tag36h11")}}, "the tag family (tag36h11 only)");
   s.integer("id", m.id, "id", 0, 586, "tag36h11 id, unique per hall");
-  s.number("size_m", m.size_m, "m", params::positive(), "edge of the black square (AprilTag's tag size)");
-  s.number("x_m", m.x_m, "m", params::any(), "centre of the tag, world x");
-  s.number("y_m", m.y_m, "m", params::any(), "centre of the tag, world y");
-  s.number("z_m", m.z_m, "m", params::any(), "centre of the tag, world z");
-  s.number("yaw_deg", m.yaw_deg, "deg", params::any(), "direction the printed face looks at (its normal in the x-y plane)");
+  // Finite ranges: "inf" is a number to the reader, but no place in a hall.
+  s.number("size_m", m.size_m, "m", {0, 10, true, false}, "edge of the black square (AprilTag's tag size)");
+  s.number("x_m", m.x_m, "m", params::between(-1e4, 1e4), "centre of the tag, world x");
+  s.number("y_m", m.y_m, "m", params::between(-1e4, 1e4), "centre of the tag, world y");
+  s.number("z_m", m.z_m, "m", params::between(-1e3, 1e3), "centre of the tag, world z");
+  s.number("yaw_deg", m.yaw_deg, "deg", params::between(-360, 360), "direction the printed face looks at (its normal in the x-y plane)");
   s.number("pitch_deg", m.pitch_deg, "deg", params::between(-90, 90), "tilt of the face, up positive");
   return s;
 }
@@ -69,8 +70,12 @@ std::vector<Marker> readMarkerFile(const std::string& path) {
     const params::Schema schema = markerSchema(s, e);
     schema.apply(doc);
     known[s] = schema.known()[s];
-    if (!doc.find(s, "id")) doc.fail(s, "[" + s + "] lacks its tag id");
-    if (!ids.emplace(e.id, s).second) doc.fail(s, "[" + s + "] id " + std::to_string(e.id) + " is also [" + ids[e.id] + "]'s");
+    const params::Entry* id_entry = doc.find(s, "id");
+    if (!id_entry) doc.fail(s, "[" + s + "] lacks its tag id");
+    if (!ids.emplace(e.id, s).second)
+      throw ParseError(id_entry->file, id_entry->line, "[" + s + "] id " + std::to_string(e.id) + " is also [" + ids[e.id] + "]'s (ids are unique per hall)");
+    for (const char* k : {"x_m", "y_m", "z_m"})
+      if (!doc.find(s, k)) doc.fail(s, "[" + s + "] lacks " + std::string(k) + " (a marker needs its whole position)");
     Marker m;
     m.name = s;
     m.id = e.id;
@@ -93,8 +98,12 @@ std::vector<Marker> readMarkers(const std::string& path) {
     if (e.path().extension() == ".ini") files.push_back(e.path().string());
   std::sort(files.begin(), files.end());
   std::vector<Marker> out;
+  std::map<int, std::string> where;  // id -> file [section]
   for (const auto& f : files) {
     auto m = readMarkerFile(f);
+    for (const auto& x : m)
+      if (auto [it, fresh] = where.emplace(x.id, f + " [" + x.name + "]"); !fresh)
+        throw ParseError(f, 0, "[" + x.name + "] id " + std::to_string(x.id) + " is also " + it->second + "'s (ids are unique per hall)");
     out.insert(out.end(), m.begin(), m.end());
   }
   return out;
