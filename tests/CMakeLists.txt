@@ -9,6 +9,10 @@ ess_add_gtest(test_world_catalogue SOURCES world/test_catalogue.cpp
 ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_grid_io.cpp io/test_world_io.cpp io/test_sps_csv.cpp
   io/test_codec.cpp io/test_fs.cpp
   DEPS ess::io ess::world ess::octomap LABELS integration)
+# The rawlog and LCM-log readers (issue #12): files written by the test with MRPT and lcm::LogFile.
+find_package(mrpt-obs REQUIRED)
+ess_add_gtest(test_io_logs SOURCES io/test_logs.cpp DEPS ess::io mrpt::obs LABELS unit)
+target_include_directories(test_io_logs PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")
 add_dependencies(test_apps ess-world)

@@ -1,7 +1,12 @@
 # Files: meshes (OBJ/PLY), clouds (PCD/PLY), grids (.bt, RLE grid, PGM map), world directories,
-# scans, parameter files (ess/io/params_file.hpp, the configuration layer of ess/common/params.hpp).
+# scans, parameter files (ess/io/params_file.hpp, the configuration layer of ess/common/params.hpp),
+# MRPT rawlogs and LCM log files (raw events: decoding them is the bridge's).
+find_package(mrpt-obs REQUIRED)
+find_package(mrpt-maps REQUIRED)
 ess_add_module(io
   SOURCES src/mesh_io.cpp src/cloud_io.cpp src/grid_io.cpp src/world_io.cpp src/fs.cpp src/scan_io.cpp src/codec.cpp
           src/ply_codec.cpp src/pcd_codec.cpp src/params_file.cpp src/sps_csv.cpp src/csv.cpp
+          src/rawlog_io.cpp src/lcm_log.cpp
   PUBLIC_DEPS ess::world ess::common
-  PRIVATE_DEPS ess::octomap)
+  PRIVATE_DEPS ess::octomap mrpt::obs mrpt::maps ${LCM_LIBRARY})
+target_include_directories(ess_io SYSTEM PRIVATE ${LCM_INCLUDE_DIR})
