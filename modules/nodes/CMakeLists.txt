@@ -1,9 +1,10 @@
 # The processes' classes (thin mains in apps/ess-* wire them): the simulated Husky base, the
 # terrestrial-scanner trigger, the renderer (and its map picture), the simulation clock, the heartbeat and the bus
-# helpers. Tests drive them in-process over memq://. The diff-drive model is pure (no LCM) and
+# helpers, the localization process (SlamCore/SlamNode, over ess::localization). Tests drive them in-process over memq://. The diff-drive model is pure (no LCM) and
 # usable alone; the sensors the renderer drives are in ess::sensors.
 find_package(mrpt-kinematics REQUIRED)
 ess_add_module(nodes
   SOURCES src/app.cpp src/bus.cpp src/diff_drive.cpp src/husky.cpp src/leica.cpp src/renderer.cpp src/map_picture.cpp src/params.cpp src/pose_gate.cpp
-  PUBLIC_DEPS ess::sensors ess::bridge ess::msgs ess::sim ess::io ess::world ess::common Eigen3::Eigen
+          src/slam_node.cpp
+  PUBLIC_DEPS ess::localization ess::sensors ess::bridge ess::msgs ess::sim ess::io ess::world ess::common Eigen3::Eigen
   PRIVATE_DEPS mrpt::kinematics opencv_core opencv_imgproc opencv_imgcodecs)

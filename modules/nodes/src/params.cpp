@@ -107,12 +107,28 @@ void declare(params::Schema& s, NodesParams& p) {
   declareLeica(s, p.leica);
   declareRenderer(s, p);
   declareCamera(s, p.camera);
+  localization::declare(s, p.localization);
+  declare(s, p.slam);
+}
+
+Eigen::Isometry3d CameraParams::inBase() const {
+  // Camera axes in the base frame: z (forward) = +x, x (right) = -y, y (down) = -z; then pitch.
+  Eigen::Matrix3d R;
+  R.col(0) = -Eigen::Vector3d::UnitY();
+  R.col(1) = -Eigen::Vector3d::UnitZ();
+  R.col(2) = Eigen::Vector3d::UnitX();
+  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
+  p.linear() = Eigen::AngleAxisd(pitch_deg * kDeg, Eigen::Vector3d::UnitY()).toRotationMatrix() * R;
+  p.translation() = Eigen::Vector3d(x_m, y_m, z_m);
+  return p;
 }
 
 void NodesParams::applySensors() {
   husky.base.robot_radius_m = sensors.robot.footprint_radius_m;
   leica.sensor_height_m = sensors.robot.terrestrial_height_m;
   renderer.lidar_height_m = sensors.robot.lidar_height_m;
+  localization::setMounts(localization, sensors.robot);
+  localization.base_T_camera = camera.inBase();
 }
 
 Eigen::Vector3d NodesParams::startPose(const Eigen::Vector2d& world_start) const {

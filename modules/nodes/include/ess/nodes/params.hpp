@@ -1,6 +1,6 @@
 #pragma once
 // The processes' parameter file (params/deploy/nodes.ini) declared once: [clock], [husky], [leica],
-// [renderer], [camera], and the shared [robot], [scanner.terrestrial], [scanner.lidar] that it
+// [renderer], [camera], [localization], [slam], and the shared [robot], [scanner.terrestrial], [scanner.lidar] that it
 // includes from params/robot.ini. Every simulated process reads the whole file, so a misspelled
 // key in any section is an error naming FILE:LINE, and --print-params shows every effective value.
 
@@ -8,7 +8,9 @@
 #include "ess/nodes/bus.hpp"
 #include "ess/nodes/husky.hpp"
 #include "ess/nodes/leica.hpp"
+#include "ess/localization/localizer.hpp"
 #include "ess/nodes/renderer.hpp"
+#include "ess/nodes/slam_node.hpp"
 #include "ess/sim/sensor_config.hpp"
 
 #include <optional>
@@ -26,6 +28,8 @@ struct CameraParams {
   double pitch_deg = 0;           ///< down positive
   bool gray = false;              ///< mono8 instead of rgb8
   int supersample = 2;            ///< render at this multiple and average down
+  /// camera (x right, y down, z forward) -> base_link: the same transform as render::forwardCamera.
+  Eigen::Isometry3d inBase() const;
 };
 
 struct NodesParams {
@@ -39,6 +43,8 @@ struct NodesParams {
   LidarBackend lidar_backend = LidarBackend::Embree;
   std::uint64_t renderer_seed = 1;
   CameraParams camera;
+  localization::LocalizerConfig localization;  ///< [localization] (mounts from [robot] and [camera])
+  SlamConfig slam;                             ///< [slam]: ess-slam
 
   /// The values [robot] and [scanner.*] give the processes (collision radius, mount heights).
   void applySensors();
