@@ -43,6 +43,10 @@ add_dependencies(test_apps_check ess-check)
 if(TARGET ess::render)
   ess_add_gtest(test_lcm_render SOURCES lcm/test_render.cpp DEPS ess::render ess::nodes LABELS integration)
   target_include_directories(test_lcm_render PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # ess-slam's classes over memq:// and the tool (issue #12).
+  ess_add_gtest(test_slam SOURCES lcm/test_slam.cpp DEPS ess::nodes ess::render ess::io LABELS integration TIMEOUT 300)
+  target_include_directories(test_slam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(test_slam ess-slam)
   # Marker files with bad input (issue #12): no EGL needed.
   ess_add_gtest(test_markers SOURCES render/test_markers.cpp DEPS ess::render ess::common LABELS unit)
   target_include_directories(test_markers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -1,0 +1,279 @@
+// ess-slam's classes in-process over memq:// (issue #12): a short simulated drive in the small
+// hall (the Husky with odometry drift and slip, the Embree LiDAR), LOCALIZATION_POSE published
+// close to the truth; the truth (GROUND_TRUTH_POSE, the scans' sensor pose) never changes the
+// output; the same drive replayed from an LCM log; exported as a rawlog and localized from it;
+// the ess-slam tool on the log and on bad input.
+#include "ess/bridge/convert.hpp"
+#include "ess/io/fs.hpp"
+#include "ess/io/lcm_log.hpp"
+#include "ess/io/rawlog_io.hpp"
+#include "ess/msgs/channels.hpp"
+#include "ess/nodes/husky.hpp"
+#include "ess/nodes/params.hpp"
+#include "ess/nodes/renderer.hpp"
+#include "ess/nodes/slam_node.hpp"
+#include "ess/render/camera.hpp"
+#include "ess/sensors/embree_lidar.hpp"
+#include "rigs.hpp"
+
+#include <ess_msgs/lidar_scan_t.hpp>
+#include <ess_msgs/pose_cov_t.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+using namespace ess;
+
+namespace {
+
+struct Event {
+  std::string channel;
+  std::vector<std::uint8_t> data;
+};
+
+struct Drive {
+  std::vector<Event> events;                        ///< every message, in order
+  std::vector<localization::StampedPose> truth;     ///< GROUND_TRUTH_POSE
+};
+
+constexpr double kLidarHeight = 0.8;
+
+/// A drive of `seconds` in the small hall (box at x 3..4): forward with a gentle turn, then a
+/// turn in place; odometry with the default drift and slip.
+const Drive& drive() {
+  static const Drive d = [] {
+    Drive out;
+    const auto scene = test::smallHall(true);
+    const auto mesh = sim::MeshScene::fromScene(scene);
+    lcm::LCM lcm("memq://");
+    nodes::Bus bus(lcm, "test");
+    nodes::SimClock clock(bus, {});
+    nodes::HuskyConfig hc;
+    hc.start_pose = Eigen::Vector3d(-2.0, -1.0, 0.0);
+    hc.cmd_timeout_us = 1'000'000'000;
+    hc.base.seed = 5;
+    nodes::HuskySim husky(bus, hc, nodes::CollisionMap::fromScene(scene));
+    sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(1.0, 2.0), true, 1);
+    nodes::RendererConfig rc;
+    rc.lidar_height_m = kLidarHeight;
+    nodes::RendererNode node(bus, rc, lidar);
+    auto* sub = lcm.subscribeFunction(".*", +[](const lcm::ReceiveBuffer* rb, const std::string& ch, Drive* o) {
+      o->events.push_back({ch, std::vector<std::uint8_t>(static_cast<const std::uint8_t*>(rb->data),
+                                                        static_cast<const std::uint8_t*>(rb->data) + rb->data_size)});
+      if (ch == msgs::kGroundTruthPose) {
+        ess_msgs::pose_cov_t m;
+        m.decode(rb->data, 0, static_cast<int>(rb->data_size));
+        localization::StampedPose p;
+        p.t_s = static_cast<double>(m.utime) * 1e-6;
+        p.pose = *bridge::poseFromArrays(m.position, m.orientation);
+        o->truth.push_back(p);
+      }
+    }, &out);
+    auto cmd = [&](double v, double w) {
+      bridge::VelocityCommand c;
+      c.v_mps = v;
+      c.w_radps = w;
+      bus.publish(msgs::kCmdVel, bridge::toLcm(c));
+    };
+    auto run = [&](int ticks) {
+      for (int i = 0; i < ticks; ++i) {
+        clock.publishTick();
+        bus.drain();
+      }
+    };
+    run(1);
+    cmd(0.6, 0.15);
+    run(500);  // 5 s
+    cmd(0.0, 0.6);
+    run(200);  // 2 s
+    cmd(0.5, 0.0);
+    run(200);
+    lcm.unsubscribe(sub);
+    return out;
+  }();
+  return d;
+}
+
+localization::LocalizerConfig locConfig() {
+  localization::LocalizerConfig c;
+  c.base_T_lidar.translation() = Eigen::Vector3d(0, 0, kLidarHeight);
+  return c;
+}
+
+Eigen::Isometry3d start() { return bridge::fromPlanar(-2.0, -1.0, 0.0); }
+
+/// Replays `events` over a fresh memq bus into a SlamNode; returns the LOCALIZATION_POSE messages.
+std::vector<localization::StampedPose> replay(const std::vector<Event>& events, nodes::SlamCore& core) {
+  lcm::LCM lcm("memq://");
+  nodes::Bus bus(lcm, "slam");
+  nodes::SlamNode node(bus, core);
+  std::vector<localization::StampedPose> out;
+  bus.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [&](const ess_msgs::pose_cov_t& m) {
+    localization::StampedPose p;
+    p.t_s = static_cast<double>(m.utime) * 1e-6;
+    p.pose = *bridge::poseFromArrays(m.position, m.orientation);
+    out.push_back(p);
+    EXPECT_GT(m.covariance[0], 0.0);  // x variance
+    EXPECT_GT(m.covariance[35], 0.0);  // yaw variance
+  });
+  for (const auto& e : events) {
+    lcm.publish(e.channel, e.data.data(), static_cast<unsigned>(e.data.size()));
+    bus.drain();
+  }
+  return out;
+}
+
+double maxYawErrDeg(const localization::TrajectoryErrors& e) { return e.ate_yaw_max_deg; }
+
+}  // namespace
+
+TEST(SlamNodeTest, PublishesLocalizationPoseAtTheLidarRateCloseToTheTruth) {
+  const auto& d = drive();
+  nodes::SlamCore core(locConfig(), {}, start(), {});
+  const auto poses = replay(d.events, core);
+  long scans = 0;
+  for (const auto& e : d.events) scans += e.channel == msgs::kLidarScan;
+  EXPECT_GE(scans, 85);
+  EXPECT_GE(static_cast<long>(poses.size()), scans - 2);  // one pose per scan used
+  const auto err = localization::compareTrajectories(poses, d.truth, 0.011);
+  std::printf("slam on the small-hall drive: %d poses, ATE x-y rmse %.4f m (max %.4f), yaw rmse %.3f deg (max %.3f)\n", err.matched,
+              err.ate_xy_rmse_m, err.ate_xy_max_m, err.ate_yaw_rmse_deg, maxYawErrDeg(err));
+  EXPECT_GE(err.matched, static_cast<int>(poses.size()) - 2);
+  EXPECT_LT(err.ate_xy_max_m, 0.05);
+  EXPECT_LT(maxYawErrDeg(err), 1.0);
+  // The odometry alone drifted more (slip and drift are on).
+  test::TempDir dir;
+  core.writeOutputs(dir / "run");
+  for (const char* f : {"trajectory.tum", "map.ply", "map.png", "map.yaml", "summary.json"})
+    EXPECT_TRUE(std::filesystem::exists(dir / ("run/" + std::string(f)))) << f;
+  const auto tum = nodes::parseTum(io::readFile(dir / "run/trajectory.tum"), "trajectory.tum");
+  ASSERT_EQ(tum.size(), core.trajectory().size());
+  EXPECT_NEAR(tum.back().pose.translation().x(), core.trajectory().back().pose.translation().x(), 1e-4);
+  const auto s = Json::parse(io::readFile(dir / "run/summary.json"));
+  EXPECT_EQ(s["slam"]["published"].get<long>(), static_cast<long>(poses.size()));
+  EXPECT_TRUE(s["slam"]["rejections"].contains("markers_unknown_id"));
+}
+
+TEST(SlamNodeTest, TheTruthInTheMessagesNeverChangesTheEstimate) {
+  const auto& d = drive();
+  // No subscription to GROUND_TRUTH_POSE exists.
+  for (const auto& c : nodes::SlamNode::channels()) EXPECT_NE(c, msgs::kGroundTruthPose);
+  nodes::SlamCore a(locConfig(), {}, start(), {});
+  const auto pa = replay(d.events, a);
+  // The same drive with every scan's sensor pose forged and garbage ground truth in between.
+  std::vector<Event> forged;
+  int k = 0;
+  for (const auto& e : d.events) {
+    if (e.channel == msgs::kGroundTruthPose) {
+      ess_msgs::pose_cov_t m;
+      m.decode(e.data.data(), 0, static_cast<int>(e.data.size()));
+      m.position[0] += 7.0;
+      m.position[1] -= 3.0;
+      forged.push_back({e.channel, std::vector<std::uint8_t>(static_cast<std::size_t>(m.getEncodedSize()))});
+      m.encode(forged.back().data.data(), 0, m.getEncodedSize());
+      continue;
+    }
+    if (e.channel == msgs::kLidarScan) {
+      ess_msgs::lidar_scan_t m;
+      m.decode(e.data.data(), 0, static_cast<int>(e.data.size()));
+      m.sensor_position[0] = 100.0 + k;
+      m.sensor_position[1] = -50.0;
+      m.sensor_orientation[0] = std::cos(0.1 * ++k);
+      m.sensor_orientation[3] = std::sin(0.1 * k);
+      Event f{e.channel, std::vector<std::uint8_t>(static_cast<std::size_t>(m.getEncodedSize()))};
+      m.encode(f.data.data(), 0, m.getEncodedSize());
+      forged.push_back(std::move(f));
+      continue;
+    }
+    forged.push_back(e);
+  }
+  nodes::SlamCore b(locConfig(), {}, start(), {});
+  const auto pb = replay(forged, b);
+  ASSERT_EQ(pa.size(), pb.size());
+  ASSERT_GT(k, 50);
+  for (std::size_t i = 0; i < pa.size(); ++i) {
+    EXPECT_EQ(pa[i].t_s, pb[i].t_s);
+    EXPECT_TRUE(pa[i].pose.isApprox(pb[i].pose, 1e-12)) << i;
+  }
+}
+
+TEST(SlamNodeTest, LcmLogReplayGivesTheLiveResultAndTheToolRunsOnIt) {
+  const auto& d = drive();
+  test::TempDir dir;
+  const std::string log = dir / "drive.lcm";
+  {
+    io::LcmLogWriter w(log);
+    std::int64_t t = 0;
+    for (const auto& e : d.events) w.write(t += 100, e.channel, e.data.data(), e.data.size());
+    w.close();
+  }
+  nodes::SlamCore live(locConfig(), {}, start(), {});
+  replay(d.events, live);
+  nodes::SlamCore off(locConfig(), {}, start(), {});
+  const auto rep = nodes::replayLcmLog(log, off);
+  EXPECT_GT(rep.other, 0);  // GROUND_TRUTH_POSE among them, never fed
+  ASSERT_EQ(off.trajectory().size(), live.trajectory().size());
+  EXPECT_TRUE(off.trajectory().back().pose.isApprox(live.trajectory().back().pose, 1e-12));
+  // The tool (its mount from a params file: the test's LiDAR height).
+  test::writeText(dir / "p.ini", "@include " + std::string(ESS_SOURCE_DIR) + "/params/deploy/nodes.ini\n[robot]\nlidar_height_m = 0.8\n");
+  const auto r = test::runTool("ess-slam", "--lcm-log " + log + " --run-dir " + dir / "out --params " + dir / "p.ini --start -2,-1,0", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto s = Json::parse(io::readFile(dir / "out/summary.json"));
+  EXPECT_EQ(s["slam"]["poses"].get<long>(), static_cast<long>(live.trajectory().size()));
+  // A truncated log: an error naming the file, exit 1.
+  const std::string bytes = test::slurp(log);
+  test::writeText(dir / "cut.lcm", bytes.substr(0, bytes.size() / 2));
+  const auto bad = test::runTool("ess-slam", "--lcm-log " + dir / "cut.lcm" + " --run-dir " + dir / "out2", dir);
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_NE(bad.err.find("cut.lcm: truncated or corrupt"), std::string::npos) << bad.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out2/summary.json"));
+  // The export for MRPT's tools, 2D, localized again from the rawlog.
+  const auto ex = test::runTool("ess-slam", "export-rawlog " + log + " " + dir / "drive.rawlog --2d --params " + dir / "p.ini", dir);
+  ASSERT_EQ(ex.status, 0) << ex.err;
+  io::RawlogReport rr;
+  const auto recs = io::readRawlog(dir / "drive.rawlog", &rr);
+  EXPECT_GT(rr.lasers, 85);
+  EXPECT_GT(rr.odometry, 300);
+  auto cfg = locConfig();
+  nodes::adaptToRawlog(cfg, recs);
+  nodes::SlamCore raw(cfg, {}, start(), {});
+  nodes::feedRawlog(recs, raw);
+  const auto err = localization::compareTrajectories(raw.trajectory(), d.truth, 0.011);
+  std::printf("slam on the 2D rawlog export: %d poses, ATE x-y rmse %.4f m, yaw rmse %.3f deg\n", err.matched, err.ate_xy_rmse_m,
+              err.ate_yaw_rmse_deg);
+  EXPECT_GT(err.matched, 80);
+  EXPECT_LT(err.ate_xy_rmse_m, 0.10);
+}
+
+TEST(SlamNodeTest, BadOdometryAndImagesAreCountedNotUsed) {
+  nodes::SlamCore core(locConfig(), {}, start(), {}, [](auto&&...) { return std::vector<nodes::RawTag>{}; });
+  localization::OdometrySample o;
+  o.utime = 10;
+  core.addOdometry(o);
+  core.addOdometry(o);  // repeated
+  o.utime = 5;
+  core.addOdometry(o);  // back
+  o.utime = 20;
+  o.x_m = std::nan("");
+  core.addOdometry(o);
+  EXPECT_EQ(core.slamCounters().odometry_rejected, 3);
+  sensors::CameraImage im;
+  im.width = 4;
+  im.height = 4;
+  im.fx = 0;  // no intrinsics
+  im.pixels.assign(16, 0);
+  core.addImage(im);
+  EXPECT_EQ(core.slamCounters().images_rejected, 1);
+  EXPECT_EQ(core.estimate().x_m, -2.0);  // nothing moved it
+}
+
+TEST(SlamNodeTest, CameraMountIsTheRenderersOne) {
+  nodes::CameraParams c;
+  c.x_m = 0.3;
+  c.z_m = 0.6;
+  c.pitch_deg = 7;
+  EXPECT_TRUE(c.inBase().isApprox(render::forwardCamera(0.3, 0.0, 0.6, 7.0), 1e-12));
+}
