@@ -34,7 +34,7 @@ ess_add_gtest(test_lcm_nodes SOURCES lcm/test_nodes.cpp lcm/test_hardening.cpp D
 target_include_directories(test_lcm_nodes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_lcm_processes SOURCES lcm/test_processes.cpp DEPS ess::nodes ess::io LABELS integration TIMEOUT 300)
 target_include_directories(test_lcm_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(test_lcm_processes ess-launch ess-husky ess-leica ess-renderer)
+add_dependencies(test_lcm_processes ess-launch ess-husky ess-leica ess-renderer ess-slam)
 ess_add_gtest(test_check SOURCES check/test_check.cpp DEPS ess::check ess::world LABELS unit)
 ess_add_gtest(test_check_report SOURCES check/test_check_report.cpp DEPS ess::check_job ess::world LABELS unit)
 ess_add_gtest(test_apps_check SOURCES check/test_ess_check.cpp
@@ -64,7 +64,7 @@ target_include_directories(test_launch_supervisor PRIVATE ${CMAKE_CURRENT_SOURCE
 add_dependencies(test_launch_supervisor ess-launch ess-test-heartbeat)
 ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
 target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer)
+add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer ess-slam)
 # The mission core (issue 10): its protocol (pure), and driven by hand on the cell world.
 ess_add_gtest(test_mission SOURCES mission/test_mission_protocol.cpp DEPS ess::mission LABELS unit)
 ess_add_gtest(test_mission_offline SOURCES mission/test_mission.cpp
@@ -82,7 +82,7 @@ ess_add_gtest(test_draw SOURCES draw/test_draw.cpp DEPS ess::draw LABELS unit)
 # The configuration layer across the tools (issue 10): committed files, unknown keys, [robot].
 ess_add_gtest(test_params_files SOURCES apps/test_params_files.cpp
   DEPS ess::pipeline ess::nodes ess::check_job ess::io LABELS integration TIMEOUT 300)
-add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench)
+add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench ess-slam)
 # Every main() under apps/ (benchmarks aside) is wiring: at most 150 lines.
 add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)

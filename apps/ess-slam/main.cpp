@@ -6,6 +6,7 @@
 #include "ess/common/error.hpp"
 #include "ess/common/log.hpp"
 #include "ess/io/params_file.hpp"
+#include "ess/io/world_io.hpp"
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/app.hpp"
 #include "ess/nodes/slam_node.hpp"
@@ -31,7 +32,7 @@ Options:
   --run-dir DIR   where the outputs go (default: $ESS_RUN_DIR/slam live, required offline)
   --world W       a world directory or name: markers from params/markers/<name>.ini, start from its world.ini
   --markers P     a marker file or a directory of them (overrides --world's)
-  --start X,Y,YAW initial pose (m, m, deg; default [slam] start_*, or the world's start)
+  --start X,Y,YAW initial pose (m, m, deg; default: with --world the simulated Husky's start, else [slam] start_*)
   --params FILE   parameters, sections [localization], [slam], [robot], [camera] (default params/deploy/nodes.ini)
   --url URL       LCM URL (default LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
   --2d            export-rawlog: 2D scans (per azimuth the nearest return 0.2-2 m above the floor)
@@ -40,10 +41,9 @@ Exit status: 0 done, 1 error (bad file: its name and why), 2 usage error.
 
 Eigen::Isometry3d startPose(const ess::Args& a, const ess::nodes::NodesParams& P, const std::string& world) {
   double x = P.slam.start_x_m, y = P.slam.start_y_m, yaw = P.slam.start_yaw_rad;
-  if (!world.empty() && std::filesystem::is_directory(world)) {
-    const auto scene = ess::nodes::loadScene(world);
-    x = scene.hall.start_xy.x();
-    y = scene.hall.start_xy.y();
+  if (!world.empty() && std::filesystem::is_directory(world)) {  // where the simulated Husky starts
+    const Eigen::Vector3d s = P.startPose(ess::io::readHallIni(world + "/world.ini").start_xy);
+    x = s.x(), y = s.y(), yaw = s.z();
   }
   if (a.has("start")) {
     std::string s = a.get("start", "");

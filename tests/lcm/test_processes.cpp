@@ -162,8 +162,9 @@ struct Watch {
   std::vector<ess_msgs::scan_done_t> done;
   std::vector<ess_msgs::scan_failed_t> failed;
   std::vector<ess_msgs::scan_progress_t> progress;
-  std::size_t lidar = 0, images = 0;
+  std::size_t lidar = 0, images = 0, localization = 0;
   explicit Watch(nodes::Bus& bus) {
+    bus.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t&) { ++localization; });
     bus.subscribe<ess_msgs::heartbeat_t>(msgs::kHeartbeat, [this](const ess_msgs::heartbeat_t& h) {
       pid_of[h.process] = h.pid;
       pids.insert(h.pid);
@@ -350,8 +351,10 @@ TEST(EndToEndNetnsTest, DrivesScansFindsTheFileAndTheLogReplays) {
     r.check(w.lidar >= 5, "too few LiDAR scans: " + std::to_string(w.lidar));
     r.check(fs::exists(l.run_dir + "/map.png"), "no map.png");
     r.check(w.images >= 1, "no CAMERA_IMAGE");
+    r.check(w.localization >= 3, "too few LOCALIZATION_POSE (ess-slam): " + std::to_string(w.localization));
     kill(l.pid, SIGTERM);
     r.check(waitExit(l.pid, 30) == 0, "ess-launch did not stop cleanly");
+    r.check(fs::exists(l.run_dir + "/slam/summary.json") && fs::exists(l.run_dir + "/slam/trajectory.tum"), "ess-slam wrote no outputs");
     // Replay: SCAN_DONE 42 comes back from the log.
     const std::string logf = l.run_dir + "/lcm.log";
     r.check(fs::exists(logf) && fs::file_size(logf) > 1000, "no lcm.log");
