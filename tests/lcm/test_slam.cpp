@@ -12,6 +12,9 @@
 #include "ess/nodes/params.hpp"
 #include "ess/nodes/renderer.hpp"
 #include "ess/nodes/slam_node.hpp"
+#include "ess/nodes/trial.hpp"
+#include "ess/nodes/app.hpp"
+#include "ess/common/error.hpp"
 #include "ess/render/camera.hpp"
 #include "ess/sensors/embree_lidar.hpp"
 #include "rigs.hpp"
@@ -276,4 +279,60 @@ TEST(SlamNodeTest, CameraMountIsTheRenderersOne) {
   c.z_m = 0.6;
   c.pitch_deg = 7;
   EXPECT_TRUE(c.inBase().isApprox(render::forwardCamera(0.3, 0.0, 0.6, 7.0), 1e-12));
+}
+
+TEST(TrialTest, RecordsATinyDriveAndReportsEveryLayout) {
+  test::TempDir dir;
+  const std::string src = ESS_SOURCE_DIR;
+  test::writeText(dir / "p.ini", "@include " + src + "/params/deploy/nodes.ini\n[scanner.lidar]\npattern = grid\nh_res_deg = 1.0\nv_res_deg = 2.0\n");
+  const auto P = nodes::readNodesParams(dir / "p.ini");
+  const auto scene = nodes::loadScene(src + "/datasets/worlds/cell");
+  // A collision is an error naming the obstacle, nothing written.
+  EXPECT_THROW(nodes::recordDrive(scene, P, nodes::parseDrive("0.5,0,4;0,0.4,4;0.6,0,8"), dir / "bad.lcm"), IoError);
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.lcm"));
+  EXPECT_THROW(nodes::parseDrive("0.5,0"), std::invalid_argument);
+  const long scans = nodes::recordDrive(scene, P, nodes::parseDrive("0.5,0,3"), dir / "drive.lcm");
+  EXPECT_GE(scans, 29);
+  // One marker 3 m ahead of the start, facing the robot, at the camera's height.
+  test::writeText(dir / "ahead.ini", "[ahead]\nid = 11\nsize_m = 0.3\nx_m = -2.5\ny_m = -4.45\nz_m = 0.6\nyaw_deg = 180\n");
+  std::vector<nodes::TrialLayout> layouts{{"none", {}}, {"ahead", {}}};
+  for (const auto& m : render::readMarkers(dir / "ahead.ini")) layouts[1].markers.push_back({m.id, m.size_m, m.pose});
+  bool have_camera = false;
+  auto camera = [&](const std::vector<localization::MapMarker>& ms) -> std::unique_ptr<sensors::CameraSource> {
+    std::vector<render::Marker> rm;
+    for (const auto& m : ms) rm.push_back({"m", m.id, m.size_m, m.pose_world});
+    render::CameraConfig cc;
+    cc.camera_in_base = P.camera.inBase();
+    cc.gray = true;
+    try {
+      auto c = std::make_unique<render::FboCamera>(scene, rm, cc);
+      have_camera = true;
+      return c;
+    } catch (const std::exception&) {
+      return nullptr;  // no EGL here: the markers are not seen
+    }
+  };
+  auto detect = [](const std::vector<std::uint8_t>& g, int w, int h, double fx, double fy, double cx, double cy) {
+    std::vector<nodes::RawTag> out;
+    for (const auto& d : render::detectTag36h11(g, w, h, fx, fy, cx, cy, 1.0)) out.push_back({d.id, d.hamming, d.decision_margin, d.center_px, d.tag_in_camera});
+    return out;
+  };
+  const auto s = nodes::runTrial(dir / "drive.lcm", scene, P, layouts, camera, detect, dir / "trial");
+  for (const char* f : {"report.md", "report.html", "summary.json", "error_over_path.png", "error_map.png", "layouts/none/trajectory.tum",
+                        "layouts/ahead/map.png"})
+    EXPECT_TRUE(std::filesystem::exists(dir / ("trial/" + std::string(f)))) << f;
+  for (const char* l : {"none", "ahead"}) {
+    ASSERT_TRUE(s["layouts"].contains(l)) << l;
+    EXPECT_GE(s["layouts"][l]["matched"].get<int>(), 25) << l;
+    EXPECT_LT(s["layouts"][l]["ate_xy_rmse_m"].get<double>(), 0.05) << l;
+  }
+  const std::string md = io::readFile(dir / "trial/report.md");
+  EXPECT_NE(md.find("| ahead | 1 |"), std::string::npos) << md;
+  EXPECT_NE(io::readFile(dir / "trial/report.html").find("data:image/png;base64,"), std::string::npos);
+  EXPECT_EQ(s["layouts"]["none"]["slam"]["markers_used"].get<long>(), 0);
+  if (have_camera) EXPECT_GT(s["layouts"]["ahead"]["slam"]["tag_detections"].get<long>(), 0);
+  std::printf("trial: none ATE %.4f m, ahead ATE %.4f m, %ld detections, %ld markers used (camera %s)\n",
+              s["layouts"]["none"]["ate_xy_rmse_m"].get<double>(), s["layouts"]["ahead"]["ate_xy_rmse_m"].get<double>(),
+              s["layouts"]["ahead"]["slam"]["tag_detections"].get<long>(), s["layouts"]["ahead"]["slam"]["markers_used"].get<long>(),
+              have_camera ? "yes" : "no EGL");
 }
