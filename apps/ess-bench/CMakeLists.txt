@@ -1,4 +1,4 @@
-ess_add_app(bench SOURCES main.cpp bench_raycast.cpp bench_pk.cpp bench_nbs_models.cpp bench_sim.cpp bench_check.cpp bench_lcm.cpp DEPS ess::render ess::nodes ess::bridge ess::check_job ess::pipeline ess::ess ess::raycast ess::sim ess::octomap ess::io ess::world ess::common)
+ess_add_app(bench SOURCES main.cpp bench_raycast.cpp bench_pk.cpp bench_nbs_models.cpp bench_sim.cpp bench_check.cpp bench_lcm.cpp bench_mrpt_icp_slam.cpp DEPS ess::render ess::nodes ess::bridge ess::check_job ess::pipeline ess::ess ess::raycast ess::sim ess::octomap ess::io ess::world ess::common)
 
 # PCL ICP: the baseline of check_factory (project rule: speeds as ratios against PCL ICP measured in
 # the same run). Only the registration chain is needed; VTK, which PCL's config would look for (and

@@ -10,6 +10,7 @@
 #include "ess/pipeline/world_generate.hpp"
 #include "bench_check.hpp"
 #include "bench_lcm.hpp"
+#include "bench_mrpt_icp_slam.hpp"
 #include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
 #include "bench_raycast.hpp"
@@ -53,6 +54,7 @@ Benchmarks:
   lcm_throughput      OS0-128 LiDAR-scan messages/s through LCM udpm on loopback without loss (private netns)
   lidar_render_egl    OS0-128 scans/s by EGL depth rendering (CFBORender) on the factory, vs Embree
   check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
+  slam_mrpt           MRPT's icp-slam application beside ess-slam on one simulated drive (the cell world): ms/scan, ATE
 )";
 
 struct Context {
@@ -108,6 +110,7 @@ const std::map<std::string, Bench>& registry() {
       {"check_factory", [](const Context& c) { return ess::bench::benchCheckFactory(c.source_dir, c.scratch_dir); }},
       {"lcm_throughput", [](const Context& c) { return ess::bench::benchLcmThroughput(c.source_dir); }},
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
+      {"slam_mrpt", [](const Context& c) { return ess::bench::benchSlamMrpt(c.source_dir, c.scratch_dir); }},
   };
   return r;
 }

@@ -91,7 +91,8 @@ int main(int argc, char** argv) {
       ess::nodes::ExportOptions opt;
       opt.planar = a.flag("2d");
       ess::nodes::LogReplay st;
-      ess::io::writeRawlog(pos[2], ess::nodes::lcmLogToRawlog(pos[1], P.localization.base_T_lidar, opt, &st));
+      const auto recs = ess::nodes::lcmLogToRawlog(pos[1], P.localization.base_T_lidar, opt, &st);
+      ess::io::writeRawlog(pos[2], recs, ess::io::rawlogTimeOffset(recs));
       ess::log::info("ess-slam: ", st.lidar, " scans, ", st.odometry, " odometry -> ", pos[2], " (", st.malformed, " rejected)");
       return 0;
     }

@@ -237,7 +237,10 @@ TEST(SlamNodeTest, LcmLogReplayGivesTheLiveResultAndTheToolRunsOnIt) {
   const auto ex = test::runTool("ess-slam", "export-rawlog " + log + " " + dir / "drive.rawlog --2d --params " + dir / "p.ini", dir);
   ASSERT_EQ(ex.status, 0) << ex.err;
   io::RawlogReport rr;
-  const auto recs = io::readRawlog(dir / "drive.rawlog", &rr);
+  auto recs = io::readRawlog(dir / "drive.rawlog", &rr);
+  // The simulated clock starts at 0, which MRPT reads as "no time": the export shifts it.
+  for (auto& r : recs) (r.kind == io::RawlogRecord::Kind::Laser ? r.laser.utime : r.odometry.utime) -= io::kSimEpochUs;
+  EXPECT_GE(recs.front().utime(), 0);
   EXPECT_GT(rr.lasers, 85);
   EXPECT_GT(rr.odometry, 300);
   auto cfg = locConfig();

@@ -296,7 +296,13 @@ std::vector<RawlogRecord> readRawlog(const std::string& path, RawlogReport* repo
   return r.run();
 }
 
-void writeRawlog(const std::string& path, const std::vector<RawlogRecord>& records) {
+std::int64_t rawlogTimeOffset(const std::vector<RawlogRecord>& records) {
+  for (const auto& r : records)
+    if (r.utime() < 1'000'000'000'000LL) return kSimEpochUs;  // before 1970-01-12: a simulated clock
+  return 0;
+}
+
+void writeRawlog(const std::string& path, const std::vector<RawlogRecord>& records, std::int64_t off) {
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
   try {
     {
@@ -307,7 +313,7 @@ void writeRawlog(const std::string& path, const std::vector<RawlogRecord>& recor
         if (r.kind == RawlogRecord::Kind::Odometry) {
           auto o = mrpt::obs::CObservationOdometry::Create();
           o->sensorLabel = "ODOMETRY";
-          o->timestamp = fromUtime(r.odometry.utime);
+          o->timestamp = fromUtime(r.odometry.utime + off);
           o->odometry = mrpt::poses::CPose2D(r.odometry.x_m, r.odometry.y_m, r.odometry.yaw_rad);
           o->hasVelocities = r.odometry.has_velocity;
           o->velocityLocal = mrpt::math::TTwist2D(r.odometry.v_mps, 0.0, r.odometry.w_radps);
@@ -318,7 +324,7 @@ void writeRawlog(const std::string& path, const std::vector<RawlogRecord>& recor
         if (L.planar) {
           auto s = mrpt::obs::CObservation2DRangeScan::Create();
           s->sensorLabel = L.label.empty() ? "LIDAR" : L.label;
-          s->timestamp = fromUtime(L.utime);
+          s->timestamp = fromUtime(L.utime + off);
           s->setSensorPose(fromIso(L.sensor_in_base));
           const std::size_t n = L.ranges_m.size();
           s->resizeScan(n);
@@ -333,7 +339,7 @@ void writeRawlog(const std::string& path, const std::vector<RawlogRecord>& recor
         } else {
           auto p = mrpt::obs::CObservationPointCloud::Create();
           p->sensorLabel = L.label.empty() ? "LIDAR" : L.label;
-          p->timestamp = fromUtime(L.utime);
+          p->timestamp = fromUtime(L.utime + off);
           p->sensorPose = fromIso(L.sensor_in_base);
           auto pts = mrpt::maps::CSimplePointsMap::Create();
           pts->reserve(L.points_sensor.size());

@@ -62,7 +62,13 @@ std::vector<RawlogRecord> readRawlog(const std::string& path, RawlogReport* repo
 
 /// Writes an observations-only rawlog (gzip): planar lasers as CObservation2DRangeScan, 3D ones
 /// as CObservationPointCloud, odometry as CObservationOdometry; `label` names the sensors.
-/// Atomic (a temporary beside `path`, renamed).
-void writeRawlog(const std::string& path, const std::vector<RawlogRecord>& records);
+/// Atomic (a temporary beside `path`, renamed). Times are written as utime + `time_offset_us`
+/// (MRPT takes the time 0 for "no timestamp": a simulated clock that starts at 0 needs an offset).
+void writeRawlog(const std::string& path, const std::vector<RawlogRecord>& records, std::int64_t time_offset_us = 0);
+
+/// The offset that writeRawlog needs for `records`: 0 when they carry wall-clock times, else
+/// kSimEpochUs (2026-01-01T00:00:00Z) so that the simulated time 0 is a valid MRPT timestamp.
+inline constexpr std::int64_t kSimEpochUs = 1767225600LL * 1000000LL;
+std::int64_t rawlogTimeOffset(const std::vector<RawlogRecord>& records);
 
 }  // namespace ess::io
