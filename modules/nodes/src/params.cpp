@@ -123,6 +123,13 @@ Eigen::Isometry3d CameraParams::inBase() const {
   return p;
 }
 
+localization::LocalizerConfig NodesParams::localizer() const {
+  localization::LocalizerConfig c = localization;
+  localization::setMounts(c, sensors.robot);
+  localization::setCameraMount(c, camera.x_m, camera.y_m, camera.z_m, camera.pitch_deg);
+  return c;
+}
+
 void NodesParams::applySensors() {
   husky.base.robot_radius_m = sensors.robot.footprint_radius_m;
   leica.sensor_height_m = sensors.robot.terrestrial_height_m;
