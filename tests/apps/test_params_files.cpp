@@ -126,7 +126,7 @@ TEST(ParamsFiles, PrintParamsShowsTheEffectiveValues) {
   EXPECT_NE(w.out.find("\nresolution_m = 0.05\n"), std::string::npos) << w.out;
   const auto l = runTool("ess-launch", src("params/deploy/sim.ini") + " --print-params", t);
   ASSERT_EQ(l.status, 0) << l.err;
-  EXPECT_NE(l.out.find("\nprocesses = husky leica renderer\n"), std::string::npos) << l.out;
+  EXPECT_NE(l.out.find("\nprocesses = husky leica renderer slam\n"), std::string::npos) << l.out;
   const auto b = runTool("ess-bench", "--print-params --source " + std::string(ESS_SOURCE_DIR), t);
   ASSERT_EQ(b.status, 0) << b.err;
   EXPECT_NE(b.out.find("\n[check]\n"), std::string::npos);
