@@ -7,6 +7,11 @@
 #include "ess/nodes/app.hpp"
 #include "ess/nodes/slam_node.hpp"
 #include "ess/nodes/trial.hpp"
+#include "ess/nodes/rawlog_export.hpp"
+#include "ess/io/world_io.hpp"
+#include "ess/pipeline/ess_params.hpp"
+#include "ess/world/scene.hpp"
+#include "slam_drive.hpp"
 
 #include <ess_msgs/pose_cov_t.hpp>
 
@@ -142,8 +147,8 @@ Json benchSlamMrpt(const std::string& src, const std::string& scratch) {
     truth.push_back({static_cast<double>(m.utime) * 1e-6, *bridge::poseFromArrays(m.position, m.orientation)});
   }
   Json r = Json::object();
-  r["slam.mrpt_icp_slam.drive"] = "cell world, ess-trial's default drive (4 m, U-turn, 3.5 m), OS0 of params/deploy/nodes.ini";
-  r["slam.mrpt_icp_slam.drive_scans"] = scans;
+  r["slam_cell.mrpt_icp_slam.drive"] = "cell world, ess-trial's default drive (4 m, U-turn, 3.5 m), OS0 of params/deploy/nodes.ini";
+  r["slam_cell.mrpt_icp_slam.drive_scans"] = scans;
   // Ours on the 3D scans.
   {
     nodes::SlamCore core(P.localization, {}, truth.front().pose, P.slam);
@@ -151,9 +156,9 @@ Json benchSlamMrpt(const std::string& src, const std::string& scratch) {
     nodes::replayLcmLog(log, core);
     const double s = now() - t0;
     const auto e = localization::compareTrajectories(core.trajectory(), truth, 0.011, 1.0);
-    r["slam.mrpt_icp_slam.ours_ms_per_scan"] = 1e3 * s / std::max<std::size_t>(1, core.trajectory().size());
-    r["slam.mrpt_icp_slam.ours_ate_xy_m"] = e.ate_xy_rmse_m;
-    r["slam.mrpt_icp_slam.ours_ate_yaw_deg"] = e.ate_yaw_rmse_deg;
+    r["slam_cell.mrpt_icp_slam.ours_ms_per_scan"] = 1e3 * s / std::max<std::size_t>(1, core.trajectory().size());
+    r["slam_cell.mrpt_icp_slam.ours_ate_xy_m"] = e.ate_xy_rmse_m;
+    r["slam_cell.mrpt_icp_slam.ours_ate_yaw_deg"] = e.ate_yaw_rmse_deg;
   }
   nodes::ExportOptions opt;
   opt.planar = true;
@@ -162,21 +167,70 @@ Json benchSlamMrpt(const std::string& src, const std::string& scratch) {
   // simulated drive's velocities into NaN poses right after the first ICP correction.
   for (auto& rec : recs) rec.odometry.has_velocity = false;
   const auto m = runMrptIcpSlam(recs, truth, dir);
+  r["slam_cell.mrpt_icp_slam.ran"] = m.ran;
+  if (!m.ran) {
+    r["slam_cell.mrpt_icp_slam.why"] = m.why;
+    return r;
+  }
+  r["slam_cell.mrpt_icp_slam.ms_per_scan"] = m.ms_per_scan;
+  r["slam_cell.mrpt_icp_slam.wall_s"] = m.wall_s;
+  r["slam_cell.mrpt_icp_slam.scans"] = m.scans;
+  r["slam_cell.mrpt_icp_slam.ate_xy_m"] = m.errors.ate_xy_rmse_m;
+  r["slam_cell.mrpt_icp_slam.ate_yaw_deg"] = m.errors.ate_yaw_rmse_deg;
+  r["slam_cell.mrpt_icp_slam.input"] = "2D: per azimuth (1024 rays) the nearest OS0 return 0.2-2 m above the floor";
+      std::error_code ec;
+  std::filesystem::remove(log, ec);
+  return r;
+}
+
+Json benchSlamMrptFactory(const std::string& src, const std::string& scratch) {
+  // The `slam` benchmark's factory drive (apps/ess-bench/slam_drive.hpp, ess::slamdrive): the same
+  // path, odometry and OS0-128 scans (same seeds), as 2D scans for icp-slam.
+  const auto params = pipeline::readEssParams(src + "/params/ess.ini");
+  localization::LocalizerConfig cfg = params.localization;
+  localization::setMounts(cfg, params.sensors.robot);
+  const auto w = io::loadWorld(src + "/datasets/worlds/factory");
+  const auto scene = world::buildScene(w.hall, w.layout, w.templates, w.layout_path);
+  const auto mesh = sim::MeshScene::fromScene(scene);
+  slamdrive::DriveConfig dc;
+  const auto d = slamdrive::simulateDrive(factoryDrivePath(src, 200.0), dc, {}, &mesh);
+  slamdrive::ScanRenderer ren(mesh, sim::ScanSpec::os0_128(cfg.base_T_lidar.translation().z()), cfg.base_T_lidar, true, 11);
+  std::vector<io::RawlogRecord> recs;
+  for (const auto& o : d.odometry) {
+    io::RawlogRecord r;
+    r.kind = io::RawlogRecord::Kind::Odometry;
+    r.odometry = {o.utime, o.x_m, o.y_m, o.yaw_rad, false, 0.0, 0.0};
+    recs.push_back(r);
+  }
+  sensors::RangeImage img;
+  for (std::size_t i = 0; i < d.scan_utimes.size(); ++i) {
+    ren.render(d, i, img);
+    io::RawlogRecord r;
+    r.kind = io::RawlogRecord::Kind::Laser;
+    r.laser = nodes::planarScanOf(img, cfg.base_T_lidar);
+    r.laser.utime = d.scan_utimes[i];
+    recs.push_back(std::move(r));
+  }
+  std::stable_sort(recs.begin(), recs.end(), [](const io::RawlogRecord& a, const io::RawlogRecord& b) { return a.utime() < b.utime(); });
+  // The truth at the scans (what the `slam` benchmark compares ours with).
+  std::vector<localization::StampedPose> truth;
+  for (std::size_t i = 0; i < d.scan_utimes.size(); ++i) truth.push_back({static_cast<double>(d.scan_utimes[i]) * 1e-6, d.scan_truth[i]});
+  const auto m = runMrptIcpSlam(recs, truth, scratch + "/slam_mrpt_factory");
+  Json r = Json::object();
   r["slam.mrpt_icp_slam.ran"] = m.ran;
   if (!m.ran) {
     r["slam.mrpt_icp_slam.why"] = m.why;
     return r;
   }
+  r["slam.mrpt_icp_slam.drive"] = "the slam benchmark's factory drive (PK path, OS0-128 at 10 Hz, same seeds) as 2D scans";
+  r["slam.mrpt_icp_slam.path_m"] = d.length_m;
+  r["slam.mrpt_icp_slam.scans"] = m.scans;
   r["slam.mrpt_icp_slam.ms_per_scan"] = m.ms_per_scan;
   r["slam.mrpt_icp_slam.wall_s"] = m.wall_s;
-  r["slam.mrpt_icp_slam.scans"] = m.scans;
   r["slam.mrpt_icp_slam.ate_xy_m"] = m.errors.ate_xy_rmse_m;
+  r["slam.mrpt_icp_slam.ate_xy_max_m"] = m.errors.ate_xy_max_m;
   r["slam.mrpt_icp_slam.ate_yaw_deg"] = m.errors.ate_yaw_rmse_deg;
-  r["slam.mrpt_icp_slam.input"] = "2D: per azimuth (1024 rays) the nearest OS0 return 0.2-2 m above the floor";
-  r["slam.target_ms_per_scan"] = 20.0;
-  r["slam.target_ate_xy_m"] = 0.02;
-  std::error_code ec;
-  std::filesystem::remove(log, ec);
+  r["slam.mrpt_icp_slam.input"] = "2D: per azimuth (1024 rays) the nearest OS0 return 0.2-2 m above the floor; odometry without velocities";
   return r;
 }
 

@@ -27,7 +27,12 @@ MrptIcpSlamRun runMrptIcpSlam(const std::vector<io::RawlogRecord>& records, cons
 /// The ICP-SLAM baseline beside ours on one simulated drive (the cell world's ess-trial drive with
 /// the OS0 of params/deploy/nodes.ini): ours on the 3D scans (SlamCore, one core), MRPT's
 /// icp-slam on the same drive exported as 2D scans (ess-slam export-rawlog --2d: per azimuth the
-/// nearest return 0.2-2 m above the floor). Keys slam.mrpt_icp_slam.*.
+/// nearest return 0.2-2 m above the floor). Keys slam_cell.mrpt_icp_slam.*.
 Json benchSlamMrpt(const std::string& source_dir, const std::string& scratch_dir);
+
+/// MRPT's icp-slam on the `slam` benchmark's factory drive (slam_drive.hpp: the same path,
+/// odometry and OS0-128 scans as `slam`, made 2D): keys slam.mrpt_icp_slam.* beside slam.*
+/// when run together (`ess-bench --only slam,slam_mrpt_factory`).
+Json benchSlamMrptFactory(const std::string& source_dir, const std::string& scratch_dir);
 
 }  // namespace ess::bench

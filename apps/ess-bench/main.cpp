@@ -57,6 +57,7 @@ Benchmarks:
   slam                the localizer on the factory drive (PK path, 200 m, OS0-128 10 Hz) and the corridor: ms/scan, ATE
   check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
   slam_mrpt           MRPT's icp-slam application beside ess-slam on one simulated drive (the cell world): ms/scan, ATE
+  slam_mrpt_factory   MRPT's icp-slam on the slam benchmark's factory drive as 2D scans (run with slam): slam.mrpt_icp_slam.*
 )";
 
 struct Context {
@@ -114,6 +115,7 @@ const std::map<std::string, Bench>& registry() {
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
       {"slam", [](const Context& c) { return ess::bench::benchSlam(c.source_dir); }},
       {"slam_mrpt", [](const Context& c) { return ess::bench::benchSlamMrpt(c.source_dir, c.scratch_dir); }},
+      {"slam_mrpt_factory", [](const Context& c) { return ess::bench::benchSlamMrptFactory(c.source_dir, c.scratch_dir); }},
   };
   return r;
 }

@@ -1,5 +1,7 @@
 #include "ess/nodes/slam_node.hpp"
 
+#include "ess/nodes/rawlog_export.hpp"
+
 #include "ess/bridge/convert.hpp"
 #include "ess/common/error.hpp"
 #include "ess/common/log.hpp"
@@ -414,6 +416,39 @@ void feedRawlog(const std::vector<io::RawlogRecord>& records, SlamCore& core) {
   }
 }
 
+io::RawlogLaser planarScanOf(const sensors::RangeImage& r, const Eigen::Isometry3d& base_T_lidar, double min_z_m, double max_z_m, int n) {
+  io::RawlogLaser L;
+  L.utime = r.utime;
+  L.sensor_in_base = base_T_lidar;
+  L.planar = true;
+  L.type = "CObservation2DRangeScan";
+  L.label = "OS0_2D";
+  L.angle0_rad = -M_PI;
+  L.increment_rad = 2 * M_PI / n;
+  L.max_range_m = r.max_range_m;
+  L.ranges_m.assign(static_cast<std::size_t>(n + 1), 0.0f);
+  const double lz = base_T_lidar.translation().z();
+  for (int row = 0; row < r.rows; ++row)
+    for (int c = 0; c < r.cols; ++c) {
+      const float rr = r.range_m[static_cast<std::size_t>(row) * r.cols + c];
+      if (!(rr > 0) || !std::isfinite(rr)) continue;
+      const Eigen::Vector3f d = r.direction(row, c) * rr;
+      const double z = lz + d.z();
+      if (z < min_z_m || z > max_z_m) continue;
+      const double horiz = std::hypot(d.x(), d.y());
+      const double az = std::atan2(d.y(), d.x());
+      const int k = std::clamp(static_cast<int>(std::lround((az + M_PI) / L.increment_rad)), 0, n);
+      float& cell = L.ranges_m[static_cast<std::size_t>(k)];
+      if (cell == 0 || horiz < cell) cell = static_cast<float>(horiz);
+    }
+  for (std::size_t k = 0; k < L.ranges_m.size(); ++k)
+    if (L.ranges_m[k] > 0) {
+      const double a = L.angle0_rad + static_cast<double>(k) * L.increment_rad;
+      L.points_sensor.emplace_back(L.ranges_m[k] * std::cos(a), L.ranges_m[k] * std::sin(a), 0.0f);
+    }
+  return L;
+}
+
 std::vector<io::RawlogRecord> lcmLogToRawlog(const std::string& path, const Eigen::Isometry3d& base_T_lidar, const ExportOptions& opt,
                                              LogReplay* stats) {
   LogReplay rep;
@@ -444,33 +479,9 @@ std::vector<io::RawlogRecord> lcmLogToRawlog(const std::string& path, const Eige
       L.label = "OS0";
       L.sensor_in_base = base_T_lidar;  // never the message's (truth) pose
       if (opt.planar) {
-        L.planar = true;
-        L.type = "CObservation2DRangeScan";
-        L.label = "OS0_2D";
-        const int n = opt.planar_rays;
-        L.angle0_rad = -M_PI;
-        L.increment_rad = 2 * M_PI / n;
-        L.max_range_m = r->max_range_m;
-        L.ranges_m.assign(static_cast<std::size_t>(n + 1), 0.0f);
-        const double lz = base_T_lidar.translation().z();
-        for (int row = 0; row < r->rows; ++row)
-          for (int c = 0; c < r->cols; ++c) {
-            const float rr = r->range_m[static_cast<std::size_t>(row) * r->cols + c];
-            if (!(rr > 0) || !std::isfinite(rr)) continue;
-            const Eigen::Vector3f d = r->direction(row, c) * rr;
-            const double z = lz + d.z();
-            if (z < opt.min_z_m || z > opt.max_z_m) continue;
-            const double horiz = std::hypot(d.x(), d.y());
-            const double az = std::atan2(d.y(), d.x());
-            const int k = std::clamp(static_cast<int>(std::lround((az + M_PI) / L.increment_rad)), 0, n);
-            float& cell = L.ranges_m[static_cast<std::size_t>(k)];
-            if (cell == 0 || horiz < cell) cell = static_cast<float>(horiz);
-          }
-        for (std::size_t k = 0; k < L.ranges_m.size(); ++k)
-          if (L.ranges_m[k] > 0) {
-            const double a = L.angle0_rad + static_cast<double>(k) * L.increment_rad;
-            L.points_sensor.emplace_back(L.ranges_m[k] * std::cos(a), L.ranges_m[k] * std::sin(a), 0.0f);
-          }
+        auto P = planarScanOf(*r, base_T_lidar, opt.min_z_m, opt.max_z_m, opt.planar_rays);
+        P.utime = L.utime;
+        L = std::move(P);
       } else {
         L.type = "CObservationPointCloud";
         for (int row = 0; row < r->rows; ++row)
