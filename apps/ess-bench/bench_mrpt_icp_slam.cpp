@@ -125,6 +125,15 @@ MrptIcpSlamRun runMrptIcpSlam(const std::vector<io::RawlogRecord>& recs, const s
     out.why = "icp-slam wrote no path (" + outdir + "/log_estimated_path.txt)";
     return out;
   }
+  // icp-slam's path is in the odometry frame, from the first odometry pose: started, as ours, at
+  // the true initial pose (the truth nearest its first scan).
+  {
+    const localization::StampedPose* t0 = &truth.front();
+    for (const auto& t : truth)
+      if (std::abs(t.t_s - est.front().t_s) < std::abs(t0->t_s - est.front().t_s)) t0 = &t;
+    const Eigen::Isometry3d T = t0->pose * est.front().pose.inverse();
+    for (auto& p : est) p.pose = T * p.pose;
+  }
   out.ran = true;
   out.ms_per_scan = sum_s / out.scans;  // log_times.txt is in ms
   out.errors = localization::compareTrajectories(est, truth, 0.011, 1.0);
