@@ -9,6 +9,10 @@ ess_add_gtest(test_world_catalogue SOURCES world/test_catalogue.cpp
 ess_add_gtest(test_io SOURCES io/test_mesh_io.cpp io/test_cloud_io.cpp io/test_grid_io.cpp io/test_world_io.cpp io/test_sps_csv.cpp
   io/test_codec.cpp io/test_fs.cpp io/test_scan_io.cpp
   DEPS ess::io ess::world ess::octomap LABELS integration)
+# The rawlog and LCM-log readers (issue #12): files written by the test with MRPT and lcm::LogFile.
+find_package(mrpt-obs REQUIRED)
+ess_add_gtest(test_io_logs SOURCES io/test_logs.cpp DEPS ess::io mrpt::obs LABELS unit)
+target_include_directories(test_io_logs PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_apps SOURCES apps/test_ess_world.cpp
   DEPS ess::pipeline ess::io ess::world LABELS integration TIMEOUT 600 SLOW_FILTER "*Slow.*")
 add_dependencies(test_apps ess-world)
@@ -30,7 +34,7 @@ ess_add_gtest(test_lcm_nodes SOURCES lcm/test_nodes.cpp lcm/test_hardening.cpp D
 target_include_directories(test_lcm_nodes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_lcm_processes SOURCES lcm/test_processes.cpp DEPS ess::nodes ess::io LABELS integration TIMEOUT 300)
 target_include_directories(test_lcm_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(test_lcm_processes ess-launch ess-husky ess-leica ess-renderer)
+add_dependencies(test_lcm_processes ess-launch ess-husky ess-leica ess-renderer ess-slam)
 ess_add_gtest(test_check SOURCES check/test_check.cpp DEPS ess::check ess::world LABELS unit)
 ess_add_gtest(test_check_real SOURCES check/test_check_real.cpp DEPS ess::check ess::sim ess::world LABELS unit)
 ess_add_gtest(test_check_report SOURCES check/test_check_report.cpp DEPS ess::check_job ess::world LABELS unit)
@@ -40,6 +44,13 @@ add_dependencies(test_apps_check ess-check)
 if(TARGET ess::render)
   ess_add_gtest(test_lcm_render SOURCES lcm/test_render.cpp DEPS ess::render ess::nodes LABELS integration)
   target_include_directories(test_lcm_render PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # ess-slam's classes over memq:// and the tool (issue #12).
+  ess_add_gtest(test_slam SOURCES lcm/test_slam.cpp DEPS ess::nodes ess::render ess::io LABELS integration TIMEOUT 300)
+  target_include_directories(test_slam PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_dependencies(test_slam ess-slam)
+  # Marker files with bad input (issue #12): no EGL needed.
+  ess_add_gtest(test_markers SOURCES render/test_markers.cpp DEPS ess::render ess::common LABELS unit)
+  target_include_directories(test_markers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 ess_add_gtest(test_launch SOURCES launch/test_launch.cpp DEPS ess::launch ess::common LABELS unit)
 target_include_directories(test_launch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -54,7 +65,7 @@ target_include_directories(test_launch_supervisor PRIVATE ${CMAKE_CURRENT_SOURCE
 add_dependencies(test_launch_supervisor ess-launch ess-test-heartbeat)
 ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
 target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer ess-nav ess-controller ess-teleop)
+add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer ess-nav ess-controller ess-teleop ess-slam ess-trial)
 # The mission core (issue 10): its protocol (pure), and driven by hand on the cell world.
 ess_add_gtest(test_mission SOURCES mission/test_mission_protocol.cpp DEPS ess::mission LABELS unit)
 ess_add_gtest(test_mission_offline SOURCES mission/test_mission.cpp
@@ -72,7 +83,7 @@ ess_add_gtest(test_draw SOURCES draw/test_draw.cpp DEPS ess::draw LABELS unit)
 # The configuration layer across the tools (issue 10): committed files, unknown keys, [robot].
 ess_add_gtest(test_params_files SOURCES apps/test_params_files.cpp
   DEPS ess::pipeline ess::nodes ess::check_job ess::io LABELS integration TIMEOUT 300)
-add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench ess-nav ess-controller ess-teleop)
+add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench ess-nav ess-controller ess-teleop ess-slam)
 # Every main() under apps/ (benchmarks aside) is wiring: at most 150 lines.
 add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)

@@ -11,6 +11,7 @@
 #include "bench_check.hpp"
 #include "bench_lcm.hpp"
 #include "bench_nav.hpp"
+#include "bench_mrpt_icp_slam.hpp"
 #include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
 #include "bench_pk_exact.hpp"
@@ -62,6 +63,8 @@ Benchmarks:
   check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
   check_real          the 'real' factory (re-posed, removed, added; issue #17): the default mission, then the check (slow)
   nav                 a factory-wide path (A* with the obstacle cost vs plain Dijkstra) and MRPT's reactive step: ms, lengths
+  slam_mrpt           MRPT's icp-slam application beside ess-slam on one simulated drive (the cell world): ms/scan, ATE
+  slam_mrpt_factory   MRPT's icp-slam on the slam benchmark's factory drive as 2D scans (run with slam): slam.mrpt_icp_slam.*
 )";
 
 struct Context {
@@ -122,6 +125,8 @@ const std::map<std::string, Bench>& registry() {
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
       {"slam", [](const Context& c) { return ess::bench::benchSlam(c.source_dir); }},
       {"nav", [](const Context& c) { return ess::bench::benchNav(c.source_dir); }},
+      {"slam_mrpt", [](const Context& c) { return ess::bench::benchSlamMrpt(c.source_dir, c.scratch_dir); }},
+      {"slam_mrpt_factory", [](const Context& c) { return ess::bench::benchSlamMrptFactory(c.source_dir, c.scratch_dir); }},
   };
   return r;
 }

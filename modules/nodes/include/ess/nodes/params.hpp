@@ -1,6 +1,6 @@
 #pragma once
 // The processes' parameter file (params/deploy/nodes.ini) declared once: [clock], [husky], [leica],
-// [renderer], [camera], [nav], [controller], [teleop], and the shared [robot], [scanner.terrestrial], [scanner.lidar] that it
+// [renderer], [camera], [localization], [slam], [nav], [controller], [teleop], and the shared [robot], [scanner.terrestrial], [scanner.lidar] that it
 // includes from params/robot.ini. Every simulated process reads the whole file, so a misspelled
 // key in any section is an error naming FILE:LINE, and --print-params shows every effective value.
 
@@ -12,7 +12,9 @@
 #include "ess/nodes/teleop.hpp"
 #include "ess/nodes/husky.hpp"
 #include "ess/nodes/leica.hpp"
+#include "ess/localization/localizer.hpp"
 #include "ess/nodes/renderer.hpp"
+#include "ess/nodes/slam_node.hpp"
 #include "ess/sim/sensor_config.hpp"
 
 #include <optional>
@@ -30,6 +32,8 @@ struct CameraParams {
   double pitch_deg = 0;           ///< down positive
   bool gray = false;              ///< mono8 instead of rgb8
   int supersample = 2;            ///< render at this multiple and average down
+  /// camera (x right, y down, z forward) -> base_link: the same transform as render::forwardCamera.
+  Eigen::Isometry3d inBase() const;
 };
 
 struct NodesParams {
@@ -43,7 +47,8 @@ struct NodesParams {
   LidarBackend lidar_backend = LidarBackend::Embree;
   std::uint64_t renderer_seed = 1;
   CameraParams camera;
-  localization::LocalizerConfig localization;  ///< [localization] (params/robot.ini)
+  localization::LocalizerConfig localization;  ///< [localization] (mounts from [robot] and [camera])
+  SlamConfig slam;                             ///< [slam]: ess-slam
   NavConfig nav;                 ///< [nav] (ess-nav)
   ControllerConfig controller;   ///< [controller] (ess-controller; its pad mapping is [teleop]'s)
   TeleopConfig teleop;           ///< [teleop] (ess-teleop)
