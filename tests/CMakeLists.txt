@@ -76,3 +76,6 @@ add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-
 add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)
 set_tests_properties(apps_mains_are_wiring PROPERTIES LABELS unit)
+# Scan registration (issue #13): simulated scans of the cell world and a corridor.
+ess_add_gtest(test_registration SOURCES registration/test_registration.cpp
+  DEPS ess::registration ess::sim ess::io ess::world LABELS unit)
