@@ -71,7 +71,7 @@ ess_add_gtest(test_draw SOURCES draw/test_draw.cpp DEPS ess::draw LABELS unit)
 # The configuration layer across the tools (issue 10): committed files, unknown keys, [robot].
 ess_add_gtest(test_params_files SOURCES apps/test_params_files.cpp
   DEPS ess::pipeline ess::nodes ess::check_job ess::io LABELS integration TIMEOUT 300)
-add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench)
+add_dependencies(test_params_files ess-plan ess-offline ess-check ess-register ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench)
 # Every main() under apps/ (benchmarks aside) is wiring: at most 150 lines.
 add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)
@@ -79,3 +79,6 @@ set_tests_properties(apps_mains_are_wiring PROPERTIES LABELS unit)
 # Scan registration (issue #13): simulated scans of the cell world and a corridor.
 ess_add_gtest(test_registration SOURCES registration/test_registration.cpp
   DEPS ess::registration ess::sim ess::io ess::world LABELS unit)
+ess_add_gtest(test_apps_register SOURCES registration/test_ess_register.cpp
+  DEPS ess::registration ess::sim ess::io ess::world ess::common LABELS integration TIMEOUT 600)
+add_dependencies(test_apps_register ess-register)

@@ -54,6 +54,7 @@ const std::vector<Tool> kTools = {
     {"ess-plan", "", "params/ess.ini", "x --out OUT", {"params/ess.ini", "params/robot.ini"}, "pk", "", "candidate_stepm", "candidate_step_m"},
     {"ess-offline", "", "params/ess.ini", "x y --out OUT", {"params/ess.ini", "params/robot.ini"}, "offline", "", "total_scan", "total_scans"},
     {"ess-check", "", "params/check.ini", "x --prior y --out OUT", {"params/check.ini"}, "check", "", "voxel_mm", "voxel_m"},
+    {"ess-register", "", "params/register.ini", "x --prior y --out OUT", {"params/register.ini"}, "registration", "", "max_rang_m", "max_range_m"},
     {"ess-world", "generate", "params/world.ini", "generate x --out OUT", {"params/world.ini"}, "generate", "", "resolutoin_m", "resolution_m"},
     {"ess-husky", "", "params/deploy/nodes.ini", "x", {"params/deploy/nodes.ini", "params/robot.ini"}, "husky", "", "max_v_mp", "max_v_mps"},
     {"ess-leica", "", "params/deploy/nodes.ini", "x --out OUT", {"params/deploy/nodes.ini", "params/robot.ini"}, "leica", "", "duraton_s", "duration_s"},

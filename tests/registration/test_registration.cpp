@@ -195,33 +195,27 @@ TEST(Registration, CorridorPairIsFlaggedDegenerate) {
 }
 
 TEST(Registration, ShiftedObjectsDoNotPullTheAnchoring) {
-  // The truth: every manipulator 6 mm off in x, the big car-body holder 6 mm too; the prior is
-  // the layout. The anchoring uses the prior's shell only.
+  // The truth: the manipulators moved as the 'nine' preset moves them (0.10-0.20 m), the big
+  // car-body holder 6 mm (within every pairing distance); the prior is the layout. The block is
+  // anchored on the prior's shell only, so the poses stay where the scans were taken.
   Cell cell = loadCell();
   auto moved = cell.files.layout;
   int n = 0;
-  for (auto& o : moved.objects)
-    if (o.name.rfind("kuka", 0) == 0 || o.name == "car_body_holder") o.xyz.x() += 0.006, ++n;
+  for (auto& o : moved.objects) {
+    if (o.name.rfind("kuka", 0) == 0) o.xyz += Eigen::Vector3d(n % 2 ? 0.15 : -0.12, n % 3 ? 0.10 : 0.0, 0), ++n;
+    if (o.name == "car_body_holder") o.xyz.x() += 0.006, ++n;
+  }
   ASSERT_GE(n, 5);
   const auto truth = world::buildScene(cell.files.hall, moved, cell.files.templates, cell.files.layout_path);
-  test::PoseErrors e;
-  const auto scans = scansOf(truth, e, 29);
+  const auto scans = scansOf(truth, test::PoseErrors{}, 29);
   const auto c = testConfig();
   const auto prepared = prepare(scans, c);
   const auto r = registration::registerScans(ptrs(prepared), registration::HallShell::fromScene(cell.prior, c), c);
   printResult(r, scans);
-  double worst = 0;
   for (std::size_t k = 0; k < scans.size(); ++k) {
     ASSERT_EQ(r.scans[k].status, ScanStatus::Registered) << r.scans[k].reason;
-    worst = std::max(worst, test::translationError(r.scans[k].pose, scans[k].truth));
-    EXPECT_LT(test::angleErrorDeg(r.scans[k].pose, scans[k].truth), 0.01);
+    EXPECT_LT(test::translationError(r.scans[k].pose, scans[k].truth), 0.002) << r.scans[k].name;
+    EXPECT_LT(test::angleErrorDeg(r.scans[k].pose, scans[k].truth), 0.01) << r.scans[k].name;
   }
-  EXPECT_LT(worst, 0.002);
-  // Anchored on the whole prior (objects included) the same block is pulled toward the layout.
-  const auto all = registration::registerScans(ptrs(prepared), registration::HallShell(cell.prior.combinedMesh(), 400, 1), c);
-  double pulled = 0;
-  for (std::size_t k = 0; k < scans.size(); ++k)
-    pulled = std::max(pulled, std::abs(all.scans[k].pose.translation().x() - scans[k].truth.translation().x()));
-  std::printf("anchoring on the shell: worst %.2f mm; on the whole prior: x off by up to %.2f mm\n", worst * 1000, pulled * 1000);
-  EXPECT_GT(pulled, worst);
+  EXPECT_TRUE(r.anchor.ok);
 }

@@ -1,0 +1,128 @@
+// The registration job: inputs (checked first), the scans read and prepared two at a time, the
+// registration, then the outputs into a staging directory renamed into place.
+#include "ess/register_job/register_job.hpp"
+
+#include "ess/check_job/check_inputs.hpp"
+#include "ess/common/error.hpp"
+#include "ess/common/progress.hpp"
+#include "ess/io/fs.hpp"
+#include "ess/io/scan_io.hpp"
+#include "ess/io/world_io.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+namespace ess::regjob {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+using Log = std::function<void(const std::string&)>;
+
+bool isRotation(const Eigen::Matrix3d& R) {
+  return R.allFinite() && (R * R.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6 &&
+         std::abs(R.determinant() - 1) < 1e-6;
+}
+}  // namespace
+
+ScanForRegistration readScanForRegistration(const std::string& path) {
+  // Today's scan files hold the points in the hall frame at the pose they carry (the estimated
+  // one): back into the scanner frame.
+  io::ScanPoints s = io::readScanPoints(path);
+  if (!s.sensor_pose_world.matrix().allFinite() || !isRotation(s.sensor_pose_world.linear()))
+    throw ParseError(path, 0, "the scan's pose is not a finite rotation and translation");
+  if (s.points.empty()) throw ParseError(path, 0, "the scan holds no point");
+  ScanForRegistration out;
+  out.estimated_pose = s.sensor_pose_world;
+  const Eigen::Isometry3f inv = s.sensor_pose_world.inverse().cast<float>();
+  out.points_scanner = std::move(s.points);
+  for (auto& p : out.points_scanner) p = inv * p;
+  return out;
+}
+
+RegisterJobResult computeRegistration(const RegisterJobOptions& opt, const RegisterParams& params, const Log& log,
+                                      bool bars) {
+  const auto t0 = Clock::now();
+  const Log say = [&](const std::string& s) {
+    if (log) log(s);
+  };
+  params.registration.checkValid();
+  RegisterJobResult r;
+  r.run_dir = opt.run_dir;
+  r.prior_dir = opt.prior_dir;
+  r.params = params;
+  // Inputs, every error before the scans are read.
+  const io::WorldFiles W = io::loadWorld(opt.prior_dir);
+  for (const auto& w : W.warnings) say("prior: " + w);
+  r.prior = std::make_shared<const world::Scene>(world::buildScene(W.hall, W.layout, W.templates, W.layout_path));
+  r.scan_files = checkjob::listScans(opt.run_dir);
+  if (r.scan_files.empty()) throw IoError(opt.run_dir + ": no scan (scans/*.ply or *.pcd)");
+  say("registering " + std::to_string(r.scan_files.size()) + " scans of " + opt.run_dir);
+
+  // Scans read and prepared on the worker threads, in file order.
+  const auto& cfg = params.registration;
+  std::vector<std::unique_ptr<registration::PreparedScan>> prepared(r.scan_files.size());
+  std::atomic<std::size_t> next{0}, done{0}, points{0};
+  std::exception_ptr err;
+  std::mutex m;
+  ProgressBar bar("scans");
+  auto work = [&] {
+    try {
+      for (std::size_t k; (k = next.fetch_add(1)) < r.scan_files.size();) {
+        const auto s = readScanForRegistration(r.scan_files[k]);
+        points += s.points_scanner.size();
+        prepared[k] = std::make_unique<registration::PreparedScan>(
+            std::filesystem::path(r.scan_files[k]).filename().string(), s.points_scanner, s.estimated_pose, cfg,
+            cfg.seed + k);
+        const std::size_t d = ++done;
+        std::lock_guard<std::mutex> l(m);
+        if (bars) bar(d, r.scan_files.size());
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> l(m);
+      if (!err) err = std::current_exception();
+      next = r.scan_files.size();
+    }
+  };
+  {
+    std::vector<std::thread> pool;
+    for (int t = 1; t < cfg.num_threads; ++t) pool.emplace_back(work);
+    work();
+    for (auto& t : pool) t.join();
+  }
+  if (err) std::rethrow_exception(err);
+  r.points_read = points;
+  r.timings.read_s = since(t0);
+  say("scans read and prepared in " + std::to_string(r.timings.read_s) + " s");
+
+  const auto t1 = Clock::now();
+  const auto shell = registration::HallShell::fromScene(*r.prior, cfg);
+  std::vector<const registration::PreparedScan*> ptrs;
+  for (const auto& p : prepared) ptrs.push_back(p.get());
+  ProgressBar lbar("links");
+  r.result = registration::registerScans(ptrs, shell, cfg, bars ? lbar.fn() : ProgressFn{});
+  r.timings.register_s = since(t1);
+  r.timings.total_s = since(t0);
+  for (const auto& w : r.result.warnings) say("warning: " + w);
+  return r;
+}
+
+RegisterJobResult runRegisterJob(const RegisterJobOptions& opt, const RegisterParams& params, const Log& log,
+                                 bool bars) {
+  io::refuseOutputOverInputs(opt.out_dir, {opt.run_dir, opt.prior_dir});
+  io::StagingDir out(opt.out_dir, opt.overwrite);  // fails now when it exists
+  RegisterJobResult r = computeRegistration(opt, params, log, bars);
+  io::writeFileAtomic(out.file("poses.csv"), posesCsv(r));
+  drawLinks(out.file("links.png"), r);
+  io::writeFileAtomic(out.file("report.md"), reportMarkdown(r));
+  io::writeFileAtomic(out.file("report.html"), reportHtml(r, out.file("links.png")));
+  io::writeFileAtomic(out.file("summary.json"), summaryJson(r).dump(2) + "\n");
+  out.commit();
+  return r;
+}
+
+}  // namespace ess::regjob
