@@ -33,13 +33,15 @@ struct SimScan {
   Eigen::Isometry3d truth{Eigen::Isometry3d::Identity()};  ///< evaluation only
   Eigen::Isometry3d estimate{Eigen::Isometry3d::Identity()};
   std::vector<Eigen::Vector3f> points_scanner;
+  std::vector<std::uint32_t> ray_index;  ///< of each point in the scanner's direction set
+  std::size_t num_rays = 0;
 };
 
 /// One scan of `mesh` from the true pose, its points moved into the scanner frame.
 inline SimScan simulate(const sim::MeshScene& mesh, const sim::ScanSpec& spec, const Eigen::Isometry3d& truth,
                         const Eigen::Isometry3d& estimate, std::uint64_t seed, const std::string& name) {
   const auto s = sim::simulateScan(mesh, spec, truth, seed);
-  SimScan out{name, truth, estimate, {}};
+  SimScan out{name, truth, estimate, {}, s.ray_index, s.num_rays};
   const Eigen::Isometry3f inv = truth.inverse().cast<float>();
   out.points_scanner.reserve(s.points_world.size());
   for (const auto& p : s.points_world) out.points_scanner.push_back(inv * p);

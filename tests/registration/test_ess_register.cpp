@@ -13,6 +13,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -21,6 +22,26 @@ using ess::test::TempDir;
 
 namespace {
 std::string src(const std::string& p) { return std::string(ESS_SOURCE_DIR) + "/" + p; }
+
+// The scan as the scanner delivers it (docs/scan-format.md): the direction set's grid, NaN where
+// no return, the estimated pose.
+ess::io::Scan gridOf(const ess::test::SimScan& s, const ess::sim::ScanSpec& spec) {
+  ess::io::Scan g;
+  g.cols = static_cast<std::size_t>(std::lround(spec.model.h_fov_deg / spec.model.h_res_deg));
+  g.rows = s.num_rays / g.cols;
+  EXPECT_EQ(g.rows * g.cols, s.num_rays);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  g.points.assign(s.num_rays, Eigen::Vector3f(nan, nan, nan));
+  g.intensity.assign(s.num_rays, 0);
+  for (std::size_t i = 0; i < s.points_scanner.size(); ++i) {
+    g.points[s.ray_index[i]] = s.points_scanner[i];
+    g.intensity[s.ray_index[i]] = 100;
+  }
+  g.pose = s.estimate;
+  g.pose_kind = ess::io::PoseKind::Estimated;
+  g.meta = {{"sensor", "terrestrial"}, {"h_res_deg", "0.3"}, {"v_res_deg", "0.3"}};
+  return g;
+}
 
 // A run directory of 4 terrestrial scans (0.3 deg) of the cell world, each written at its
 // estimated pose (off by the errors); returns the true poses by file name.
@@ -36,10 +57,8 @@ std::map<std::string, Eigen::Isometry3d> makeRun(const TempDir& t) {
   for (std::size_t k = 0; k < sps.size(); ++k) {
     const auto pose = spec.sensorPose(sps[k].x(), sps[k].y(), 0.5 * static_cast<double>(k));
     const auto s = ess::test::simulate(mesh, spec, pose, ess::test::disturb(pose, {}, rng), 40 + k, "");
-    const std::string name = "scan_0" + std::to_string(k + 1) + ".ply";
-    std::vector<Eigen::Vector3f> pts;
-    for (const auto& p : s.points_scanner) pts.push_back((s.estimate.cast<float>() * p));
-    ess::io::writeScan(t / ("run/scans/" + name), pts, std::vector<std::int32_t>(pts.size(), 0), s.estimate);
+    const std::string name = "scan_0" + std::to_string(k + 1) + ".pcd";
+    ess::io::writeScan(t / ("run/scans/" + name), gridOf(s, spec));
     poses[name] = pose;
   }
   return poses;
@@ -106,19 +125,25 @@ TEST(EssRegister, CellWorldEndToEnd) {
   EXPECT_EQ(ess::jsonFind(s, "registration.registered")->get<int>(), 4);
   // An existing output is kept without --force.
   EXPECT_NE(runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + out, t).status, 0);
+  // Into the mission directory, where ess-check looks for it; never over the scans.
+  const auto m = runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + (t / "run/registration"), t);
+  EXPECT_EQ(m.status, 0) << m.err;
+  EXPECT_TRUE(fs::is_regular_file(t / "run/registration/poses.csv"));
+  EXPECT_EQ(runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + (t / "run/scans") + " --force", t).status, 1);
+  EXPECT_TRUE(fs::is_regular_file(t / "run/scans/scan_01.pcd"));
 }
 
 TEST(EssRegister, BadScanIsAnErrorNamingTheFileAndWritesNothing) {
   TempDir t;
   fs::create_directories(t / "run/scans");
-  ess::test::writeText(t / "run/scans/scan_01.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 3\nend_header\n");
+  ess::test::writeText(t / "run/scans/scan_01.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nWIDTH 3\n");
   const std::string out = t / "reg";
   const auto r = runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + out, t);
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("scan_01.ply"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("scan_01.pcd"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
   // No scan at all.
-  fs::remove(t / "run/scans/scan_01.ply");
+  fs::remove(t / "run/scans/scan_01.pcd");
   const auto e = runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + out, t);
   EXPECT_EQ(e.status, 1);
   EXPECT_NE(e.err.find("no scan"), std::string::npos) << e.err;

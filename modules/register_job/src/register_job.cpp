@@ -30,17 +30,17 @@ bool isRotation(const Eigen::Matrix3d& R) {
 }  // namespace
 
 ScanForRegistration readScanForRegistration(const std::string& path) {
-  // Today's scan files hold the points in the hall frame at the pose they carry (the estimated
-  // one): back into the scanner frame.
-  io::ScanPoints s = io::readScanPoints(path);
-  if (!s.sensor_pose_world.matrix().allFinite() || !isRotation(s.sensor_pose_world.linear()))
-    throw ParseError(path, 0, "the scan's pose is not a finite rotation and translation");
-  if (s.points.empty()) throw ParseError(path, 0, "the scan holds no point");
+  io::Scan s = io::readScan(path);  // a bad grid, pose or header: ParseError naming the file
+  if (const std::string why = io::poseProblem(s.pose); !why.empty()) throw ParseError(path, 0, "the scan's pose: " + why);
+  if (s.returns() == 0) throw ParseError(path, 0, "the scan holds no return");
   ScanForRegistration out;
-  out.estimated_pose = s.sensor_pose_world;
-  const Eigen::Isometry3f inv = s.sensor_pose_world.inverse().cast<float>();
-  out.points_scanner = std::move(s.points);
-  for (auto& p : out.points_scanner) p = inv * p;
+  out.estimated_pose = s.pose;
+  out.pose_kind = io::toString(s.pose_kind);
+  out.points_scanner = std::move(s.points);  // NaN cells (no return) are skipped by the preparation
+  out.scanner = "sensor " + (s.meta.count("sensor") ? s.meta.at("sensor") : std::string("?")) + ", " +
+                std::to_string(s.rows) + " x " + std::to_string(s.cols) + " cells" +
+                (s.meta.count("h_res_deg") ? ", h_res_deg " + s.meta.at("h_res_deg") : std::string()) +
+                (s.meta.count("v_res_deg") ? ", v_res_deg " + s.meta.at("v_res_deg") : std::string());
   return out;
 }
 
@@ -69,11 +69,18 @@ RegisterJobResult computeRegistration(const RegisterJobOptions& opt, const Regis
   std::atomic<std::size_t> next{0}, done{0}, points{0};
   std::exception_ptr err;
   std::mutex m;
+  std::vector<std::string> scanners(r.scan_files.size());
+  r.pose_kinds.assign(r.scan_files.size(), "");
   ProgressBar bar("scans");
   auto work = [&] {
     try {
       for (std::size_t k; (k = next.fetch_add(1)) < r.scan_files.size();) {
         const auto s = readScanForRegistration(r.scan_files[k]);
+        {
+          std::lock_guard<std::mutex> l(m);
+          scanners[k] = s.scanner;
+          r.pose_kinds[k] = s.pose_kind;
+        }
         points += s.points_scanner.size();
         prepared[k] = std::make_unique<registration::PreparedScan>(
             std::filesystem::path(r.scan_files[k]).filename().string(), s.points_scanner, s.estimated_pose, cfg,
@@ -95,6 +102,10 @@ RegisterJobResult computeRegistration(const RegisterJobOptions& opt, const Regis
     for (auto& t : pool) t.join();
   }
   if (err) std::rethrow_exception(err);
+  for (std::size_t k = 1; k < scanners.size(); ++k)
+    if (scanners[k] != scanners[0])
+      throw ParseError(r.scan_files[k], 0, "a scan of another scanner (" + scanners[k] + ") than " +
+                                               r.scan_files[0] + " (" + scanners[0] + "): scans of different scanners are not mixed");
   r.points_read = points;
   r.timings.read_s = since(t0);
   say("scans read and prepared in " + std::to_string(r.timings.read_s) + " s");
@@ -113,7 +124,11 @@ RegisterJobResult computeRegistration(const RegisterJobOptions& opt, const Regis
 
 RegisterJobResult runRegisterJob(const RegisterJobOptions& opt, const RegisterParams& params, const Log& log,
                                  bool bars) {
-  io::refuseOutputOverInputs(opt.out_dir, {opt.run_dir, opt.prior_dir});
+  // The output may lie in the mission directory (<mission>/registration, where ess-check looks),
+  // never over its scans or the prior.
+  const std::string scans_dir =
+      std::filesystem::is_directory(opt.run_dir + "/scans") ? opt.run_dir + "/scans" : opt.run_dir;
+  io::refuseOutputOverInputs(opt.out_dir, {scans_dir, opt.prior_dir});
   io::StagingDir out(opt.out_dir, opt.overwrite);  // fails now when it exists
   RegisterJobResult r = computeRegistration(opt, params, log, bars);
   io::writeFileAtomic(out.file("poses.csv"), posesCsv(r));

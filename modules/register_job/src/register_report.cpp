@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 namespace ess::regjob {
 
@@ -59,6 +60,12 @@ doc::Document document(const RegisterJobResult& r) {
                          "; " + std::to_string(R.shell_factors) + " scans' own shell fits in the final graph. " +
                          fmt("%.1f s", r.timings.total_s) + " (reading " + fmt("%.1f s", r.timings.read_s) +
                          ", registration " + fmt("%.1f s", r.timings.register_s) + ").")});
+  std::map<std::string, int> kinds;
+  for (const auto& k : r.pose_kinds) ++kinds[k];
+  std::string carried;
+  for (const auto& [k, n] : kinds) carried += (carried.empty() ? "" : ", ") + std::to_string(n) + " " + k;
+  d.paragraph({doc::text("Poses the scans carried: " + carried + " (the starting point; the registered poses are in "),
+               doc::code("poses.csv"), doc::text(").")});
   d.heading(2, {doc::text("Warnings")});
   if (R.warnings.empty()) d.paragraph({doc::text("None: every link is ok and every scan is registered.")});
   for (const auto& w : R.warnings) d.paragraph({doc::text(w)});

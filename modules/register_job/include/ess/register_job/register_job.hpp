@@ -40,6 +40,7 @@ struct RegisterTimings {
 struct RegisterJobResult {
   std::string run_dir, prior_dir;
   std::vector<std::string> scan_files;  ///< full paths, in the order of result.scans
+  std::vector<std::string> pose_kinds;  ///< per scan: the kind of pose it carried (estimated, ground_truth, registered)
   std::size_t points_read = 0;
   std::shared_ptr<const world::Scene> prior;
   RegisterParams params;
@@ -49,11 +50,13 @@ struct RegisterJobResult {
 
 /// One scan as registration reads it: points in the scanner frame and the estimated pose.
 struct ScanForRegistration {
-  std::vector<Eigen::Vector3f> points_scanner;
+  std::vector<Eigen::Vector3f> points_scanner;  ///< the grid's cells, NaN where no return
   Eigen::Isometry3d estimated_pose{Eigen::Isometry3d::Identity()};
+  std::string pose_kind;                        ///< what the file says its pose is
+  std::string scanner;                          ///< sensor, grid and resolution: scans of different scanners are not mixed
 };
-/// Reads a scan file (ess::io), never its truth. ParseError naming the file when it is empty or
-/// its pose is not a finite rotation.
+/// Reads a scan file (docs/scan-format.md), never its truth file. ParseError naming the file when
+/// it does not parse, holds no return or its pose is not a finite rotation.
 ScanForRegistration readScanForRegistration(const std::string& path);
 
 /// Reads every input (errors name the file, before any work), then registers. `log` gets lines.
