@@ -113,7 +113,7 @@ TEST(EssRegister, CellWorldEndToEnd) {
     EXPECT_LT(Eigen::AngleAxisd(q.toRotationMatrix() * T.rotation().transpose()).angle() * 180 / M_PI, 0.01);
   }
   const std::string md = ess::io::readFile(out + "/report.md");
-  for (const char* s : {"## Warnings", "## Links", "## Scans", "scan_01.ply", "overlap %", "residual mm", "correction mm"})
+  for (const char* s : {"## Warnings", "## Links", "## Scans", "scan_01.pcd", "4 estimated", "overlap %", "residual mm", "correction mm"})
     EXPECT_NE(md.find(s), std::string::npos) << s;
   const std::string html = ess::io::readFile(out + "/report.html");
   EXPECT_NE(html.find("data:image/png;base64,"), std::string::npos);

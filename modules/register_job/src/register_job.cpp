@@ -23,10 +23,6 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 using Log = std::function<void(const std::string&)>;
 
-bool isRotation(const Eigen::Matrix3d& R) {
-  return R.allFinite() && (R * R.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-6 &&
-         std::abs(R.determinant() - 1) < 1e-6;
-}
 }  // namespace
 
 ScanForRegistration readScanForRegistration(const std::string& path) {
