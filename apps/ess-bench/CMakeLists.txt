@@ -1,4 +1,4 @@
-ess_add_app(bench SOURCES main.cpp bench_raycast.cpp bench_pk.cpp bench_nbs_models.cpp bench_sim.cpp bench_check.cpp bench_lcm.cpp DEPS ess::render ess::nodes ess::bridge ess::check_job ess::pipeline ess::ess ess::raycast ess::sim ess::octomap ess::io ess::world ess::common)
+ess_add_app(bench SOURCES main.cpp bench_raycast.cpp bench_pk.cpp bench_nbs_models.cpp bench_sim.cpp bench_check.cpp bench_registration.cpp bench_lcm.cpp DEPS ess::register_job ess::registration ess::render ess::nodes ess::bridge ess::check_job ess::pipeline ess::ess ess::raycast ess::sim ess::octomap ess::io ess::world ess::common)
 
 # PCL ICP: the baseline of check_factory (project rule: speeds as ratios against PCL ICP measured in
 # the same run). Only the registration chain is needed; VTK, which PCL's config would look for (and
@@ -10,4 +10,4 @@ target_include_directories(ess-bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(ess-bench PRIVATE ${PCL_COMMON_LIBRARIES} ${PCL_KDTREE_LIBRARIES} ${PCL_SEARCH_LIBRARIES}
   ${PCL_REGISTRATION_LIBRARIES})
 # GCC 12 reports false -Warray-bounds positives inside PCL's Eigen code instantiated there.
-set_source_files_properties(bench_check.cpp PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
+set_source_files_properties(bench_check.cpp bench_registration.cpp PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)

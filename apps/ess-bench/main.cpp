@@ -13,6 +13,7 @@
 #include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
 #include "bench_raycast.hpp"
+#include "bench_registration.hpp"
 #include "bench_sim.hpp"
 
 #include <sys/resource.h>
@@ -106,6 +107,7 @@ const std::map<std::string, Bench>& registry() {
       {"terrestrial_scan", [](const Context& c) { return ess::bench::benchTerrestrialScan(c.source_dir); }},
       {"lidar_render", [](const Context& c) { return ess::bench::benchLidarScan(c.source_dir); }},
       {"check_factory", [](const Context& c) { return ess::bench::benchCheckFactory(c.source_dir, c.scratch_dir); }},
+      {"registration", [](const Context& c) { return ess::bench::benchRegistration(c.source_dir, c.scratch_dir); }},
       {"lcm_throughput", [](const Context& c) { return ess::bench::benchLcmThroughput(c.source_dir); }},
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
   };

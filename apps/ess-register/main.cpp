@@ -12,7 +12,8 @@
 #include <iostream>
 
 namespace {
-const char* kUsage = R"(usage: ess-register RUN_DIR --prior WORLD_DIR --out OUT_DIR [--params FILE] [--force]
+const char* kUsage = R"(usage: ess-register RUN_DIR --prior WORLD_DIR --out OUT_DIR [--params FILE] [--summary FILE]
+                    [--evaluate-truth] [--force]
 
 Registers the terrestrial scans of a run the way Leica Cyclone REGISTER 360 does, then anchors
 them to the hall: overlapping scans are paired from the poses they carry (the estimated ones) and
@@ -26,6 +27,10 @@ placed. RUN_DIR is a mission directory with scans/ (ess-offline, the robot) or t
   --params FILE      default params/register.ini ([registration]); an unknown key is an error
                      naming FILE:LINE
   --print-params     print the effective parameters (units, defaults, ranges, meanings) and exit
+  --summary FILE     merge the registration.* keys into FILE (a summary.json) too
+  --evaluate-truth   simulated runs: after registering, compare the poses with the simulator's
+                     truth files beside the scans (scan_NN.truth) and add registration.pose_error_*
+                     to the summary and the report; the registration itself never reads them
   --force            replace an existing OUT_DIR
 
 Writes OUT_DIR (atomically: nothing on failure): poses.csv (scan,status,x_m,y_m,z_m,qw,qx,qy,qz:
@@ -39,7 +44,7 @@ Exit status: 0 done (also when some scans failed: see poses.csv), 1 error, 2 usa
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "force", "print-params"}, {"prior", "out", "params"});
+    ess::Args a(argc, argv, 1, {"help", "force", "print-params", "evaluate-truth"}, {"prior", "out", "params", "summary"});
     if (a.flag("help")) {
       std::cout << kUsage;
       return 0;
@@ -57,9 +62,11 @@ int main(int argc, char** argv) {
     opt.prior_dir = a.get("prior", "");
     opt.out_dir = a.get("out", "");
     opt.overwrite = a.flag("force");
+    opt.evaluate_truth = a.flag("evaluate-truth");
     const auto params = ess::regjob::readRegisterParams(params_file);
     ess::io::removeStagingOnSignals();
     const auto r = ess::regjob::runRegisterJob(opt, params, [](const std::string& s) { ess::log::info(s); });
+    if (!a.get("summary", "").empty()) ess::regjob::mergeSummary(a.get("summary", ""), ess::regjob::summaryJson(r));
     std::printf("register: %zu of %zu scans registered, %zu links, %zu warnings, %.1f s; poses in %s/poses.csv\n",
                 r.result.registered(), r.result.scans.size(), r.result.links.size(), r.result.warnings.size(),
                 r.timings.total_s, opt.out_dir.c_str());

@@ -58,7 +58,14 @@ std::map<std::string, Eigen::Isometry3d> makeRun(const TempDir& t) {
     const auto pose = spec.sensorPose(sps[k].x(), sps[k].y(), 0.5 * static_cast<double>(k));
     const auto s = ess::test::simulate(mesh, spec, pose, ess::test::disturb(pose, {}, rng), 40 + k, "");
     const std::string name = "scan_0" + std::to_string(k + 1) + ".pcd";
-    ess::io::writeScan(t / ("run/scans/" + name), gridOf(s, spec));
+    const auto g = gridOf(s, spec);
+    ess::io::writeScan(t / ("run/scans/" + name), g);
+    ess::io::ScanTruth truth_file;
+    truth_file.rows = g.rows;
+    truth_file.cols = g.cols;
+    truth_file.pose = pose;
+    truth_file.labels.assign(g.rows * g.cols, ess::io::kNoReturnLabel);
+    ess::io::writeScanTruth(ess::io::truthPathOf(t / ("run/scans/" + name)), truth_file);
     poses[name] = pose;
   }
   return poses;
@@ -125,10 +132,20 @@ TEST(EssRegister, CellWorldEndToEnd) {
   EXPECT_EQ(ess::jsonFind(s, "registration.registered")->get<int>(), 4);
   // An existing output is kept without --force.
   EXPECT_NE(runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + out, t).status, 0);
-  // Into the mission directory, where ess-check looks for it; never over the scans.
-  const auto m = runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + (t / "run/registration"), t);
+  // Into the mission directory, where ess-check looks for it; never over the scans. With the
+  // evaluation against the truth files: the same poses (the registration never reads them).
+  ess::test::writeText(t / "summary.json", "{\n  \"other.key\": 1\n}\n");
+  const auto m = runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " +
+                                             (t / "run/registration") + " --evaluate-truth --summary " + (t / "summary.json"),
+                         t);
   EXPECT_EQ(m.status, 0) << m.err;
-  EXPECT_TRUE(fs::is_regular_file(t / "run/registration/poses.csv"));
+  EXPECT_EQ(ess::io::readFile(t / "run/registration/poses.csv"), ess::io::readFile(out + "/poses.csv"));
+  const auto merged = ess::Json::parse(ess::io::readFile(t / "summary.json"));
+  EXPECT_NE(ess::jsonFind(merged, "other.key"), nullptr);
+  ASSERT_NE(ess::jsonFind(merged, "registration.pose_error_mm_max"), nullptr);
+  EXPECT_LT(ess::jsonFind(merged, "registration.pose_error_mm_max")->get<double>(), 2.0);
+  EXPECT_GT(ess::jsonFind(merged, "registration.estimated_pose_error_mm_median")->get<double>(), 20.0);
+  EXPECT_EQ(ess::jsonFind(s, "registration.pose_error_mm_max"), nullptr);  // not without --evaluate-truth
   EXPECT_EQ(runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + (t / "run/scans") + " --force", t).status, 1);
   EXPECT_TRUE(fs::is_regular_file(t / "run/scans/scan_01.pcd"));
 }

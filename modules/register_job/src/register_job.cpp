@@ -9,6 +9,7 @@
 #include "ess/io/scan_io.hpp"
 #include "ess/io/world_io.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -118,6 +119,38 @@ RegisterJobResult computeRegistration(const RegisterJobOptions& opt, const Regis
   return r;
 }
 
+TruthEvaluation evaluateAgainstTruth(const RegisterJobResult& r) {
+  TruthEvaluation e;
+  std::vector<double> err, before;
+  for (std::size_t k = 0; k < r.scan_files.size(); ++k) {
+    const io::ScanTruth t = io::readScanTruth(io::truthPathOf(r.scan_files[k]));
+    const auto& s = r.result.scans[k];
+    before.push_back((s.initial_pose.translation() - t.pose.translation()).norm());
+    if (s.status != registration::ScanStatus::Registered) continue;
+    err.push_back((s.pose.translation() - t.pose.translation()).norm());
+    const Eigen::Matrix3d E = s.pose.rotation() * t.pose.rotation().transpose();
+    e.yaw_error_rad_max = std::max(e.yaw_error_rad_max, std::abs(std::atan2(E(1, 0), E(0, 0))));
+    e.angle_error_rad_max = std::max(e.angle_error_rad_max, Eigen::AngleAxisd(E).angle());
+  }
+  auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  e.done = true;
+  e.scans = err.size();
+  e.pose_error_m_median = median(err);
+  e.pose_error_m_max = err.empty() ? 0.0 : *std::max_element(err.begin(), err.end());
+  e.estimated_pose_error_m_median = median(before);
+  return e;
+}
+
+void mergeSummary(const std::string& path, const Json& keys) {
+  Json s = std::filesystem::exists(path) ? Json::parse(io::readFile(path)) : Json::object();
+  for (const auto& [k, v] : keys.items()) s[k] = v;
+  io::writeFileAtomic(path, s.dump(2) + "\n");
+}
+
 RegisterJobResult runRegisterJob(const RegisterJobOptions& opt, const RegisterParams& params, const Log& log,
                                  bool bars) {
   // The output may lie in the mission directory (<mission>/registration, where ess-check looks),
@@ -127,6 +160,7 @@ RegisterJobResult runRegisterJob(const RegisterJobOptions& opt, const RegisterPa
   io::refuseOutputOverInputs(opt.out_dir, {scans_dir, opt.prior_dir});
   io::StagingDir out(opt.out_dir, opt.overwrite);  // fails now when it exists
   RegisterJobResult r = computeRegistration(opt, params, log, bars);
+  if (opt.evaluate_truth) r.truth = evaluateAgainstTruth(r);  // after: the registration never saw it
   io::writeFileAtomic(out.file("poses.csv"), posesCsv(r));
   drawLinks(out.file("links.png"), r);
   io::writeFileAtomic(out.file("report.md"), reportMarkdown(r));

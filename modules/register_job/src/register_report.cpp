@@ -101,6 +101,12 @@ doc::Document document(const RegisterJobResult& r) {
                        {doc::text(fmt("%.4f", s.pose.translation().y()))}, {doc::text(fmt("%.4f", s.pose.translation().z()))},
                        {doc::text(fmt("%.3f", yawOf(s.pose) * kDeg))}, {doc::text(s.reason)}});
   d.table(st);
+  if (r.truth.done)
+    d.paragraph({doc::strong("Against the simulator's truth (evaluation only): "),
+                 doc::text("registered poses off by " + fmt("%.2f mm", r.truth.pose_error_m_median * 1000) + " (median), " +
+                           fmt("%.2f mm", r.truth.pose_error_m_max * 1000) + " (max), yaw " +
+                           fmt("%.4f deg", r.truth.yaw_error_rad_max * kDeg) + " (max); the poses the scans carried: " +
+                           fmt("%.1f mm", r.truth.estimated_pose_error_m_median * 1000) + " (median).")});
   d.paragraph({doc::text("Correction: the registered pose against the estimated pose the scan carried. Graph error: how "
                          "far the optimised poses are from the link's own registration. Poses are scanner -> hall "
                          "(poses.csv); a failed scan is never merged.")});
@@ -157,6 +163,14 @@ Json summaryJson(const RegisterJobResult& r) {
   j["registration.seconds"] = r.timings.total_s;
   j["registration.read_s"] = r.timings.read_s;
   j["registration.register_s"] = r.timings.register_s;
+  if (r.truth.done) {
+    j["registration.truth_scans"] = static_cast<unsigned long>(r.truth.scans);
+    j["registration.pose_error_mm_median"] = r.truth.pose_error_m_median * 1000;
+    j["registration.pose_error_mm_max"] = r.truth.pose_error_m_max * 1000;
+    j["registration.yaw_error_deg_max"] = r.truth.yaw_error_rad_max * kDeg;
+    j["registration.angle_error_deg_max"] = r.truth.angle_error_rad_max * kDeg;
+    j["registration.estimated_pose_error_mm_median"] = r.truth.estimated_pose_error_m_median * 1000;
+  }
   return j;
 }
 

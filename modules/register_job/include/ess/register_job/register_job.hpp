@@ -29,6 +29,19 @@ struct RegisterJobOptions {
   std::string prior_dir;  ///< world directory of the prior (its hall shell anchors the block)
   std::string out_dir;
   bool overwrite = false;
+  /// Evaluation only (simulated runs): after the registration, compare the poses with the
+  /// simulator's truth files beside the scans (scan_NN.truth) for the summary's pose_error keys.
+  /// The registration never sees them: poses.csv is the same with or without.
+  bool evaluate_truth = false;
+};
+
+/// The registered poses against the simulator's truth (evaluation only).
+struct TruthEvaluation {
+  bool done = false;
+  std::size_t scans = 0;                          ///< registered scans with a truth file
+  double pose_error_m_median = 0, pose_error_m_max = 0;
+  double yaw_error_rad_max = 0, angle_error_rad_max = 0;
+  double estimated_pose_error_m_median = 0;       ///< of the poses the scans carried (all scans)
 };
 
 struct RegisterTimings {
@@ -46,7 +59,14 @@ struct RegisterJobResult {
   RegisterParams params;
   registration::RegistrationResult result;
   RegisterTimings timings;
+  TruthEvaluation truth;                ///< only with evaluate_truth
 };
+
+/// Reads the truth file of every scan (io::truthPathOf) and compares (evaluation only). ParseError
+/// or IoError naming a missing or bad truth file.
+TruthEvaluation evaluateAgainstTruth(const RegisterJobResult& r);
+/// Merges `keys` into the summary.json at `path` (created when missing), atomically.
+void mergeSummary(const std::string& path, const Json& keys);
 
 /// One scan as registration reads it: points in the scanner frame and the estimated pose.
 struct ScanForRegistration {
