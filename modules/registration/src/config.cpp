@@ -28,6 +28,9 @@ void declare(params::Schema& s, RegistrationConfig& c) {
            "shared cells / the smaller scan's cells needed to try a link");
   s.integer("max_links_per_scan", c.max_links_per_scan, "count", 1, 1000, "the best-overlapping partners a scan is linked to");
   s.integer("icp_max_iterations", c.icp_max_iterations, "count", 1, 10000, "Gauss-Newton iterations per pyramid level");
+  s.integer("steps_per_pairing", c.steps_per_pairing, "count", 1, 100,
+            "Gauss-Newton steps on the same pairs before pairing again (levels after the coarsest; pairing is the "
+            "costly part)");
   s.number("correspondence_factor", c.correspondence_factor, "unitless", positive(),
            "pairing distance of a level = this * its voxel edge");
   s.number("first_correspondence_m", c.first_correspondence_m, "m", positive(),

@@ -97,27 +97,51 @@ Link registerPair(const PreparedScan& from, const PreparedScan& to, std::size_t 
     sourceOf(l, src, srcn);
     Target target(FI.levels[l], FI.normal_neighbours, FI.max_planarity);
     double scale = dmax;
-    for (int it = 0; it < c.icp_max_iterations; ++it) {
-      NormalEquations ne;
-      absr.clear();
-      const Eigen::Matrix3d R = T.rotation();
-      const float d2 = static_cast<float>(dmax * dmax);
-      for (std::size_t k = 0; k < src.size(); ++k) {
-        const Eigen::Vector3d q = T * src[k].cast<double>();
-        Eigen::Vector3f t, n;
-        if (!target.pair(q.cast<float>(), d2, t, n)) continue;
-        if (std::abs((R * srcn[k].cast<double>()).dot(n.cast<double>())) < kNormalAgreement) continue;
-        const double r = n.cast<double>().dot(q - t.cast<double>());
-        absr.push_back(std::abs(r));
-        const double w = tukey(r, scale);
-        if (w > 0) ne.add(q, n.cast<double>(), r, w);
+    // Pairing (nearest neighbours, the costly part), then up to steps_per_pairing Gauss-Newton
+    // steps on the same pairs (on the coarsest level one: the pairs change most there).
+    struct Pair {
+      Eigen::Vector3d p, t, n;
+    };
+    std::vector<Pair> pairs;
+    const int steps = l == 0 ? 1 : c.steps_per_pairing;
+    bool converged = false;
+    for (int it = 0; it < c.icp_max_iterations && !converged;) {
+      pairs.clear();
+      {
+        const Eigen::Matrix3d R = T.rotation();
+        const float d2 = static_cast<float>(dmax * dmax);
+        for (std::size_t k = 0; k < src.size(); ++k) {
+          const Eigen::Vector3d q = T * src[k].cast<double>();
+          Eigen::Vector3f t, n;
+          if (!target.pair(q.cast<float>(), d2, t, n)) continue;
+          if (std::abs((R * srcn[k].cast<double>()).dot(n.cast<double>())) < kNormalAgreement) continue;
+          pairs.push_back({src[k].cast<double>(), t.cast<double>(), n.cast<double>()});
+        }
       }
-      ++L.iterations;
-      if (ne.count < static_cast<std::size_t>(c.min_correspondences)) break;
-      const Vector6d d = ne.solve();
-      T = increment(d) * T;
-      scale = std::clamp(4.685 * robustSigma(absr), 0.5 * voxel, dmax);
-      if (d.tail<3>().norm() + 10.0 * d.head<3>().norm() < c.icp_convergence_m) break;
+      if (pairs.size() < static_cast<std::size_t>(c.min_correspondences)) break;
+      for (int step = 0; step < steps && it < c.icp_max_iterations; ++step, ++it) {
+        NormalEquations ne;
+        absr.clear();
+        for (const auto& pr : pairs) {
+          const Eigen::Vector3d q = T * pr.p;
+          const double r = pr.n.dot(q - pr.t);
+          absr.push_back(std::abs(r));
+          const double w = tukey(r, scale);
+          if (w > 0) ne.add(q, pr.n, r, w);
+        }
+        ++L.iterations;
+        if (ne.count < static_cast<std::size_t>(c.min_correspondences)) {
+          converged = true;
+          break;
+        }
+        const Vector6d d = ne.solve();
+        T = increment(d) * T;
+        scale = std::clamp(4.685 * robustSigma(absr), 0.5 * voxel, dmax);
+        if (d.tail<3>().norm() + 10.0 * d.head<3>().norm() < c.icp_convergence_m) {
+          converged = step == 0;  // converged on fresh pairs: the level is done; else pair again
+          break;
+        }
+      }
     }
   }
 

@@ -28,6 +28,7 @@ struct RegistrationConfig {
 
   // --- pairwise ICP (robust point-to-plane, Gauss-Newton) ---------------------------------
   int icp_max_iterations = 30;            ///< per level (default 30)
+  int steps_per_pairing = 3;              ///< Gauss-Newton steps on the same pairs, levels after the coarsest (default 3)
   double correspondence_factor = 4.0;     ///< pairing distance of a level = factor * its voxel (default 4)
   double first_correspondence_m = 1.0;    ///< pairing distance of the coarsest level, at least (default 1.0)
   double icp_convergence_m = 1e-5;        ///< an update moving a point at 10 m less than this ends a level (default 1e-5)
