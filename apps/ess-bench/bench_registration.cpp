@@ -220,6 +220,7 @@ Json benchRegistration(const std::string& source_dir, const std::string&) {
   for (const auto& o : d.deviations) truth[o.name] = check::TruthOffset{o.dx_m, o.dy_m, o.dz_m, o.dyaw_rad, o.shifted};
   const auto mesh = sim::MeshScene::fromScene(truth_scene);
   Sim sim{&mesh, sim::angComb(0, 1.0).terrestrial, {}};
+  sim.spec.effects = sim::ScanEffects::terrestrialBlk360();  // [scanner.terrestrial]'s: pointing error, losses, mixed pixels
   Rng rng(20261213);
   std::vector<Eigen::Isometry3d> estimated;
   for (int k = 0; k < kScans; ++k) {

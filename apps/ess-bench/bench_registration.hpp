@@ -5,7 +5,8 @@
 
 namespace ess::bench {
 /// Scan registration (issue #13) on the demo's scans: the 'nine' disturbed factory (seed 1) scanned
-/// at the 25 SPs of the demo mission (0.1-deg terrestrial scans at 1 m, Embree, in memory: the
+/// at the 25 SPs of the demo mission (0.1-deg terrestrial scans at 1 m with [scanner.terrestrial]'s
+/// default effects: pointing error, grazing and dark losses, mixed pixels; Embree, in memory: the
 /// setup, not timed), each scan's pose disturbed by the offline pose-error model's defaults (x-y
 /// sigma 3 cm, z 1 cm, yaw 0.5 deg, roll/pitch 0.05 deg; seeded). Keys registration.*: seconds
 /// (preparing the 25 pyramids + registering them, target 60; the reading of files is not in it),
