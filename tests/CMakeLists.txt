@@ -83,7 +83,7 @@ ess_add_gtest(test_draw SOURCES draw/test_draw.cpp DEPS ess::draw LABELS unit)
 # The configuration layer across the tools (issue 10): committed files, unknown keys, [robot].
 ess_add_gtest(test_params_files SOURCES apps/test_params_files.cpp
   DEPS ess::pipeline ess::nodes ess::check_job ess::io LABELS integration TIMEOUT 300)
-add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench ess-nav ess-controller ess-teleop ess-slam)
+add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench ess-nav ess-controller ess-teleop ess-slam ess-register)
 # Every main() under apps/ (benchmarks aside) is wiring: at most 150 lines.
 add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)
@@ -94,6 +94,13 @@ if(TARGET ess::render)
     DEPS ess::slamdrive ess::localization ess::render ess::io ess::world LABELS integration)
   target_include_directories(test_localization PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
+
+# Scan registration (issue #13): simulated scans of the cell world and a corridor.
+ess_add_gtest(test_registration SOURCES registration/test_registration.cpp
+  DEPS ess::registration ess::sim ess::io ess::world LABELS unit)
+ess_add_gtest(test_apps_register SOURCES registration/test_ess_register.cpp
+  DEPS ess::registration ess::sim ess::io ess::world ess::common LABELS integration TIMEOUT 600)
+add_dependencies(test_apps_register ess-register)
 
 # PCL reads the scan files (docs/scan-format.md). VTK kept out as in apps/ess-bench.
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)
