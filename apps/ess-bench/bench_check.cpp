@@ -1,5 +1,6 @@
 #include "bench_check.hpp"
 
+#include "ess/register_job/register_job.hpp"
 #include "ess/check_job/check_job.hpp"
 #include "ess/check_job/check_report.hpp"
 #include "ess/check/classify.hpp"
@@ -310,6 +311,15 @@ Json benchCheckReal(const std::string& source_dir, const std::string& scratch_di
   const auto op = pipeline::readOfflineParams(source_dir + "/params/ess.ini");
   pipeline::prepareOfflineRunDir(dir + "/mission", true);
   const auto mission = pipeline::runOffline(prior_dir, dir + "/truth", op, dir + "/mission");
+  // The scans carry the robot's estimated poses ([offline] pose_error_*): register them first, as
+  // scripts/demo does; the check then reads mission/registration/poses.csv.
+  const auto tr0 = Clock::now();
+  regjob::RegisterJobOptions ro;
+  ro.run_dir = dir + "/mission";
+  ro.prior_dir = prior_dir;
+  ro.out_dir = dir + "/mission/registration";
+  ro.overwrite = true;
+  regjob::runRegisterJob(ro, regjob::readRegisterParams(source_dir + "/params/register.ini"), {}, false);
   const auto t1 = Clock::now();
   checkjob::CheckJobOptions opt;
   opt.run_dirs = {dir + "/mission"};
@@ -323,7 +333,8 @@ Json benchCheckReal(const std::string& source_dir, const std::string& scratch_di
   const Json summary = checkjob::summaryJson(r);
 
   Json j = Json::object();
-  j["check_real.mission_s"] = seconds(t0, t1);
+  j["check_real.mission_s"] = seconds(t0, tr0);
+  j["check_real.registration_job_s"] = seconds(tr0, t1);
   j["check_real.seconds"] = seconds(t1, t2);
   j["check_real.read_s"] = r.timings.read_s;
   j["check_real.density_s"] = r.timings.density_s;
