@@ -204,4 +204,36 @@ TEST(CheckReal, ReposedTemplateKeepsTheBaseWhereTheCatalogueHasIt) {
   EXPECT_THROW(world::reposedManipulator("closet_small", q, "y"), std::invalid_argument);
 }
 
+// compressor_3 of the `real` factory (seed 1): removed, but the wide search fitted its template to
+// other geometry 1.8 m away (fitness 0.67, 10 % seen) while 98 % of the rays crossed its place.
+// Such a fit is no new place: the object is missing. A moved object found by a strong fit stays.
+TEST(CheckReal, AWeakFitElsewhereOfAnObjectWhosePlaceIsSeenThroughIsMissing) {
+  check::CheckConfig cfg;
+  auto make = [](double dx, double fitness, double seen) {
+    check::ObjectResult r;
+    r.status = check::ObjectStatus::Ok;
+    r.dx_m = dx;
+    r.fitness = fitness;
+    r.seen_fraction = seen;
+    return r;
+  };
+  std::vector<check::ObjectResult> r = {make(-1.75, 0.67, 0.10), make(0.25, 0.90, 0.46), make(0.0, 0.70, 0.50),
+                                        make(0.0, 0.95, 0.05)};
+  const std::vector<check::RayCounts> counts = {{4170, 73}, {6900, 498}, {10, 2870}, {4000, 80}};
+  check::applyRayEvidence(r, counts, cfg);
+  EXPECT_EQ(r[0].status, check::ObjectStatus::Missing);
+  EXPECT_NE(r[0].reason.find("4170 scan rays passed through"), std::string::npos) << r[0].reason;
+  EXPECT_NE(r[0].reason.find("too weak"), std::string::npos) << r[0].reason;
+  EXPECT_EQ(r[1].status, check::ObjectStatus::Ok);       // moved 0.25 m, strong fit: shifted, not missing
+  EXPECT_EQ(r[2].status, check::ObjectStatus::Ok);       // weak fit, but its place is not seen through
+  EXPECT_EQ(r[3].status, check::ObjectStatus::Missing);  // seen through, fit sees 5 % of the surface
+  EXPECT_EQ(r[1].rays_through, 6900u);
+  EXPECT_EQ(r[1].rays_hit, 498u);
+  cfg.relocated_min_fitness = 0.6;
+  cfg.relocated_min_seen_fraction = 0.05;
+  std::vector<check::ObjectResult> again = {make(-1.75, 0.67, 0.10)};
+  check::applyRayEvidence(again, {counts[0]}, cfg);
+  EXPECT_EQ(again[0].status, check::ObjectStatus::Ok);  // the thresholds are what decides
+}
+
 }  // namespace

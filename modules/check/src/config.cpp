@@ -82,6 +82,12 @@ void declare(params::Schema& s, CheckConfig& c) {
             "rays through an unjudged object's prior surface needed to call it missing (else: not enough data)");
   s.number("missing_through_fraction", c.missing_through_fraction, "unitless", fraction(),
            "of the rays that reached the object's prior surface (through or hit), at least this fraction passed through");
+  s.number("relocated_min_fitness", c.relocated_min_fitness, "unitless", fraction(),
+           "an object whose prior place is seen through (missing_min_rays, missing_through_fraction) but which a fit "
+           "found elsewhere is there only when that fit's fitness reaches this; else it is missing (the search "
+           "fitted its template to other geometry)");
+  s.number("relocated_min_seen_fraction", c.relocated_min_seen_fraction, "unitless", fraction(),
+           "... and when the fit sees at least this fraction of the object's surface");
   // unexpected equipment
   s.number("unexpected_voxel_m", c.unexpected_voxel_m, "m", positive(), "voxel of the hall-wide occupancy for unexpected equipment");
   s.integer("unexpected_stride", c.unexpected_stride, "count", 1, 1000000, "every n-th point of a scan enters the hall-wide occupancy");

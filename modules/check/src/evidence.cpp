@@ -79,14 +79,25 @@ void applyRayEvidence(std::vector<ObjectResult>& results, const std::vector<RayC
     auto& r = results[i];
     r.rays_through = counts[i].through;
     r.rays_hit = counts[i].hit;
-    if (r.status != ObjectStatus::NotEnoughData) continue;
     const std::size_t reached = r.rays_through + r.rays_hit;
-    if (static_cast<int>(r.rays_through) < cfg.missing_min_rays ||
-        static_cast<double>(r.rays_through) < cfg.missing_through_fraction * static_cast<double>(reached))
+    const bool seen_through = static_cast<int>(r.rays_through) >= cfg.missing_min_rays &&
+                              static_cast<double>(r.rays_through) >= cfg.missing_through_fraction * static_cast<double>(reached);
+    if (!seen_through) continue;
+    char buf[320];
+    if (r.status == ObjectStatus::NotEnoughData) {
+      std::snprintf(buf, sizeof buf, "%zu scan rays passed through where its surface should be, %zu ended on it (%s)",
+                    r.rays_through, r.rays_hit, r.reason.c_str());
+    } else if (r.status == ObjectStatus::Ok &&
+               (r.fitness < cfg.relocated_min_fitness || r.seen_fraction < cfg.relocated_min_seen_fraction)) {
+      // Its place is empty and the best fit elsewhere is weak: the search fitted the template to
+      // other geometry, so the object is not there either.
+      std::snprintf(buf, sizeof buf,
+                    "%zu scan rays passed through where its surface should be, %zu ended on it; the best fit elsewhere "
+                    "(offset %.2f, %.2f m, fitness %.2f, %.0f %% of the surface seen) is too weak to be its new place",
+                    r.rays_through, r.rays_hit, r.dx_m, r.dy_m, r.fitness, 100.0 * r.seen_fraction);
+    } else {
       continue;
-    char buf[200];
-    std::snprintf(buf, sizeof buf, "%zu scan rays passed through where its surface should be, %zu ended on it (%s)",
-                  r.rays_through, r.rays_hit, r.reason.c_str());
+    }
     r.status = ObjectStatus::Missing;
     r.reason = buf;
   }

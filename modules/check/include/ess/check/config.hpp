@@ -70,6 +70,10 @@ struct CheckConfig {
   double ray_tolerance_m = 0.1;                ///< a return within this of the prior surface hit it (default 0.1)
   int missing_min_rays = 20;                   ///< rays through the prior surface needed for "missing" (default 20)
   double missing_through_fraction = 0.8;       ///< of the rays reaching the surface, this many passed through (default 0.8)
+  /// A fit whose object's prior place is seen through (the two figures above) is the object's
+  /// new place only when it is this good; else the object is missing (defaults 0.8 and 0.15).
+  double relocated_min_fitness = 0.8;
+  double relocated_min_seen_fraction = 0.15;
 
   // --- unexpected equipment ----------------------------------------------------------------
   double unexpected_voxel_m = 0.04;            ///< voxel of the hall-wide occupancy (default 0.04)

@@ -44,6 +44,9 @@ class RayEvidence {
 /// Sets rays_through / rays_hit on every result and turns an object that is not judged
 /// (NotEnoughData) into Missing when at least missing_min_rays rays passed through its prior surface
 /// and they are at least missing_through_fraction of the rays that reached it (the reason says so).
+/// An object judged Ok whose prior place is seen through that way keeps its fit only when the fit
+/// is strong (relocated_min_fitness, relocated_min_seen_fraction); a weak fit elsewhere is the
+/// template fitted to other geometry, and the object is Missing too.
 void applyRayEvidence(std::vector<ObjectResult>& results, const std::vector<RayCounts>& counts, const CheckConfig& config);
 
 /// Voxel occupancy of the whole hall (every scan point off the floor, the walls, the pillars and
