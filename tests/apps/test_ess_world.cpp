@@ -299,11 +299,14 @@ TEST(EssWorld, AnOutputOverTheInputIsRefusedAndNothingIsDeleted) {
 TEST(EssWorld, AnInterruptedGenerateLeavesNoPartialDirectory) {
   TempDir t;
   const std::string out = t / "o";
-  const pid_t pid = ess::test::startTool("ess-world", {"generate", dataset("cell"), "--out", out}, t / "gen.log");
+  // The factory (seconds of work, not the cell's half second) so that a loaded machine still finds
+  // the generate running when the partial directory appears; wait up to a minute for it.
+  const pid_t pid = ess::test::startTool("ess-world", {"generate", dataset("factory"), "--out", out}, t / "gen.log");
   bool seen = false;
-  for (int i = 0; i < 500 && !seen; ++i) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!seen && std::chrono::steady_clock::now() < deadline) {
     seen = hasPartialDir(t.str());
-    if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (!seen) std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   ASSERT_TRUE(seen) << "no partial directory appeared";
   kill(pid, SIGINT);

@@ -83,8 +83,12 @@ void removeTreeAt(int parent_fd, const char* name, int depth) {
 }
 
 extern "C" void onStopSignal(int sig) {
+  // Other threads may still be writing into the tree: remove it again until it is gone (bounded).
   for (int k = 0; k < kSlots; ++k)
-    if (g_used[k]) removeTreeAt(AT_FDCWD, g_paths[k], 0);
+    for (int attempt = 0; g_used[k] && attempt < 50; ++attempt) {
+      removeTreeAt(AT_FDCWD, g_paths[k], 0);
+      if (faccessat(AT_FDCWD, g_paths[k], F_OK, AT_SYMLINK_NOFOLLOW) != 0) break;
+    }
   signal(sig, SIG_DFL);
   raise(sig);
 }
@@ -145,8 +149,12 @@ StagingDir::StagingDir(std::string final_path, bool overwrite)
   removeStalePartials(final_);
   tmp_ = final_ + ".partial-" + std::to_string(::getpid());
   fs::remove_all(tmp_, ec);
-  if (!fs::create_directories(tmp_, ec) || ec) throw IoError(tmp_ + ": cannot create directory: " + ec.message());
+  // Registered before it exists: a stop signal arriving right after the mkdir still removes it.
   slot_ = registerStaging(fs::absolute(tmp_).string());
+  if (!fs::create_directories(tmp_, ec) || ec) {
+    unregisterStaging(slot_);
+    throw IoError(tmp_ + ": cannot create directory: " + ec.message());
+  }
 }
 
 StagingDir::~StagingDir() {
