@@ -63,7 +63,7 @@ Benchmarks:
   slam                the localizer on the factory drive (PK path, 200 m, OS0-128 10 Hz) and the corridor: ms/scan, ATE
   check_factory       the installation check (ess-check) of the 'nine' factory from 25 scans: seconds, density, registration
   check_real          the 'real' factory (re-posed, removed, added; issue #17): the default mission, then the check (slow)
-  nav                 a factory-wide path (A* with the obstacle cost vs plain Dijkstra) and MRPT's reactive step: ms, lengths
+  nav                 a factory-wide path (A* on the kept clearance field vs plain Dijkstra and the previous planner) and MRPT's reactive step (vs its previous setting): ms, lengths
   slam_mrpt           MRPT's icp-slam application beside ess-slam on one simulated drive (the cell world): ms/scan, ATE
   slam_mrpt_factory   MRPT's icp-slam on the slam benchmark's factory drive as 2D scans (run with slam): slam.mrpt_icp_slam.*
 )";

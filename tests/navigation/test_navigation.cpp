@@ -10,6 +10,9 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <queue>
+#include <random>
 
 using namespace ess::navigation;
 
@@ -123,13 +126,7 @@ TEST(ReactiveTest, MrptFollowsThePathAroundAWallWithoutContact) {
     in.pose = pose;
     in.v_mps = v;
     in.w_radps = w;
-    const double c = std::cos(pose.z()), s = std::sin(pose.z());
-    for (int j = 0; j < g.ny(); ++j)
-      for (int i = 0; i < g.nx(); ++i)
-        if (g.at(i, j) == Cell::Obstacle) {
-          const Eigen::Vector2d p = g.centre(i, j) - pose.head<2>();
-          if (p.norm() < rc.ref_distance_m) in.obstacles.emplace_back(c * p.x() + s * p.y(), -s * p.x() + c * p.y());
-        }
+    obstaclesAround(g, pose, rc.ref_distance_m, in.obstacles);  // the thinned points ess-nav gives MRPT
     out = f.step(in);
     if (out.state != ReactiveState::Navigating) break;
     v = out.v_mps;
@@ -144,4 +141,108 @@ TEST(ReactiveTest, MrptFollowsThePathAroundAWallWithoutContact) {
   EXPECT_GT(min_clear, 0.34);  // half the Husky's width: no contact
   // The module writes no file: MRPT's PTG collision-grid cache (ReacNavGrid_*.dat.gz) is kept off.
   for (const char* f : {"ReacNavGrid_000.dat.gz", "ReacNavGrid_001.dat.gz"}) EXPECT_FALSE(std::filesystem::exists(f)) << f;
+}
+
+namespace {
+/// The reference clearance: Dijkstra over the 8-connected cells from every obstacle (the previous
+/// implementation's transform), capped.
+std::vector<float> referenceClearance(const Grid& g, float cap) {
+  const int nx = g.nx(), ny = g.ny();
+  std::vector<float> d(static_cast<std::size_t>(nx) * ny, cap);
+  using Item = std::pair<float, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> q;
+  for (int c = 0; c < nx * ny; ++c)
+    if (g.at(c % nx, c / nx) == Cell::Obstacle) d[static_cast<std::size_t>(c)] = 0, q.push({0.f, c});
+  const float a = static_cast<float>(g.resolution()), b = a * std::sqrt(2.f);
+  while (!q.empty()) {
+    const auto [dc, c] = q.top();
+    q.pop();
+    if (dc > d[static_cast<std::size_t>(c)]) continue;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int i = c % nx + dx, j = c / nx + dy;
+        if ((!dx && !dy) || i < 0 || j < 0 || i >= nx || j >= ny) continue;
+        const float nd = dc + ((dx && dy) ? b : a);
+        if (nd < d[static_cast<std::size_t>(j) * nx + i]) d[static_cast<std::size_t>(j) * nx + i] = nd, q.push({nd, j * nx + i});
+      }
+  }
+  return d;
+}
+
+void randomBoxes(Grid& g, std::uint32_t seed, int n) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> x(g.xMin(), g.xMax()), y(g.yMin(), g.yMax()), s(0.05, 1.5);
+  for (int k = 0; k < n; ++k) {
+    const double cx = x(rng), cy = y(rng);
+    g.fillRect(cx, cy, cx + s(rng), cy + s(rng), Cell::Obstacle);
+  }
+}
+}  // namespace
+
+TEST(PlannerTest, TwoPassClearanceEqualsTheDijkstraTransform) {
+  Grid g(0, 30, 0, 20, 0.1);
+  randomBoxes(g, 7, 60);
+  for (float cap : {0.8f, 2.0f, 50.0f}) {
+    const auto ours = clearance(g, cap), ref = referenceClearance(g, cap);
+    ASSERT_EQ(ours.size(), ref.size());
+    std::size_t differ = 0, capped = 0;
+    for (std::size_t c = 0; c < ref.size(); ++c) {
+      differ += std::abs(ours[c] - ref[c]) > 1e-4f;
+      capped += ref[c] >= cap;
+    }
+    EXPECT_EQ(differ, 0u) << "cap " << cap;
+    if (cap < 10) EXPECT_GT(capped, 0u);  // the cap was exercised
+  }
+}
+
+TEST(PlannerTest, IncrementalMapUpdateGivesTheSamePlanAsARecompute) {
+  Grid g(0, 40, 0, 20, 0.1);
+  randomBoxes(g, 3, 80);
+  g.fillRect(0, 0, 6, 6, Cell::Free);
+  g.fillRect(34, 14, 40, 20, Cell::Free);
+  PlannerConfig cfg;
+  Planner kept(cfg);
+  ASSERT_TRUE(kept.plan(g, {2, 2}, {38, 18}).ok());
+  const std::size_t full = kept.cellsRecomputed();
+  EXPECT_EQ(full, static_cast<std::size_t>(g.nx()) * g.ny());
+  // A scan changes a few cells (a new obstacle, a cleared one): the kept planner updates a window.
+  LocalGrid local;
+  for (int i = 150; i < 160; ++i) local.cells.push_back({i, 100, Cell::Obstacle});
+  local.cells.push_back({20, 80, g.at(20, 80) == Cell::Obstacle ? Cell::Free : Cell::Obstacle});
+  local.cells.push_back({21, 21, g.at(21, 21)});  // unchanged: not in the window
+  const CellWindow w = merge(g, local);
+  EXPECT_EQ(w.i0, 20);
+  EXPECT_EQ(w.i1, 159);
+  EXPECT_EQ(w.j1, 100);
+  kept.mapChanged(w);
+  const auto a = kept.plan(g, {2, 2}, {38, 18});
+  EXPECT_LT(kept.cellsRecomputed() - full, full);  // less than a full recompute
+  Planner fresh(cfg);
+  const auto b = fresh.plan(g, {2, 2}, {38, 18});
+  ASSERT_TRUE(a.ok() && b.ok()) << a.reason << b.reason;
+  EXPECT_EQ(kept.field(), fresh.field());
+  EXPECT_EQ(a.path, b.path);
+  EXPECT_EQ(merge(g, local).empty(), true);  // the same verdicts again change nothing
+  // A* (octile heuristic) finds a path of the same cost as Dijkstra with fewer cells expanded.
+  PlannerConfig dij = cfg;
+  dij.use_heuristic = false;
+  const auto c = planPath(g, {2, 2}, {38, 18}, dij);
+  ASSERT_TRUE(c.ok());
+  EXPECT_NEAR(a.length_m, c.length_m, 0.5);
+  EXPECT_LT(a.expanded, c.expanded);
+}
+
+TEST(ReactiveTest, ObstaclePointsAreTheBoundaryWithinReachInTheRobotFrame) {
+  Grid g(0, 10, 0, 10, 0.1);
+  g.fillRect(5.0, 4.0, 5.95, 4.95, Cell::Obstacle);  // a 10 x 10 cell block
+  g.fillRect(9.0, 9.0, 9.5, 9.5, Cell::Obstacle);    // beyond reach
+  std::vector<Eigen::Vector2f> pts(1000, Eigen::Vector2f::Zero());
+  obstaclesAround(g, Eigen::Vector3d(3.0, 4.5, M_PI / 2), 4.0, pts);
+  EXPECT_EQ(pts.size(), 36u);  // the block's 100 cells: its 36 boundary cells
+  for (const auto& p : pts) {
+    // Robot frame, yaw 90 deg: the block (x 5..6 in the world) lies to the right (y < 0).
+    EXPECT_LT(p.y(), -1.9f);
+    EXPECT_GT(p.y(), -3.0f);
+    EXPECT_LE(p.norm(), 4.0f);
+  }
 }

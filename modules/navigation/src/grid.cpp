@@ -90,8 +90,32 @@ LocalGrid localTraversability(const Grid& grid, const std::vector<Eigen::Vector3
   return out;
 }
 
-void merge(Grid& grid, const LocalGrid& local) {
-  for (const auto& c : local.cells) grid.set(c.ix, c.iy, c.cell);
+void CellWindow::add(int i, int j) {
+  if (empty()) {
+    i0 = i1 = i;
+    j0 = j1 = j;
+    return;
+  }
+  i0 = std::min(i0, i);
+  i1 = std::max(i1, i);
+  j0 = std::min(j0, j);
+  j1 = std::max(j1, j);
+}
+
+void CellWindow::add(const CellWindow& w) {
+  if (w.empty()) return;
+  add(w.i0, w.j0);
+  add(w.i1, w.j1);
+}
+
+CellWindow merge(Grid& grid, const LocalGrid& local) {
+  CellWindow changed;
+  for (const auto& c : local.cells)
+    if (grid.at(c.ix, c.iy) != c.cell) {
+      grid.set(c.ix, c.iy, c.cell);
+      changed.add(c.ix, c.iy);
+    }
+  return changed;
 }
 
 }  // namespace ess::navigation

@@ -45,6 +45,26 @@ std::vector<Eigen::Vector2d> sampleWaypoints(const std::vector<Eigen::Vector2d>&
   return out;
 }
 
+void obstaclesAround(const Grid& grid, const Eigen::Vector3d& pose, double radius_m, std::vector<Eigen::Vector2f>& out) {
+  out.clear();
+  if (!grid.inside(pose.head<2>())) return;
+  const double c = std::cos(pose.z()), s = std::sin(pose.z()), r2 = radius_m * radius_m;
+  const int k = static_cast<int>(std::ceil(radius_m / grid.resolution()));
+  const int i0 = grid.ix(pose.x()), j0 = grid.iy(pose.y()), nx = grid.nx(), ny = grid.ny();
+  auto obstacle = [&](int i, int j) { return i >= 0 && j >= 0 && i < nx && j < ny && grid.at(i, j) == Cell::Obstacle; };
+  for (int j = std::max(0, j0 - k); j <= std::min(ny - 1, j0 + k); ++j)
+    for (int i = std::max(0, i0 - k); i <= std::min(nx - 1, i0 + k); ++i) {
+      if (grid.at(i, j) != Cell::Obstacle) continue;
+      // The grid's border counts as open: an obstacle there is a boundary.
+      const bool interior = i > 0 && j > 0 && i + 1 < nx && j + 1 < ny && obstacle(i - 1, j) && obstacle(i + 1, j) &&
+                            obstacle(i, j - 1) && obstacle(i, j + 1);
+      if (interior) continue;
+      const Eigen::Vector2d d = grid.centre(i, j) - pose.head<2>();
+      if (d.squaredNorm() > r2) continue;
+      out.emplace_back(static_cast<float>(c * d.x() + s * d.y()), static_cast<float>(-s * d.x() + c * d.y()));
+    }
+}
+
 namespace {
 
 /// The robot as MRPT's navigator sees it: the inputs of the current step and a command sink.
@@ -132,7 +152,10 @@ std::string configText(const ReactiveConfig& c) {
        // PTG continuations (NOP commands) are never taken: MRPT predicts them with the wall clock,
        // which is not the simulated time; every step sends a fresh command instead.
        "min_normalized_free_space_for_ptg_continuation = 2.0\n"
-       "enable_obstacle_filtering = false\nevaluate_clearance = true\n"
+       // The exact clearance diagram is not computed: it cost most of the step (every obstacle
+       // against every path), and nothing here reads it (CHolonomicFullEval in MRPT 2.5 does
+       // not, and no score formula below names a clearance).
+       "enable_obstacle_filtering = false\nevaluate_clearance = " << (c.evaluate_clearance ? "true" : "false") << "\n"
        "[CHolonomicFullEval]\n"
        "factorWeights = [0.25 0.1 1 0.05 0.5 1 1]\nfactorNormalizeOrNot = [0 0 0 0 1 1 0]\n"
        "TOO_CLOSE_OBSTACLE = 0.15\nTARGET_SLOW_APPROACHING_DISTANCE = 1.0\nOBSTACLE_SLOW_DOWN_DISTANCE = 0.15\n"

@@ -46,6 +46,7 @@ NavNode::NavNode(Bus& bus, NavConfig cfg)
       cfg_(checked(std::move(cfg))),
       time_(bus, [this](std::int64_t u, std::int64_t) { onTick(u); }),
       grid_(cfg_.map_x_min_m, cfg_.map_x_max_m, cfg_.map_y_min_m, cfg_.map_y_max_m, cfg_.grid.resolution_m),
+      planner_(cfg_.planner),
       follower_(cfg_.reactive),
       progress_(cfg_.progress) {
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) {
@@ -63,6 +64,7 @@ NavNode::NavNode(Bus& bus, NavConfig cfg)
   bus_.subscribe<ess_msgs::nav_command_t>(msgs::kNavCommand, [this](const ess_msgs::nav_command_t& c) {
     if (c.command == ess_msgs::nav_command_t::CLEAR_MAP) {
       grid_.clear();
+      planner_.setMap(grid_);
       ess::log::info(bus_.process(), ": the map was cleared (", ess::log::sanitize(c.requester, 40), ")");
       return;
     }
@@ -99,7 +101,7 @@ void NavNode::onScan(const ess_msgs::lidar_scan_t& m) {
       pts.push_back(R * (img->direction(r, c) * d) + t);
     }
   const auto local = navigation::localTraversability(grid_, pts, sensor.translation().head<2>(), cfg_.grid);
-  navigation::merge(grid_, local);
+  planner_.mapChanged(navigation::merge(grid_, local));
   ++scans_used_;
 }
 
@@ -158,7 +160,7 @@ void NavNode::onGoal(const ess_msgs::nav_goal_t& g) {
   if (!grid_.inside(xy)) return refuse(S::REASON_OUTSIDE_MAP, "(" + fmt(g.x_m) + ", " + fmt(g.y_m) + ") is outside the map");
   if (!poseFresh()) return refuse(S::REASON_STALE_POSE, "no fresh LOCALIZATION_POSE: not moving on stale data");
   const Eigen::Vector2d here = pose_->translation().head<2>();
-  const auto plan = navigation::planPath(grid_, here, xy, cfg_.planner);
+  const auto plan = planner_.plan(grid_, here, xy);
   if (plan.status == navigation::PlanStatus::GoalBlocked) return refuse(S::REASON_IN_OBSTACLE, "(" + fmt(g.x_m) + ", " + fmt(g.y_m) + ") is inside an obstacle");
   if (plan.status == navigation::PlanStatus::GoalOutside) return refuse(S::REASON_OUTSIDE_MAP, plan.reason);
   if (!plan.ok()) return refuse(S::REASON_UNREACHABLE, std::string("unreachable: ") + plan.reason);
@@ -195,22 +197,6 @@ bool NavNode::pathBlocked() const {
   return false;
 }
 
-std::vector<Eigen::Vector2f> NavNode::obstaclesAround() const {
-  std::vector<Eigen::Vector2f> out;
-  const Eigen::Vector3d p = bridge::toPlanar(*pose_);
-  const double c = std::cos(p.z()), s = std::sin(p.z()), R = cfg_.reactive.ref_distance_m;
-  const int k = static_cast<int>(std::ceil(R / grid_.resolution()));
-  const int i0 = grid_.ix(p.x()), j0 = grid_.iy(p.y());
-  for (int j = j0 - k; j <= j0 + k; ++j)
-    for (int i = i0 - k; i <= i0 + k; ++i) {
-      if (i < 0 || j < 0 || i >= grid_.nx() || j >= grid_.ny() || grid_.at(i, j) != navigation::Cell::Obstacle) continue;
-      const Eigen::Vector2d d = grid_.centre(i, j) - p.head<2>();
-      if (d.norm() > R) continue;
-      out.emplace_back(static_cast<float>(c * d.x() + s * d.y()), static_cast<float>(-s * d.x() + c * d.y()));
-    }
-  return out;
-}
-
 void NavNode::onTick(std::int64_t utime) {
   bus_.work().handled++;
   if (!goal_ || utime < next_control_us_) return;
@@ -239,7 +225,7 @@ void NavNode::onTick(std::int64_t utime) {
   if (utime >= next_replan_us_) {
     next_replan_us_ = utime + cfg_.replan_period_us;
     if (pathBlocked()) {
-      const auto plan = navigation::planPath(grid_, here, goal_->xy, cfg_.planner);
+      const auto plan = planner_.plan(grid_, here, goal_->xy);
       if (plan.status == navigation::PlanStatus::GoalBlocked)
         return finish(S::FAILED, S::REASON_BLOCKED, "blocked: the goal is inside an obstacle now");
       if (!plan.ok()) return finish(S::FAILED, S::REASON_BLOCKED, std::string("blocked: the path is blocked and ") + plan.reason);
@@ -253,7 +239,13 @@ void NavNode::onTick(std::int64_t utime) {
   in.pose = p;
   in.v_mps = v_;
   in.w_radps = w_;
-  in.obstacles = obstaclesAround();
+  navigation::obstaclesAround(grid_, p, cfg_.reactive.ref_distance_m, obstacles_);
+  in.obstacles.swap(obstacles_);
+  struct GiveBack {  // the storage goes back to obstacles_ for the next step, whatever the return
+    std::vector<Eigen::Vector2f>& a;
+    std::vector<Eigen::Vector2f>& b;
+    ~GiveBack() { a.swap(b); }
+  } give_back{in.obstacles, obstacles_};
   auto out = follower_.step(in);
   if (out.state == navigation::ReactiveState::Reached && dist > goal_->tolerance_m) {
     // MRPT stopped short of the goal (its last waypoint is judged on its own estimate): go on.
@@ -261,7 +253,7 @@ void NavNode::onTick(std::int64_t utime) {
     out = follower_.step(in);
   }
   if (out.state == navigation::ReactiveState::Failed) {
-    const auto plan = navigation::planPath(grid_, here, goal_->xy, cfg_.planner);
+    const auto plan = planner_.plan(grid_, here, goal_->xy);
     if (!plan.ok()) return finish(S::FAILED, S::REASON_BLOCKED, "blocked: " + out.error + "; " + plan.reason);
     path_ = plan.path;
     follower_.follow(path_, goal_->tolerance_m);

@@ -27,6 +27,14 @@ struct TraversabilityConfig {
   void checkValid() const;
 };
 
+/// A rectangle of cells [i0, i1] x [j0, j1] (empty when i1 < i0).
+struct CellWindow {
+  int i0 = 0, j0 = 0, i1 = -1, j1 = -1;
+  bool empty() const { return i1 < i0 || j1 < j0; }
+  void add(int i, int j);
+  void add(const CellWindow& w);
+};
+
 /// A 2D grid over a rectangle of the world: the global traversability map.
 class Grid {
  public:
@@ -78,7 +86,8 @@ struct LocalGrid {
 /// localization pose; `sensor_xy`: where the sensor is), on `grid`'s cells.
 LocalGrid localTraversability(const Grid& grid, const std::vector<Eigen::Vector3f>& points_world,
                               const Eigen::Vector2d& sensor_xy, const TraversabilityConfig& cfg);
-/// Writes the local grid's verdicts into `grid`.
-void merge(Grid& grid, const LocalGrid& local);
+/// Writes the local grid's verdicts into `grid`; returns the window of the cells that changed
+/// (empty when none did: what the planner must update).
+CellWindow merge(Grid& grid, const LocalGrid& local);
 
 }  // namespace ess::navigation

@@ -10,7 +10,9 @@
 
 #include <Eigen/Core>
 
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace ess::navigation {
@@ -37,10 +39,52 @@ struct PlanResult {
 };
 
 /// Clearance of every cell: the distance (m, 8-connected chamfer) to the nearest obstacle cell,
-/// capped at `cap_m`.
+/// capped at `cap_m` (a two-pass raster transform: exact for the 3x3 chamfer, O(cells)).
 std::vector<float> clearance(const Grid& grid, double cap_m);
 
-/// A path from `start` to `goal` on `grid`.
+/// The global planner with its map-derived state kept between plans: the clearance field and the
+/// per-cell step cost are computed once per map (setMap) and then only where cells changed
+/// (mapChanged: the window a merged local grid touched; the update is lazy, at the next plan).
+/// The search is A* with the octile distance (admissible: every step costs at least its length)
+/// on compact arrays reused from plan to plan, with a binary heap (lazy deletion).
+class Planner {
+ public:
+  explicit Planner(const PlannerConfig& cfg);
+  const PlannerConfig& config() const { return cfg_; }
+  /// The whole map is new (or was cleared): everything is recomputed at the next plan.
+  void setMap(const Grid& grid);
+  /// The cells in `w` changed.
+  void mapChanged(const CellWindow& w);
+  /// Brings the field up to date with `grid` now (plan() does it too).
+  void refresh(const Grid& grid);
+  PlanResult plan(const Grid& grid, const Eigen::Vector2d& start, const Eigen::Vector2d& goal);
+  /// The clearance field (capped at margin + cost_distance + a cell) as of the last refresh.
+  const std::vector<float>& field() const { return field_; }
+  /// The forbidden margin: robot_radius_m + extra_margin_m + half a cell.
+  double margin(const Grid& grid) const;
+  /// Cells whose clearance was recomputed so far (full and incremental: the work done).
+  std::size_t cellsRecomputed() const { return recomputed_; }
+
+ private:
+  void recompute(const Grid& grid, const CellWindow& w);
+  PlannerConfig cfg_;
+  int nx_ = 0, ny_ = 0;
+  bool all_dirty_ = true;
+  CellWindow dirty_;
+  std::vector<float> field_, factor_;  // clearance (m); step cost factor (inf: forbidden)
+  std::vector<float> g_;
+  std::vector<int> parent_;
+  std::vector<std::uint32_t> seen_;    // the plan that last touched a cell (no clearing per plan)
+  std::uint32_t stamp_ = 0;
+  struct HeapItem {
+    float f, h;
+    int c;
+  };
+  std::vector<HeapItem> heap_;
+  std::size_t recomputed_ = 0;
+};
+
+/// A path from `start` to `goal` on `grid` (a Planner used once: the field computed for it).
 PlanResult planPath(const Grid& grid, const Eigen::Vector2d& start, const Eigen::Vector2d& goal, const PlannerConfig& cfg);
 
 /// The clearance of a point (inside the grid) given the clearance field.

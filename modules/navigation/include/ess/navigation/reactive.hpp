@@ -7,6 +7,8 @@
 // forward and the "alpha" trajectories). Their collision grids are computed in
 // memory, never cached in a file.
 
+#include "ess/navigation/grid.hpp"
+
 #include <Eigen/Core>
 
 #include <memory>
@@ -28,6 +30,9 @@ struct ReactiveConfig {
   int num_paths = 61;                ///< trajectories per PTG
   double waypoint_spacing_m = 1.0;   ///< the global path is sampled at this spacing
   double goal_tolerance_m = 0.3;     ///< default distance at which the goal counts as reached
+  /// MRPT's exact clearance diagram (evaluate_clearance): off, since nothing reads it and it cost
+  /// most of the step; on only as the benchmark's baseline (the previous setting). Not a parameter.
+  bool evaluate_clearance = false;
   /// Throws std::invalid_argument naming the bad field.
   void checkValid() const;
 };
@@ -74,6 +79,14 @@ class ReactiveFollower {
   std::unique_ptr<Impl> impl_;
   std::vector<Eigen::Vector2d> waypoints_;
 };
+
+/// The obstacle points for the reactive step: the obstacle cells of `grid` within `radius_m` of
+/// `pose` (x, y, yaw), in the robot frame, into `out` (cleared first; its storage is reused from
+/// step to step). Only the cells on an obstacle's boundary are kept (one of their 4 neighbours is
+/// not an obstacle): the robot cannot reach an interior cell without touching a boundary cell
+/// first (the grid's cell, 0.1 m, is finer than the robot), so the collision checks are the same
+/// with a fraction of the points.
+void obstaclesAround(const Grid& grid, const Eigen::Vector3d& pose, double radius_m, std::vector<Eigen::Vector2f>& out);
 
 /// The path sampled every `spacing_m` (its end kept).
 std::vector<Eigen::Vector2d> sampleWaypoints(const std::vector<Eigen::Vector2d>& path, double spacing_m);

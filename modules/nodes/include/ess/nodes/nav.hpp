@@ -73,12 +73,12 @@ class NavNode {
   void finish(std::int8_t state, std::int8_t reason, const std::string& msg);
   void sendCmd(double v, double w);
   bool pathBlocked() const;
-  std::vector<Eigen::Vector2f> obstaclesAround() const;
 
   Bus& bus_;
   NavConfig cfg_;
   SimTime time_;
   navigation::Grid grid_;
+  navigation::Planner planner_;  ///< keeps the clearance field, updated where the map changes
   navigation::ReactiveFollower follower_;
   navigation::ProgressMonitor progress_;
   std::optional<Eigen::Isometry3d> pose_;
@@ -86,6 +86,7 @@ class NavNode {
   double v_ = 0, w_ = 0;
   std::optional<Goal> goal_;
   std::vector<Eigen::Vector2d> path_;
+  std::vector<Eigen::Vector2f> obstacles_;  ///< the reactive step's input, reused
   std::int64_t next_control_us_ = -1, next_replan_us_ = -1, next_status_us_ = -1;
   bool holding_ = false;
   double zero_since_s_ = -1;  ///< since when MRPT commands nothing (s)
