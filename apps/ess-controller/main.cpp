@@ -11,6 +11,7 @@
 
 namespace {
 const char* kUsage = R"(usage: ess-controller WORLD_DIR --run-dir DIR [--params FILE] [--url URL] [--no-autostart]
+       [--clock-source sim|wall]
 
 The high-level mission-state machine of thesis Sec. 3.5.1 / Fig. 3.8: IDLE, SCANNING, READY TO
 MOVE, MOVING, STUCK, STOPPED, GOING BACK, TELEOP, END OF EXPERIMENT. It asks the planner for the
@@ -24,13 +25,15 @@ Options:
   --params FILE   process parameters, section [controller] (default params/deploy/nodes.ini)
   --url URL       LCM URL (default LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
   --no-autostart  wait for button B instead of starting once a LOCALIZATION_POSE arrives
+  --clock-source S  sim: follow SIM_CLOCK; wall: the system's steady clock (the field)
+                   (default [clock] source)
 Exit status: 0 ok (stopped by SIGINT/SIGTERM), 1 error (e.g. a bad journal), 2 usage error.
 )";
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "print-params", "no-autostart"}, {"params", "url", "run-dir"});
+    ess::Args a(argc, argv, 1, {"help", "print-params", "no-autostart"}, {"params", "url", "run-dir", "clock-source"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
     const std::string params_file = a.get("params", ess::defaultParamsPath("deploy/nodes.ini"));
     if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::nodes::NodesParams>(params_file); return 0; }
@@ -43,6 +46,7 @@ int main(int argc, char** argv) {
     auto cfg = P.controller;
     cfg.journal_path = dir + "/controller.journal.json";
     if (a.flag("no-autostart")) cfg.autostart = false;
+    cfg.clock = ess::nodes::clockOption(P, a.get("clock-source", ""));
     const Eigen::Vector3d start = P.startPose(scene.hall.start_xy);
     const std::string url = a.get("url", ess::msgs::lcmUrl());
     lcm::LCM lcm(url);
@@ -52,10 +56,8 @@ int main(int argc, char** argv) {
     ess::nodes::ControllerNode ctl(bus, cfg, start.head<2>());
     ess::nodes::Heartbeat hb(bus, name);
     ess::nodes::installStopSignals();
-    ess::log::info(name, ": start (", start.x(), ", ", start.y(), "), journal ", cfg.journal_path, ", LCM ", url);
-    std::int64_t now = 0;
-    bus.subscribe<ess_msgs::sim_clock_t>(ess::msgs::kSimClock, [&](const ess_msgs::sim_clock_t& m) { now = m.utime; });
-    ess::nodes::runLoop(bus, hb, [&] { return now; }, [&] { return std::string(ess::navigation::toString(ctl.state())); });
+    ess::log::info(name, ": start (", start.x(), ", ", start.y(), "), journal ", cfg.journal_path, ", clock ", ess::nodes::toString(cfg.clock.source), ", LCM ", url);
+    ess::nodes::runLoop(bus, hb, ctl.time(), [&] { return std::string(ess::navigation::toString(ctl.state())); });
     ctl.writeTimeline(dir + "/mission_timeline.png");
     ess::log::info(name, ": stopped in ", ess::navigation::toString(ctl.state()));
     return 0;

@@ -10,7 +10,7 @@
 #include <iostream>
 
 namespace {
-const char* kUsage = R"(usage: ess-nav WORLD_DIR [--params FILE] [--url URL]
+const char* kUsage = R"(usage: ess-nav WORLD_DIR [--params FILE] [--url URL] [--clock-source sim|wall]
 
 The navigation (thesis Sec. 2.5, 2.6). It builds the traversability grid from LIDAR_SCAN, the
 points placed with LOCALIZATION_POSE (never with the scan's sensor_position, the simulator's
@@ -24,13 +24,15 @@ WORLD_DIR gives the map's extent (the hall); its objects are not read (the map i
 Options:
   --params FILE  process parameters, section [nav] (default params/deploy/nodes.ini)
   --url URL      LCM URL (default LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
+  --clock-source S  sim: follow SIM_CLOCK; wall: the system's steady clock (the field)
+                   (default [clock] source)
 Exit status: 0 ok (stopped by SIGINT/SIGTERM), 1 error, 2 usage error.
 )";
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "print-params"}, {"params", "url"});
+    ess::Args a(argc, argv, 1, {"help", "print-params"}, {"params", "url", "clock-source"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
     const std::string params_file = a.get("params", ess::defaultParamsPath("deploy/nodes.ini"));
     if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::nodes::NodesParams>(params_file); return 0; }
@@ -42,6 +44,7 @@ int main(int argc, char** argv) {
     cfg.map_x_max_m = scene.hall.x_max_m + 0.5;
     cfg.map_y_min_m = scene.hall.y_min_m - 0.5;
     cfg.map_y_max_m = scene.hall.y_max_m + 0.5;
+    cfg.clock = ess::nodes::clockOption(P, a.get("clock-source", ""));
     const std::string url = a.get("url", ess::msgs::lcmUrl());
     lcm::LCM lcm(url);
     if (!lcm.good()) throw ess::IoError("LCM " + url + ": cannot start");
@@ -50,11 +53,8 @@ int main(int argc, char** argv) {
     ess::nodes::NavNode nav(bus, cfg);
     ess::nodes::Heartbeat hb(bus, name);
     ess::nodes::installStopSignals();
-    ess::log::info(name, ": map ", nav.grid().nx(), " x ", nav.grid().ny(), " cells, LCM ", url);
-    std::int64_t now = 0;
-    bus.subscribe<ess_msgs::sim_clock_t>(ess::msgs::kSimClock, [&](const ess_msgs::sim_clock_t& m) { now = m.utime; });
-    ess::nodes::runLoop(bus, hb, [&] { return now; },
-                        [&] { return ess::log::cat(nav.active() ? "driving" : "idle", ", ", nav.scansUsed(), " scans"); });
+    ess::log::info(name, ": map ", nav.grid().nx(), " x ", nav.grid().ny(), " cells, clock ", ess::nodes::toString(cfg.clock.source), ", LCM ", url);
+    ess::nodes::runLoop(bus, hb, nav.time(), [&] { return ess::log::cat(nav.active() ? "driving" : "idle", ", ", nav.scansUsed(), " scans"); });
     ess::log::info(name, ": stopped");
     return 0;
   } catch (const ess::UsageError& e) {

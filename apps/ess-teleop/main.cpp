@@ -13,6 +13,7 @@
 
 namespace {
 const char* kUsage = R"(usage: ess-teleop [--device /dev/input/jsN | --keyboard | --replay FILE] [--params FILE] [--url URL]
+       [--clock-source sim|wall]
 
 The operator's game pad (thesis Sec. 3.5.2), an Xbox 360 pad under the Linux joystick interface:
 RT held is the safety (nothing else counts without it); A: scan finished; B: resume the paused
@@ -27,13 +28,15 @@ obeys over the autonomy. A pad that disappears stops the base.
   --replay FILE  a recorded js_event stream (the device's bytes), in simulated time
   --params FILE  process parameters, section [teleop] (default params/deploy/nodes.ini)
   --url URL      LCM URL (default LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
+  --clock-source S  sim: follow SIM_CLOCK; wall: the system's steady clock (the field)
+                   (default [clock] source)
 Exit status: 0 ok, 1 error (e.g. no joystick), 2 usage error, 3 the pad disappeared.
 )";
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "print-params", "keyboard"}, {"params", "url", "device", "replay"});
+    ess::Args a(argc, argv, 1, {"help", "print-params", "keyboard"}, {"params", "url", "device", "replay", "clock-source"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
     const std::string params_file = a.get("params", ess::defaultParamsPath("deploy/nodes.ini"));
     if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::nodes::NodesParams>(params_file); return 0; }
@@ -50,13 +53,13 @@ int main(int argc, char** argv) {
     if (!lcm.good()) throw ess::IoError("LCM " + url + ": cannot start");
     const std::string name = ess::nodes::processName("ess-teleop");
     ess::nodes::Bus bus(lcm, name);
-    ess::nodes::TeleopNode teleop(bus, P.teleop, *source);
+    auto cfg = P.teleop;
+    cfg.clock = ess::nodes::clockOption(P, a.get("clock-source", ""));
+    ess::nodes::TeleopNode teleop(bus, cfg, *source);
     ess::nodes::Heartbeat hb(bus, name);
     ess::nodes::installStopSignals();
-    ess::log::info(name, ": pad ", source->describe(), ", LCM ", url);
-    std::int64_t now = 0;
-    bus.subscribe<ess_msgs::sim_clock_t>(ess::msgs::kSimClock, [&](const ess_msgs::sim_clock_t& m) { now = m.utime; });
-    ess::nodes::runLoop(bus, hb, [&] { return now; }, [&] { return std::string(teleop.padLost() ? "pad lost" : "pad ok"); },
+    ess::log::info(name, ": pad ", source->describe(), ", clock ", ess::nodes::toString(cfg.clock.source), ", LCM ", url);
+    ess::nodes::runLoop(bus, hb, teleop.time(), [&] { return std::string(teleop.padLost() ? "pad lost" : "pad ok"); },
                         [&] { if (teleop.padLost()) std::raise(SIGTERM); });  // the pad is gone: end (exit 3)
     return teleop.padLost() ? 3 : 0;
   } catch (const ess::UsageError& e) {

@@ -51,4 +51,8 @@ TEST(LcmAppsCliTest, DeploymentFilesResolve) {
   const auto f = runTool("ess-launch", src + "/params/deploy/field.ini --dry-run --run-dir " + (t / "run"), t);
   ASSERT_EQ(f.status, 0) << f.err;
   EXPECT_NE(f.out.find("deployment field"), std::string::npos);
+  // The field runs the navigation and the controller on the wall clock (no SIM_CLOCK there).
+  EXPECT_NE(f.out.find("/ess-nav " + src + "/datasets/worlds/factory --params " + src + "/params/deploy/nodes.ini --clock-source wall"), std::string::npos) << f.out;
+  EXPECT_NE(f.out.find("/ess-controller " + src + "/datasets/worlds/factory --run-dir"), std::string::npos) << f.out;
+  EXPECT_EQ(s.out.find("--clock-source wall"), std::string::npos);  // the simulation: SIM_CLOCK
 }

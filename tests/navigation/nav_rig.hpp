@@ -95,10 +95,16 @@ struct NavRig : Rig {
   std::vector<ess_msgs::nav_status_t> status;
   std::vector<ess_msgs::velocity_cmd_t> cmds;
   double min_margin_m = 1e9;  ///< the smallest clearance of the base's disc to the hall and objects
+  /// With `wall_clock`: ess-nav's node runs on the wall clock (as in the field), read from wall_us
+  /// (an injected clock, starting far from the simulated time), which step() advances by 10 ms a
+  /// step (unless wall_frozen) and polls; the simulator keeps its SIM_CLOCK.
+  bool wall_clock = false, wall_frozen = false;
+  std::int64_t wall_us = 7'000'000'000;
 
   /// `blocked`: a second scene the LiDAR shows once switchable->second is set.
-  NavRig(world::Scene s, Eigen::Vector3d start, const world::Scene* blocked = nullptr, std::function<void(nodes::CollisionMap&)> extra = {})
-      : scene(std::move(s)) {
+  NavRig(world::Scene s, Eigen::Vector3d start, const world::Scene* blocked = nullptr, std::function<void(nodes::CollisionMap&)> extra = {},
+         bool on_wall_clock = false)
+      : scene(std::move(s)), wall_clock(on_wall_clock) {
     mesh = std::make_unique<sim::MeshScene>(sim::MeshScene::fromScene(scene));
     lidar = std::make_unique<sensors::EmbreeLidar>(*mesh, sim::ScanSpec::lidar(2.0, 2.0), false, 1);
     sensors::LidarSource* src = lidar.get();
@@ -117,13 +123,20 @@ struct NavRig : Rig {
     rc.lidar_height_m = 0.8;
     renderer = std::make_unique<nodes::RendererNode>(bus, rc, *src);
     loc = std::make_unique<LocalizationStandIn>(bus);
-    nav = std::make_unique<nodes::NavNode>(bus, navConfig(scene));
+    auto nc = navConfig(scene);
+    if (wall_clock) nc.clock.source = nodes::ClockSource::Wall;
+    nav = std::make_unique<nodes::NavNode>(bus, nc, [this] { return wall_us; });
     bus.subscribe<ess_msgs::nav_status_t>(msgs::kNavStatus, [this](const ess_msgs::nav_status_t& m) { status.push_back(m); });
     bus.subscribe<ess_msgs::velocity_cmd_t>(msgs::kCmdVel, [this](const ess_msgs::velocity_cmd_t& m) { cmds.push_back(m); });
   }
   void step(int n = 1) {
     for (int i = 0; i < n; ++i) {
       tick();
+      if (wall_clock) {
+        if (!wall_frozen) wall_us += 10000;
+        nav->time().poll();
+        bus.drain();
+      }
       const auto& st = husky->base().state();
       for (double m = 0.0; m < 0.3; m += 0.01)
         if (!map.collision(st.gt_pose.head<2>(), 0.45 + m).empty()) {

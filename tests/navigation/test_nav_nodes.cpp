@@ -4,11 +4,14 @@
 // giving STUCK with a checkpoint, and the processes never subscribing to GROUND_TRUTH_POSE.
 #include "nav_rig.hpp"
 
+#include "ess/common/cli.hpp"
 #include "ess/nodes/controller.hpp"
 #include "ess/nodes/teleop.hpp"
 
 #include <ess_msgs/lidar_scan_t.hpp>
+#include <ess_msgs/mission_state_t.hpp>
 #include <ess_msgs/nav_command_t.hpp>
+#include <ess_msgs/teleop_t.hpp>
 
 #include <gtest/gtest.h>
 
@@ -168,4 +171,96 @@ TEST(NavNodeTest, AnInvisibleBarrierGivesStuckWithACheckpointBehind) {
   EXPECT_LT(s->checkpoint_x_m, rig.husky->base().state().gt_pose.x() - 0.9);  // at least a checkpoint spacing back
   EXPECT_GT(s->checkpoint_x_m, -4.5);
   EXPECT_GE(rig.husky->collisions(), 1u);
+}
+
+TEST(NavNodeTest, OnTheWallClockItDrivesIgnoresSimClockAndAStalePoseStopsTheBase) {
+  // The field: ess-nav on the system's steady clock ([clock] source = wall), here an injected
+  // clock that starts at 7000 s while the simulator's SIM_CLOCK starts at 0.
+  auto scene = test::smallHall();
+  test::NavRig rig(scene, {-3.5, 0, 0}, nullptr, {}, /*on_wall_clock=*/true);
+  EXPECT_EQ(rig.nav->time().source(), nodes::ClockSource::Wall);
+  rig.step(50);
+  rig.goal(1, 1.5, 2.5);
+  ASSERT_TRUE(rig.last(1));
+  EXPECT_EQ(rig.last(1)->state, +S::ACTIVE) << rig.last(1)->message;
+  EXPECT_EQ(rig.last(1)->utime, rig.wall_us);  // its time is the wall clock's, not the simulator's
+  EXPECT_LT(rig.clock.nowUs(), 1'000'000);
+  rig.step(150);
+  EXPECT_GT(std::abs(rig.husky->base().state().v_mps), 0.1);
+  ASSERT_FALSE(rig.cmds.empty());
+  EXPECT_GE(rig.cmds.back().utime, 7'000'000'000);
+  // The wall clock stands still while SIM_CLOCK goes on: the node does not step (it never follows
+  // SIM_CLOCK), so no command comes from it.
+  rig.wall_frozen = true;
+  std::size_t n = rig.cmds.size();
+  rig.step(50);
+  EXPECT_EQ(rig.cmds.size(), n);
+  rig.wall_frozen = false;
+  // No LOCALIZATION_POSE for 0.5 s of the wall clock: zero commands, the goal holds and says why.
+  rig.loc->paused = true;
+  rig.step(60);
+  n = rig.cmds.size();
+  rig.step(100);
+  ASSERT_GT(rig.cmds.size(), n);
+  for (std::size_t k = n; k < rig.cmds.size(); ++k) EXPECT_EQ(rig.cmds[k].v_mps, 0.0) << "motion on stale data";
+  EXPECT_EQ(rig.last(1)->reason, +S::REASON_STALE_POSE);
+  rig.loc->paused = false;
+  const auto* s = rig.runGoal(1, 60);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->state, +S::REACHED) << s->message;
+  EXPECT_EQ(rig.husky->collisions(), 0u);
+}
+
+TEST(NodeClockTest, WallClockTicksOnPollAndTheControllerAndTeleopTakeTheirTimeFromIt) {
+  lcm::LCM lcm("memq://");
+  nodes::Bus bus(lcm, "test");
+  std::int64_t wall = 5'000'000;
+  std::vector<std::pair<std::int64_t, std::int64_t>> ticks;
+  nodes::WallTime t(bus, [&](std::int64_t u, std::int64_t step) { ticks.emplace_back(u, step); }, 10000, [&] { return wall; });
+  t.poll();  // the first poll ticks
+  wall += 4000;
+  t.poll();  // not yet a tick period
+  wall += 26000;
+  t.poll();  // 30 ms since the last tick: one tick, its step says so
+  ASSERT_EQ(ticks.size(), 2u);
+  EXPECT_EQ(ticks[0].first, 5'000'000);
+  EXPECT_EQ(ticks[1].first, 5'030'000);
+  EXPECT_EQ(ticks[1].second, 30000);
+  EXPECT_EQ(bus.work().handled, 2);
+  // [clock] source and --clock-source.
+  nodes::NodesParams p;
+  EXPECT_EQ(p.node_clock.source, nodes::ClockSource::Sim);
+  EXPECT_EQ(nodes::clockOption(p, "wall").source, nodes::ClockSource::Wall);
+  EXPECT_EQ(nodes::clockOption(p, "").source, nodes::ClockSource::Sim);
+  EXPECT_THROW(nodes::clockOption(p, "gps"), UsageError);
+  p.node_clock.source = nodes::ClockSource::Wall;
+  p.applySensors();
+  EXPECT_EQ(p.nav.clock.source, nodes::ClockSource::Wall);
+  EXPECT_EQ(p.controller.clock.source, nodes::ClockSource::Wall);
+  EXPECT_EQ(p.teleop.clock.source, nodes::ClockSource::Wall);
+  // The controller and teleop on the wall clock: their messages carry its time, SIM_CLOCK is not read.
+  std::vector<ess_msgs::mission_state_t> states;
+  std::vector<ess_msgs::teleop_t> pads;
+  bus.subscribe<ess_msgs::mission_state_t>(msgs::kMissionState, [&](const ess_msgs::mission_state_t& m) { states.push_back(m); });
+  bus.subscribe<ess_msgs::teleop_t>(msgs::kTeleop, [&](const ess_msgs::teleop_t& m) { pads.push_back(m); });
+  nodes::ControllerConfig cc;
+  cc.clock.source = nodes::ClockSource::Wall;
+  cc.autostart = false;
+  nodes::ControllerNode ctl(bus, cc, {0, 0}, [&] { return wall; });
+  nodes::TeleopConfig tc;
+  tc.clock.source = nodes::ClockSource::Wall;
+  nodes::RecordedPadStream pad({}, false);
+  nodes::TeleopNode tel(bus, tc, pad, [&] { return wall; });
+  for (int k = 0; k < 150; ++k) {
+    wall += 10000;
+    ctl.time().poll();
+    tel.time().poll();
+    bus.drain();
+  }
+  ASSERT_FALSE(states.empty());
+  ASSERT_FALSE(pads.empty());
+  EXPECT_GE(states.back().utime, 5'030'000);
+  EXPECT_GE(pads.back().utime, 5'030'000);
+  const auto& ch = bus.subscribedChannels();  // the nodes' and this test's: none is SIM_CLOCK
+  EXPECT_EQ(std::count(ch.begin(), ch.end(), std::string(msgs::kSimClock)), 0);
 }

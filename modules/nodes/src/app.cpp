@@ -1,8 +1,10 @@
 #include "ess/nodes/app.hpp"
 
+#include "ess/common/cli.hpp"
 #include "ess/io/params_file.hpp"
 #include "ess/io/world_io.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -50,6 +52,29 @@ void runLoop(Bus& bus, Heartbeat& hb, const std::function<std::int64_t()>& sim_n
     hb.poll(sim_now(), status());
     if (idle) idle();
   }
+}
+
+void runLoop(Bus& bus, Heartbeat& hb, NodeTime& time, const std::function<std::string()>& status, const std::function<void()>& idle) {
+  const auto* wall = dynamic_cast<const WallTime*>(&time);
+  const int wait_ms = wall ? static_cast<int>(std::clamp<std::int64_t>(wall->tickUs() / 1000, 1, 100)) : 100;
+  hb.poll(time.nowUs(), status(), true);
+  while (!stopRequested()) {
+    bus.lcm().handleTimeout(wait_ms);
+    time.poll();
+    hb.poll(time.nowUs(), status());
+    if (idle) idle();
+  }
+}
+
+NodeClockConfig clockOption(const NodesParams& p, const std::string& word) {
+  NodeClockConfig c = p.node_clock;
+  if (word.empty()) return c;
+  try {
+    c.source = parseClockSource(word);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--clock-source: ") + e.what());
+  }
+  return c;
 }
 
 }  // namespace ess::nodes

@@ -131,6 +131,44 @@ void Heartbeat::poll(std::int64_t sim_utime, const std::string& status, bool for
   bus_.publish(msgs::kHeartbeat, m);
 }
 
+const char* toString(ClockSource s) { return s == ClockSource::Wall ? "wall" : "sim"; }
+
+ClockSource parseClockSource(const std::string& word) {
+  if (word == "sim") return ClockSource::Sim;
+  if (word == "wall") return ClockSource::Wall;
+  throw std::invalid_argument("clock source '" + word + "': expected sim or wall");
+}
+
+std::int64_t steadyMicros() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+void NodeClockConfig::checkValid() const {
+  if (wall_tick_us <= 0 || wall_tick_us > 1000000) throw std::invalid_argument("clock: wall_tick_us must be in (0, 1 s]");
+}
+
+WallTime::WallTime(Bus& bus, TickFn on_tick, std::int64_t tick_us, NowFn now)
+    : bus_(bus), on_tick_(std::move(on_tick)), tick_us_(tick_us), now_(now ? std::move(now) : NowFn(steadyMicros)) {
+  if (tick_us_ <= 0) throw std::invalid_argument("WallTime: tick_us must be > 0");
+  last_us_ = now_() - tick_us_;  // the first poll ticks
+}
+
+void WallTime::poll() {
+  const std::int64_t t = now_();
+  if (t - last_us_ < tick_us_) return;
+  const std::int64_t step = t - last_us_;
+  last_us_ = t;
+  ++ticks_;
+  ++bus_.work().offered;
+  if (!on_tick_ || bus_.guarded("wall clock", [&] { on_tick_(t, step); })) ++bus_.work().handled;
+}
+
+std::unique_ptr<NodeTime> makeNodeTime(Bus& bus, const NodeClockConfig& cfg, NodeTime::TickFn on_tick, WallTime::NowFn wall_now) {
+  cfg.checkValid();
+  if (cfg.source == ClockSource::Wall) return std::make_unique<WallTime>(bus, std::move(on_tick), cfg.wall_tick_us, std::move(wall_now));
+  return std::make_unique<SimTime>(bus, std::move(on_tick));
+}
+
 SimTime::SimTime(Bus& bus, TickFn on_tick) : bus_(bus), on_tick_(std::move(on_tick)) {
   bus_.subscribe<ess_msgs::sim_clock_t>(msgs::kSimClock, [this](const ess_msgs::sim_clock_t& m) { onClock(m); });
 }

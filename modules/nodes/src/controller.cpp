@@ -116,10 +116,10 @@ navigation::MissionFsm makeFsm(const ControllerConfig& cfg, const Eigen::Vector2
 }
 }  // namespace
 
-ControllerNode::ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vector2d& start)
+ControllerNode::ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vector2d& start, WallTime::NowFn wall_now)
     : bus_(bus),
       cfg_(checked(std::move(cfg))),
-      time_(bus, [this](std::int64_t u, std::int64_t) { onTick(u); }),
+      time_(makeNodeTime(bus, cfg_.clock, [this](std::int64_t u, std::int64_t) { onTick(u); }, std::move(wall_now))),
       fsm_(makeFsm(cfg_, start, resumed_, next_id_)),
       pad_(cfg_.pad) {
   if (resumed_) {
@@ -200,7 +200,7 @@ ControllerNode::ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vect
     if (in.start) {
       ess_msgs::nav_command_t c;
       c.version = c.kVersion;
-      c.utime = time_.nowUs();
+      c.utime = time_->nowUs();
       c.command = c.CLEAR_MAP;
       c.goal_id = -1;
       c.requester = bus_.process();
@@ -210,7 +210,7 @@ ControllerNode::ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vect
   });
 }
 
-double ControllerNode::nowS() const { return static_cast<double>(time_.nowUs()) * 1e-6; }
+double ControllerNode::nowS() const { return static_cast<double>(time_->nowUs()) * 1e-6; }
 
 Event ControllerNode::event(EventKind k, const std::string& reason) const {
   Event e;
@@ -251,7 +251,7 @@ void ControllerNode::apply(const std::vector<Action>& actions) {
         std::snprintf(name, sizeof name, "sp%02d", fsm_.snapshot().sps_done + 1);
         ess_msgs::scan_request_t r;
         r.version = r.kVersion;
-        r.utime = time_.nowUs();
+        r.utime = time_->nowUs();
         r.request_id = scan_id_;
         r.requester = bus_.process();
         r.name = name;
@@ -263,7 +263,7 @@ void ControllerNode::apply(const std::vector<Action>& actions) {
         sp_sent_s_ = nowS();
         ess_msgs::next_sp_request_t r;
         r.version = r.kVersion;
-        r.utime = time_.nowUs();
+        r.utime = time_->nowUs();
         r.request_id = sp_request_id_;
         r.x_m = fsm_.snapshot().robot.x();
         r.y_m = fsm_.snapshot().robot.y();
@@ -276,7 +276,7 @@ void ControllerNode::apply(const std::vector<Action>& actions) {
         goal_id_ = next_id_++;
         ess_msgs::nav_goal_t g;
         g.version = g.kVersion;
-        g.utime = time_.nowUs();
+        g.utime = time_->nowUs();
         g.goal_id = goal_id_;
         g.x_m = a.xy.x();
         g.y_m = a.xy.y();
@@ -291,7 +291,7 @@ void ControllerNode::apply(const std::vector<Action>& actions) {
         if (goal_id_ < 0 && a.kind == ActionKind::CancelGoal) break;
         ess_msgs::nav_command_t c;
         c.version = c.kVersion;
-        c.utime = time_.nowUs();
+        c.utime = time_->nowUs();
         c.command = c.CANCEL;
         c.goal_id = -1;
         c.requester = bus_.process();
@@ -330,7 +330,7 @@ void ControllerNode::publishState() {
   const auto& s = fsm_.snapshot();
   ess_msgs::mission_state_t m;
   m.version = m.kVersion;
-  m.utime = time_.nowUs();
+  m.utime = time_->nowUs();
   m.state = static_cast<std::int8_t>(s.state);
   const auto& tr = fsm_.transitions();
   m.previous = static_cast<std::int8_t>(tr.empty() ? s.state : tr.back().from);

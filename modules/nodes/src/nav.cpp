@@ -41,10 +41,10 @@ std::string fmt(double v) {
 }
 }  // namespace
 
-NavNode::NavNode(Bus& bus, NavConfig cfg)
+NavNode::NavNode(Bus& bus, NavConfig cfg, WallTime::NowFn wall_now)
     : bus_(bus),
       cfg_(checked(std::move(cfg))),
-      time_(bus, [this](std::int64_t u, std::int64_t) { onTick(u); }),
+      time_(makeNodeTime(bus, cfg_.clock, [this](std::int64_t u, std::int64_t) { onTick(u); }, std::move(wall_now))),
       grid_(cfg_.map_x_min_m, cfg_.map_x_max_m, cfg_.map_y_min_m, cfg_.map_y_max_m, cfg_.grid.resolution_m),
       planner_(cfg_.planner),
       follower_(cfg_.reactive),
@@ -53,7 +53,7 @@ NavNode::NavNode(Bus& bus, NavConfig cfg)
     const auto p = bridge::fromLcm(m);
     if (!p) return;
     pose_ = p->pose;
-    pose_rx_us_ = time_.started() ? time_.nowUs() : 0;
+    pose_rx_us_ = time_->started() ? time_->nowUs() : 0;
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
     v_ = m.v_mps;
@@ -77,9 +77,9 @@ NavNode::NavNode(Bus& bus, NavConfig cfg)
 
 NavNode::~NavNode() = default;
 
-double NavNode::nowS() const { return static_cast<double>(time_.nowUs()) * 1e-6; }
+double NavNode::nowS() const { return static_cast<double>(time_->nowUs()) * 1e-6; }
 
-bool NavNode::poseFresh() const { return pose_ && pose_rx_us_ >= 0 && time_.nowUs() - pose_rx_us_ <= cfg_.stale_pose_us; }
+bool NavNode::poseFresh() const { return pose_ && pose_rx_us_ >= 0 && time_->nowUs() - pose_rx_us_ <= cfg_.stale_pose_us; }
 
 void NavNode::onScan(const ess_msgs::lidar_scan_t& m) {
   // Points are placed with the localization's pose only, never with the scan's sensor_position.
@@ -109,7 +109,7 @@ void NavNode::publishStatus(std::int64_t goal_id, std::int8_t state, std::int8_t
                             const std::optional<Eigen::Vector2d>& checkpoint) {
   S s;
   s.version = S::kVersion;
-  s.utime = time_.nowUs();
+  s.utime = time_->nowUs();
   s.goal_id = goal_id;
   s.state = state;
   s.reason = reason;
@@ -123,7 +123,7 @@ void NavNode::publishStatus(std::int64_t goal_id, std::int8_t state, std::int8_t
 
 void NavNode::sendCmd(double v, double w) {
   bridge::VelocityCommand c;
-  c.utime = time_.nowUs();
+  c.utime = time_->nowUs();
   c.source = "nav";
   c.v_mps = v;
   c.w_radps = w;
@@ -173,9 +173,9 @@ void NavNode::onGoal(const ess_msgs::nav_goal_t& g) {
   path_ = plan.path;
   follower_.follow(path_, goal.tolerance_m);
   progress_.reset(nowS(), here, (xy - here).norm());
-  next_control_us_ = time_.nowUs();
-  next_replan_us_ = time_.nowUs() + cfg_.replan_period_us;
-  next_status_us_ = time_.nowUs() + static_cast<std::int64_t>(cfg_.status_period_s * 1e6);
+  next_control_us_ = time_->nowUs();
+  next_replan_us_ = time_->nowUs() + cfg_.replan_period_us;
+  next_status_us_ = time_->nowUs() + static_cast<std::int64_t>(cfg_.status_period_s * 1e6);
   holding_ = false;
   ess::log::info(bus_.process(), ": goal ", g.goal_id, " ACTIVE: (", fmt(g.x_m), ", ", fmt(g.y_m), "), path ", fmt(plan.length_m), " m");
   publishStatus(g.goal_id, S::ACTIVE, S::REASON_NONE, "accepted: path " + fmt(plan.length_m) + " m", plan.length_m);

@@ -9,8 +9,13 @@ using params::any;
 using params::nonNegative;
 using params::positive;
 
-void declareClock(params::Schema& s, SimClockConfig& c) {
-  s.section("clock", "The simulation clock (ess-husky --clock).");
+void declareClock(params::Schema& s, SimClockConfig& c, NodeClockConfig& n) {
+  s.section("clock", "The simulation clock (ess-husky --clock), and where ess-nav, ess-controller and ess-teleop take "
+                     "their time from.");
+  s.choice("source", n.source, {{"sim", ClockSource::Sim}, {"wall", ClockSource::Wall}},
+           "ess-nav, ess-controller, ess-teleop: sim follows SIM_CLOCK (the simulator); wall is the system's steady "
+           "clock (the field, no SIM_CLOCK; their --clock-source overrides it)");
+  s.scaledInt("wall_tick_ms", n.wall_tick_us, 1000, "ms (wall)", {0, 1000, true, false}, "the wall clock's tick period (source wall)");
   s.number("rate", c.rate, "simulated s per wall s", nonNegative(), "0: as fast as possible");
   s.scaledInt("step_ms", c.step_us, 1000, "ms", {0, 60000, true, false}, "simulated time between ticks");
   s.boolean("lockstep", c.lockstep, "each tick waits for a SIM_ACK from every participant (deterministic)");
@@ -163,7 +168,7 @@ void declareTeleop(params::Schema& s, NodesParams& p) {
 
 void declare(params::Schema& s, NodesParams& p) {
   sim::declare(s, p.sensors);
-  declareClock(s, p.clock);
+  declareClock(s, p.clock, p.node_clock);
   declareHusky(s, p);
   declareLeica(s, p.leica);
   declareRenderer(s, p);
@@ -203,6 +208,7 @@ void NodesParams::applySensors() {
   nav.lidar_height_m = sensors.robot.lidar_height_m;
   nav.planner.robot_radius_m = sensors.robot.footprint_radius_m;
   controller.pad = teleop.pad;
+  nav.clock = controller.clock = teleop.clock = node_clock;
 }
 
 Eigen::Vector3d NodesParams::startPose(const Eigen::Vector2d& world_start) const {

@@ -122,14 +122,14 @@ TeleopConfig checked(TeleopConfig c) {
 }
 }  // namespace
 
-TeleopNode::TeleopNode(Bus& bus, TeleopConfig cfg, PadSource& source)
-    : bus_(bus), cfg_(checked(std::move(cfg))), source_(source), time_(bus, [this](std::int64_t u, std::int64_t) { onTick(u); }),
+TeleopNode::TeleopNode(Bus& bus, TeleopConfig cfg, PadSource& source, WallTime::NowFn wall_now)
+    : bus_(bus), cfg_(checked(std::move(cfg))), source_(source), time_(makeNodeTime(bus, cfg_.clock, [this](std::int64_t u, std::int64_t) { onTick(u); }, std::move(wall_now))),
       mapper_(cfg_.pad) {}
 
 void TeleopNode::publishPad(bool lost) {
   ess_msgs::teleop_t m;
   m.version = m.kVersion;
-  m.utime = time_.nowUs();
+  m.utime = time_->nowUs();
   if (!lost) {
     m.num_axes = xbox::kAxes;
     m.axes.assign(pad_.axes.begin(), pad_.axes.end());
@@ -143,7 +143,7 @@ void TeleopNode::publishPad(bool lost) {
 
 void TeleopNode::sendCmd(double v, double w) {
   bridge::VelocityCommand c;
-  c.utime = time_.nowUs();
+  c.utime = time_->nowUs();
   c.source = "teleop";
   c.v_mps = v;
   c.w_radps = w;

@@ -33,5 +33,13 @@ std::string processName(const std::string& fallback);
 /// Handles messages and polls the heartbeat until a stop signal; `idle` is called every loop.
 void runLoop(Bus& bus, Heartbeat& hb, const std::function<std::int64_t()>& sim_now,
              const std::function<std::string()>& status, const std::function<void()>& idle = {});
+/// The same for a node with its own clock: `time` is polled every loop (the wall clock ticks
+/// there, the loop then waits at most one tick for a message) and gives the heartbeat its time.
+void runLoop(Bus& bus, Heartbeat& hb, NodeTime& time, const std::function<std::string()>& status,
+             const std::function<void()>& idle = {});
+
+/// [clock] source and wall_tick_ms, with a --clock-source word (sim | wall; "" keeps the file's)
+/// over the source; a bad word is a UsageError.
+NodeClockConfig clockOption(const NodesParams& p, const std::string& word);
 
 }  // namespace ess::nodes

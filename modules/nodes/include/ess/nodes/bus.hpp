@@ -182,6 +182,61 @@ class Heartbeat {
   bool stalled_ = false;
 };
 
+/// Where ess-nav, ess-controller and ess-teleop take their time from: the simulator's SIM_CLOCK
+/// ticks, or the system's steady clock (the field, where no simulator publishes a clock).
+enum class ClockSource { Sim, Wall };
+const char* toString(ClockSource s);
+/// "sim" or "wall"; throws std::invalid_argument naming the word otherwise.
+ClockSource parseClockSource(const std::string& word);
+
+/// A node's clock: the node reads it and passes the times into its algorithm classes (which never
+/// read a clock); on_tick(utime, step_us) is called for every tick it follows.
+class NodeTime {
+ public:
+  using TickFn = std::function<void(std::int64_t utime, std::int64_t step_us)>;
+  virtual ~NodeTime() = default;
+  virtual ClockSource source() const = 0;
+  /// A time is known (the simulation clock: after its first tick; the wall clock: always).
+  virtual bool started() const = 0;
+  virtual std::int64_t nowUs() const = 0;
+  /// The process's loop calls it between messages: the wall clock ticks here (the simulation
+  /// clock ticks on SIM_CLOCK messages: nothing to do).
+  virtual void poll() {}
+};
+
+/// The steady clock in microseconds (std::chrono::steady_clock: never jumps, not the epoch).
+std::int64_t steadyMicros();
+
+/// The system's steady clock as a node's time (field deployment): poll() calls on_tick once
+/// tick_us has passed since the last tick (once however many were missed: step_us says how long it
+/// was). `now` is the clock read (default steadyMicros; tests inject their own). SIM_CLOCK is
+/// never read.
+class WallTime : public NodeTime {
+ public:
+  using NowFn = std::function<std::int64_t()>;
+  WallTime(Bus& bus, TickFn on_tick, std::int64_t tick_us, NowFn now = {});
+  ClockSource source() const override { return ClockSource::Wall; }
+  bool started() const override { return true; }
+  std::int64_t nowUs() const override { return now_(); }
+  void poll() override;
+  std::int64_t ticks() const { return ticks_; }
+  std::int64_t tickUs() const { return tick_us_; }
+
+ private:
+  Bus& bus_;
+  TickFn on_tick_;
+  std::int64_t tick_us_;
+  NowFn now_;
+  std::int64_t last_us_ = 0, ticks_ = 0;
+};
+
+/// A node's clock source (declared once, in [clock]; the nodes get a copy).
+struct NodeClockConfig {
+  ClockSource source = ClockSource::Sim;
+  std::int64_t wall_tick_us = 10000;  ///< the wall clock's tick period
+  void checkValid() const;
+};
+
 /// A participant's view of the simulation clock: calls on_tick(utime, step_us) for every tick it
 /// follows, then, in lockstep mode, acknowledges it on SIM_ACK. A tick may advance the time by
 /// at most kMaxJumpSteps steps (lost ticks are tolerated); one that jumps further, goes back or
@@ -189,14 +244,14 @@ class Heartbeat {
 /// every schedule to the year 33658. A new timeline (a clock that really restarted) is followed
 /// once kConfirmTicks consecutive ignored ticks agree with each other. Ignored ticks are
 /// acknowledged too, so that a restarted lockstep clock is not stalled while it is confirmed.
-class SimTime {
+class SimTime : public NodeTime {
  public:
   static constexpr std::int64_t kMaxJumpSteps = 100;
   static constexpr int kConfirmTicks = 10;
-  using TickFn = std::function<void(std::int64_t utime, std::int64_t step_us)>;
   SimTime(Bus& bus, TickFn on_tick);
-  bool started() const { return started_; }
-  std::int64_t nowUs() const { return now_us_; }
+  ClockSource source() const override { return ClockSource::Sim; }
+  bool started() const override { return started_; }
+  std::int64_t nowUs() const override { return now_us_; }
   std::int64_t ticks() const { return ticks_; }
   /// Ticks ignored (jumps, ticks back, repeats).
   std::size_t ignoredTicks() const { return ignored_.total(); }
@@ -218,6 +273,11 @@ class SimTime {
   std::optional<Candidate> candidate_;
   Burst ignored_;
 };
+
+/// The node's clock for `cfg`: SimTime (following SIM_CLOCK) or WallTime (`wall_now`: the clock
+/// read, default the steady clock; tests inject theirs).
+std::unique_ptr<NodeTime> makeNodeTime(Bus& bus, const NodeClockConfig& cfg, NodeTime::TickFn on_tick,
+                                       WallTime::NowFn wall_now = {});
 
 /// The simulation clock (one process publishes it; everyone follows).
 struct SimClockConfig {

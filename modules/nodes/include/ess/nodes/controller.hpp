@@ -13,6 +13,7 @@
 #include "ess/navigation/mission_fsm.hpp"
 #include "ess/nodes/bus.hpp"
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +30,8 @@ struct ControllerConfig {
   double state_period_s = 1.0;     ///< MISSION_STATE period
   double retry_s = 3.0;            ///< a request (next SP, scan) not answered in this long is sent again
   int scan_retries = 3;            ///< a refused scan is asked again this often, then counted as done (noted)
+  /// Where the time comes from ([clock] source): SIM_CLOCK or the steady clock (the field).
+  NodeClockConfig clock;
   void checkValid() const;
 };
 
@@ -40,11 +43,15 @@ navigation::MissionSnapshot parseJournal(const std::string& text, const std::str
 class ControllerNode {
  public:
   /// `start`: where the experiment starts (and ends).
-  ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vector2d& start);
+  /// `wall_now`: the clock read when cfg.clock is the wall clock (default the steady clock; tests).
+  ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vector2d& start, WallTime::NowFn wall_now = {});
   ControllerNode(const ControllerNode&) = delete;
   ControllerNode& operator=(const ControllerNode&) = delete;
   /// The Start event (the process's --start, or autostart).
   void start();
+  /// The node's clock (the process's loop polls it).
+  NodeTime& time() { return *time_; }
+  const NodeTime& time() const { return *time_; }
   navigation::MissionState state() const { return fsm_.state(); }
   const navigation::MissionFsm& fsm() const { return fsm_; }
   bool resumed() const { return resumed_; }
@@ -66,7 +73,7 @@ class ControllerNode {
   ControllerConfig cfg_;
   bool resumed_ = false;      // (before fsm_: its initializer sets them from the journal)
   std::int64_t next_id_ = 1;
-  SimTime time_;
+  std::unique_ptr<NodeTime> time_;
   navigation::MissionFsm fsm_;
   navigation::GamepadMapper pad_;
   bool resume_done_ = false, have_pose_ = false, started_ = false, base_moving_ = true;

@@ -38,16 +38,21 @@ struct NavConfig {
   std::int64_t cmd_timeout_us = 300000;        ///< CMD_VEL's dead-man
   double default_tolerance_m = 0.3;            ///< when the goal's tolerance_m is 0
   double status_period_s = 0.5;                ///< NAV_STATUS while active
+  /// Where the time comes from ([clock] source): SIM_CLOCK or the steady clock (the field).
+  NodeClockConfig clock;
   void checkValid() const;
 };
 
 class NavNode {
  public:
-  NavNode(Bus& bus, NavConfig cfg);
+  /// `wall_now`: the clock read when cfg.clock is the wall clock (default the steady clock; tests).
+  NavNode(Bus& bus, NavConfig cfg, WallTime::NowFn wall_now = {});
   ~NavNode();
   NavNode(const NavNode&) = delete;
   NavNode& operator=(const NavNode&) = delete;
   const navigation::Grid& grid() const { return grid_; }
+  /// The node's clock (the process's loop polls it).
+  NodeTime& time() { return *time_; }
   bool active() const { return goal_.has_value(); }
   std::size_t scansUsed() const { return scans_used_; }
   std::size_t scansSkippedStale() const { return scans_stale_; }
@@ -76,7 +81,7 @@ class NavNode {
 
   Bus& bus_;
   NavConfig cfg_;
-  SimTime time_;
+  std::unique_ptr<NodeTime> time_;
   navigation::Grid grid_;
   navigation::Planner planner_;  ///< keeps the clearance field, updated where the map changes
   navigation::ReactiveFollower follower_;

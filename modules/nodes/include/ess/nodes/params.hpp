@@ -39,6 +39,7 @@ struct CameraParams {
 struct NodesParams {
   sim::SensorsConfig sensors;
   SimClockConfig clock;
+  NodeClockConfig node_clock;    ///< [clock] source, wall_tick_ms: ess-nav, ess-controller, ess-teleop
   HuskyConfig husky;
   std::optional<double> start_x_m, start_y_m;  ///< default: the world's start
   double start_yaw_rad = 0;
@@ -56,7 +57,8 @@ struct NodesParams {
 
   /// [localization] with the mounts of [robot] (LiDAR) and [camera], for ess-slam.
   localization::LocalizerConfig localizer() const;
-  /// The values [robot] and [scanner.*] give the processes (collision radius, mount heights).
+  /// The values [robot] and [scanner.*] give the processes (collision radius, mount heights), and
+  /// [clock] source to ess-nav, ess-controller and ess-teleop.
   void applySensors();
   /// The start pose: [husky] start_* or the world's start.
   Eigen::Vector3d startPose(const Eigen::Vector2d& world_start) const;

@@ -79,13 +79,18 @@ struct TeleopConfig {
   std::int64_t cmd_period_us = 100000;    ///< CMD_VEL period while driving or holding
   std::int64_t state_period_us = 200000;  ///< TELEOP period (and on every change)
   std::int64_t cmd_timeout_us = 300000;   ///< the commands' dead-man
+  /// Where the time comes from ([clock] source): SIM_CLOCK or the steady clock (the field).
+  NodeClockConfig clock;
   void checkValid() const;
 };
 
 class TeleopNode {
  public:
-  TeleopNode(Bus& bus, TeleopConfig cfg, PadSource& source);
+  /// `wall_now`: the clock read when cfg.clock is the wall clock (default the steady clock; tests).
+  TeleopNode(Bus& bus, TeleopConfig cfg, PadSource& source, WallTime::NowFn wall_now = {});
   bool padLost() const { return lost_; }
+  /// The node's clock (the process's loop polls it).
+  NodeTime& time() { return *time_; }
   std::size_t commands() const { return commands_; }
   const navigation::PadState& pad() const { return pad_; }
 
@@ -97,7 +102,7 @@ class TeleopNode {
   Bus& bus_;
   TeleopConfig cfg_;
   PadSource& source_;
-  SimTime time_;
+  std::unique_ptr<NodeTime> time_;
   navigation::PadState pad_;
   navigation::GamepadMapper mapper_;
   navigation::PadIntent intent_;
