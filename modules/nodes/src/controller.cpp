@@ -352,16 +352,18 @@ void ControllerNode::saveJournal() {
   }
 }
 
-void ControllerNode::writeTimeline(const std::string& path) const { drawMissionTimeline(fsm_.transitions(), nowS(), path); }
+void ControllerNode::writeTimeline(const std::string& path) const {
+  drawMissionTimeline(fsm_.transitions(), nowS(), path, time_->source() == ClockSource::Wall ? "wall-clock" : "simulated");
+}
 
-void drawMissionTimeline(const std::vector<navigation::Transition>& tr, double end_s, const std::string& path) {
+void drawMissionTimeline(const std::vector<navigation::Transition>& tr, double end_s, const std::string& path, const std::string& time_kind) {
   const int W = 1200, row = 34, left = 190, top = 50, n = navigation::kMissionStates, H = top + n * row + 60;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
   const double t0 = tr.empty() ? 0.0 : tr.front().time_s, t1 = std::max(end_s, t0 + 1e-3);
   auto X = [&](double t) { return left + static_cast<int>((t - t0) / (t1 - t0) * (W - left - 30)); };
   const cv::Scalar colours[] = {{160, 160, 160}, {200, 120, 40}, {60, 180, 220}, {60, 170, 60}, {40, 40, 220},
                                 {30, 110, 230}, {160, 60, 160}, {200, 60, 200}, {40, 40, 40}};
-  cv::putText(img, "mission state over simulated time (s)", {left, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.7, {0, 0, 0}, 2);
+  cv::putText(img, "mission state over " + time_kind + " time (s)", {left, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.7, {0, 0, 0}, 2);
   for (int s = 0; s < n; ++s) {
     const int y = top + s * row;
     cv::putText(img, navigation::toString(static_cast<MissionState>(s)), {10, y + 22}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 0}, 1);

@@ -55,7 +55,7 @@ class ControllerNode {
   navigation::MissionState state() const { return fsm_.state(); }
   const navigation::MissionFsm& fsm() const { return fsm_; }
   bool resumed() const { return resumed_; }
-  /// This run's transitions with their simulated time.
+  /// This run's transitions with their time (the node's clock).
   const std::vector<navigation::Transition>& transitions() const { return fsm_.transitions(); }
   /// The mission-state timeline of this run as a PNG (OpenCV), written atomically.
   void writeTimeline(const std::string& path) const;
@@ -85,6 +85,8 @@ class ControllerNode {
 };
 
 /// The timeline picture: one row per state, the time spent in each as bars, transitions marked.
-void drawMissionTimeline(const std::vector<navigation::Transition>& transitions, double end_s, const std::string& path);
+/// `time_kind` names the clock in the title ("simulated", "wall-clock").
+void drawMissionTimeline(const std::vector<navigation::Transition>& transitions, double end_s, const std::string& path,
+                         const std::string& time_kind = "simulated");
 
 }  // namespace ess::nodes
