@@ -41,18 +41,19 @@ std::string fmt(double v) {
 }
 }  // namespace
 
-NavNode::NavNode(Bus& bus, NavConfig cfg)
+NavNode::NavNode(Bus& bus, NavConfig cfg, WallTime::NowFn wall_now)
     : bus_(bus),
       cfg_(checked(std::move(cfg))),
-      time_(bus, [this](std::int64_t u, std::int64_t) { onTick(u); }),
+      time_(makeNodeTime(bus, cfg_.clock, [this](std::int64_t u, std::int64_t) { onTick(u); }, std::move(wall_now))),
       grid_(cfg_.map_x_min_m, cfg_.map_x_max_m, cfg_.map_y_min_m, cfg_.map_y_max_m, cfg_.grid.resolution_m),
+      planner_(cfg_.planner),
       follower_(cfg_.reactive),
       progress_(cfg_.progress) {
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) {
     const auto p = bridge::fromLcm(m);
     if (!p) return;
     pose_ = p->pose;
-    pose_rx_us_ = time_.started() ? time_.nowUs() : 0;
+    pose_rx_us_ = time_->started() ? time_->nowUs() : 0;
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
     v_ = m.v_mps;
@@ -63,6 +64,7 @@ NavNode::NavNode(Bus& bus, NavConfig cfg)
   bus_.subscribe<ess_msgs::nav_command_t>(msgs::kNavCommand, [this](const ess_msgs::nav_command_t& c) {
     if (c.command == ess_msgs::nav_command_t::CLEAR_MAP) {
       grid_.clear();
+      planner_.setMap(grid_);
       ess::log::info(bus_.process(), ": the map was cleared (", ess::log::sanitize(c.requester, 40), ")");
       return;
     }
@@ -75,9 +77,9 @@ NavNode::NavNode(Bus& bus, NavConfig cfg)
 
 NavNode::~NavNode() = default;
 
-double NavNode::nowS() const { return static_cast<double>(time_.nowUs()) * 1e-6; }
+double NavNode::nowS() const { return static_cast<double>(time_->nowUs()) * 1e-6; }
 
-bool NavNode::poseFresh() const { return pose_ && pose_rx_us_ >= 0 && time_.nowUs() - pose_rx_us_ <= cfg_.stale_pose_us; }
+bool NavNode::poseFresh() const { return pose_ && pose_rx_us_ >= 0 && time_->nowUs() - pose_rx_us_ <= cfg_.stale_pose_us; }
 
 void NavNode::onScan(const ess_msgs::lidar_scan_t& m) {
   // Points are placed with the localization's pose only, never with the scan's sensor_position.
@@ -99,7 +101,7 @@ void NavNode::onScan(const ess_msgs::lidar_scan_t& m) {
       pts.push_back(R * (img->direction(r, c) * d) + t);
     }
   const auto local = navigation::localTraversability(grid_, pts, sensor.translation().head<2>(), cfg_.grid);
-  navigation::merge(grid_, local);
+  planner_.mapChanged(navigation::merge(grid_, local));
   ++scans_used_;
 }
 
@@ -107,7 +109,7 @@ void NavNode::publishStatus(std::int64_t goal_id, std::int8_t state, std::int8_t
                             const std::optional<Eigen::Vector2d>& checkpoint) {
   S s;
   s.version = S::kVersion;
-  s.utime = time_.nowUs();
+  s.utime = time_->nowUs();
   s.goal_id = goal_id;
   s.state = state;
   s.reason = reason;
@@ -121,7 +123,7 @@ void NavNode::publishStatus(std::int64_t goal_id, std::int8_t state, std::int8_t
 
 void NavNode::sendCmd(double v, double w) {
   bridge::VelocityCommand c;
-  c.utime = time_.nowUs();
+  c.utime = time_->nowUs();
   c.source = "nav";
   c.v_mps = v;
   c.w_radps = w;
@@ -158,7 +160,7 @@ void NavNode::onGoal(const ess_msgs::nav_goal_t& g) {
   if (!grid_.inside(xy)) return refuse(S::REASON_OUTSIDE_MAP, "(" + fmt(g.x_m) + ", " + fmt(g.y_m) + ") is outside the map");
   if (!poseFresh()) return refuse(S::REASON_STALE_POSE, "no fresh LOCALIZATION_POSE: not moving on stale data");
   const Eigen::Vector2d here = pose_->translation().head<2>();
-  const auto plan = navigation::planPath(grid_, here, xy, cfg_.planner);
+  const auto plan = planner_.plan(grid_, here, xy);
   if (plan.status == navigation::PlanStatus::GoalBlocked) return refuse(S::REASON_IN_OBSTACLE, "(" + fmt(g.x_m) + ", " + fmt(g.y_m) + ") is inside an obstacle");
   if (plan.status == navigation::PlanStatus::GoalOutside) return refuse(S::REASON_OUTSIDE_MAP, plan.reason);
   if (!plan.ok()) return refuse(S::REASON_UNREACHABLE, std::string("unreachable: ") + plan.reason);
@@ -171,9 +173,9 @@ void NavNode::onGoal(const ess_msgs::nav_goal_t& g) {
   path_ = plan.path;
   follower_.follow(path_, goal.tolerance_m);
   progress_.reset(nowS(), here, (xy - here).norm());
-  next_control_us_ = time_.nowUs();
-  next_replan_us_ = time_.nowUs() + cfg_.replan_period_us;
-  next_status_us_ = time_.nowUs() + static_cast<std::int64_t>(cfg_.status_period_s * 1e6);
+  next_control_us_ = time_->nowUs();
+  next_replan_us_ = time_->nowUs() + cfg_.replan_period_us;
+  next_status_us_ = time_->nowUs() + static_cast<std::int64_t>(cfg_.status_period_s * 1e6);
   holding_ = false;
   ess::log::info(bus_.process(), ": goal ", g.goal_id, " ACTIVE: (", fmt(g.x_m), ", ", fmt(g.y_m), "), path ", fmt(plan.length_m), " m");
   publishStatus(g.goal_id, S::ACTIVE, S::REASON_NONE, "accepted: path " + fmt(plan.length_m) + " m", plan.length_m);
@@ -193,22 +195,6 @@ bool NavNode::pathBlocked() const {
       }
   }
   return false;
-}
-
-std::vector<Eigen::Vector2f> NavNode::obstaclesAround() const {
-  std::vector<Eigen::Vector2f> out;
-  const Eigen::Vector3d p = bridge::toPlanar(*pose_);
-  const double c = std::cos(p.z()), s = std::sin(p.z()), R = cfg_.reactive.ref_distance_m;
-  const int k = static_cast<int>(std::ceil(R / grid_.resolution()));
-  const int i0 = grid_.ix(p.x()), j0 = grid_.iy(p.y());
-  for (int j = j0 - k; j <= j0 + k; ++j)
-    for (int i = i0 - k; i <= i0 + k; ++i) {
-      if (i < 0 || j < 0 || i >= grid_.nx() || j >= grid_.ny() || grid_.at(i, j) != navigation::Cell::Obstacle) continue;
-      const Eigen::Vector2d d = grid_.centre(i, j) - p.head<2>();
-      if (d.norm() > R) continue;
-      out.emplace_back(static_cast<float>(c * d.x() + s * d.y()), static_cast<float>(-s * d.x() + c * d.y()));
-    }
-  return out;
 }
 
 void NavNode::onTick(std::int64_t utime) {
@@ -239,7 +225,7 @@ void NavNode::onTick(std::int64_t utime) {
   if (utime >= next_replan_us_) {
     next_replan_us_ = utime + cfg_.replan_period_us;
     if (pathBlocked()) {
-      const auto plan = navigation::planPath(grid_, here, goal_->xy, cfg_.planner);
+      const auto plan = planner_.plan(grid_, here, goal_->xy);
       if (plan.status == navigation::PlanStatus::GoalBlocked)
         return finish(S::FAILED, S::REASON_BLOCKED, "blocked: the goal is inside an obstacle now");
       if (!plan.ok()) return finish(S::FAILED, S::REASON_BLOCKED, std::string("blocked: the path is blocked and ") + plan.reason);
@@ -253,7 +239,13 @@ void NavNode::onTick(std::int64_t utime) {
   in.pose = p;
   in.v_mps = v_;
   in.w_radps = w_;
-  in.obstacles = obstaclesAround();
+  navigation::obstaclesAround(grid_, p, cfg_.reactive.ref_distance_m, obstacles_);
+  in.obstacles.swap(obstacles_);
+  struct GiveBack {  // the storage goes back to obstacles_ for the next step, whatever the return
+    std::vector<Eigen::Vector2f>& a;
+    std::vector<Eigen::Vector2f>& b;
+    ~GiveBack() { a.swap(b); }
+  } give_back{in.obstacles, obstacles_};
   auto out = follower_.step(in);
   if (out.state == navigation::ReactiveState::Reached && dist > goal_->tolerance_m) {
     // MRPT stopped short of the goal (its last waypoint is judged on its own estimate): go on.
@@ -261,7 +253,7 @@ void NavNode::onTick(std::int64_t utime) {
     out = follower_.step(in);
   }
   if (out.state == navigation::ReactiveState::Failed) {
-    const auto plan = navigation::planPath(grid_, here, goal_->xy, cfg_.planner);
+    const auto plan = planner_.plan(grid_, here, goal_->xy);
     if (!plan.ok()) return finish(S::FAILED, S::REASON_BLOCKED, "blocked: " + out.error + "; " + plan.reason);
     path_ = plan.path;
     follower_.follow(path_, goal_->tolerance_m);
