@@ -25,9 +25,9 @@ const char* kUsage = R"(usage: ess-slam [--run-dir DIR] [--world W] [--markers P
 Localization of the Husky (thesis Sec. 2.4, 5.3.2): subscribes LIDAR_SCAN, ODOMETRY and CAMERA_IMAGE
 (never GROUND_TRUTH_POSE; the scans' and images' sensor poses, the simulator's truth, are discarded),
 publishes LOCALIZATION_POSE (pose_cov_t, base_link in world, with covariance) for every LiDAR scan
-used, and writes into DIR: trajectory.tum (t x y z qx qy qz qw), map.ply (the point map), map.png
-(occupancy picture with a scale; map.yaml its resolution and origin), summary.json (counters:
-rejections by reason, degenerate scans, markers used), at the end (SIGINT/SIGTERM live).
+used, and writes into DIR at the end (SIGINT/SIGTERM live): trajectory.tum (t x y z qx qy qz qw;
+also every [slam] flush_every_s of sensor time, atomically), map.ply, map.png (occupancy, a scale;
+map.yaml its resolution, origin), summary.json (rejections by reason, degenerate scans, markers).
 Options:
   --run-dir DIR   where the outputs go (default: $ESS_RUN_DIR/slam live, required offline)
   --world W       a world directory or name: markers from params/markers/<name>.ini, start from its world.ini
@@ -106,11 +106,11 @@ int main(int argc, char** argv) {
       for (const auto& m : rawrep.messages) ess::log::warn("ess-slam: rejected: ", m);
       ess::nodes::adaptToRawlog(cfg, rawlog);
     }
-    ess::nodes::SlamCore core(cfg, markerMap(a, world), startPose(a, P, world), P.slam, detect);
     const bool offline = a.has("lcm-log") || a.has("rawlog");
     const char* env_run = std::getenv("ESS_RUN_DIR");
     const std::string run_dir = a.get("run-dir", env_run && *env_run && !offline ? std::string(env_run) + "/slam" : "");
     if (run_dir.empty()) throw ess::UsageError("--run-dir DIR is required");
+    ess::nodes::SlamCore core(cfg, markerMap(a, world), startPose(a, P, world), P.slam, detect, run_dir);
     ess::Json extra;
     if (a.has("lcm-log")) {
       const auto r = ess::nodes::replayLcmLog(a.get("lcm-log", ""), core);

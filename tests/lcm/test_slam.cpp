@@ -160,6 +160,35 @@ TEST(SlamNodeTest, PublishesLocalizationPoseAtTheLidarRateCloseToTheTruth) {
   EXPECT_TRUE(s["slam"]["rejections"].contains("markers_unknown_id"));
 }
 
+TEST(SlamNodeTest, TrajectoryIsFlushedPeriodicallyInSensorTime) {
+  const auto& d = drive();
+  test::TempDir dir;
+  nodes::SlamConfig sc;
+  sc.flush_every_s = 2.0;
+  nodes::SlamCore core(locConfig(), {}, start(), sc, {}, dir / "live");
+  const auto poses = replay(d.events, core);
+  ASSERT_GE(poses.size(), 80u);
+  // ~9 s of scans at one flush per 2 s of sensor time, and no writeOutputs call: the file is there.
+  const double span_s = core.trajectory().back().t_s - core.trajectory().front().t_s;
+  EXPECT_EQ(core.flushes(), static_cast<long>(span_s / 2.0));
+  ASSERT_TRUE(std::filesystem::exists(dir / "live/trajectory.tum"));
+  const auto tum = nodes::parseTum(io::readFile(dir / "live/trajectory.tum"), "trajectory.tum");
+  // A crash now would lose less than one flush period of poses: what is on disk is a prefix of the trajectory.
+  ASSERT_FALSE(tum.empty());
+  EXPECT_LE(tum.size(), core.trajectory().size());
+  EXPECT_GE(tum.back().t_s, core.trajectory().back().t_s - 2.0);
+  for (std::size_t i = 0; i < tum.size(); ++i) EXPECT_NEAR(tum[i].t_s, core.trajectory()[i].t_s, 1e-5);
+  for (const auto& e : std::filesystem::directory_iterator(dir / "live"))  // atomic: no temporary left
+    EXPECT_EQ(e.path().filename().string(), "trajectory.tum");
+  // flush_every_s = 0: nothing written while running.
+  nodes::SlamConfig off;
+  off.flush_every_s = 0;
+  nodes::SlamCore quiet(locConfig(), {}, start(), off, {}, dir / "quiet");
+  replay(d.events, quiet);
+  EXPECT_EQ(quiet.flushes(), 0);
+  EXPECT_FALSE(std::filesystem::exists(dir / "quiet/trajectory.tum"));
+}
+
 TEST(SlamNodeTest, TheTruthInTheMessagesNeverChangesTheEstimate) {
   const auto& d = drive();
   // No subscription to GROUND_TRUTH_POSE exists.

@@ -39,6 +39,9 @@ void declare(params::Schema& s, SlamConfig& c) {
   s.number("occupancy_max_z_m", c.occupancy_max_z_m, "m", any(), "up to this height");
   s.integer("occupancy_min_points", c.occupancy_min_points, "count", 1, 1000, "map points in a cell to draw it occupied");
   s.boolean("use_camera", c.use_camera, "detect AprilTag markers on CAMERA_IMAGE and fuse them");
+  s.number("flush_every_s", c.flush_every_s, "s", nonNegative(),
+           "sensor time (the scans' stamps) between atomic rewrites of trajectory.tum while running, so a crash loses "
+           "little (0: written only at the end)");
   s.number("start_x_m", c.start_x_m, "m", any(), "initial pose x of the base in the hall (--start overrides)");
   s.number("start_y_m", c.start_y_m, "m", any(), "initial pose y");
   s.scaled("start_yaw_deg", c.start_yaw_rad, kDeg, "deg", any(), "initial heading");
@@ -48,8 +51,8 @@ void declare(params::Schema& s, SlamConfig& c) {
 }
 
 SlamCore::SlamCore(localization::LocalizerConfig cfg, std::vector<localization::MapMarker> markers, const Eigen::Isometry3d& initial,
-                   SlamConfig sc, TagDetectorFn detector)
-    : cfg_(std::move(cfg)), sc_(sc), loc_(cfg_, markers, initial), detector_(std::move(detector)) {
+                   SlamConfig sc, TagDetectorFn detector, std::string flush_dir)
+    : cfg_(std::move(cfg)), sc_(sc), loc_(cfg_, markers, initial), detector_(std::move(detector)), flush_dir_(std::move(flush_dir)) {
   for (const auto& m : markers) sizes_[m.id] = m.size_m;
   localization::StampedPose p0;
   p0.t_s = 0;
@@ -71,6 +74,15 @@ std::optional<localization::Estimate> SlamCore::addLidar(sensors::RangeImage sca
   p.pose = e.pose;
   trajectory_.push_back(p);
   estimates_.push_back(e);
+  if (!flush_dir_.empty() && sc_.flush_every_s > 0) {
+    if (!last_flush_) last_flush_ = scan.utime;
+    if (static_cast<double>(scan.utime - *last_flush_) * 1e-6 >= sc_.flush_every_s) {
+      std::filesystem::create_directories(flush_dir_);
+      io::writeFileAtomic(flush_dir_ + "/trajectory.tum", formatTum(trajectory_));
+      last_flush_ = scan.utime;
+      ++flushes_;
+    }
+  }
   return e;
 }
 
@@ -130,6 +142,7 @@ Json SlamCore::summary() const {
   j["lidar_used"] = c.lidar_used;
   j["poses"] = static_cast<long>(trajectory_.size());
   j["published"] = counters_.published;
+  j["trajectory_flushes"] = flushes_;
   j["rejections"] = {{"lidar_nan", c.rejected_nan},
                      {"lidar_out_of_order", c.rejected_out_of_order},
                      {"lidar_repeated", c.rejected_repeated},

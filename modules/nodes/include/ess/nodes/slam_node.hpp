@@ -29,6 +29,7 @@ struct SlamConfig {
   double occupancy_max_z_m = 2.0;        ///< up to this height
   int occupancy_min_points = 1;          ///< points in a cell to call it occupied
   bool use_camera = true;                ///< detect tags on CAMERA_IMAGE
+  double flush_every_s = 10.0;           ///< s of sensor time between atomic rewrites of trajectory.tum (0: only at the end)
   double start_x_m = 0, start_y_m = 0, start_yaw_rad = 0;  ///< initial pose (options override)
 };
 void declare(params::Schema& s, SlamConfig& c);
@@ -55,8 +56,10 @@ struct SlamCounters {
 
 class SlamCore {
  public:
+  /// With a `flush_dir`, trajectory.tum is rewritten there (atomically) every [slam] flush_every_s
+  /// of sensor time (the scans' times), so a crash loses at most that much of the trajectory.
   SlamCore(localization::LocalizerConfig cfg, std::vector<localization::MapMarker> markers, const Eigen::Isometry3d& initial,
-           SlamConfig sc, TagDetectorFn detector = {});
+           SlamConfig sc, TagDetectorFn detector = {}, std::string flush_dir = {});
   SlamCore(const SlamCore&) = delete;
   SlamCore& operator=(const SlamCore&) = delete;
 
@@ -71,6 +74,8 @@ class SlamCore {
   const localization::Counters& counters() const { return loc_.counters(); }
   const SlamCounters& slamCounters() const { return counters_; }
   SlamCounters& slamCounters() { return counters_; }
+  /// How many periodic rewrites of trajectory.tum (flush_dir) were written.
+  long flushes() const { return flushes_; }
   localization::Estimate estimate() const { return loc_.estimate(); }
   std::vector<Eigen::Vector3f> mapPoints() const { return loc_.mapPoints(); }
   /// Counters and what was used, for summary.json ("slam": {...}).
@@ -90,6 +95,9 @@ class SlamCore {
   SlamCounters counters_;
   std::optional<std::int64_t> last_odo_, last_scan_, last_image_;
   long markers_seen_ = 0;
+  std::string flush_dir_;
+  std::optional<std::int64_t> last_flush_;
+  long flushes_ = 0;
 };
 
 /// Writes `traj` as TUM (t x y z qx qy qz qw, one pose a line).
