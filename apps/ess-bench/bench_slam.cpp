@@ -89,6 +89,10 @@ Json benchSlam(const std::string& source_dir) {
   j["slam.icp_failed"] = static_cast<double>(f.r.counters.icp_failed);
   j["slam.degenerate_scans"] = static_cast<double>(f.r.counters.degenerate_scans);
   j["slam.markers_accepted"] = static_cast<double>(f.r.counters.markers_accepted);
+  j["slam.keyframes"] = static_cast<double>(f.r.counters.keyframes);
+  j["slam.loop_attempts"] = static_cast<double>(f.r.counters.loop_attempts);
+  j["slam.loops_accepted"] = static_cast<double>(f.r.counters.loops_accepted);
+  j["slam.loop_optimisations"] = static_cast<double>(f.r.counters.loop_optimisations);
   std::fprintf(stderr, "slam factory: %.0f m, %zu scans, %.1f ms/scan, ATE xy %.4f m (max %.4f), yaw %.3f deg; odometry %.3f m\n",
                f.path_m, f.scans, mean(f.ms), f.r.errors.ate_xy_rmse_m, f.r.errors.ate_xy_max_m, f.r.errors.ate_yaw_rmse_deg,
                f.r.odometry_errors.ate_xy_rmse_m);

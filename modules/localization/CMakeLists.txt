@@ -4,7 +4,9 @@
 # no files, no clock. MRPT's types stay in the sources (pimpl).
 find_package(mrpt-slam REQUIRED)
 find_package(mrpt-maps REQUIRED)
+find_package(mrpt-graphs REQUIRED)
+find_package(mrpt-graphslam REQUIRED)
 ess_add_module(localization
   SOURCES src/localizer.cpp src/config.cpp src/trajectory.cpp
   PUBLIC_DEPS ess::sensors ess::world ess::common Eigen3::Eigen
-  PRIVATE_DEPS mrpt::slam mrpt::maps mrpt::poses)
+  PRIVATE_DEPS mrpt::slam mrpt::maps mrpt::poses mrpt::graphslam mrpt::graphs)

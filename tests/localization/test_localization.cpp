@@ -47,11 +47,15 @@ TEST(LocalizationDrive, CellWorldWithin2cmAndPoint3Degree) {
   const auto r = slamdrive::runLocalizer(drive, ren, loc, opt);
   std::printf("localizer %.2f s\n", loc_s);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("cell: %zu scans, %.1f m, %.2f s; ATE xy rmse %.4f max %.4f m, yaw rmse %.3f max %.3f deg; odometry-only xy max %.3f m; icp failed %ld degenerate %ld keyframes %ld\n",
+  std::printf("cell: %zu scans, %.1f m, %.2f s; ATE xy rmse %.4f max %.4f m, yaw rmse %.3f max %.3f deg; odometry-only xy max %.3f m; icp failed %ld degenerate %ld keyframes %ld; loops: %ld attempted, %ld accepted, %ld optimisations\n",
               drive.scan_utimes.size(), drive.length_m, s, r.errors.ate_xy_rmse_m, r.errors.ate_xy_max_m, r.errors.ate_yaw_rmse_deg,
-              r.errors.ate_yaw_max_deg, r.odometry_errors.ate_xy_max_m, r.counters.icp_failed, r.counters.degenerate_scans, r.counters.keyframes);
+              r.errors.ate_yaw_max_deg, r.odometry_errors.ate_xy_max_m, r.counters.icp_failed, r.counters.degenerate_scans, r.counters.keyframes,
+              r.counters.loop_attempts, r.counters.loops_accepted, r.counters.loop_optimisations);
   EXPECT_LT(r.errors.ate_xy_max_m, 0.02);
   EXPECT_LT(r.errors.ate_yaw_max_deg, 0.3);
+  // The drive comes back to its start: the pose graph found and accepted the loop.
+  EXPECT_GE(r.counters.loops_accepted, 1);
+  EXPECT_LE(r.counters.loops_accepted, r.counters.loop_attempts);
 }
 
 namespace {

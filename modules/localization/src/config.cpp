@@ -21,6 +21,9 @@ void declare(params::Schema& s, LocalizerConfig& c) {
   s.number("voxel_m", c.voxel_m, "m", positive(), "planar voxel of a scan's points (one centroid per cell) before ICP");
   s.number("map_voxel_m", c.map_voxel_m, "m", positive(), "planar voxel of the ICP map (one point per cell)");
   s.number("map_cloud_voxel_m", c.map_cloud_voxel_m, "m", positive(), "voxel of the 3D map cloud written as the map");
+  s.number("submap_radius_m", c.submap_radius_m, "m", positive(),
+           "the ICP aligns a scan to the map points within this of the last keyframe (the submap, rebuilt at keyframes; "
+           "keep it above max_range_m + keyframe_distance_m)");
   s.integer("icp_max_iterations", c.icp_max_iterations, "count", 1, 1000, "ICP iterations (MRPT CICP maxIterations)");
   s.number("icp_threshold_m", c.icp_threshold_m, "m", positive(), "initial ICP pairing distance (thresholdDist)");
   s.number("icp_threshold_deg", c.icp_threshold_deg, "deg", nonNegative(),
@@ -42,6 +45,23 @@ void declare(params::Schema& s, LocalizerConfig& c) {
   s.number("keyframe_distance_m", c.keyframe_distance_m, "m", positive(),
            "a scan joins the map when the base moved this far since the last keyframe");
   s.number("keyframe_angle_deg", c.keyframe_angle_deg, "deg", positive(), "or turned this much");
+  s.boolean("loop_closure", c.loop_closure,
+            "close loops: a pose graph over the keyframes (MRPT CNetworkOfPoses2DInf, optimize_graph_spa_levmarq) with "
+            "ICP edges to old keyframes; the map is rebuilt from the corrected keyframes");
+  s.number("loop_radius_m", c.loop_radius_m, "m", positive(), "an old keyframe this close to a new one is a loop candidate");
+  s.number("loop_min_path_m", c.loop_min_path_m, "m", positive(),
+           "path travelled since a keyframe before it can close a loop (else it is the recent past)");
+  s.integer("loop_min_keyframes_between", c.loop_min_keyframes_between, "count", 1, 100000,
+            "keyframes between two loop-closure attempts (bounds their cost)");
+  s.number("loop_min_goodness", c.loop_min_goodness, "fraction", fraction(),
+           "fraction of a keyframe's points the loop ICP must pair for the loop to count");
+  s.number("loop_min_correction_m", c.loop_min_correction_m, "m", nonNegative(),
+           "a loop whose residual against the graph is smaller is recorded but needs no optimisation");
+  s.number("loop_max_correction_m", c.loop_max_correction_m, "m", positive(),
+           "a loop alignment moving the keyframe farther than this from its estimate is rejected");
+  s.number("loop_sequential_sigma_m", c.loop_sequential_sigma_m, "m", positive(),
+           "sigma (per axis) of the relative pose of consecutive keyframes in the pose graph");
+  s.number("loop_sequential_sigma_deg", c.loop_sequential_sigma_deg, "deg", positive(), "its yaw sigma");
   s.number("degeneracy_ratio", c.degeneracy_ratio, "ratio", fraction(),
            "smallest / largest eigenvalue of the ICP's x-y information below which its weak direction is "
            "unconstrained: the update along it keeps the odometry (and markers)");

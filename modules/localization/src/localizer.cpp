@@ -2,6 +2,8 @@
 // AprilTag markers, fused in an EKF on SE(2). See docs/localization.md.
 #include "ess/localization/localizer.hpp"
 
+#include <mrpt/graphs/CNetworkOfPoses.h>
+#include <mrpt/graphslam/levmarq.h>
 #include <mrpt/maps/CSimplePointsMap.h>
 #include <mrpt/poses/CPose2D.h>
 #include <mrpt/poses/CPosePDFGaussian.h>
@@ -88,12 +90,52 @@ struct Localizer::Impl {
   Eigen::Vector2d weak = Eigen::Vector2d::Zero();
   double goodness = 0, ratio = 1;
 
-  // The map: planar ICP points (one per map_voxel_m cell) and the 3D cloud.
-  mrpt::maps::CSimplePointsMap map2d;
-  std::unordered_set<std::uint64_t> map_cells;
+  // The map: planar ICP points (one per map_voxel_m cell, world frame) in tiles, and the 3D
+  // cloud. ICP and the point-to-line terms run against `map2d`, the submap of the tiles within
+  // submap_radius_m of the last keyframe (rebuilt at keyframes only: its k-d tree is built once
+  // per keyframe, not per scan).
+  static constexpr double kTile = 4.0;  // m
+  /// The line fitted to a target point's icp_normal_neighbours neighbours (its mean and normal),
+  /// computed on first use and kept until the target is rebuilt: the scans between two keyframes
+  /// pair with the same map points, so each normal is fitted once, not once per pairing.
+  struct LineFit {
+    float mx = 0, my = 0, nx = 0, ny = 0;
+    std::int8_t state = 0;  // 0 not fitted yet, 1 a line, 2 not a line
+  };
+  /// Points an alignment runs against, with their line fits.
+  struct Target {
+    mrpt::maps::CSimplePointsMap pts;
+    std::vector<LineFit> fits;
+    void reset() { fits.assign(pts.size(), LineFit{}); }
+  };
+  Target sub;  // the submap
+  mrpt::maps::CSimplePointsMap& map2d = sub.pts;
+  std::unordered_map<std::uint64_t, Eigen::Vector2f> map_cells;
+  std::unordered_map<std::uint64_t, std::vector<Eigen::Vector2f>> tiles;
   std::unordered_map<std::uint64_t, Eigen::Vector3f> cloud;
   bool have_keyframe = false;
   Vec3 last_keyframe = Vec3::Zero();
+  // The pose graph: keyframes (their planar points and the 3D points they added to the cloud,
+  // base frame) and edges (consecutive keyframes: the estimate's relative pose; loops: ICP).
+  struct Keyframe {
+    Vec3 pose = Vec3::Zero();
+    std::vector<Eigen::Vector2f> band;
+    std::vector<Eigen::Vector3f> cloud;
+    double path_m = 0;
+  };
+  struct Edge {
+    std::size_t from = 0, to = 0;
+    Vec3 rel = Vec3::Zero();
+    Mat3 info = Mat3::Identity();
+  };
+  std::vector<Keyframe> kfs;
+  std::vector<Edge> edges;
+  double path_m = 0;
+  long last_loop_kf = -1000000;
+  // Dense planar voxel grid of prepare() (cell -> slot in its accumulator, -1 when empty).
+  std::vector<int> vox_slot;
+  int vox_n = 0;
+  double vox_half = 0;
   mrpt::slam::CICP icp;
 
   // Direction table of the last range image's geometry (base-frame rotation applied).
@@ -234,11 +276,10 @@ struct Localizer::Impl {
 
   struct PreparedScan {
     std::vector<Eigen::Vector2f> band;      // planar ICP points (voxel centroids), base frame
-    std::vector<Eigen::Vector3f> points;    // every kept point (floor filtered), base frame, subsampled
   };
 
-  /// Range image -> base-frame points, floor-filtered, the band voxelized. Never reads
-  /// s.sensor_pose_world (simulator truth).
+  /// Range image -> base-frame points, floor-filtered, the band voxelized (a dense grid over the
+  /// range, no hashing). Never reads s.sensor_pose_world (simulator truth).
   PreparedScan prepare(const sensors::RangeImage& s, long& nan_count) {
     directions(s);
     PreparedScan out;
@@ -249,12 +290,23 @@ struct Localizer::Impl {
     const float floor_top = static_cast<float>(cfg.floor_z_m + cfg.floor_tolerance_m);
     const float zlo = static_cast<float>(cfg.band_min_z_m), zhi = static_cast<float>(cfg.band_max_z_m);
     const float inv = static_cast<float>(1.0 / cfg.voxel_m);
+    // The grid covers the range around the LiDAR's mount (cells aligned with the hashed voxels'
+    // floor(x / voxel) up to the offset, a whole number of cells).
+    const double half = std::ceil((static_cast<double>(rmax) + t.head<2>().norm() + 1.0) / cfg.voxel_m) * cfg.voxel_m;
+    const int n_side = static_cast<int>(std::lround(2.0 * half / cfg.voxel_m));
+    if (n_side != vox_n || half != vox_half) {
+      vox_n = n_side;
+      vox_half = half;
+      vox_slot.assign(static_cast<std::size_t>(n_side) * n_side, -1);
+    }
     struct Acc {
       float x = 0, y = 0;
       int n = 0;
+      int cell = 0;
     };
-    std::unordered_map<std::uint64_t, Acc> vox;
-    vox.reserve(8192);
+    std::vector<Acc> acc;
+    acc.reserve(8192);
+    const float off = static_cast<float>(half);
     long removed = 0, floor_kept = 0;
     const std::size_t n = s.range_m.size();
     for (std::size_t i = 0; i < n; ++i) {
@@ -270,58 +322,226 @@ struct Localizer::Impl {
         continue;
       }
       if (p.z() <= floor_top) ++floor_kept;
-      if ((i & 3) == 0) out.points.push_back(p);
       if (p.z() < zlo || p.z() > zhi) continue;
-      const auto key = cellKey(static_cast<std::int64_t>(std::floor(p.x() * inv)), static_cast<std::int64_t>(std::floor(p.y() * inv)));
-      Acc& a = vox[key];
+      const int ix = static_cast<int>((p.x() + off) * inv), iy = static_cast<int>((p.y() + off) * inv);
+      if (ix < 0 || iy < 0 || ix >= n_side || iy >= n_side) continue;
+      const int cell = iy * n_side + ix;
+      int& slot = vox_slot[static_cast<std::size_t>(cell)];
+      if (slot < 0) {
+        slot = static_cast<int>(acc.size());
+        acc.push_back({0, 0, 0, cell});
+      }
+      Acc& a = acc[static_cast<std::size_t>(slot)];
       a.x += p.x();
       a.y += p.y();
       ++a.n;
     }
     counters.floor_points_removed += removed;
     counters.floor_points_kept += floor_kept;
-    out.band.reserve(vox.size());
-    for (const auto& kv : vox) out.band.emplace_back(kv.second.x / kv.second.n, kv.second.y / kv.second.n);
-    // A deterministic order (the hash map's is not specified across libraries).
-    std::sort(out.band.begin(), out.band.end(), [](const Eigen::Vector2f& a, const Eigen::Vector2f& b) {
-      return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-    });
+    // Cells in grid order (deterministic), the grid cleared for the next scan.
+    std::sort(acc.begin(), acc.end(), [](const Acc& a, const Acc& b) { return a.cell < b.cell; });
+    out.band.reserve(acc.size());
+    for (const auto& a : acc) {
+      out.band.emplace_back(a.x / a.n, a.y / a.n);
+      vox_slot[static_cast<std::size_t>(a.cell)] = -1;
+    }
     return out;
   }
 
-  void insertKeyframe(const PreparedScan& ps, const Vec3& pose) {
+  /// The kept points of a scan (floor filtered, every 4th ray), base frame, for the 3D map cloud
+  /// (needed at keyframes only).
+  std::vector<Eigen::Vector3f> cloudOf(const sensors::RangeImage& s) const {
+    std::vector<Eigen::Vector3f> out;
+    const Eigen::Vector3f t = cfg.base_T_lidar.translation().cast<float>();
+    const float rmin = static_cast<float>(std::max<double>(cfg.min_range_m, s.min_range_m));
+    const float rmax = static_cast<float>(std::min<double>(cfg.max_range_m, s.max_range_m));
+    const float below = static_cast<float>(cfg.floor_z_m - cfg.floor_tolerance_m);
+    out.reserve(s.range_m.size() / 4);
+    for (std::size_t i = 0; i < s.range_m.size(); i += 4) {
+      const float d = s.range_m[i];
+      if (!std::isfinite(d) || d < rmin || d > rmax) continue;
+      const Eigen::Vector3f p = t + dirs[i] * d;
+      if (p.z() >= below) out.push_back(p);
+    }
+    return out;
+  }
+
+  static std::uint64_t tileOf(float x, float y) {
+    return cellKey(static_cast<std::int64_t>(std::floor(x / kTile)), static_cast<std::int64_t>(std::floor(y / kTile)));
+  }
+
+  /// map2d := the map points of the tiles within submap_radius_m of `at`.
+  void rebuildSubmap(const Vec3& at) {
+    map2d.clear();
+    const double r = cfg.submap_radius_m;
+    const auto i0 = static_cast<std::int64_t>(std::floor((at.x() - r) / kTile)), i1 = static_cast<std::int64_t>(std::floor((at.x() + r) / kTile));
+    const auto j0 = static_cast<std::int64_t>(std::floor((at.y() - r) / kTile)), j1 = static_cast<std::int64_t>(std::floor((at.y() + r) / kTile));
+    const float r2 = static_cast<float>(r * r), ax = static_cast<float>(at.x()), ay = static_cast<float>(at.y());
+    for (auto i = i0; i <= i1; ++i)
+      for (auto j = j0; j <= j1; ++j) {
+        const auto it = tiles.find(cellKey(i, j));
+        if (it == tiles.end()) continue;
+        for (const auto& p : it->second)
+          if ((p.x() - ax) * (p.x() - ax) + (p.y() - ay) * (p.y() - ay) <= r2) map2d.insertPointFast(p.x(), p.y(), 0.0f);
+      }
+    map2d.mark_as_modified();
+    sub.reset();
+  }
+
+  /// Adds a keyframe's points to the map (planar cells and tiles, 3D cloud) at `pose`; returns
+  /// the 3D points (base frame) that were new to the cloud.
+  std::vector<Eigen::Vector3f> addToMap(const std::vector<Eigen::Vector2f>& band, const std::vector<Eigen::Vector3f>& pts3,
+                                        const Vec3& pose) {
     const float c = static_cast<float>(std::cos(pose.z())), s = static_cast<float>(std::sin(pose.z()));
     const float tx = static_cast<float>(pose.x()), ty = static_cast<float>(pose.y());
     // Only what the map lacks joins it: a point with a map point within map_voxel_m is already
-    // mapped (by an earlier, less drifted keyframe), so places seen before are not re-drawn.
+    // mapped (by an earlier, less drifted keyframe), so places seen before are not re-drawn. The
+    // map's points within map_voxel_m lie in the 3 x 3 cells around the point's cell.
     const double inv = 1.0 / cfg.map_voxel_m;
     const float min_d2 = static_cast<float>(cfg.map_voxel_m * cfg.map_voxel_m);
-    std::vector<Eigen::Vector2f> fresh;
-    fresh.reserve(ps.band.size());
-    const bool query = map2d.size() > 0;
-    for (const auto& p : ps.band) {
+    std::vector<std::pair<std::uint64_t, Eigen::Vector2f>> fresh;
+    fresh.reserve(band.size());
+    for (const auto& p : band) {
       const float wx = tx + c * p.x() - s * p.y(), wy = ty + s * p.x() + c * p.y();
-      if (query) {
-        float qx, qy, d2;
-        map2d.kdTreeClosestPoint2D(wx, wy, qx, qy, d2);
-        if (d2 < min_d2) continue;
-      }
-      fresh.emplace_back(wx, wy);
+      const auto ci = static_cast<std::int64_t>(std::floor(wx * inv)), cj = static_cast<std::int64_t>(std::floor(wy * inv));
+      bool near = false;
+      for (int di = -1; di <= 1 && !near; ++di)
+        for (int dj = -1; dj <= 1 && !near; ++dj) {
+          const auto it = map_cells.find(cellKey(ci + di, cj + dj));
+          if (it != map_cells.end() && (it->second - Eigen::Vector2f(wx, wy)).squaredNorm() < min_d2) near = true;
+        }
+      if (!near) fresh.emplace_back(cellKey(ci, cj), Eigen::Vector2f(wx, wy));
     }
-    for (const auto& p : fresh) {
-      const auto key = cellKey(static_cast<std::int64_t>(std::floor(p.x() * inv)), static_cast<std::int64_t>(std::floor(p.y() * inv)));
-      if (map_cells.insert(key).second) map2d.insertPoint(p.x(), p.y(), 0.0f);
-    }
+    for (const auto& [key, p] : fresh)
+      if (map_cells.emplace(key, p).second) tiles[tileOf(p.x(), p.y())].push_back(p);
     const double inv3 = 1.0 / cfg.map_cloud_voxel_m;
-    for (const auto& p : ps.points) {
+    std::vector<Eigen::Vector3f> added;
+    for (const auto& p : pts3) {
       const Eigen::Vector3f w(tx + c * p.x() - s * p.y(), ty + s * p.x() + c * p.y(), p.z());
       const auto key = cellKey(static_cast<std::int64_t>(std::floor(w.x() * inv3)), static_cast<std::int64_t>(std::floor(w.y() * inv3)),
                                static_cast<std::int64_t>(std::floor(w.z() * inv3)));
-      cloud.emplace(key, w);
+      if (cloud.emplace(key, w).second) added.push_back(p);
+    }
+    return added;
+  }
+
+  void insertKeyframe(const PreparedScan& ps, const sensors::RangeImage& scan, const Vec3& pose) {
+    auto added = addToMap(ps.band, cloudOf(scan), pose);
+    if (cfg.loop_closure) {
+      Keyframe k;
+      k.pose = pose;
+      k.band = ps.band;
+      k.cloud = std::move(added);
+      if (!kfs.empty()) {
+        path_m += between(kfs.back().pose, pose).head<2>().norm();
+        Edge e;
+        e.from = kfs.size() - 1;
+        e.to = kfs.size();
+        e.rel = between(kfs.back().pose, pose);
+        const double sxy = cfg.loop_sequential_sigma_m, syaw = cfg.loop_sequential_sigma_deg * kRad;
+        e.info = Vec3(1 / (sxy * sxy), 1 / (sxy * sxy), 1 / (syaw * syaw)).asDiagonal();
+        edges.push_back(e);
+      }
+      k.path_m = path_m;
+      kfs.push_back(std::move(k));
     }
     last_keyframe = pose;
     have_keyframe = true;
     ++counters.keyframes;
+    if (cfg.loop_closure) closeLoop();
+    rebuildSubmap(last_keyframe);
+  }
+
+  /// Looks for an old keyframe near the newest one; aligns the newest keyframe's points to that
+  /// keyframe's neighbourhood (MRPT CICP, then point-to-line); adds the edge; when the loop
+  /// disagrees with the graph, optimises it (MRPT optimize_graph_spa_levmarq), moves the state with
+  /// the newest keyframe and rebuilds the map from the corrected keyframes.
+  void closeLoop() {
+    const long k = static_cast<long>(kfs.size()) - 1;
+    if (k < 1 || k - last_loop_kf < cfg.loop_min_keyframes_between) return;
+    const Keyframe& cur = kfs.back();
+    long best = -1;
+    double best_d = cfg.loop_radius_m;
+    for (long j = 0; j < k; ++j) {
+      if (cur.path_m - kfs[j].path_m < cfg.loop_min_path_m) break;  // path_m grows with j
+      const double d = (kfs[j].pose.head<2>() - cur.pose.head<2>()).norm();
+      if (d < best_d) {
+        best_d = d;
+        best = j;
+      }
+    }
+    if (best < 0) return;
+    last_loop_kf = k;
+    ++counters.loop_attempts;
+    // The target: keyframes best-2 .. best+2 in best's frame.
+    Target tg;
+    const Vec3 ref = kfs[best].pose;
+    for (long j = std::max(0L, best - 2); j <= std::min(k - 1, best + 2); ++j) {
+      const Vec3 rel = between(ref, kfs[j].pose);
+      const float c = static_cast<float>(std::cos(rel.z())), s = static_cast<float>(std::sin(rel.z()));
+      for (const auto& p : kfs[j].band)
+        tg.pts.insertPointFast(static_cast<float>(rel.x()) + c * p.x() - s * p.y(), static_cast<float>(rel.y()) + s * p.x() + c * p.y(), 0.0f);
+    }
+    tg.pts.mark_as_modified();
+    tg.reset();
+    if (tg.pts.size() < 50) return;
+    mrpt::maps::CSimplePointsMap scan;
+    for (const auto& p : cur.band) scan.insertPointFast(p.x(), p.y(), 0.0f);
+    scan.mark_as_modified();
+    const Vec3 guess = between(ref, cur.pose);
+    mrpt::slam::CICP::TReturnInfo info;
+    const auto pdf = icp.AlignPDF(&tg.pts, &scan, mrpt::poses::CPosePDFGaussian(mrpt::poses::CPose2D(guess.x(), guess.y(), guess.z())), info);
+    const mrpt::poses::CPose2D r = pdf->getMeanVal();
+    Vec3 z(r.x(), r.y(), wrap(r.phi()));
+    if (info.goodness < cfg.loop_min_goodness || !z.allFinite() || (z - guess).head<2>().norm() > cfg.loop_max_correction_m) return;
+    Terms terms;
+    z = refine(tg, cur.band, z, terms);
+    if (terms.pairs < 50 || (z - guess).head<2>().norm() > cfg.loop_max_correction_m) return;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(terms.H.topLeftCorner<2, 2>());
+    if (std::max(0.0, es.eigenvalues()(0)) / std::max(es.eigenvalues()(1), 1e-12) < cfg.degeneracy_ratio) return;  // degenerate
+    ++counters.loops_accepted;
+    Edge e;
+    e.from = static_cast<std::size_t>(best);
+    e.to = static_cast<std::size_t>(k);
+    e.rel = z;
+    e.info = terms.H * (cfg.icp_effective_points / (cfg.icp_sigma_m * cfg.icp_sigma_m));
+    edges.push_back(e);
+    Vec3 res = z - guess;
+    res.z() = wrap(res.z());
+    if (res.head<2>().norm() < cfg.loop_min_correction_m && std::abs(res.z()) < cfg.loop_min_correction_m) return;
+    optimise();
+  }
+
+  void optimise() {
+    mrpt::graphs::CNetworkOfPoses2DInf g;
+    for (std::size_t i = 0; i < kfs.size(); ++i) g.nodes[i] = mrpt::poses::CPose2D(kfs[i].pose.x(), kfs[i].pose.y(), kfs[i].pose.z());
+    for (const auto& e : edges) {
+      mrpt::math::CMatrixDouble33 inf;
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) inf(a, b) = e.info(a, b);
+      g.insertEdge(e.from, e.to, mrpt::poses::CPosePDFGaussianInf(mrpt::poses::CPose2D(e.rel.x(), e.rel.y(), e.rel.z()), inf));
+    }
+    g.root = 0;
+    mrpt::graphslam::TResultInfoSpaLevMarq out;
+    mrpt::containers::yaml params = mrpt::containers::yaml::Map();
+    params["max_iterations"] = 30;
+    mrpt::graphslam::optimize_graph_spa_levmarq(g, out, nullptr, params);
+    ++counters.loop_optimisations;
+    const Vec3 old_last = kfs.back().pose;
+    for (std::size_t i = 0; i < kfs.size(); ++i) {
+      const auto& p = g.nodes[i];
+      kfs[i].pose = Vec3(p.x(), p.y(), wrap(p.phi()));
+    }
+    // The state moves with the newest keyframe; the map is rebuilt from the corrected keyframes.
+    x = compose(kfs.back().pose, between(old_last, x));
+    last_keyframe = kfs.back().pose;
+    map_cells.clear();
+    tiles.clear();
+    cloud.clear();
+    for (auto& kf : kfs) {
+      auto pts = std::move(kf.cloud);
+      kf.cloud = addToMap(kf.band, pts, kf.pose);
+    }
   }
 
   /// Point-to-line terms of the scan at `pose` against the map: the normal at each pairing from
@@ -331,31 +551,50 @@ struct Localizer::Impl {
     Vec3 g = Vec3::Zero();
     int pairs = 0;
   };
-  Terms pointToLine(const std::vector<Eigen::Vector2f>& band, const Vec3& pose) {
+  std::vector<float> nxs, nys, nd2;
+
+  const LineFit& fitAt(Target& tg, std::size_t idx) {
+    LineFit& f = tg.fits[idx];
+    if (f.state != 0) return f;
+    const std::size_t k = static_cast<std::size_t>(cfg.icp_normal_neighbours);
+    float px = 0, py = 0, pz = 0;
+    tg.pts.getPoint(idx, px, py, pz);
+    tg.pts.kdTreeNClosestPoint2D(px, py, k, nxs, nys, nd2);
+    f.state = 2;
+    if (nd2.size() < k) return f;
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (std::size_t j = 0; j < k; ++j) mean += Eigen::Vector2d(nxs[j], nys[j]);
+    mean /= static_cast<double>(k);
+    Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
+    for (std::size_t j = 0; j < k; ++j) {
+      const Eigen::Vector2d q = Eigen::Vector2d(nxs[j], nys[j]) - mean;
+      C += q * q.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
+    if (es.eigenvalues()(1) <= 0 || es.eigenvalues()(0) > 0.2 * es.eigenvalues()(1)) return f;  // not a line
+    const Eigen::Vector2d nrm = es.eigenvectors().col(0);
+    f = {static_cast<float>(mean.x()), static_cast<float>(mean.y()), static_cast<float>(nrm.x()), static_cast<float>(nrm.y()), 1};
+    return f;
+  }
+
+  Terms pointToLine(Target& tg, const std::vector<Eigen::Vector2f>& band, const Vec3& pose) {
     Terms t;
     const double c = std::cos(pose.z()), s = std::sin(pose.z());
     const std::size_t k = static_cast<std::size_t>(cfg.icp_normal_neighbours);
-    if (map2d.size() < k) return t;
+    if (tg.pts.size() < k) return t;
+    if (tg.fits.size() != tg.pts.size()) tg.reset();
     const std::size_t step = std::max<std::size_t>(1, band.size() / 800);
     const float max_d2 = static_cast<float>(std::pow(std::max(2.0 * cfg.icp_smallest_threshold_m, 2.0 * cfg.map_voxel_m), 2));
-    std::vector<float> xs, ys, d2;
     for (std::size_t i = 0; i < band.size(); i += step) {
       const double rx = c * band[i].x() - s * band[i].y(), ry = s * band[i].x() + c * band[i].y();
       const double wx = pose.x() + rx, wy = pose.y() + ry;
-      map2d.kdTreeNClosestPoint2D(static_cast<float>(wx), static_cast<float>(wy), k, xs, ys, d2);
-      if (d2.size() < k || d2[0] > max_d2) continue;
-      Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-      for (std::size_t j = 0; j < k; ++j) mean += Eigen::Vector2d(xs[j], ys[j]);
-      mean /= static_cast<double>(k);
-      Eigen::Matrix2d C = Eigen::Matrix2d::Zero();
-      for (std::size_t j = 0; j < k; ++j) {
-        const Eigen::Vector2d q = Eigen::Vector2d(xs[j], ys[j]) - mean;
-        C += q * q.transpose();
-      }
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C);
-      if (es.eigenvalues()(1) <= 0 || es.eigenvalues()(0) > 0.2 * es.eigenvalues()(1)) continue;  // not a line
-      const Eigen::Vector2d nrm = es.eigenvectors().col(0);
-      const double r = nrm.dot(Eigen::Vector2d(wx, wy) - mean);
+      float d2 = 0;
+      const std::size_t idx = tg.pts.kdTreeClosestPoint2D(static_cast<float>(wx), static_cast<float>(wy), d2);
+      if (d2 > max_d2) continue;
+      const LineFit& f = fitAt(tg, idx);
+      if (f.state != 1) continue;
+      const Eigen::Vector2d nrm(f.nx, f.ny);
+      const double r = nrm.dot(Eigen::Vector2d(wx - f.mx, wy - f.my));
       // Cauchy weight: pairings far off the line (another surface) count little.
       const double rho = cfg.icp_smallest_threshold_m;
       const double wgt = 1.0 / (1.0 + (r * r) / (rho * rho));
@@ -373,9 +612,9 @@ struct Localizer::Impl {
 
   /// Refines MRPT's point-to-point result by Gauss-Newton on the point-to-line residuals (the
   /// directions the information leaves free are not moved).
-  Vec3 refine(const std::vector<Eigen::Vector2f>& band, Vec3 pose, Terms& last) {
+  Vec3 refine(Target& tg, const std::vector<Eigen::Vector2f>& band, Vec3 pose, Terms& last) {
     for (int it = 0; it < 3; ++it) {
-      last = pointToLine(band, pose);
+      last = pointToLine(tg, band, pose);
       if (last.pairs < 10) return pose;
       // The x-y block decides what is constrained (the yaw's lever arm scales its own row).
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> exy(last.H.topLeftCorner<2, 2>());
@@ -395,7 +634,7 @@ struct Localizer::Impl {
       pose.z() = wrap(pose.z());
       if (step.head<2>().norm() < 1e-5 && std::abs(step.z()) < 1e-6) break;
     }
-    last = pointToLine(band, pose);
+    last = pointToLine(tg, band, pose);
     return pose;
   }
 
@@ -437,7 +676,7 @@ struct Localizer::Impl {
     predictTo(s.utime);
     ++counters.lidar_used;
     if (!have_keyframe) {
-      insertKeyframe(ps, x);
+      insertKeyframe(ps, s, x);
       return true;
     }
     // ICP of the scan (base frame) against the map (world): the result is world <- base.
@@ -456,11 +695,11 @@ struct Localizer::Impl {
         std::abs(wrap(corr.z())) > cfg.icp_max_correction_deg * kRad || !z.allFinite()) {
       ++counters.icp_failed;
       degenerate = false;
-      maybeKeyframe(ps);
+      maybeKeyframe(ps, s);
       return true;
     }
     Terms terms;
-    const Vec3 zr = refine(ps.band, z, terms);
+    const Vec3 zr = refine(sub, ps.band, z, terms);
     const int pairs = terms.pairs;
     const Mat3 Hn = terms.H;
     if ((zr - x).head<2>().norm() <= cfg.icp_max_correction_m) z = zr;
@@ -489,14 +728,14 @@ struct Localizer::Impl {
     x.z() = wrap(x.z());
     P = 0.5 * (Pn + Pn.transpose());
     source = "icp";
-    maybeKeyframe(ps);
+    maybeKeyframe(ps, s);
     return true;
   }
 
-  void maybeKeyframe(const PreparedScan& ps) {
+  void maybeKeyframe(const PreparedScan& ps, const sensors::RangeImage& scan) {
     const Vec3 d = between(last_keyframe, x);
     if (d.head<2>().norm() >= cfg.keyframe_distance_m || std::abs(d.z()) >= cfg.keyframe_angle_deg * kRad)
-      insertKeyframe(ps, x);
+      insertKeyframe(ps, scan, x);
   }
 
   // ---- markers ----------------------------------------------------------------------------

@@ -159,6 +159,7 @@ Json SlamCore::summary() const {
   j["icp_failed"] = c.icp_failed;
   j["degenerate_scans"] = c.degenerate_scans;
   j["keyframes"] = c.keyframes;
+  j["loops"] = {{"attempts", c.loop_attempts}, {"accepted", c.loops_accepted}, {"optimisations", c.loop_optimisations}};
   j["floor_points_removed"] = c.floor_points_removed;
   j["nan_ranges"] = c.nan_ranges;
   j["odometry_used"] = c.odometry_used;

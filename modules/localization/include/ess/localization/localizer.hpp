@@ -43,13 +43,14 @@ struct LocalizerConfig {
   double voxel_m = 0.05;             ///< m: planar voxel of the scan points given to the ICP
   double map_voxel_m = 0.05;         ///< m: planar voxel of the ICP map (one point per cell)
   double map_cloud_voxel_m = 0.10;   ///< m: voxel of the 3D map cloud (mapPoints)
+  double submap_radius_m = 25.0;     ///< m: the ICP runs against the map points within this of the last keyframe
   // ICP (MRPT CICP, classic, point maps).
-  int icp_max_iterations = 40;               ///< iterations per threshold level
-  double icp_threshold_m = 0.5;              ///< m: initial pairing distance
+  int icp_max_iterations = 20;               ///< iterations per threshold level
+  double icp_threshold_m = 0.25;             ///< m: initial pairing distance
   double icp_threshold_deg = 2.0;            ///< deg: initial pairing angular distance term
   double icp_alfa = 0.5;                     ///< threshold decay at each convergence
   double icp_smallest_threshold_m = 0.05;    ///< m: stop when the pairing distance shrinks below
-  int icp_decimation = 3;                    ///< pairing every n-th scan point
+  int icp_decimation = 5;                    ///< pairing every n-th scan point
   double icp_min_goodness = 0.4;             ///< fraction of paired points below which the ICP failed
   double icp_max_correction_m = 0.5;         ///< m: an ICP correction larger than this is a failure
   double icp_max_correction_deg = 5.0;       ///< deg: same, in yaw
@@ -59,6 +60,17 @@ struct LocalizerConfig {
   // Keyframes of the map.
   double keyframe_distance_m = 0.5;  ///< m: insert the scan when the base moved this far since the last keyframe
   double keyframe_angle_deg = 10.0;  ///< deg: or turned this much
+  // Loop closure: a pose graph over the keyframes (MRPT CNetworkOfPoses2DInf, optimised by
+  // mrpt::graphslam::optimize_graph_spa_levmarq), the map rebuilt from the corrected keyframes.
+  bool loop_closure = true;                 ///< close loops at all
+  double loop_radius_m = 3.0;               ///< m: an old keyframe this close is a loop candidate
+  double loop_min_path_m = 20.0;            ///< m: travelled since that keyframe (else it is the recent past)
+  int loop_min_keyframes_between = 10;      ///< keyframes between two closure attempts
+  double loop_min_goodness = 0.6;           ///< fraction of paired points for a loop alignment to count
+  double loop_min_correction_m = 0.005;     ///< m: a loop whose residual is smaller needs no optimisation
+  double loop_max_correction_m = 0.3;       ///< m: a loop alignment moving farther than this is rejected
+  double loop_sequential_sigma_m = 0.005;   ///< m: sigma of the relative pose of consecutive keyframes (per axis)
+  double loop_sequential_sigma_deg = 0.05;  ///< deg: its yaw sigma
   // Degeneracy.
   double degeneracy_ratio = 0.02;    ///< smallest / largest eigenvalue of the x-y information below which a direction is unconstrained
   // Odometry model (prediction noise).
@@ -143,6 +155,7 @@ struct Counters {
   long floor_points_removed = 0;   ///< mirror returns below the floor
   long floor_points_kept = 0;      ///< returns on the floor itself (within the tolerance)
   long icp_failed = 0, degenerate_scans = 0, keyframes = 0;
+  long loop_attempts = 0, loops_accepted = 0, loop_optimisations = 0;  ///< loop closure (pose graph)
   long odometry_used = 0;
   long rejected_odometry_jump = 0;  ///< an odometry increment faster than odom_max_speed_mps
   long markers_accepted = 0, markers_unknown_id = 0, markers_reprojection = 0, markers_distance = 0,
