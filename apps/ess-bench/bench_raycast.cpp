@@ -62,6 +62,9 @@ Json benchRaycast(const std::string& source_dir) {
   const bool roundtrip_exact = back.data() == grid.data();
 
   const raycast::DenseRayCaster dense(grid);
+  const auto t_field = Clock::now();
+  const raycast::SkipRayCaster skip(grid);  // the dense DDA with distance-field jumps (an experiment)
+  const double field_build_s = seconds(t_field, Clock::now());
   const raycast::OctomapRayCaster octo(*tree, g);
   raycast::CastQuery q;
   q.max_range_m = 60.0;
@@ -100,11 +103,13 @@ Json benchRaycast(const std::string& source_dir) {
 
   // Warm-up (caches, page faults), then timed passes over the same rays: the dense caster before
   // and after OctoMap's (their mean, so that a load change on the machine during the long OctoMap
-  // pass biases the ratio less).
+  // pass biases the ratio less), and the distance-field caster beside it.
   std::vector<raycast::RayHit> warm;
   dense.castMany(points[0], sets[0].directions, q, warm);
-  std::vector<raycast::RayHit> hd, ho, hd2;
+  skip.castMany(points[0], sets[0].directions, q, warm);
+  std::vector<raycast::RayHit> hd, ho, hd2, hs;
   const double t_dense_1 = timeCaster(dense, sets, q, hd);
+  const double t_skip = timeCaster(skip, sets, q, hs);
   const double t_octo = timeCaster(octo, sets, q, ho);
   const double t_dense_2 = timeCaster(dense, sets, q, hd2);
   const double t_dense = 0.5 * (t_dense_1 + t_dense_2);
@@ -112,15 +117,18 @@ Json benchRaycast(const std::string& source_dir) {
   const double t_dense_os0 = timeCaster(dense, {sets[1]}, q, hd_os0);
 
   // Agreement and exact DDA step counts (each step moves one axis by one voxel).
-  std::size_t same = 0, steps = 0, kinds[4] = {0, 0, 0, 0};
+  const auto sameHit = [](const raycast::RayHit& a, const raycast::RayHit& b) {
+    return a.kind == b.kind && (a.kind == raycast::HitKind::LeftMap || a.voxel == b.voxel);
+  };
+  std::size_t same = 0, same_skip = 0, steps = 0, kinds[4] = {0, 0, 0, 0};
   std::size_t r = 0;
   for (const auto& s : sets)
     for (const auto& o : s.origins) {
       const Eigen::Vector3i ov = g.voxelOf(o);
       for (std::size_t i = 0; i < s.directions.size(); ++i, ++r) {
         const auto& a = hd[r];
-        const auto& b = ho[r];
-        same += a.kind == b.kind && (a.kind == raycast::HitKind::LeftMap || a.voxel == b.voxel);
+        same += sameHit(a, ho[r]);
+        same_skip += sameHit(hs[r], ho[r]);
         steps += static_cast<std::size_t>((a.voxel - ov).cwiseAbs().sum());
         ++kinds[static_cast<int>(a.kind)];
       }
@@ -137,10 +145,14 @@ Json benchRaycast(const std::string& source_dir) {
 
   Json j = Json::object();
   j["raycast.rays"] = static_cast<unsigned long>(hd.size());
+  j["raycast.caster"] = dense.name();
   j["raycast.rays_per_s_project"] = rays / t_dense;
   j["raycast.rays_per_s_octomap"] = rays / t_octo;
   j["raycast.ratio"] = t_octo / t_dense;
   j["raycast.hit_agreement"] = static_cast<double>(same) / rays;
+  j["raycast.rays_per_s_skip"] = rays / t_skip;
+  j["raycast.ratio_skip"] = t_octo / t_skip;
+  j["raycast.hit_agreement_skip"] = static_cast<double>(same_skip) / rays;
   j["raycast.voxel_steps_per_s_project"] = static_cast<double>(steps) / t_dense;
   j["raycast.voxel_steps_per_s_octomap"] = static_cast<double>(steps) / t_octo;
   j["raycast.mean_steps_per_ray"] = static_cast<double>(steps) / rays;
@@ -148,6 +160,8 @@ Json benchRaycast(const std::string& source_dir) {
   j["raycast.os0_scan_s_octomap"] = t_octo_os0;
   j["raycast.seconds_project"] = t_dense;
   j["raycast.seconds_project_passes"] = Json::array({Json(t_dense_1), Json(t_dense_2)});
+  j["raycast.seconds_skip"] = t_skip;
+  j["raycast.distance_field_s"] = field_build_s;
   j["raycast.seconds_octomap"] = t_octo;
   j["raycast.fraction_occupied"] = static_cast<double>(kinds[0]) / rays;
   j["raycast.fraction_max_range"] = static_cast<double>(kinds[2]) / rays;
@@ -160,7 +174,7 @@ Json benchRaycast(const std::string& source_dir) {
   j["raycast.from_octree_s"] = seconds(t_done, t_back);
   j["raycast.octree_roundtrip_exact"] = roundtrip_exact;
   j["raycast.os0_rays"] = static_cast<unsigned long>(os0_rays);
-  j["raycast.target_ratio"] = 10.0;
+  j["raycast.target_ratio"] = 20.0;
   j["raycast.target_agreement"] = 0.995;
   return j;
 }

@@ -13,6 +13,7 @@
 #include <memory>
 #include <random>
 #include <stdexcept>
+#include <type_traits>
 
 using namespace ess::raycast;
 using ess::world::GridGeometry;
@@ -67,6 +68,14 @@ struct DenseKind {
 struct OctomapKind {
   static constexpr bool kOctomap = true;
 };
+struct SkipKind {
+  static constexpr bool kOctomap = false;
+  static constexpr bool kSkip = true;
+};
+template <class K, class = void>
+struct IsSkip : std::false_type {};
+template <class K>
+struct IsSkip<K, std::void_t<decltype(K::kSkip)>> : std::true_type {};
 
 template <class Kind>
 class CasterTest : public ::testing::Test {
@@ -76,6 +85,8 @@ class CasterTest : public ::testing::Test {
     if (Kind::kOctomap) {
       tree_ = toOctree(*room_);
       caster_ = std::make_unique<OctomapRayCaster>(*tree_, room_->geometry());
+    } else if (IsSkip<Kind>::value) {
+      caster_ = std::make_unique<SkipRayCaster>(*room_);
     } else {
       caster_ = std::make_unique<DenseRayCaster>(*room_);
     }
@@ -93,7 +104,7 @@ class CasterTest : public ::testing::Test {
   std::unique_ptr<RayCaster> caster_;
 };
 
-using CasterKinds = ::testing::Types<DenseKind, OctomapKind>;
+using CasterKinds = ::testing::Types<DenseKind, OctomapKind, SkipKind>;
 TYPED_TEST_SUITE(CasterTest, CasterKinds);
 
 TYPED_TEST(CasterTest, AxisAlignedRaysHitWallsAndPillar) {
@@ -325,6 +336,112 @@ TEST(RaycastAgreement, NearlyDiagonalRaysAgree) {
   }
   EXPECT_EQ(same, total);
   std::printf("dense vs octomap: %d of %d nearly diagonal rays agree\n", same, total);
+}
+
+TEST(SkipRayCaster, SameHitsAsDenseOnRandomRays) {
+  // A sparse world (far jumps) and the dense one of the agreement tests; origins also outside.
+  for (const std::uint32_t seed : {42u, 7u}) {
+    const auto world = randomWorld(seed);
+    if (seed == 7u)  // thin out: keep one voxel in 8 of the boxes
+      for (auto& b : world->data()) b = (&b - world->data().data()) % 8 ? 0 : b;
+    const DenseRayCaster dense(*world);
+    const SkipRayCaster skip(*world);
+    const auto& g = world->geometry();
+    std::mt19937 rng(100 + seed);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    std::normal_distribution<double> n(0.0, 1.0);
+    int same = 0, kinds[4] = {0, 0, 0, 0};
+    const int total = 20000;
+    for (int r = 0; r < total; ++r) {
+      Vector3d o;
+      for (int a = 0; a < 3; ++a) o[a] = g.origin[a] + (u01(rng) * 1.2 - 0.1) * g.size[a] * g.resolution;
+      const Vector3d d = Vector3d(n(rng), n(rng), n(rng)).normalized();
+      const CastQuery q = Q(0.5 + 11.5 * u01(rng), r % 2 == 0);
+      const RayHit a = skip.cast(o, d, q), b = dense.cast(o, d, q);
+      same += a.kind == b.kind && a.voxel == b.voxel && std::fabs(a.range_m - b.range_m) < 1e-5f;
+      ++kinds[static_cast<int>(b.kind)];
+    }
+    // Different hits need a tie broken differently by rounding: none on random rays.
+    EXPECT_EQ(same, total) << "seed " << seed;
+    for (int k = 0; k < 4; ++k) EXPECT_GT(kinds[k], 50) << "seed " << seed << " kind " << k;
+  }
+}
+
+TEST(SkipRayCaster, CentredAxisAndDiagonalRaysAgreeWithOctomap) {
+  // Exact ties everywhere: the jump's recomputed tMax may round apart from castRay's sums on
+  // rational diagonals; the agreement must stay at the benchmark's bar.
+  const auto world = randomWorld(5);
+  for (auto& b : world->data()) b = (&b - world->data().data()) % 97 ? 0 : b;  // sparse: jumps happen
+  const auto tree = toOctree(*world);
+  const SkipRayCaster skip(*world);
+  const OctomapRayCaster octo(*tree, world->geometry());
+  const auto& g = world->geometry();
+  std::mt19937 rng(99);
+  int same = 0, total = 0;
+  for (int r = 0; r < 400; ++r) {
+    Vector3i v;
+    for (int a = 0; a < 3; ++a) v[a] = std::uniform_int_distribution<int>(0, g.size[a] - 1)(rng);
+    const Vector3d o = g.center(v);
+    for (int dx = -2; dx <= 2; ++dx)
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          if (!dx && !dy && !dz) continue;
+          const Vector3d d = Vector3d(dx, dy, dz).normalized();
+          const CastQuery q = Q(8.0, r % 2 == 0);
+          same += sameHit(skip.cast(o, d, q), octo.cast(o, d, q));
+          ++total;
+        }
+  }
+  const double agreement = static_cast<double>(same) / total;
+  EXPECT_GE(agreement, 0.995);
+  std::printf("skip vs octomap: %d of %d centred axis/diagonal rays agree\n", same, total);
+}
+
+TEST(SkipRayCaster, DistanceFieldIsTheChessboardDistance) {
+  const auto world = randomWorld(3);
+  for (auto& b : world->data()) b = (&b - world->data().data()) % 211 ? 0 : b;
+  const SkipRayCaster skip(*world);
+  const auto& g = world->geometry();
+  std::vector<Vector3i> stop[2];
+  for (int k = 0; k < g.size.z(); ++k)
+    for (int j = 0; j < g.size.y(); ++j)
+      for (int i = 0; i < g.size.x(); ++i) {
+        const auto st = world->at({i, j, k});
+        if (st == VoxelState::Occupied) stop[0].push_back({i, j, k});
+        if (st != VoxelState::Free) stop[1].push_back({i, j, k});
+      }
+  ASSERT_FALSE(stop[0].empty());
+  ASSERT_GT(stop[1].size(), stop[0].size());
+  std::mt19937 rng(8);
+  for (int u = 0; u < 2; ++u) {
+    const auto& D = skip.distances(u == 1);
+    int checked = 0, far = 0;
+    for (int r = 0; r < 300; ++r) {
+      Vector3i v;
+      for (int a = 0; a < 3; ++a) v[a] = std::uniform_int_distribution<int>(0, g.size[a] - 1)(rng);
+      int best = 255;
+      for (const auto& s : stop[u]) best = std::min(best, (s - v).cwiseAbs().maxCoeff());
+      ASSERT_EQ(static_cast<int>(D[g.index(v)]), best) << v.transpose() << " unknown " << u;
+      ++checked;
+      far += best >= 3;
+    }
+    EXPECT_GT(far, 100);  // jumps are possible in this world
+    EXPECT_EQ(checked, 300);
+  }
+}
+
+TEST(SkipRayCaster, RefreshSeesAChangedGrid) {
+  auto room = makeRoom();
+  SkipRayCaster c(*room);
+  const Vector3d o = P(10.5, 10.5, 10.5);
+  EXPECT_EQ(c.cast(o, Vector3d::UnitX(), Q()).voxel, Vector3i(59, 10, 10));  // the far wall
+  room->set({20, 10, 10}, VoxelState::Occupied);
+  EXPECT_EQ(c.cast(o, Vector3d::UnitX(), Q()).voxel, Vector3i(59, 10, 10));  // a stale field jumps over it
+  c.refresh();
+  const RayHit h = c.cast(o, Vector3d::UnitX(), Q());
+  EXPECT_EQ(h.kind, HitKind::Occupied);
+  EXPECT_EQ(h.voxel, Vector3i(20, 10, 10));
+  EXPECT_EQ(c.name(), "skip-dda");
 }
 
 TEST(DenseRayCaster, DirectionNeedNotBeUnit) {

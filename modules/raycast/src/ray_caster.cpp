@@ -34,6 +34,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
 
 #if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR)
 #include <emmintrin.h>
@@ -350,16 +351,16 @@ bool roundsFor(const Ray& r, Trav& s, RayHit& out) {
 }
 #endif
 
-// Fast phase, then the slow loop.
-RayHit traverse(const Ray& r, Trav& s) {
+// The fast phase up to s.t_fast: true with `out` set on a hit, else false with `s` at the first
+// voxel whose exit reaches s.t_fast (v, idx and t_max consistent).
+bool fastPhase(const Ray& r, Trav& s, RayHit& out) {
 #if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR)
   {
-    RayHit out;
     const double* d = s.t_delta;
     const bool hit = (d[0] <= d[1] && d[0] <= d[2]) ? roundsFor<0>(r, s, out)
                      : d[1] <= d[2]                  ? roundsFor<1>(r, s, out)
                                                      : roundsFor<2>(r, s, out);
-    if (hit) return out;
+    if (hit) return true;
   }
 #endif
   // Scalar fast loop (the whole fast phase without SSE2; after rounds() at most a few steps).
@@ -401,11 +402,18 @@ RayHit traverse(const Ray& r, Trav& s) {
     }
   }
   if (idx != start) g.decode(idx, s.v);  // inside the grid
-  if (hit) return makeHit(kindOf(data[idx]), s.v, std::sqrt(g.dist2(s.v, r.o)));
+  if (hit) return out = makeHit(kindOf(data[idx]), s.v, std::sqrt(g.dist2(s.v, r.o))), true;
   s.idx = idx;
   s.t_max[0] = tx;
   s.t_max[1] = ty;
   s.t_max[2] = tz;
+  return false;
+}
+
+// Fast phase, then the slow loop.
+RayHit traverse(const Ray& r, Trav& s) {
+  RayHit out;
+  if (fastPhase(r, s, out)) return out;
   return slowLoop(r, s);
 }
 
@@ -455,6 +463,159 @@ void DenseRayCaster::castMany(const Eigen::Vector3d& origin, const std::vector<E
   const Ray r(g, origin, query);
   for (std::size_t i = 0; i < directions.size(); ++i)
     out[i] = castOne(r, directions[i].x(), directions[i].y(), directions[i].z());
+}
+
+// ---- SkipRayCaster: DenseRayCaster's walk with jumps over the distance field ------------------
+
+namespace {
+
+constexpr unsigned kJumpMin = 6;  // jump where the distance is at least this (a jump costs ~3 steps)
+constexpr double kWalk = 12.0;    // voxel edges walked (fast phase) between looks at the field
+
+// The walk of traverse() with jumps. `s` is set up by setup(); the current voxel s.v is tested
+// (not blocking). Where dist[current] = D >= kJumpMin and the landing time is below t_fast, the ray
+// moves to the voxel holding the point (D - 1) voxel edges past where it leaves the current voxel,
+// with tMax recomputed there as castRay's setup does; otherwise one castRay step. Past t_fast,
+// slowLoop() finishes the ray exactly.
+RayHit traverseSkip(const Ray& r, Trav& s, const std::uint8_t* dist) {
+  const Grid& g = *r.g;
+  long* v = s.v;
+  double* t = s.t_max;
+  const double* dl = s.t_delta;
+  const double t_fast = s.t_fast;
+  const double res = g.res;
+  double inv_d[3];  // 1 / direction (0 for an axis without steps)
+  for (int a = 0; a < 3; ++a) inv_d[a] = s.step[a] ? s.step[a] * dl[a] * g.inv_res : 0.0;
+  const double half = 0.5 * res;
+  long idx = s.idx;
+  for (;;) {
+    const unsigned D = dist[idx];
+    if (D >= kJumpMin) {
+      const double te = std::min(t[0], std::min(t[1], t[2]));
+      const double tj = te + static_cast<double>(D - 1) * res;
+      if (tj < t_fast) {
+        for (int a = 0; a < 3; ++a) {
+          if (!s.step[a]) continue;
+          const double p = r.o[a] + tj * (s.step[a] * res / dl[a]);
+          // The landing voxel, kept within D - 1 of the current one against rounding.
+          long nv = g.voxelOf(p, a);
+          nv = std::clamp(nv, v[a] - static_cast<long>(D - 1), v[a] + static_cast<long>(D - 1));
+          v[a] = nv;
+          t[a] = (g.center(nv, a) + s.step[a] * half - r.o[a]) * inv_d[a];
+        }
+        idx = g.index(v);
+        continue;  // within the free cube around the previous voxel: not blocking
+      }
+    }
+    // Walk with the fast phase for a window of kWalk voxel edges, then look at the field again.
+    const double te = std::min(t[0], std::min(t[1], t[2]));
+    const double w_end = te + kWalk * res;
+    s.idx = idx;
+    s.t_fast = std::min(t_fast, w_end);
+    RayHit out;
+    if (fastPhase(r, s, out)) return out;
+    if (w_end >= t_fast) {
+      s.t_fast = t_fast;
+      return slowLoop(r, s);
+    }
+    idx = s.idx;
+  }
+}
+
+// Chessboard distance transform (two passes over the 26-neighbourhood, exact for this metric):
+// 0 where (state & mask), else the distance in voxels to the nearest such voxel, capped at 255.
+void chessboard(const StateGrid& grid, std::uint8_t mask, std::vector<std::uint8_t>& out) {
+  const auto& ge = grid.geometry();
+  const long nx = ge.size[0], ny = ge.size[1], nz = ge.size[2];
+  const auto& d = grid.data();
+  out.resize(d.size());
+  for (std::size_t i = 0; i < d.size(); ++i) out[i] = (d[i] & mask) ? 0 : 255;
+  if (d.empty()) return;
+  std::uint8_t* D = out.data();
+  const long sy = nx, sz = nx * ny;
+  auto sat = [](unsigned v) { return static_cast<std::uint8_t>(v >= 254 ? 255 : v + 1); };
+  // One pass: `dir` +1 forward (neighbours at lower indices), -1 backward.
+  auto pass = [&](int dir) {
+    for (long zi = 0; zi < nz; ++zi) {
+      const long z = dir > 0 ? zi : nz - 1 - zi;
+      for (long yi = 0; yi < ny; ++yi) {
+        const long y = dir > 0 ? yi : ny - 1 - yi;
+        std::uint8_t* row = D + z * sz + y * sy;
+        // The 9 neighbours in the previous plane and the 3 in the previous row (x - 1, x, x + 1).
+        const std::uint8_t* prev[4] = {nullptr, nullptr, nullptr, nullptr};
+        int np = 0;
+        const long pz = z - dir, py = y - dir;
+        if (pz >= 0 && pz < nz) {
+          for (long dy = -1; dy <= 1; ++dy)
+            if (y + dy >= 0 && y + dy < ny) {
+              if (np < 3) prev[np++] = D + pz * sz + (y + dy) * sy;
+            }
+        }
+        const std::uint8_t* prow = (py >= 0 && py < ny) ? D + z * sz + py * sy : nullptr;
+        for (long x = 0; x < nx; ++x) {
+          unsigned m = 255;
+          for (int k = 0; k < np; ++k) {
+            const std::uint8_t* q = prev[k];
+            m = std::min<unsigned>(m, q[x]);
+            if (x > 0) m = std::min<unsigned>(m, q[x - 1]);
+            if (x + 1 < nx) m = std::min<unsigned>(m, q[x + 1]);
+          }
+          if (prow) {
+            m = std::min<unsigned>(m, prow[x]);
+            if (x > 0) m = std::min<unsigned>(m, prow[x - 1]);
+            if (x + 1 < nx) m = std::min<unsigned>(m, prow[x + 1]);
+          }
+          if (m < 255 && sat(m) < row[x]) row[x] = sat(m);
+        }
+        // Along the row: the x - dir neighbour (sequential).
+        if (dir > 0) {
+          for (long x = 1; x < nx; ++x)
+            if (sat(row[x - 1]) < row[x]) row[x] = sat(row[x - 1]);
+        } else {
+          for (long x = nx - 2; x >= 0; --x)
+            if (sat(row[x + 1]) < row[x]) row[x] = sat(row[x + 1]);
+        }
+      }
+    }
+  };
+  pass(+1);
+  pass(-1);
+}
+
+}  // namespace
+
+SkipRayCaster::SkipRayCaster(const StateGrid& grid) : grid_(grid) { refresh(); }
+
+void SkipRayCaster::refresh() {
+  chessboard(grid_, kOccupiedBit, dist_);
+  has_unknown_ = grid_.count(VoxelState::Unknown) > 0;
+  if (has_unknown_) chessboard(grid_, kOccupiedBit | kUnknownBit, dist_unknown_);
+  else dist_unknown_.clear();
+}
+
+RayHit SkipRayCaster::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                           const CastQuery& query) const {
+  const Grid g(grid_);
+  const Ray r(g, origin, query);
+  Trav s;
+  RayHit out;
+  if (!setup(r, static_cast<float>(direction.x()), static_cast<float>(direction.y()),
+             static_cast<float>(direction.z()), s, out))
+    return out;
+  return traverseSkip(r, s, distances(query.stop_at_unknown).data());
+}
+
+void SkipRayCaster::castMany(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& directions,
+                             const CastQuery& query, std::vector<RayHit>& out) const {
+  out.resize(directions.size());
+  const Grid g(grid_);
+  const Ray r(g, origin, query);
+  const std::uint8_t* dist = distances(query.stop_at_unknown).data();
+  for (std::size_t i = 0; i < directions.size(); ++i) {
+    Trav s;
+    if (!setup(r, directions[i].x(), directions[i].y(), directions[i].z(), s, out[i])) continue;
+    out[i] = traverseSkip(r, s, dist);
+  }
 }
 
 }  // namespace ess::raycast

@@ -66,6 +66,46 @@ class DenseRayCaster final : public RayCaster {
   const StateGrid& grid_;
 };
 
+/// DenseRayCaster with empty-space skipping over a distance field: per voxel the chessboard
+/// distance (in voxels, capped at 255) to the nearest voxel that could stop a ray, built once from
+/// the grid (a two-pass chamfer, exact for this metric). Where that distance D is at least 3, the
+/// ray jumps (D - 1) voxel edges along itself from where it leaves the current voxel (every voxel
+/// it passes on the way lies within D - 1 voxels of the current one, hence is free) and resumes the
+/// traversal in the voxel it lands in, with castRay's tMax expressions for that voxel; elsewhere it
+/// steps voxel by voxel as DenseRayCaster. Same setup, borders, tie rule, range and bounds tests as
+/// DenseRayCaster (the end of each ray runs its exact slow loop), so the hits are the same except
+/// where the recomputed tMax and the walk's repeated additions round differently across an exact
+/// tie (rays from voxel centres along rational diagonals): on the benchmark's rays it agrees with
+/// castRay at >= 99.5 % (measured: every ray). The field is derived from the grid at construction:
+/// call refresh() after changing the grid. Thread-safe (const).
+/// Measured (bench `raycast`, keys raycast.ratio_skip beside raycast.ratio, loaded 2-core
+/// machine): about half the dense caster's speed on the factory (ratio 8.3-9.4 against the dense
+/// caster's 16.3-17.4 in the same runs; block-OR skipping at 8^3 was slower still, 4.4 vs 9.5):
+/// the jumps and the branchy walk between them cost more than the SSE rounds they replace. The
+/// dense caster stays the hot path; this one is kept as the measured alternative.
+class SkipRayCaster final : public RayCaster {
+ public:
+  explicit SkipRayCaster(const StateGrid& grid);
+  /// Rebuilds the distance fields from the grid (after the grid changed).
+  void refresh();
+  RayHit cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+              const CastQuery& query) const override;
+  void castMany(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& directions,
+                const CastQuery& query, std::vector<RayHit>& out) const override;
+  std::string name() const override { return "skip-dda"; }
+  const world::GridGeometry& geometry() const override { return grid_.geometry(); }
+  /// Chessboard distance in voxels (0: the voxel itself stops rays; 255: 255 or more) to the
+  /// nearest occupied voxel, or (stop_at_unknown) occupied or unknown one; x fastest.
+  const std::vector<std::uint8_t>& distances(bool stop_at_unknown) const {
+    return stop_at_unknown && has_unknown_ ? dist_unknown_ : dist_;
+  }
+
+ private:
+  const StateGrid& grid_;
+  bool has_unknown_ = false;
+  std::vector<std::uint8_t> dist_, dist_unknown_;
+};
+
 /// Many rays from one origin through a StateGrid, each with its own max range, with the per-origin
 /// setup of DenseRayCaster::cast done once (the exact voxel-to-SP visibility casts about 10^6 rays
 /// per scanning-position candidate). cast(d, r) returns exactly DenseRayCaster::cast(origin, d,
