@@ -8,6 +8,7 @@
 #include "ess/io/fs.hpp"
 #include "ess/io/world_io.hpp"
 #include "ess/pipeline/world_generate.hpp"
+#include "bench_offline.hpp"
 #include "bench_check.hpp"
 #include "bench_lcm.hpp"
 #include "bench_nav.hpp"
@@ -65,6 +66,8 @@ Benchmarks:
   check_real          the 'real' factory (re-posed, removed, added; issue #17): the default mission, then the check (slow)
   nav                 a factory-wide path (A* with the obstacle cost vs plain Dijkstra) and MRPT's reactive step: ms, lengths
   slam_mrpt           MRPT's icp-slam application beside ess-slam on one simulated drive (the cell world): ms/scan, ATE
+  offline_mission     one Sec. 4.2.3 mission (medium factory, seed 1, comb 0, pk15, 30 scans, not saved):
+                      seconds and its profile (simulation, integration, static estimate, gain, scoring)
   slam_mrpt_factory   MRPT's icp-slam on the slam benchmark's factory drive as 2D scans (run with slam): slam.mrpt_icp_slam.*
 )";
 
@@ -128,6 +131,7 @@ const std::map<std::string, Bench>& registry() {
       {"slam", [](const Context& c) { return ess::bench::benchSlam(c.source_dir); }},
       {"nav", [](const Context& c) { return ess::bench::benchNav(c.source_dir); }},
       {"slam_mrpt", [](const Context& c) { return ess::bench::benchSlamMrpt(c.source_dir, c.scratch_dir); }},
+      {"offline_mission", [](const Context& c) { return ess::bench::benchOfflineMission(c.source_dir, c.scratch_dir); }},
       {"slam_mrpt_factory", [](const Context& c) { return ess::bench::benchSlamMrptFactory(c.source_dir, c.scratch_dir); }},
   };
   return r;

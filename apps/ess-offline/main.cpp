@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
     s["nbs.mission_time_s"] = r.mission_time_s;
     s["nbs.returned_to_start_early"] = r.returned_to_start_early;
     s["nbs.runtime_s"] = secs;
+    s.update(ess::pipeline::profileJson(r.profile));
     if (!r.scans.empty()) {
       s["coverage.S_M_terrestrial"] = r.scans.back().SM_terrestrial;
       s["coverage.S_M_lidar"] = r.scans.back().SM_lidar;

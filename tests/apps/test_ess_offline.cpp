@@ -233,8 +233,18 @@ TEST(EssOfflineSweep, RunsResumesAndSummarizes) {
     EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
   const auto rows = csv(out + "/results.csv");
   EXPECT_EQ(rows.size(), 1u + 2 * 3);  // header + 2 runs x 3 scans
+  // Simulated mission time at the end of each scan: path / speed + scans x scan duration
+  // (params/ess.ini: 0.5 m/s, 180 s), so growing by at least 180 s per scan within a run.
+  ASSERT_EQ(rows[0].back(), "mission_time_s");
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const double t_s = std::stod(rows[i].back()), path = rows[i][9].empty() ? 0.0 : std::stod(rows[i][9]);
+    const int scan = std::stoi(rows[i][7]);
+    EXPECT_NEAR(t_s, path / 0.5 + 180.0 * scan, 0.1) << i;
+  }
   const std::string md = ess::io::readFile(out + "/summary.md");
   EXPECT_NE(md.find("| pk | 0 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("against simulated mission time"), std::string::npos) << md;
+  EXPECT_NE(md.find("h of mission time the highest mean S_M is"), std::string::npos) << md;
   // Resumption: nothing is run again; a run without its summary is.
   const auto b = runTool("ess-offline", "sweep " + matrix + " --out " + out, t);
   ASSERT_EQ(b.status, 0) << b.err;

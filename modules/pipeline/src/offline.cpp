@@ -167,6 +167,19 @@ OfflineWorlds loadOfflineWorlds(const std::string& prior_dir, const std::string&
                        voxelized(prior_scene, geo), pw.hall.start_xy};
 }
 
+Json profileJson(const MissionProfile& p) {
+  Json j = Json::object();
+  j["profile.setup_s"] = p.setup_s;
+  j["profile.simulation_s"] = p.simulation_s;
+  j["profile.integration_s"] = p.integration_s;
+  j["profile.static_estimate_s"] = p.static_s;
+  j["profile.gain_s"] = p.gain_s;
+  j["profile.scoring_s"] = p.scoring_s;
+  j["profile.outputs_s"] = p.outputs_s;
+  j["profile.total_s"] = p.total_s;
+  return j;
+}
+
 namespace {
 // The mission itself (runOffline around it keeps mission.status).
 OfflineResult runMission(const std::string& prior_dir, const std::string& truth_dir, const OfflineParams& P,
@@ -236,9 +249,15 @@ namespace {
 
 OfflineResult runMission(const std::string& prior_dir, const std::string& truth_dir, const OfflineParams& P,
                          const std::string& run_dir, const std::function<void(std::size_t, std::size_t)>& progress) {
+  using Clock = std::chrono::steady_clock;
+  const auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  const auto t_start = Clock::now();
   const OfflineWorlds w = loadOfflineWorlds(prior_dir, truth_dir, P.resolution_m);
   const sim::AngComb comb = offlineScanners(P);
   mission::MissionCore core(w.prior, w.start_xy, missionConfigOf(P, comb), steadyStopwatch());
+  MissionProfile prof;
+  prof.setup_s = since(t_start);
+  double outputs_s = 0;
   OfflineRobot robot(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m, P.pose_error);
   // Scans of an interrupted run that prepareOfflineRunDir(..., resume) kept are read back.
   if (P.save_scans) robot.reuseScansFrom(run_dir + "/scans");
@@ -247,7 +266,9 @@ OfflineResult runMission(const std::string& prior_dir, const std::string& truth_
   OfflineResult R;
   std::vector<std::vector<Eigen::Vector2i>> legs;  // for the picture
   for (;;) {
+    const auto t_next = Clock::now();
     const mission::Action a = core.next();
+    prof.gain_s += since(t_next);
     for (const auto& note : a.notes) log::info(note);
     if (a.kind == mission::Action::Kind::Done) break;
     if (a.kind != mission::Action::Kind::ScanHere) {
@@ -257,7 +278,11 @@ OfflineResult runMission(const std::string& prior_dir, const std::string& truth_
     }
     auto s = robot.scan(a, core);
     ScanRecord& rec = s.record;
-    if (P.save_scans) rec.scan_file = saveScan(run_dir, s);
+    if (P.save_scans) {
+      const auto t_save = Clock::now();
+      rec.scan_file = saveScan(run_dir, s);
+      outputs_s += since(t_save);
+    }
     log::info("scan ", rec.index, " (", rec.phase, ") at (", rec.xy.x(), ", ", rec.xy.y(), "): S_M terrestrial ",
               rec.SM_terrestrial, ", lidar ", rec.SM_lidar, ", path ", rec.path_m, " m");
     R.scans.push_back(rec);
@@ -272,6 +297,7 @@ OfflineResult runMission(const std::string& prior_dir, const std::string& truth_
   R.mean_decision_s = core.decisionTimes().empty() ? 0.0 : sum / static_cast<double>(core.decisionTimes().size());
 
   // Outputs.
+  const auto t_out = Clock::now();
   writeCsvs(run_dir, R.scans);
   writeTree(run_dir + "/dynamic.bt", core.dynamicModel());
   writeTree(run_dir + "/static.bt", core.staticModel());
@@ -280,6 +306,14 @@ OfflineResult runMission(const std::string& prior_dir, const std::string& truth_
   std::snprintf(title, sizeof title, "%s: %s, %zu scans, path %.1f m", fs::path(truth_dir).filename().c_str(),
                 toString(P.mission.strategy), R.scans.size(), R.path_length_m);
   drawPictures(run_dir, w, R, legs, title);
+  const MissionProfile& rp = robot.profile();
+  prof.simulation_s = rp.simulation_s;
+  prof.integration_s = rp.integration_s;
+  prof.static_s = rp.static_s;
+  prof.scoring_s = rp.scoring_s;
+  prof.outputs_s = outputs_s + since(t_out);
+  prof.total_s = since(t_start);
+  R.profile = prof;
   return R;
 }
 

@@ -8,12 +8,21 @@
 
 #include "ess/nbs/coverage.hpp"
 
+#include <chrono>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 namespace ess::pipeline {
 
 namespace {
+// Adds the wall time of its scope to a profile field.
+struct Timed {
+  double& acc;
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  explicit Timed(double& a) : acc(a) {}
+  ~Timed() { acc += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+};
 // Scan noise seeds of ess-offline: per SP scan index (LiDAR 2k, terrestrial 2k + 1) and per scan
 // while driving.
 constexpr std::uint64_t kSeedStride = 1000003ULL;
@@ -60,7 +69,12 @@ void OfflineRobot::drive(const mission::Action& go, mission::MissionCore& core) 
       const Eigen::Vector2d d = go.path.xy[k + 1] - go.path.xy[k - 1];
       const auto pose = comb_.lidar.sensorPose(xy.x(), xy.y(), std::atan2(d.y(), d.x()));
       ++drive_scans_;
-      const auto scan = sim::simulateScan(mesh_, comb_.lidar, pose, seed_ * kSeedStride + kDriveSeedOffset + 7 * drive_scans_);
+      sim::SimulatedScan scan;
+      {
+        Timed t(prof_.simulation_s);
+        scan = sim::simulateScan(mesh_, comb_.lidar, pose, seed_ * kSeedStride + kDriveSeedOffset + 7 * drive_scans_);
+      }
+      Timed t(prof_.integration_s);
       core.onLidarScan(pose, scan.points_world);
     }
   }
@@ -116,6 +130,7 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
   const auto lpose = comb_.lidar.sensorPose(at.xy.x(), at.xy.y(), at.yaw_rad);
   SpScans s;
   s.terrestrial_pose = comb_.terrestrial.sensorPose(at.xy.x(), at.xy.y(), at.yaw_rad);
+  auto t_sim = std::make_unique<Timed>(prof_.simulation_s);
   const auto lscan = sim::simulateScan(mesh_, comb_.lidar, lpose, seed_ * kSeedStride + 2 * index);
   s.reused = readBack(index, s);
   if (!s.reused) {
@@ -136,9 +151,16 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
     s.truth.pose = s.terrestrial_pose;
     s.truth.labels = std::move(g.labels);
   }
-  core.onLidarScan(lpose, lscan.points_world);
-  ter_.integrateScan(s.terrestrial_pose, s.terrestrial.points_world, ter_opt_);
-  core.onTerrestrialScanDone();
+  t_sim.reset();
+  {
+    Timed t(prof_.integration_s);
+    core.onLidarScan(lpose, lscan.points_world);
+    ter_.integrateScan(s.terrestrial_pose, s.terrestrial.points_world, ter_opt_);
+  }
+  {
+    Timed t(prof_.static_s);
+    core.onTerrestrialScanDone();
+  }
 
   const mission::ScanPosition& sp = core.scans().back();
   ScanRecord& r = s.record;
@@ -151,6 +173,7 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
   r.part = sp.part;
   r.lidar_points = lscan.size();
   r.terrestrial_points = s.terrestrial.size();
+  Timed t_score(prof_.scoring_s);
   const auto ct = nbs::compareModels(truth_, ter_.grid());
   const auto cl = nbs::compareModels(truth_, core.dynamicModel());
   r.S_terrestrial = nbs::similarityS(ct);

@@ -219,11 +219,8 @@ bool runDone(const std::string& out, const SweepRun& r) { return fs::exists(out 
 
 // One run into out/<id> (and its truth world under out/worlds/): nothing else is written, so runs
 // may go in any order and on any engine.
-void runOne(const Matrix& M, const SweepRun& r, const std::string& out) {
-  const std::string dir = out + "/" + r.id;
-  const std::string truth = truthDirOf(r, out);
-  fs::create_directories(out + "/worlds");
-  prepareTruth(r, truth);
+// The parameters of one run: the base file, the run's settings, [sweep], then its variant.
+OfflineParams runParams(const Matrix& M, const SweepRun& r) {
   EssParams ep = readEssParams(M.base);
   sim::applyAngComb(ep.sensors, r.ang_comb);
   ep.sensors.robot.terrestrial_height_m = ep.sensors.robot.lidar_height_m = r.sensor_height_m;
@@ -231,7 +228,15 @@ void runOne(const Matrix& M, const SweepRun& r, const std::string& out) {
   ep.mission.pk.seed = static_cast<std::uint64_t>(r.seed);
   applyOverrides(M.doc, "sweep", ep);
   applyOverrides(M.doc, "variant." + r.variant, ep);
-  const OfflineParams p = ep.offline();
+  return ep.offline();
+}
+
+void runOne(const Matrix& M, const SweepRun& r, const std::string& out) {
+  const std::string dir = out + "/" + r.id;
+  const std::string truth = truthDirOf(r, out);
+  fs::create_directories(out + "/worlds");
+  prepareTruth(r, truth);
+  const OfflineParams p = runParams(M, r);
   if (fs::exists(dir)) fs::remove_all(dir);  // an unfinished run starts again
   const auto res = runOffline(r.world, truth, p, dir);
   Json j = Json::object();
@@ -246,6 +251,7 @@ void runOne(const Matrix& M, const SweepRun& r, const std::string& out) {
     j["coverage.S_M_terrestrial"] = res.scans.back().SM_terrestrial;
     j["coverage.S_M_lidar"] = res.scans.back().SM_lidar;
   }
+  j.update(profileJson(res.profile));  // wall times: not merged into results.csv
   io::writeFileAtomic(dir + "/summary.json", j.dump(2) + "\n");  // written last: marks the run done
   markOfflineDone(dir);
 }
@@ -403,7 +409,10 @@ SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::st
   const auto& runs = M.runs;
   // One CSV of every scan of every run.
   std::ostringstream csv;
-  csv << "run,variant,world,disturbance,ang_comb,sensor_height_m,seed,scan,phase,path_m,S_terrestrial,S_M_terrestrial,S_lidar,S_M_lidar\n";
+  csv << "run,variant,world,disturbance,ang_comb,sensor_height_m,seed,scan,phase,path_m,S_terrestrial,S_M_terrestrial,S_lidar,S_M_lidar,mission_time_s\n";
+  // Coverage against simulated mission time (driving + scanning) per (variant, comb): per run the
+  // (time at the end of each scan, S_M terrestrial) steps.
+  std::map<std::pair<std::string, int>, std::vector<std::vector<std::pair<double, double>>>> timed;
   // Mean S_M terrestrial per (variant, comb) and scan; final values per run.
   std::map<std::pair<std::string, int>, std::vector<std::pair<double, int>>> curves;
   std::ostringstream runs_table;
@@ -413,13 +422,20 @@ SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::st
     const auto m = io::readCsvFile(dir + "/metrics.csv");
     const auto sp = io::readSpsCsv(dir + "/sps.csv");
     auto& curve = curves[{r.variant, r.ang_comb}];
+    const OfflineParams rp = runParams(M, r);
+    auto& steps = timed[{r.variant, r.ang_comb}].emplace_back();
     for (std::size_t i = 1; i < m.size() && i <= sp.size(); ++i) {
       const io::SpsRow& s = sp[i - 1];
+      // The simulated time when this scan ends: the path driven to its SP at the robot's speed,
+      // plus the scans done so far (this one included).
+      const double t_s = (s.path_m ? *s.path_m : 0.0) / rp.mission.robot_speed_mps +
+                         static_cast<double>(i) * rp.mission.scan_duration_s;
+      steps.emplace_back(t_s, std::stod(m[i][2]));
       csv << io::csvField(r.id) << "," << io::csvField(r.variant) << "," << io::csvField(fs::path(r.world).filename().string())
           << "," << io::csvField(r.disturbance) << "," << r.ang_comb << "," << r.sensor_height_m << "," << r.seed << ","
           << m[i][0] << "," << io::csvField(s.phase) << ","
           << (s.path_m ? fmt(*s.path_m) : std::string()) << "," << m[i][1]
-          << "," << m[i][2] << "," << m[i][3] << "," << m[i][4] << "\n";
+          << "," << m[i][2] << "," << m[i][3] << "," << m[i][4] << "," << fmt(t_s, 1) << "\n";
       if (curve.size() < i) curve.emplace_back(0.0, 0);
       curve[i - 1].first += std::stod(m[i][2]);
       curve[i - 1].second += 1;
@@ -538,6 +554,34 @@ SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::st
       md << "- `" << name << "`: the finer LiDAR (comb 0 minus comb 1) changes S_M by " << fmt(mean_diff, 4)
          << " on average over the " << k << " scans and by " << fmt(at(v0, k) - at(v1, k), 4) << " at the last.\n";
     }
+  // Coverage against simulated mission time: S_M of the last scan ended by each checkpoint (0
+  // before the first), averaged over the runs of a (variant, comb).
+  md << "\n## S_M (terrestrial) against simulated mission time (driving + scanning)\n\n"
+     << "Mean over the runs of the S_M reached by the scans ended by each time (`mission_time_s` in results.csv).\n\n"
+     << "| variant | Ang comb | 0.5 h | 1 h | 1.5 h | 2 h | 3 h | mission time of the last scan (h) |\n|---|---|---|---|---|---|---|---|\n";
+  const double checkpoints[] = {1800, 3600, 5400, 7200, 10800};
+  std::map<double, std::pair<std::string, double>> best_at;  // checkpoint -> best variant/comb and its S_M
+  for (const auto& [key, runs_steps] : timed) {
+    md << "| " << key.first << " | " << key.second;
+    for (double T : checkpoints) {
+      double sum = 0;
+      for (const auto& st : runs_steps) {
+        double v = 0;
+        for (const auto& [t_s, sm] : st)
+          if (t_s <= T) v = sm;
+        sum += v;
+      }
+      const double mean_v = runs_steps.empty() ? 0.0 : sum / static_cast<double>(runs_steps.size());
+      md << " | " << fmt(mean_v);
+      auto& b = best_at[T];
+      if (mean_v > b.second) b = {key.first + " (comb " + std::to_string(key.second) + ")", mean_v};
+    }
+    double last = 0;
+    for (const auto& st : runs_steps) last += st.empty() ? 0.0 : st.back().first;
+    md << " | " << fmt(runs_steps.empty() ? 0.0 : last / static_cast<double>(runs_steps.size()) / 3600.0, 2) << " |\n";
+  }
+  for (const auto& [T, b] : best_at)
+    if (!b.first.empty()) md << "- After " << fmt(T / 3600.0, 1) << " h of mission time the highest mean S_M is `" << b.first << "`: " << fmt(b.second) << ".\n";
   md << "\n## Runs\n\n" << runs_table.str();
   S.markdown = out + "/summary.md";
   io::writeFileAtomic(S.markdown, md.str());

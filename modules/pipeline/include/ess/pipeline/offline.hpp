@@ -78,6 +78,19 @@ struct ScanRecord {
   int part = -1;              ///< NBS model part the SP was chosen in (nbs_division), -1 none
 };
 
+/// Where a mission's wall time went (steady clock, seconds; for the summary and the benchmark,
+/// never for a decision).
+struct MissionProfile {
+  double setup_s = 0;        ///< worlds loaded and voxelized, the core built (the PK plan included)
+  double simulation_s = 0;   ///< scans ray traced on the truth mesh (LiDAR while driving and at SPs, terrestrial)
+  double integration_s = 0;  ///< scans into the models (dynamic model: core.onLidarScan; the terrestrial model)
+  double static_s = 0;       ///< the static estimate (core.onTerrestrialScanDone)
+  double gain_s = 0;         ///< the decisions (core.next(): NBS gains, frontier, paths)
+  double scoring_s = 0;      ///< S and S_M after every scan (compareModels against the truth)
+  double outputs_s = 0;      ///< trees, CSVs, pictures, scan files
+  double total_s = 0;        ///< the whole mission (runOffline)
+};
+
 struct OfflineResult {
   std::vector<ScanRecord> scans;
   double path_length_m = 0;   ///< including the return to the start
@@ -85,7 +98,10 @@ struct OfflineResult {
   double mean_decision_s = 0;
   double mission_time_s = 0;  ///< simulated: path / speed + scans x scan duration
   std::string stop_reason;
+  MissionProfile profile;     ///< wall time per part (not a result: varies with the machine)
 };
+/// The profile as summary keys "profile.<part>_s".
+Json profileJson(const MissionProfile& p);
 
 /// Runs one mission. `prior_dir` and `truth_dir` are world directories (the truth usually a
 /// disturbed copy of the prior). Writes into `run_dir` (created): mission.status (state = running

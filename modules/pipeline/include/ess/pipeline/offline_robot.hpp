@@ -47,6 +47,8 @@ class OfflineRobot {
 
   /// Every terrestrial scan integrated (as the LiDAR's model, without filters).
   const raycast::StateGrid& terrestrialModel() const { return ter_.grid(); }
+  /// Wall time of the robot's parts so far (simulation, integration, static estimate, scoring).
+  const MissionProfile& profile() const { return prof_; }
 
  private:
   bool readBack(std::uint64_t index, SpScans& s) const;
@@ -60,6 +62,7 @@ class OfflineRobot {
   nbs::DynamicModel ter_;
   nbs::IntegrateOptions ter_opt_;
   std::uint64_t drive_scans_ = 0;
+  MissionProfile prof_;
 };
 
 /// "scans/scan_NN.pcd": where an offline mission keeps its terrestrial scan number `index` (its
