@@ -79,8 +79,8 @@ class DenseRayCaster final : public RayCaster {
 /// castRay at >= 99.5 % (measured: every ray). The field is derived from the grid at construction:
 /// call refresh() after changing the grid. Thread-safe (const).
 /// Measured (bench `raycast`, keys raycast.ratio_skip beside raycast.ratio, loaded 2-core
-/// machine): about half the dense caster's speed on the factory (ratio 8.3-9.4 against the dense
-/// caster's 16.3-17.4 in the same runs; block-OR skipping at 8^3 was slower still, 4.4 vs 9.5):
+/// machine): 0.5-0.9x the dense caster's speed on the factory (ratio 8.3-9.4 against the dense
+/// caster's 16.3-17.4 in two runs, 8.6 vs 9.3 in a third; block-OR skipping at 8^3: 4.4 vs 9.5):
 /// the jumps and the branchy walk between them cost more than the SSE rounds they replace. The
 /// dense caster stays the hot path; this one is kept as the measured alternative.
 class SkipRayCaster final : public RayCaster {
