@@ -62,7 +62,14 @@ Json benchScanIo(const std::string& source_dir, const std::string& scratch_dir) 
     j["scan_io.truth_bytes_" + tag] = static_cast<unsigned long>(fs::file_size(truth));
     j["scan_io.write_s_" + tag] = write_s;
     j["scan_io.target_bytes_" + tag] = res == 0.1 ? 40e6 : 150e6;
+    // Format 2 of the same scan (x y z intensity, binary_compressed: ESS before the range layout).
+    const std::string pcd2 = dir + "/scan_" + tag + "_format2.pcd";
+    const auto t_w2 = Clock::now();
+    io::legacy::writeScanFormat2(pcd2, a.scan);
+    j["scan_io.format2_write_s_" + tag] = since(t_w2);
+    j["scan_io.format2_bytes_per_scan_" + tag] = static_cast<unsigned long>(fs::file_size(pcd2));
     if (res == 0.05) {  // the sizes only: the reading times are compared at 0.1 deg
+      fs::remove(pcd2);
       fs::remove(pcd);
       fs::remove(truth);
       continue;
@@ -72,6 +79,11 @@ Json benchScanIo(const std::string& source_dir, const std::string& scratch_dir) 
     if (n != s.size()) throw std::logic_error("bench scan_io: the scan read back differs");
     j["scan_io.read_points_s_" + tag] = best(3, [&] { n = io::readScanPoints(pcd).points.size(); });
     j["scan_io.read_header_s_" + tag] = best(3, [&] { io::readScanHeader(pcd); });
+    // Format 2 read by the same readers (old run directories).
+    j["scan_io.format2_read_s_" + tag] = best(3, [&] { n = io::readScan(pcd2).returns(); });
+    if (n != s.size()) throw std::logic_error("bench scan_io: the format-2 scan read back differs");
+    j["scan_io.format2_read_points_s_" + tag] = best(3, [&] { n = io::readScanPoints(pcd2).points.size(); });
+    fs::remove(pcd2);
     // The baseline: the same returns in the world frame with their labels, binary PLY (ESS before #13).
     const std::string ply = dir + "/scan_" + tag + ".ply";
     const auto t_lw = Clock::now();
@@ -82,6 +94,9 @@ Json benchScanIo(const std::string& source_dir, const std::string& scratch_dir) 
     j["scan_io.baseline_read_points_s_" + tag] = best(3, [&] { n = io::legacy::readScanPoints(ply).points.size(); });
     j["scan_io.read_speed_vs_baseline_" + tag] =
         j["scan_io.baseline_read_points_s_" + tag].get<double>() / j["scan_io.read_points_s_" + tag].get<double>();
+    j["scan_io.read_scan_speed_vs_baseline_" + tag] =
+        j["scan_io.baseline_read_s_" + tag].get<double>() / j["scan_io.read_s_" + tag].get<double>();
+    j["scan_io.target_read_speed_vs_baseline"] = 1.0;  // at least as fast as the reader before #13
     fs::remove(ply);
     fs::remove(pcd);
     fs::remove(truth);

@@ -14,6 +14,7 @@
 namespace {
 const char* kUsage = R"(usage: ess-register RUN_DIR --prior WORLD_DIR --out OUT_DIR [--params FILE] [--summary FILE]
                     [--evaluate-truth] [--force]
+       ess-register RUN_DIR --export-ply OUT_DIR [--force]
 
 Registers the terrestrial scans of a run the way Leica Cyclone REGISTER 360 does, then anchors
 them to the hall: overlapping scans are paired from the poses they carry (the estimated ones) and
@@ -32,6 +33,9 @@ placed. RUN_DIR is a mission directory with scans/ (ess-offline, the robot) or t
                      truth files beside the scans (scan_NN.truth) and add registration.pose_error_*
                      to the summary and the report; the registration itself never reads them
   --force            replace an existing OUT_DIR
+  --export-ply DIR   for viewers (CloudCompare, MeshLab, pcl_viewer): write each scan as DIR/scan_NN.ply
+                     (hall-frame float x y z, uchar intensity) at its registered pose from
+                     RUN_DIR/registration/poses.csv, else at the pose in the file; then exit
 
 Writes OUT_DIR (atomically: nothing on failure): poses.csv (scan,status,x_m,y_m,z_m,qw,qx,qy,qz:
 scanner -> hall; status registered or failed, a failed scan's row holds the pose it carried and is
@@ -44,7 +48,7 @@ Exit status: 0 done (also when some scans failed: see poses.csv), 1 error, 2 usa
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "force", "print-params", "evaluate-truth"}, {"prior", "out", "params", "summary"});
+    ess::Args a(argc, argv, 1, {"help", "force", "print-params", "evaluate-truth"}, {"prior", "out", "params", "summary", "export-ply"});
     if (a.flag("help")) {
       std::cout << kUsage;
       return 0;
@@ -55,6 +59,12 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (a.positional().size() != 1) throw ess::UsageError("expected one RUN_DIR");
+    if (a.has("export-ply")) {
+      const std::size_t n = ess::regjob::exportPly(a.positional()[0], a.get("export-ply", ""), a.flag("force"),
+                                                   [](const std::string& s) { ess::log::info(s); });
+      std::printf("register: %zu scans exported to %s\n", n, a.get("export-ply", "").c_str());
+      return 0;
+    }
     if (!a.has("prior")) throw ess::UsageError("--prior WORLD_DIR is required");
     if (!a.has("out")) throw ess::UsageError("--out OUT_DIR is required");
     ess::regjob::RegisterJobOptions opt;

@@ -176,6 +176,7 @@ TEST(EssCheck, BadInputsGiveClearErrorsAndNoOutput) {
     far.cols = 2;
     const float nan = std::numeric_limits<float>::quiet_NaN();
     far.points = {{500, 0, 0}, {nan, nan, nan}};
+    far.layout = {0.0, 1.0, 90.0, 1.0};  // cell 0: the horizon at azimuth 0 (+x)
     far.pose_kind = ess::io::PoseKind::GroundTruth;
     ess::io::writeScan(t / "empty/scans/scan_01.pcd", far);
   }

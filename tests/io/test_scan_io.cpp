@@ -1,5 +1,6 @@
-// The scan format of issue #13 (docs/scan-format.md): an organised binary_compressed PCD in the
-// scanner frame with its estimated pose, the truth beside it, and every bad file refused naming it.
+// The scan format of issue #13 (docs/scan-format.md): an organised PCD of ranges and intensities in
+// the scanner frame with its grid layout and estimated pose (format 3), the truth beside it, the
+// files of format 2 (x y z, binary_compressed) still read, and every bad file refused naming it.
 #include "ess/common/error.hpp"
 #include "ess/io/legacy_scan_io.hpp"
 #include "ess/io/scan_io.hpp"
@@ -46,6 +47,13 @@ io::Scan someScan() {
     }
   s.pose = somePose();
   s.meta = {{"sensor", "terrestrial"}, {"h_res_deg", "4"}};
+  s.layout = {0.0, 4.0, 2.25, 4.5};  // the directions above
+  return s;
+}
+
+// What the file holds of `s`: each point as its range along its cell's direction.
+io::Scan stored(io::Scan s) {
+  io::snapToStored(s);
   return s;
 }
 
@@ -88,17 +96,31 @@ TEST(ScanFormat, RoundTripKeepsGridPoseKindAndMeta) {
     s.pose_kind = k;
     const std::string path = dir / (std::string("s_") + io::toString(k) + ".pcd");
     io::writeScan(path, s);
-    expectSame(s, io::readScan(path));
+    const io::Scan back = io::readScan(path);
+    expectSame(stored(s), back);
+    // Snapping moves a point by float rounding only: the layout describes the points' directions.
+    for (std::size_t i = 0; i < s.points.size(); ++i)
+      if (s.hasReturn(i)) ASSERT_LT((s.points[i] - back.points[i]).norm(), 1e-5f) << i;
+    EXPECT_EQ(back.layout.polar_step_deg, 4.5);
+    // Written again, a scan read back keeps its bits (so does a snapped one: expectSame above).
+    // (the data; the VIEWPOINT's last digits may move through the quaternion and back).
+    io::writeScan(path + ".again.pcd", back);
+    auto data = [](const std::string& text) { return text.substr(text.find("DATA binary\n")); };
+    EXPECT_TRUE(data(fileText(path + ".again.pcd")) == data(fileText(path)));
+    EXPECT_EQ(back.layout.azimuth0_deg, 0.0);
     const io::ScanHeader h = io::readScanHeader(path);
     EXPECT_EQ(h.rows, 40u);
     EXPECT_EQ(h.cols, 90u);
     EXPECT_EQ(h.pose_kind, k);
     EXPECT_EQ(h.meta.at("sensor"), "terrestrial");
-    // The header is a PCD any reader understands: organised, binary_compressed, pose in VIEWPOINT.
+    EXPECT_EQ(h.format, 3);
+    EXPECT_EQ(h.layout.azimuth_step_deg, 4.0);
+    // The header is a PCD any reader understands: organised, binary, pose in VIEWPOINT.
     const std::string text = fileText(path);
     EXPECT_NE(text.find("WIDTH 90\nHEIGHT 40\n"), std::string::npos);
-    EXPECT_NE(text.find("FIELDS x y z intensity\n"), std::string::npos);
-    EXPECT_NE(text.find("DATA binary_compressed\n"), std::string::npos);
+    EXPECT_NE(text.find("FIELDS range intensity\nSIZE 4 1\nTYPE F U\n"), std::string::npos);
+    EXPECT_NE(text.find("# ess grid azimuth0_deg 0 azimuth_step_deg 4 polar0_deg 2.25 polar_step_deg 4.5\n"), std::string::npos);
+    EXPECT_NE(text.find("DATA binary\n"), std::string::npos);
     EXPECT_NE(text.find(std::string("# ess pose_kind ") + io::toString(k) + "\n"), std::string::npos);
     EXPECT_NE(text.find("VIEWPOINT 12.5 -3.25 1 "), std::string::npos);
   }
@@ -107,7 +129,7 @@ TEST(ScanFormat, RoundTripKeepsGridPoseKindAndMeta) {
 
 TEST(ScanFormat, ReadScanPointsTransformsByTheFilePoseOrAGivenOne) {
   test::TempDir dir;
-  const io::Scan s = someScan();
+  const io::Scan s = stored(someScan());
   io::writeScan(dir / "s.pcd", s);
   const io::ScanPoints own = io::readScanPoints(dir / "s.pcd");
   EXPECT_EQ(own.points, io::worldPoints(s, s.pose));
@@ -127,15 +149,57 @@ TEST(ScanFormat, ReadScanPointsTransformsByTheFilePoseOrAGivenOne) {
   EXPECT_LT(above, own.points.size());
 }
 
-TEST(ScanFormat, NanCellsAndRunsCompress) {
+TEST(ScanFormat, FiveBytesACellAndNanCells) {
   test::TempDir dir;
   io::Scan s = someScan();
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (std::size_t i = 0; i < s.points.size() / 2; ++i) s.points[i] = Eigen::Vector3f(nan, nan, nan);
   io::writeScan(dir / "half.pcd", s);
-  // 13 bytes a cell uncompressed; half the grid without returns costs almost nothing.
-  EXPECT_LT(std::filesystem::file_size(dir / "half.pcd"), 13u * s.points.size() * 6u / 10u);
-  expectSame(s, io::readScan(dir / "half.pcd"));
+  // 4 bytes of range + 1 of intensity a cell, with or without a return, plus the header.
+  const std::string text = fileText(dir / "half.pcd");
+  const std::size_t data_at = text.find("DATA binary\n") + std::string("DATA binary\n").size();
+  EXPECT_EQ(text.size() - data_at, 5u * s.points.size());
+  EXPECT_LT(data_at, 1000u);
+  expectSame(stored(s), io::readScan(dir / "half.pcd"));
+}
+
+// The scanner-frame files of format 2 (x y z intensity, binary_compressed: the ESS before the
+// range layout) are still read, point for point, by both readers.
+TEST(ScanFormat, FormatTwoFilesAreStillRead) {
+  test::TempDir dir;
+  const io::Scan s = someScan();
+  io::legacy::writeScanFormat2(dir / "v2.pcd", s);
+  EXPECT_NE(fileText(dir / "v2.pcd").find("FIELDS x y z intensity\n"), std::string::npos);
+  const io::Scan back = io::readScan(dir / "v2.pcd");
+  expectSame(s, back);  // exact: format 2 stores the floats
+  EXPECT_FALSE(back.layout.valid());
+  EXPECT_EQ(io::readScanHeader(dir / "v2.pcd").format, 2);
+  EXPECT_EQ(io::readScanPoints(dir / "v2.pcd").points, io::worldPoints(s, s.pose));
+  // Format 3 of the same scan: the same points to float rounding, 5 instead of 13 bytes a cell.
+  io::writeScan(dir / "v3.pcd", s);
+  const auto p2 = io::readScanPoints(dir / "v2.pcd").points, p3 = io::readScanPoints(dir / "v3.pcd").points;
+  ASSERT_EQ(p2.size(), p3.size());
+  for (std::size_t k = 0; k < p2.size(); ++k) ASSERT_LT((p2[k] - p3[k]).norm(), 2e-5f) << k;
+}
+
+// The writer needs the grid's layout and refuses a point that does not lie along its cell.
+TEST(ScanFormat, WriterNeedsALayoutThatFitsThePoints) {
+  test::TempDir dir;
+  io::Scan s = someScan();
+  s.layout = {};
+  EXPECT_THROW(io::writeScan(dir / "a.pcd", s), std::invalid_argument);
+  s = someScan();
+  s.layout.azimuth0_deg = 30.0;  // every column 30 deg off
+  try {
+    io::writeScan(dir / "a.pcd", s);
+    ADD_FAILURE() << "a layout 30 deg off was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("off its cell's direction"), std::string::npos) << e.what();
+  }
+  s = someScan();
+  s.points[5] *= -1.0f;  // the opposite direction
+  EXPECT_THROW(io::writeScan(dir / "a.pcd", s), std::invalid_argument);
+  EXPECT_FALSE(std::filesystem::exists(dir / "a.pcd"));
 }
 
 TEST(ScanFormat, TruthFileRoundTripAndPath) {
@@ -165,8 +229,10 @@ TEST(ScanFormat, BadFilesAreErrorsNamingTheFile) {
   test::TempDir dir;
   io::writeScan(dir / "good.pcd", someScan());
   const std::string good = fileText(dir / "good.pcd");
-  const auto data_at = good.find("DATA binary_compressed\n") + std::string("DATA binary_compressed\n").size();
-  const std::string head = good.substr(0, data_at), data = good.substr(data_at);
+  io::legacy::writeScanFormat2(dir / "good2.pcd", someScan());
+  const std::string good2 = fileText(dir / "good2.pcd");
+  const auto data_at = good2.find("DATA binary_compressed\n") + std::string("DATA binary_compressed\n").size();
+  const std::string head = good2.substr(0, data_at), data = good2.substr(data_at);
   auto variant = [&](const std::string& name, const std::string& text, const std::string& what) {
     const std::string p = dir / name;
     test::writeText(p, text);
@@ -181,11 +247,24 @@ TEST(ScanFormat, BadFilesAreErrorsNamingTheFile) {
   variant("grid.pcd", replaced(good, "WIDTH 90", "WIDTH 91"), "not a grid");
   variant("kw.pcd", replaced(good, "VERSION 0.7", "VERSON 0.7"), "unexpected PCD header line");
   variant("cut.pcd", good.substr(0, good.size() - 100), "truncated");
+  variant("range.pcd", replaced(good, "TYPE F U", "TYPE I U"), "range must be F 4");
+  const auto grid_at = good.find("# ess grid"), grid_end = good.find('\n', grid_at) + 1;
+  variant("nogrid.pcd", good.substr(0, grid_at) + good.substr(grid_end), "ess grid");
+  variant("step.pcd", replaced(good, "azimuth_step_deg 4 ", "azimuth_step_deg 0 "), "steps must be positive");
+  variant("gridnum.pcd", replaced(good, "polar0_deg 2.25", "polar0_deg x"), "has no number");
+  {  // a negative range in cell 0
+    std::string neg = good;
+    const float minus = -1.0f;
+    neg.replace(good.find("DATA binary\n") + std::string("DATA binary\n").size(), 4, reinterpret_cast<const char*>(&minus), 4);
+    variant("neg.pcd", neg, "has range -1");
+  }
+  // The same for the files of format 2.
+  variant("cut2.pcd", good2.substr(0, good2.size() - 100), "truncated");
   variant("size.pcd", head + data.substr(0, 4) + std::string("\x01\x02\x03\x04", 4) + data.substr(8), "uncompressed");
   std::string corrupt = data;
   for (std::size_t i = 8; i < corrupt.size(); i += 5) corrupt[i] = static_cast<char>(0xff);
   variant("lzf.pcd", head + corrupt, "does not decode");
-  variant("xyz.pcd", replaced(good, "TYPE F F F U", "TYPE F F I U"), "x y z must be F 4");
+  variant("xyz.pcd", replaced(good2, "TYPE F F F U", "TYPE F F I U"), "x y z must be F 4");
   // A pose that is not a rotation, a NaN pose, no pose, no pose kind.
   const auto vp = good.find("\nVIEWPOINT ") + 1, vp_end = good.find('\n', vp);
   variant("rot.pcd", good.substr(0, vp) + "VIEWPOINT 1 2 3 2 0 0 0" + good.substr(vp_end), "not a rotation");

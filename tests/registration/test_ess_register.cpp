@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -40,6 +41,7 @@ ess::io::Scan gridOf(const ess::test::SimScan& s, const ess::sim::ScanSpec& spec
   g.pose = s.estimate;
   g.pose_kind = ess::io::PoseKind::Estimated;
   g.meta = {{"sensor", "terrestrial"}, {"h_res_deg", "0.3"}, {"v_res_deg", "0.3"}};
+  g.layout = {-0.5 * spec.model.h_fov_deg, spec.model.h_res_deg, spec.model.polarRangeDeg().first, spec.model.v_res_deg};
   return g;
 }
 
@@ -148,6 +150,23 @@ TEST(EssRegister, CellWorldEndToEnd) {
   EXPECT_EQ(ess::jsonFind(s, "registration.pose_error_mm_max"), nullptr);  // not without --evaluate-truth
   EXPECT_EQ(runTool("ess-register", (t / "run") + " --prior " + src("datasets/worlds/cell") + " --out " + (t / "run/scans") + " --force", t).status, 1);
   EXPECT_TRUE(fs::is_regular_file(t / "run/scans/scan_01.pcd"));
+  // --export-ply: the hall-frame points for viewers, at the registered poses now beside the scans.
+  const auto e = runTool("ess-register", (t / "run") + " --export-ply " + (t / "ply"), t);
+  ASSERT_EQ(e.status, 0) << e.err;
+  const auto reg = ess::io::readScanPoses(t / "run/registration/poses.csv");
+  for (const auto& row : reg) {
+    const std::string ply = ess::io::readFile(t / ("ply/" + fs::path(row.scan).replace_extension(".ply").string()));
+    const auto want = ess::io::readScanPoints(t / ("run/scans/" + row.scan), {}, &row.pose).points;
+    const std::string count = "element vertex " + std::to_string(want.size()) + "\n";
+    ASSERT_NE(ply.find(count), std::string::npos) << row.scan;
+    const std::size_t data = ply.find("end_header\n") + 11;
+    ASSERT_EQ(ply.size() - data, 13 * want.size());
+    Eigen::Vector3f first;
+    std::memcpy(first.data(), ply.data() + data, 12);
+    EXPECT_EQ(first, want[0]) << row.scan;
+    EXPECT_GT((first - ess::io::readScanPoints(t / ("run/scans/" + row.scan)).points[0]).norm(), 1e-3f);  // not the file's pose
+  }
+  EXPECT_EQ(runTool("ess-register", (t / "run") + " --export-ply " + (t / "ply"), t).status, 1);  // exists: --force
 }
 
 TEST(EssRegister, BadScanIsAnErrorNamingTheFileAndWritesNothing) {

@@ -3,6 +3,7 @@
 #include "ess/common/error.hpp"
 #include "ess/io/csv.hpp"
 #include "ess/io/fs.hpp"
+#include "ess/io/legacy_scan_io.hpp"
 #include "lzf.hpp"
 #include "pcd_codec.hpp"
 
@@ -37,6 +38,11 @@ bool poseKindFrom(const std::string& w, PoseKind& out) {
   return false;
 }
 
+bool ScanGridLayout::valid() const {
+  return std::isfinite(azimuth0_deg) && std::isfinite(azimuth_step_deg) && std::isfinite(polar0_deg) &&
+         std::isfinite(polar_step_deg) && azimuth_step_deg > 0.0 && polar_step_deg > 0.0;
+}
+
 std::size_t Scan::returns() const {
   std::size_t n = 0;
   for (const auto& p : points) n += p.allFinite();
@@ -69,9 +75,40 @@ std::vector<Eigen::Vector3f> worldPoints(const Scan& scan, const Eigen::Isometry
 
 namespace {
 
-constexpr const char* kFormatComment =
+constexpr const char* kFormatComment2 =
     "ess scan 2: organised grid in the scanner frame (metres); rows = polar angle from the zenith, columns = "
     "azimuth; NaN = no return; VIEWPOINT = the scanner's pose in the hall (docs/scan-format.md)";
+constexpr const char* kFormatComment3 =
+    "ess scan 3: organised grid of ranges in the scanner frame (metres); rows = polar angle from the zenith, "
+    "columns = azimuth (see ess grid); NaN = no return; VIEWPOINT = the scanner's pose in the hall "
+    "(docs/scan-format.md)";
+
+// The directions of a grid's cells, per row (sin, cos of the polar angle) and per column (cos,
+// sin of the azimuth), in float: the point of cell (r, c) with range d is
+// (d * (sp[r] * ct[c]), d * (sp[r] * st[c]), d * cp[r]), the one expression every reader and
+// snapToStored use.
+struct GridDirs {
+  std::vector<float> sp, cp, ct, st;
+  GridDirs(const ScanGridLayout& L, std::size_t rows, std::size_t cols) : sp(rows), cp(rows), ct(cols), st(cols) {
+    constexpr double kDeg = M_PI / 180.0;
+    for (std::size_t r = 0; r < rows; ++r) {
+      const double phi = (L.polar0_deg + static_cast<double>(r) * L.polar_step_deg) * kDeg;
+      sp[r] = static_cast<float>(std::sin(phi));
+      cp[r] = static_cast<float>(std::cos(phi));
+    }
+    for (std::size_t c = 0; c < cols; ++c) {
+      const double th = (L.azimuth0_deg + static_cast<double>(c) * L.azimuth_step_deg) * kDeg;
+      ct[c] = static_cast<float>(std::cos(th));
+      st[c] = static_cast<float>(std::sin(th));
+    }
+  }
+  Eigen::Vector3f point(std::size_t r, std::size_t c, float d) const {
+    return Eigen::Vector3f(d * (sp[r] * ct[c]), d * (sp[r] * st[c]), d * cp[r]);
+  }
+  Eigen::Vector3d dir(std::size_t r, std::size_t c) const {
+    return Eigen::Vector3d(double(sp[r]) * ct[c], double(sp[r]) * st[c], cp[r]);
+  }
+};
 
 std::string num(double v) {
   char b[40];
@@ -118,7 +155,7 @@ struct Parsed {
   ScanHeader header;
   detail::PcdHeader pcd;
   std::size_t n = 0;
-  Col x, y, z, intensity;
+  Col x, y, z, intensity, range;
   bool compressed = false;
   std::size_t raw_bytes = 0;  ///< uncompressed data size
 };
@@ -128,7 +165,7 @@ Parsed parseHeader(const std::string& path, detail::DataFile& file) {
   P.pcd = detail::readPcdHeader(file);
   const auto& h = P.pcd;
   ScanHeader& H = P.header;
-  bool have_kind = false, have_format = false;
+  bool have_kind = false, have_format = false, have_grid = false;
   for (const auto& c : h.comments) {
     std::istringstream s(c);
     std::string what;
@@ -143,6 +180,20 @@ Parsed parseHeader(const std::string& path, detail::DataFile& file) {
         have_kind = true;
       } else if (w == "scan") {
         have_format = true;
+        int version = 0;
+        if (s >> version) H.format = version;
+      } else if (w == "grid") {
+        std::string key;
+        double value = 0.0;
+        std::map<std::string, double> kv;
+        while (s >> key) {
+          if (!(s >> value)) throw ParseError(path, 0, "'# ess grid': '" + key + "' has no number");
+          kv[key] = value;
+        }
+        for (const char* k : {"azimuth0_deg", "azimuth_step_deg", "polar0_deg", "polar_step_deg"})
+          if (!kv.count(k)) throw ParseError(path, 0, std::string("'# ess grid' lacks ") + k);
+        H.layout = {kv["azimuth0_deg"], kv["azimuth_step_deg"], kv["polar0_deg"], kv["polar_step_deg"]};
+        have_grid = true;
       }
     } else if (what == "meta") {
       std::string rest;
@@ -196,12 +247,23 @@ Parsed parseHeader(const std::string& path, detail::DataFile& file) {
     else if (h.fields[i] == "y" && scalar) P.y = c;
     else if (h.fields[i] == "z" && scalar) P.z = c;
     else if (h.fields[i] == "intensity" && scalar) P.intensity = c;
+    else if (h.fields[i] == "range" && scalar) P.range = c;
     soa += bytes * P.n;
     aos += bytes;
   }
-  if (!P.x.present || !P.y.present || !P.z.present) throw ParseError(path, h.data_line, "PCD has no x y z fields");
-  for (const Col* c : {&P.x, &P.y, &P.z})
-    if (c->type != detail::Ty::F32) throw ParseError(path, h.data_line, "scan PCD x y z must be F 4");
+  if (P.range.present) {  // format 3
+    if (P.range.type != detail::Ty::F32) throw ParseError(path, h.data_line, "scan PCD range must be F 4");
+    if (!have_grid) throw ParseError(path, h.data_line, "a range scan needs its '# ess grid' layout comment");
+    if (!H.layout.valid())
+      throw ParseError(path, h.data_line, "'# ess grid': the steps must be positive and every number finite");
+    H.format = 3;
+  } else {  // format 2
+    if (!P.x.present || !P.y.present || !P.z.present) throw ParseError(path, h.data_line, "PCD has neither range nor x y z fields");
+    for (const Col* c : {&P.x, &P.y, &P.z})
+      if (c->type != detail::Ty::F32) throw ParseError(path, h.data_line, "scan PCD x y z must be F 4");
+    H.format = 2;
+    H.layout = ScanGridLayout{};
+  }
   P.raw_bytes = rec * P.n;
   return P;
 }
@@ -275,10 +337,43 @@ std::size_t eachReturn(const std::string& path, const Bytes& raw, const Parsed& 
   return returns;
 }
 
-}  // namespace
 
-void writeScan(const std::string& path, const Scan& scan) {
-  if (!endsWith(path, ".pcd")) throw IoError(path + ": scans are written as .pcd (organised binary_compressed PCD)");
+// Calls sink(i, p_scanner) for each cell with a return of a format-3 (range) scan, in grid order;
+// a negative or infinite range (NaN marks no return) is a ParseError. Returns the count of returns.
+template <class Sink>
+std::size_t eachRange(const std::string& path, const Bytes& raw, const Parsed& P, const GridDirs& D, Sink&& sink) {
+  std::size_t returns = 0;
+  const char* base = raw.data() + P.range.base;
+  const std::size_t stride = P.range.stride, rows = P.header.rows, cols = P.header.cols;
+  for (std::size_t r = 0, i = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < cols; ++c, ++i) {
+      float d;
+      std::memcpy(&d, base + i * stride, 4);
+      if (std::isnan(d)) continue;
+      if (!(d >= 0.0f) || std::isinf(d))
+        throw ParseError(path, 0, "cell " + std::to_string(i) + " has range " + num(d) + " (NaN marks no return)");
+      ++returns;
+      sink(i, D.point(r, c, d));
+    }
+  if (returns == 0) throw ParseError(path, 0, "empty scan: no cell of the " + std::to_string(P.header.rows) + " x " +
+                                                  std::to_string(P.header.cols) + " grid has a return");
+  return returns;
+}
+
+// The 8-bit intensity of cell i (0 when the file has none; a float one in [0, 1] or a wider
+// integer one scaled or clamped to 8 bits).
+std::uint8_t intensityAt(const Bytes& raw, const Parsed& P, std::size_t i) {
+  if (!P.intensity.present) return 0;
+  const char* at = raw.data() + P.intensity.base + i * P.intensity.stride;
+  if (P.intensity.type == detail::Ty::U8 || P.intensity.type == detail::Ty::I8) return static_cast<std::uint8_t>(*at);
+  const double v = detail::decode(at, P.intensity.type);
+  const double s8 = P.intensity.type == detail::Ty::F32 || P.intensity.type == detail::Ty::F64 ? v * 255.0 : v;
+  return static_cast<std::uint8_t>(std::clamp(std::lround(s8), 0L, 255L));
+}
+
+// The checks writeScan makes on everything but the points; the count of returns.
+std::size_t checkForWrite(const std::string& path, const Scan& scan) {
+  if (!endsWith(path, ".pcd")) throw IoError(path + ": scans are written as .pcd (organised PCD)");
   const std::size_t n = scan.rows * scan.cols;
   if (n == 0) throw std::invalid_argument("writeScan: an empty grid (" + std::to_string(scan.rows) + " x " + std::to_string(scan.cols) + ")");
   if (scan.points.size() != n || (!scan.intensity.empty() && scan.intensity.size() != n))
@@ -297,19 +392,105 @@ void writeScan(const std::string& path, const Scan& scan) {
       throw std::invalid_argument("writeScan: point " + std::to_string(i) + " is partly or wholly infinite (no return: NaN x y z)");
   }
   if (returns == 0) throw std::invalid_argument("writeScan: the scan has no return");
+  return returns;
+}
 
-  Eigen::Quaterniond q(scan.pose.linear());
-  q.normalize();
-  const Eigen::Vector3d t = scan.pose.translation();
-  std::string head = "# .PCD v0.7 - Point Cloud Data file format\n# " + std::string(kFormatComment) + "\n# ess pose_kind " +
+std::string headerStart(const Scan& scan, const char* format_comment) {
+  std::string head = "# .PCD v0.7 - Point Cloud Data file format\n# " + std::string(format_comment) + "\n# ess pose_kind " +
                      toString(scan.pose_kind) + "\n";
+  if (scan.layout.valid())
+    head += "# ess grid azimuth0_deg " + num(scan.layout.azimuth0_deg) + " azimuth_step_deg " + num(scan.layout.azimuth_step_deg) +
+            " polar0_deg " + num(scan.layout.polar0_deg) + " polar_step_deg " + num(scan.layout.polar_step_deg) + "\n";
   for (const auto& [k, v] : scan.meta) head += "# meta " + k + " " + v + "\n";
+  return head;
+}
+
+std::string viewpointLine(const Eigen::Isometry3d& pose) {
+  Eigen::Quaterniond q(pose.linear());
+  q.normalize();
+  const Eigen::Vector3d t = pose.translation();
+  return "VIEWPOINT " + num(t.x()) + " " + num(t.y()) + " " + num(t.z()) + " " + num(q.w()) + " " + num(q.x()) + " " +
+         num(q.y()) + " " + num(q.z()) + "\n";
+}
+
+// The range of each cell (NaN: no return) after checking that each point lies along its cell:
+// scan.range when every point is still D.point of it, else the points' norms.
+std::vector<float> rangesOf(const Scan& scan, const GridDirs& D) {
+  if (scan.range.size() == scan.points.size()) {
+    bool same = true;
+    for (std::size_t r = 0, i = 0; r < scan.rows && same; ++r)
+      for (std::size_t c = 0; c < scan.cols; ++c, ++i) {
+        const float d = scan.range[i];
+        const Eigen::Vector3f& p = scan.points[i];
+        if (std::isnan(d) ? p.allFinite() : !(p.allFinite() && p == D.point(r, c, d))) {
+          same = false;
+          break;
+        }
+      }
+    if (same) return scan.range;
+  }
+  const double tol_deg = std::max(scan.layout.azimuth_step_deg, scan.layout.polar_step_deg);
+  const double sin_tol = std::sin(std::min(tol_deg, 90.0) * M_PI / 180.0);
+  std::vector<float> range(scan.points.size(), std::numeric_limits<float>::quiet_NaN());
+  for (std::size_t r = 0, i = 0; r < scan.rows; ++r)
+    for (std::size_t c = 0; c < scan.cols; ++c, ++i) {
+      const Eigen::Vector3f& p = scan.points[i];
+      if (!p.allFinite()) continue;
+      const Eigen::Vector3d pd = p.cast<double>();
+      const double d = pd.norm();
+      const Eigen::Vector3d u = D.dir(r, c);
+      if (d > 0.0 && (pd.dot(u) <= 0.0 || pd.cross(u).norm() > sin_tol * d))
+        throw std::invalid_argument("writeScan: point " + std::to_string(i) + " (row " + std::to_string(r) + ", column " +
+                                    std::to_string(c) + ") lies more than " + num(tol_deg) +
+                                    " deg off its cell's direction (a wrong grid layout?)");
+      range[i] = static_cast<float>(d);
+    }
+  return range;
+}
+
+}  // namespace
+
+void snapToStored(Scan& scan) {
+  if (!scan.layout.valid()) throw std::invalid_argument("snapToStored: the scan has no valid grid layout");
+  if (scan.points.size() != scan.rows * scan.cols) throw std::invalid_argument("snapToStored: the grid's sizes disagree");
+  const GridDirs D(scan.layout, scan.rows, scan.cols);
+  scan.range = rangesOf(scan, D);
+  for (std::size_t r = 0, i = 0; r < scan.rows; ++r)
+    for (std::size_t c = 0; c < scan.cols; ++c, ++i)
+      if (!std::isnan(scan.range[i])) scan.points[i] = D.point(r, c, scan.range[i]);
+}
+
+void writeScan(const std::string& path, const Scan& scan) {
+  checkForWrite(path, scan);
+  if (!scan.layout.valid())
+    throw std::invalid_argument("writeScan: the scan has no valid grid layout (Scan::layout: positive steps, finite numbers)");
+  const std::size_t n = scan.rows * scan.cols;
+  if (5 * n > std::numeric_limits<std::uint32_t>::max()) throw std::invalid_argument("writeScan: grid too large for a PCD");
+  const GridDirs D(scan.layout, scan.rows, scan.cols);
+  const std::vector<float> range = rangesOf(scan, D);
+  std::string head = headerStart(scan, kFormatComment3);
+  head += "VERSION 0.7\nFIELDS range intensity\nSIZE 4 1\nTYPE F U\nCOUNT 1 1\n";
+  head += "WIDTH " + std::to_string(scan.cols) + "\nHEIGHT " + std::to_string(scan.rows) + "\n";
+  head += viewpointLine(scan.pose);
+  head += "POINTS " + std::to_string(n) + "\nDATA binary\n";
+  std::string content(head.size() + 5 * n, '\0');
+  std::memcpy(content.data(), head.data(), head.size());
+  char* rec = content.data() + head.size();
+  for (std::size_t i = 0; i < n; ++i, rec += 5) {
+    std::memcpy(rec, &range[i], 4);
+    rec[4] = static_cast<char>(!std::isnan(range[i]) && !scan.intensity.empty() ? scan.intensity[i] : 0);
+  }
+  writeFileAtomic(path, content);
+}
+
+void legacy::writeScanFormat2(const std::string& path, const Scan& scan) {
+  checkForWrite(path, scan);
+  const std::size_t n = scan.rows * scan.cols;
+  std::string head = headerStart(scan, kFormatComment2);
   head += "VERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 1\nTYPE F F F U\nCOUNT 1 1 1 1\n";
   head += "WIDTH " + std::to_string(scan.cols) + "\nHEIGHT " + std::to_string(scan.rows) + "\n";
-  head += "VIEWPOINT " + num(t.x()) + " " + num(t.y()) + " " + num(t.z()) + " " + num(q.w()) + " " + num(q.x()) + " " +
-          num(q.y()) + " " + num(q.z()) + "\n";
+  head += viewpointLine(scan.pose);
   head += "POINTS " + std::to_string(n) + "\nDATA binary_compressed\n";
-
   if (13 * n > std::numeric_limits<std::uint32_t>::max()) throw std::invalid_argument("writeScan: grid too large for a PCD");
   std::string raw(13 * n, '\0');
   const float qnan = std::numeric_limits<float>::quiet_NaN();
@@ -350,23 +531,40 @@ Scan readScan(const std::string& path) {
   Scan s;
   s.rows = P.header.rows;
   s.cols = P.header.cols;
+  s.layout = P.header.layout;
   s.pose = P.header.pose;
   s.pose_kind = P.header.pose_kind;
   s.meta = P.header.meta;
   const float qnan = std::numeric_limits<float>::quiet_NaN();
+  if (P.header.format == 3) {
+    s.points.resize(P.n);  // every cell is written below
+    s.intensity.resize(P.n);
+    s.range.resize(P.n);
+    const GridDirs D(s.layout, s.rows, s.cols);
+    std::size_t next = 0;  // cells before it are written
+    auto gap = [&](std::size_t upto) {
+      for (; next < upto; ++next) {
+        s.points[next] = Eigen::Vector3f(qnan, qnan, qnan);
+        s.intensity[next] = 0;
+        s.range[next] = qnan;
+      }
+    };
+    const char* range_at = raw.data() + P.range.base;
+    eachRange(path, raw, P, D, [&](std::size_t i, const Eigen::Vector3f& p) {
+      gap(i);
+      s.points[i] = p;
+      s.intensity[i] = intensityAt(raw, P, i);
+      std::memcpy(&s.range[i], range_at + i * P.range.stride, 4);
+      next = i + 1;
+    });
+    gap(P.n);
+    return s;
+  }
   s.points.assign(P.n, Eigen::Vector3f(qnan, qnan, qnan));
   s.intensity.assign(P.n, 0);
-  const bool u8 = P.intensity.present && (P.intensity.type == detail::Ty::U8 || P.intensity.type == detail::Ty::I8);
-  const bool other = P.intensity.present && !u8;
   eachReturn(path, raw, P, [&](std::size_t i, const Eigen::Vector3f& p) {
     s.points[i] = p;
-    if (u8) {
-      s.intensity[i] = static_cast<std::uint8_t>(raw.data()[P.intensity.base + i * P.intensity.stride]);
-    } else if (other) {  // a float intensity in [0, 1] or an integer one: scaled to 8 bits
-      const double v = detail::decode(raw.data() + P.intensity.base + i * P.intensity.stride, P.intensity.type);
-      const double s8 = P.intensity.type == detail::Ty::F32 || P.intensity.type == detail::Ty::F64 ? v * 255.0 : v;
-      s.intensity[i] = static_cast<std::uint8_t>(std::clamp(std::lround(s8), 0L, 255L));
-    }
+    s.intensity[i] = intensityAt(raw, P, i);
   });
   return s;
 }
@@ -384,11 +582,39 @@ ScanPoints readScanPoints(const std::string& path, const std::function<bool(cons
   const Eigen::Matrix3d Rd = out.pose.linear();
   const Eigen::Vector3d td = out.pose.translation();
   if (!keep) out.points.reserve(P.n);
-  out.points_in_file = eachReturn(path, raw, P, [&](std::size_t, const Eigen::Vector3f& p) {
+  auto sink = [&](std::size_t, const Eigen::Vector3f& p) {
     const Eigen::Vector3f w = (Rd * p.cast<double>() + td).cast<float>();
     if (!keep || keep(w)) out.points.push_back(w);
-  });
+  };
+  if (P.header.format == 3) {
+    const GridDirs D(P.header.layout, P.header.rows, P.header.cols);
+    out.points_in_file = eachRange(path, raw, P, D, sink);
+  } else {
+    out.points_in_file = eachReturn(path, raw, P, sink);
+  }
   return out;
+}
+
+std::size_t exportScanPly(const std::string& scan_path, const std::string& ply_path, const Eigen::Isometry3d* pose) {
+  const Scan s = readScan(scan_path);
+  const Eigen::Isometry3d T = pose ? *pose : s.pose;
+  if (const std::string why = poseProblem(T); !why.empty()) throw std::invalid_argument("exportScanPly: " + why);
+  const std::size_t n = s.returns();
+  std::string head = "ply\nformat binary_little_endian 1.0\ncomment ess scan " + scan_path.substr(scan_path.find_last_of('/') + 1) +
+                     " in the hall frame (metres)\nelement vertex " + std::to_string(n) +
+                     "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar intensity\nend_header\n";
+  std::string content(head.size() + 13 * n, '\0');
+  std::memcpy(content.data(), head.data(), head.size());
+  char* rec = content.data() + head.size();
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    if (!s.hasReturn(i)) continue;
+    const Eigen::Vector3f w = (T * s.points[i].cast<double>()).cast<float>();
+    std::memcpy(rec, w.data(), 12);
+    rec[12] = static_cast<char>(s.intensity[i]);
+    rec += 13;
+  }
+  writeFileAtomic(ply_path, content);
+  return n;
 }
 
 // ---- truth files ----

@@ -24,6 +24,8 @@ AcquiredScan toAcquiredScan(const sim::SimulatedScan& s, const sim::ScanSpec& sp
   a.scan.cols = a.truth.cols = g.cols;
   a.scan.points = std::move(g.points_sensor);
   a.scan.intensity = std::move(g.intensity);
+  a.scan.layout = {g.azimuth0_deg, g.azimuth_step_deg, g.polar0_deg, g.polar_step_deg};
+  io::snapToStored(a.scan);  // what the file holds: range x the cell's direction
   a.scan.meta["sensor"] = spec.model.name;
   a.scan.meta["h_res_deg"] = params::formatNumber(spec.model.h_res_deg);
   a.scan.meta["v_res_deg"] = params::formatNumber(spec.model.v_res_deg);

@@ -126,6 +126,14 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
     s.file.cols = s.truth.cols = g.cols;
     s.file.points = std::move(g.points_sensor);
     s.file.intensity = std::move(g.intensity);
+    s.file.layout = {g.azimuth0_deg, g.azimuth_step_deg, g.polar0_deg, g.polar_step_deg};
+    // The simulation continues with what the file holds (range x the cell's direction, float), so
+    // that a mission resumed from its files (readBack) ends exactly as an uninterrupted one.
+    io::snapToStored(s.file);
+    for (std::size_t k = 0; k < s.terrestrial.points_sensor.size(); ++k) {
+      s.terrestrial.points_sensor[k] = s.file.points[s.terrestrial.ray_index[k]];
+      s.terrestrial.points_world[k] = (s.terrestrial_pose * s.terrestrial.points_sensor[k].cast<double>()).cast<float>();
+    }
     s.file.pose = disturbedPose(s.terrestrial_pose, pose_error_, seed_ * kSeedStride + kPoseErrorSeedOffset + index);
     s.file.pose_kind = io::PoseKind::Estimated;
     const auto& m = comb_.terrestrial.model;

@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -27,13 +28,17 @@ using Log = std::function<void(const std::string&)>;
 }  // namespace
 
 ScanForRegistration readScanForRegistration(const std::string& path) {
-  io::Scan s = io::readScan(path);  // a bad grid, pose or header: ParseError naming the file
+  // The returns only, in the scanner frame (the identity applied), in one read: no grid of NaN
+  // cells. A bad grid, pose or header: ParseError naming the file.
+  const Eigen::Isometry3d scanner_frame = Eigen::Isometry3d::Identity();
+  io::ScanPoints p = io::readScanPoints(path, {}, &scanner_frame);
+  const io::ScanHeader& s = p.header;
   if (const std::string why = io::poseProblem(s.pose); !why.empty()) throw ParseError(path, 0, "the scan's pose: " + why);
-  if (s.returns() == 0) throw ParseError(path, 0, "the scan holds no return");
+  if (p.points.empty()) throw ParseError(path, 0, "the scan holds no return");
   ScanForRegistration out;
   out.estimated_pose = s.pose;
   out.pose_kind = io::toString(s.pose_kind);
-  out.points_scanner = std::move(s.points);  // NaN cells (no return) are skipped by the preparation
+  out.points_scanner = std::move(p.points);
   out.scanner = "sensor " + (s.meta.count("sensor") ? s.meta.at("sensor") : std::string("?")) + ", " +
                 std::to_string(s.rows) + " x " + std::to_string(s.cols) + " cells" +
                 (s.meta.count("h_res_deg") ? ", h_res_deg " + s.meta.at("h_res_deg") : std::string()) +
@@ -149,6 +154,28 @@ void mergeSummary(const std::string& path, const Json& keys) {
   Json s = std::filesystem::exists(path) ? Json::parse(io::readFile(path)) : Json::object();
   for (const auto& [k, v] : keys.items()) s[k] = v;
   io::writeFileAtomic(path, s.dump(2) + "\n");
+}
+
+std::size_t exportPly(const std::string& run_dir, const std::string& out_dir, bool overwrite, const Log& log) {
+  const auto files = checkjob::listScans(run_dir);
+  if (files.empty()) throw IoError(run_dir + ": no scan (scans/*.pcd)");
+  std::map<std::string, Eigen::Isometry3d> registered;
+  const std::string poses = run_dir + "/registration/poses.csv";
+  if (std::filesystem::exists(poses))
+    for (const auto& row : io::readScanPoses(poses))
+      if (row.registered) registered[row.scan] = row.pose;
+  const std::string scans_dir = std::filesystem::is_directory(run_dir + "/scans") ? run_dir + "/scans" : run_dir;
+  io::refuseOutputOverInputs(out_dir, {scans_dir});
+  io::StagingDir out(out_dir, overwrite);
+  for (const auto& f : files) {
+    const std::string name = std::filesystem::path(f).filename().string();
+    const auto it = registered.find(name);
+    const std::string ply = std::filesystem::path(name).replace_extension(".ply").string();
+    const std::size_t n = io::exportScanPly(f, out.file(ply), it == registered.end() ? nullptr : &it->second);
+    if (log) log(ply + ": " + std::to_string(n) + " points at its " + (it == registered.end() ? "file's" : "registered") + " pose");
+  }
+  out.commit();
+  return files.size();
 }
 
 RegisterJobResult runRegisterJob(const RegisterJobOptions& opt, const RegisterParams& params, const Log& log,

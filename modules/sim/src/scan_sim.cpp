@@ -188,6 +188,10 @@ ScanGrid toGrid(const SimulatedScan& scan, const raycast::ScannerModel& model) {
   if (g.cols == 0 || scan.num_rays % g.cols != 0)
     throw std::invalid_argument("toGrid: " + std::to_string(scan.num_rays) + " rays are not a grid of " + std::to_string(g.cols) + " columns");
   g.rows = scan.num_rays / g.cols;
+  g.azimuth0_deg = -0.5 * model.h_fov_deg;
+  g.azimuth_step_deg = model.h_res_deg;
+  g.polar0_deg = model.polarRangeDeg().first;
+  g.polar_step_deg = model.v_res_deg;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   g.points_sensor.assign(scan.num_rays, Eigen::Vector3f(nan, nan, nan));
   g.intensity.assign(scan.num_rays, 0);

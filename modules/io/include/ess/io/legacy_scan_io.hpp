@@ -12,7 +12,15 @@
 #include <string>
 #include <vector>
 
+#include "ess/io/scan_io.hpp"
+
 namespace ess::io::legacy {
+
+/// The scanner-frame writer of format 2 (ESS before the range layout: an organised
+/// binary_compressed PCD of float x y z and uint8 intensity, about 13 bytes a return), kept for
+/// the scan-IO benchmark's baseline and the tests that prove such files are still read
+/// (readScan reads both formats). Same checks as writeScan except the layout (optional here).
+void writeScanFormat2(const std::string& path, const Scan& scan);
 
 struct ScanData {
   std::vector<Eigen::Vector3f> points_world;  ///< metres, world frame

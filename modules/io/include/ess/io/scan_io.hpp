@@ -1,12 +1,15 @@
 #pragma once
 // Terrestrial scans as the scanner delivers them (issue #13, docs/scan-format.md): an organised
-// grid (rows = polar angle from the zenith, columns = azimuth) of points in the SCANNER's frame,
-// NaN where the beam gave no return, an 8-bit intensity, and the scanner's pose in the hall as it
-// is KNOWN (estimated by the robot, registered, or - flagged - the ground truth). Stored as an
-// organised binary_compressed PCD (v0.7) that PCL and CloudCompare read: WIDTH = columns,
-// HEIGHT = rows, FIELDS x y z intensity, VIEWPOINT = the pose. The simulator's ground truth (the
-// true pose, the per-point object labels) goes to a separate truth file (.truth) that only
-// evaluation reads. Plain data: no dependency on ess::sim.
+// grid (rows = polar angle from the zenith, columns = azimuth) of RANGES in the scanner's frame,
+// NaN where the beam gave no return, an 8-bit intensity, the grid's angular layout, and the
+// scanner's pose in the hall as it is KNOWN (estimated by the robot, registered, or - flagged -
+// the ground truth). Stored as an organised PCD v0.7 (`ess scan 3`) that PCL reads: WIDTH =
+// columns, HEIGHT = rows, FIELDS range intensity (F 4, U 1: 5 bytes a cell), DATA binary,
+// VIEWPOINT = the pose, the layout in a `# ess grid` comment. In memory a Scan still holds the
+// points (range x the cell's direction) in the scanner frame. The files of format 2 (x y z
+// intensity, binary_compressed) are still read. The simulator's ground truth (the true pose, the
+// per-point object labels) goes to a separate truth file (.truth) that only evaluation reads.
+// Plain data: no dependency on ess::sim.
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -29,11 +32,29 @@ const char* toString(PoseKind k);
 /// The inverse of toString; false for another word.
 bool poseKindFrom(const std::string& word, PoseKind& out);
 
+/// The angular layout of a scan's grid: the direction of cell (row r, column c) is polar angle
+/// phi = polar0 + r * polar_step from +z (the zenith) and azimuth theta = azimuth0 + c *
+/// azimuth_step about +z: x = sin phi cos theta, y = sin phi sin theta, z = cos phi (the order of
+/// raycast::directionSet).
+struct ScanGridLayout {
+  double azimuth0_deg = 0.0, azimuth_step_deg = 0.0;
+  double polar0_deg = 0.0, polar_step_deg = 0.0;
+  /// Both steps positive and every number finite.
+  bool valid() const;
+};
+
 /// A scan: rows x columns, row-major (column fastest), in the scanner's frame.
 struct Scan {
   std::size_t rows = 0, cols = 0;
+  /// The grid's directions; writeScan needs it (a format-2 file read back has none: invalid).
+  ScanGridLayout layout;
   std::vector<Eigen::Vector3f> points;    ///< rows * cols, metres, scanner frame; NaN x y z: no return
   std::vector<std::uint8_t> intensity;    ///< rows * cols (0 where no return)
+  /// rows * cols ranges (NaN: no return) as the file holds them, or empty. readScan and
+  /// snapToStored fill it; writeScan stores it as it is when every point is still its range x its
+  /// cell's direction (else it stores the points' ranges), so a scan read and written again, or
+  /// snapped and written, keeps its bits.
+  std::vector<float> range;
   Eigen::Isometry3d pose{Eigen::Isometry3d::Identity()};  ///< scanner -> hall, as known (see pose_kind)
   PoseKind pose_kind = PoseKind::Estimated;
   std::map<std::string, std::string> meta;  ///< free key/value pairs (sensor, h_res_deg, v_res_deg, ...)
@@ -54,16 +75,25 @@ inline constexpr std::int32_t kNoReturnLabel = -2;
 /// The scan's truth file beside it: scans/scan_03.pcd -> scans/scan_03.truth.
 std::string truthPathOf(const std::string& scan_path);
 
-/// Writes a scan atomically (temporary file, fsync, rename) as an organised binary_compressed PCD
-/// (the path must end in .pcd). Throws std::invalid_argument (a grid whose sizes disagree, an
-/// empty grid, a non-finite or non-rigid pose, a bad meta entry: key a word, value one line),
-/// ess::IoError (another extension, a write failure).
+/// Writes a scan atomically (temporary file, fsync, rename) as an organised PCD of range and
+/// intensity, DATA binary (the path must end in .pcd). Each point is stored as its range along
+/// its cell's direction. Throws std::invalid_argument (a grid whose sizes disagree, an empty
+/// grid, no valid layout, a point further than max(steps) off its cell's direction, a non-finite
+/// or non-rigid pose, a bad meta entry: key a word, value one line), ess::IoError (another
+/// extension, a write failure).
 void writeScan(const std::string& path, const Scan& scan);
 
-/// Reads a scan written by writeScan (or any organised PCD with float x y z, an optional 8-bit
-/// intensity and the ESS pose-kind comment; DATA binary or binary_compressed). Every malformed
+/// What writeScan stores and readScan gives back: each return replaced by (float) range x its
+/// cell's direction, as readScan computes it (the simulator and --resume use it so that a scan in
+/// memory equals the one read back). Needs a valid layout (std::invalid_argument otherwise).
+void snapToStored(Scan& scan);
+
+/// Reads a scan written by writeScan (format 3: range intensity, DATA binary) or by the ESS of
+/// format 2 (float x y z, an optional 8-bit intensity; DATA binary or binary_compressed; its
+/// layout is left invalid). Every malformed
 /// file is an ess::ParseError naming the file: a bad header or grid (WIDTH x HEIGHT != POINTS,
-/// x y z not F 4, compressed data that does not decode to the stated size, truncated data, an
+/// x y z or range not F 4, a missing or bad `# ess grid` layout, a negative or infinite range,
+/// compressed data that does not decode to the stated size, truncated data, an
 /// infinite coordinate), a missing or non-finite VIEWPOINT, a VIEWPOINT quaternion that is not
 /// unit (not a rotation), a missing or unknown pose kind, a world-frame scan of an earlier ESS
 /// (.ply, or a PCD without the grid: refused with a message saying so), a scan with no return. A
@@ -74,6 +104,8 @@ Scan readScan(const std::string& path);
 /// the header as readScan.
 struct ScanHeader {
   std::size_t rows = 0, cols = 0;
+  int format = 3;         ///< 3: range intensity; 2: x y z intensity (read only)
+  ScanGridLayout layout;  ///< format 3; invalid for format 2
   Eigen::Isometry3d pose{Eigen::Isometry3d::Identity()};
   PoseKind pose_kind = PoseKind::Estimated;
   std::map<std::string, std::string> meta;
@@ -96,6 +128,11 @@ ScanPoints readScanPoints(const std::string& path, const std::function<bool(cons
 /// The hall-frame returns of `scan` at `pose` (scanner -> hall), in grid order, each computed as
 /// (pose * p.cast<double>()).cast<float>() (what readScanPoints returns).
 std::vector<Eigen::Vector3f> worldPoints(const Scan& scan, const Eigen::Isometry3d& pose);
+
+/// Writes the returns of the scan file `scan_path` in the hall frame at `pose` (null: the file's
+/// own pose) as a binary little-endian PLY with float x y z and uchar intensity, for viewers
+/// (CloudCompare, MeshLab, pcl_ply2pcd); atomically. Returns the points written.
+std::size_t exportScanPly(const std::string& scan_path, const std::string& ply_path, const Eigen::Isometry3d* pose = nullptr);
 
 /// Writes a truth file atomically: "ESSTRUTH" magic, version, rows, cols, the pose (tx ty tz qw qx
 /// qy qz, float64) and the labels run-length encoded (int32 label, uint32 run), little-endian.

@@ -70,7 +70,7 @@ void mergeSummary(const std::string& path, const Json& keys);
 
 /// One scan as registration reads it: points in the scanner frame and the estimated pose.
 struct ScanForRegistration {
-  std::vector<Eigen::Vector3f> points_scanner;  ///< the grid's cells, NaN where no return
+  std::vector<Eigen::Vector3f> points_scanner;  ///< the returns (cells with no return left out), scanner frame
   Eigen::Isometry3d estimated_pose{Eigen::Isometry3d::Identity()};
   std::string pose_kind;                        ///< what the file says its pose is
   std::string scanner;                          ///< sensor, grid and resolution: scans of different scanners are not mixed
@@ -91,6 +91,14 @@ RegisterJobResult runRegisterJob(const RegisterJobOptions& opt, const RegisterPa
 /// poses.csv: scan,status,x_m,y_m,z_m,qw,qx,qy,qz (scanner -> hall; a failed scan's row holds its
 /// estimated pose and must not be merged).
 std::string posesCsv(const RegisterJobResult& r);
+
+/// For viewers (CloudCompare, MeshLab, pcl_viewer): each scan of `run_dir` as
+/// `out_dir/scan_NN.ply`, hall-frame float x y z and uchar intensity (io::exportScanPly), at its
+/// registered pose when `run_dir/registration/poses.csv` holds one, else at the file's pose.
+/// `out_dir` is written atomically (a staging directory; `overwrite` replaces one that exists).
+/// Returns the scans written; `log` gets a line per scan.
+std::size_t exportPly(const std::string& run_dir, const std::string& out_dir, bool overwrite,
+                      const std::function<void(const std::string&)>& log);
 /// The report as Markdown and HTML (links.png inlined in the HTML).
 std::string reportMarkdown(const RegisterJobResult& r);
 std::string reportHtml(const RegisterJobResult& r, const std::string& links_png_path);

@@ -119,6 +119,9 @@ struct SimulatedScan {
 /// count for `model`; throws std::invalid_argument when num_rays is not rows x cols.
 struct ScanGrid {
   std::size_t rows = 0, cols = 0;
+  /// The angular layout (raycast::directionSet): row r at polar angle polar0 + r * polar_step
+  /// from the zenith, column c at azimuth azimuth0 + c * azimuth_step, degrees.
+  double azimuth0_deg = 0.0, azimuth_step_deg = 0.0, polar0_deg = 0.0, polar_step_deg = 0.0;
   std::vector<Eigen::Vector3f> points_sensor;
   std::vector<std::uint8_t> intensity;
   std::vector<std::int32_t> labels;
