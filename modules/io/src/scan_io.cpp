@@ -7,9 +7,12 @@
 #include "lzf.hpp"
 #include "pcd_codec.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -268,6 +271,25 @@ Parsed parseHeader(const std::string& path, detail::DataFile& file) {
   return P;
 }
 
+// Asks the kernel for transparent huge pages on the 2 MB-aligned interior of a fresh, untouched
+// buffer. A scan's buffers are tens of MB: with 4 kB pages their first-touch page faults were
+// most of a read's time (perf, scan_io bench). Only advice: where THP is off it does nothing.
+void adviseHugePages(const void* p, std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = 2u << 20;
+  if (bytes < 2 * kHuge) return;
+  const auto a = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t lo = (a + kHuge - 1) & ~(kHuge - 1), hi = (a + bytes) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+}
+
+// resize() of a vector whose elements need no initialisation, with the pages advised first.
+template <class V>
+void resizeHuge(V& v, std::size_t n) {
+  v.reserve(n);
+  adviseHugePages(v.data(), n * sizeof(typename V::value_type));
+  v.resize(n);
+}
+
 // A byte buffer left uninitialised (every byte is written before it is read): no 70 MB memset.
 struct Bytes {
   std::unique_ptr<char[]> p;
@@ -275,6 +297,7 @@ struct Bytes {
   void resize(std::size_t k) {
     p.reset(new char[k]);
     n = k;
+    adviseHugePages(p.get(), k);
   }
   char* data() { return p.get(); }
   const char* data() const { return p.get(); }
@@ -537,9 +560,9 @@ Scan readScan(const std::string& path) {
   s.meta = P.header.meta;
   const float qnan = std::numeric_limits<float>::quiet_NaN();
   if (P.header.format == 3) {
-    s.points.resize(P.n);  // every cell is written below
-    s.intensity.resize(P.n);
-    s.range.resize(P.n);
+    resizeHuge(s.points, P.n);  // every cell is written below
+    resizeHuge(s.intensity, P.n);
+    resizeHuge(s.range, P.n);
     const GridDirs D(s.layout, s.rows, s.cols);
     std::size_t next = 0;  // cells before it are written
     auto gap = [&](std::size_t upto) {
@@ -581,7 +604,10 @@ ScanPoints readScanPoints(const std::string& path, const std::function<bool(cons
   if (const std::string why = poseProblem(out.pose); !why.empty()) throw ParseError(path, 0, "the pose applied to the scan: " + why);
   const Eigen::Matrix3d Rd = out.pose.linear();
   const Eigen::Vector3d td = out.pose.translation();
-  if (!keep) out.points.reserve(P.n);
+  if (!keep) {
+    out.points.reserve(P.n);
+    adviseHugePages(out.points.data(), P.n * sizeof(Eigen::Vector3f));
+  }
   auto sink = [&](std::size_t, const Eigen::Vector3f& p) {
     const Eigen::Vector3f w = (Rd * p.cast<double>() + td).cast<float>();
     if (!keep || keep(w)) out.points.push_back(w);
