@@ -177,6 +177,7 @@ ess::Json runIsolated(const std::string& name, const Bench& b, const Context& ct
 }  // namespace
 
 int main(int argc, char** argv) {
+  ess::io::useHugePageMalloc(argv);
   try {
     ess::Args a(argc, argv, 1, {"help", "list", "print-params"}, {"only", "out", "source"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }

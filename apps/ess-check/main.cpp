@@ -87,6 +87,7 @@ void printLine(const ess::checkjob::CheckJobResult& r, const std::string& out_di
 }  // namespace
 
 int main(int argc, char** argv) {
+  ess::io::useHugePageMalloc(argv);
   try {
     ess::Args a(argc, argv, 1, {"help", "force", "print-params", "use-estimated-poses"},
                 {"prior", "truth", "out", "params", "scans", "sp-series", "summary", "poses"});

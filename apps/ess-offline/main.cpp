@@ -37,6 +37,7 @@ int sweepMain(int argc, char** argv) {
 }
 
 int main(int argc, char** argv) {
+  ess::io::useHugePageMalloc(argv);
   try {
     if (argc >= 2 && std::string(argv[1]) == "sweep") return sweepMain(argc, argv);
     ess::Args a(argc, argv, 1, {"help", "force", "resume", "print-params"}, {"out", "params", "strategy", "scans", "summary"});

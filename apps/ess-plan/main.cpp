@@ -43,6 +43,7 @@ start_outside, start_occupied, start_unreachable, no_candidates), 1 input error,
 }  // namespace
 
 int main(int argc, char** argv) {
+  ess::io::useHugePageMalloc(argv);
   try {
     ess::Args a(argc, argv, 1, {"help", "force", "print-params"}, {"out", "params", "summary"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }

@@ -47,6 +47,7 @@ Exit status: 0 done (also when some scans failed: see poses.csv), 1 error, 2 usa
 }  // namespace
 
 int main(int argc, char** argv) {
+  ess::io::useHugePageMalloc(argv);
   try {
     ess::Args a(argc, argv, 1, {"help", "force", "print-params", "evaluate-truth"}, {"prior", "out", "params", "summary", "export-ply"});
     if (a.flag("help")) {

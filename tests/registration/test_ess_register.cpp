@@ -98,6 +98,20 @@ TEST(EssRegister, HelpUsageAndParams) {
   EXPECT_NE(p.out.find("[registration]"), std::string::npos);
 }
 
+// ess::io::useHugePageMalloc re-executes the tool once (where THP is "madvise"): the same
+// arguments reach it, and its output is what it is with the re-exec turned off.
+TEST(EssRegister, TheHugePageReExecKeepsArgumentsAndOutput) {
+  TempDir t;
+  const std::string args = "--print-params --params " + src("params/register.ini");
+  const auto with = runTool("ess-register", args, t);
+  setenv("ESS_HUGEPAGES", "0", 1);
+  const auto without = runTool("ess-register", args, t);
+  unsetenv("ESS_HUGEPAGES");
+  EXPECT_EQ(with.status, 0) << with.err;
+  EXPECT_EQ(with.out, without.out);
+  EXPECT_NE(with.out.find("max_source_points"), std::string::npos);
+}
+
 TEST(EssRegister, CellWorldEndToEnd) {
   TempDir t;
   const auto truth = makeRun(t);

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <cerrno>
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -130,6 +131,23 @@ void removeStalePartials(const std::string& final_path) {
 }
 
 }  // namespace
+
+void useHugePageMalloc(char** argv) {
+  const char* off = std::getenv("ESS_HUGEPAGES");
+  if (off && std::string(off) == "0") return;
+  const char* cur = std::getenv("GLIBC_TUNABLES");
+  std::string t = cur ? cur : "";
+  if (t.find("glibc.malloc.hugetlb") != std::string::npos) return;  // set (by us or the user): once only
+  std::ifstream mode("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string line;
+  if (!std::getline(mode, line) || line.find("[madvise]") == std::string::npos) return;
+  t += (t.empty() ? "" : ":");
+  t += "glibc.malloc.hugetlb=1";
+  if (setenv("GLIBC_TUNABLES", t.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);
+  unsetenv("GLIBC_TUNABLES");  // the exec failed: carry on without
+  if (cur) setenv("GLIBC_TUNABLES", cur, 1);
+}
 
 void removeStagingOnSignals() {
   struct sigaction sa {};

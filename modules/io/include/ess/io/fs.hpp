@@ -42,6 +42,14 @@ class StagingDir {
 /// ess-plan, ess-offline); processes with their own stop handling do not call it.
 void removeStagingOnSignals();
 
+/// Call first in main(): where the kernel gives transparent huge pages only on request
+/// (/sys/kernel/mm/transparent_hugepage/enabled is "madvise", Debian's default), re-executes the
+/// program once, same pid and arguments, with glibc's malloc asked for them
+/// (GLIBC_TUNABLES=glibc.malloc.hugetlb=1). The tools allocate scans and clouds of tens to
+/// hundreds of MB, and first-touch page faults on 4 kB pages were up to half of ess-register's
+/// time. Results do not change. ESS_HUGEPAGES=0 turns it off; a failed exec carries on as before.
+void useHugePageMalloc(char** argv);
+
 /// Throws ess::IoError (naming both) when the output path `out` is one of `inputs`, lies inside
 /// one of them or contains one: writing (or --force replacing) there would overwrite or delete an
 /// input. Paths are compared absolute and with symbolic links resolved. Nothing is touched.
