@@ -144,7 +144,13 @@ void useHugePageMalloc(char** argv) {
   t += (t.empty() ? "" : ":");
   t += "glibc.malloc.hugetlb=1";
   if (setenv("GLIBC_TUNABLES", t.c_str(), 1) != 0) return;
-  execv("/proc/self/exe", argv);
+  // By its real path, not /proc/self/exe, so that ps and pgrep still show the tool's name.
+  char self[4096];
+  const ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+  if (len > 0) {
+    self[len] = '\0';
+    execv(self, argv);
+  }
   unsetenv("GLIBC_TUNABLES");  // the exec failed: carry on without
   if (cur) setenv("GLIBC_TUNABLES", cur, 1);
 }
