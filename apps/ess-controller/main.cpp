@@ -11,7 +11,7 @@
 
 namespace {
 const char* kUsage = R"(usage: ess-controller WORLD_DIR --run-dir DIR [--params FILE] [--url URL] [--no-autostart]
-       [--clock-source sim|wall]
+       [--clock-source sim|wall] [--exit-at-end]
 
 The high-level mission-state machine of thesis Sec. 3.5.1 / Fig. 3.8: IDLE, SCANNING, READY TO
 MOVE, MOVING, STUCK, STOPPED, GOING BACK, TELEOP, END OF EXPERIMENT. It asks the planner for the
@@ -27,13 +27,16 @@ Options:
   --no-autostart  wait for button B instead of starting once a LOCALIZATION_POSE arrives
   --clock-source S  sim: follow SIM_CLOCK; wall: the system's steady clock (the field)
                    (default [clock] source)
-Exit status: 0 ok (stopped by SIGINT/SIGTERM), 1 error (e.g. a bad journal), 2 usage error.
+  --exit-at-end   exit (status 0) once the mission has ended in END OF EXPERIMENT and is IDLE at
+                  the start again (a deployment's ends_deployment process)
+Exit status: 0 ok (stopped by SIGINT/SIGTERM, or the end with --exit-at-end), 1 error (e.g. a bad
+journal), 2 usage error.
 )";
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "print-params", "no-autostart"}, {"params", "url", "run-dir", "clock-source"});
+    ess::Args a(argc, argv, 1, {"help", "print-params", "no-autostart", "exit-at-end"}, {"params", "url", "run-dir", "clock-source"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
     const std::string params_file = a.get("params", ess::defaultParamsPath("deploy/nodes.ini"));
     if (a.flag("print-params")) { std::cout << ess::io::printParams<ess::nodes::NodesParams>(params_file); return 0; }
@@ -57,7 +60,14 @@ int main(int argc, char** argv) {
     ess::nodes::Heartbeat hb(bus, name);
     ess::nodes::installStopSignals();
     ess::log::info(name, ": start (", start.x(), ", ", start.y(), "), journal ", cfg.journal_path, ", clock ", ess::nodes::toString(cfg.clock.source), ", LCM ", url);
-    ess::nodes::runLoop(bus, hb, ctl.time(), [&] { return std::string(ess::navigation::toString(ctl.state())); });
+    const bool exit_at_end = a.flag("exit-at-end");
+    auto ended = [&] {
+      for (const auto& t : ctl.transitions())
+        if (t.to == ess::navigation::MissionState::EndOfExperiment) return ctl.state() == ess::navigation::MissionState::Idle;
+      return false;
+    };
+    ess::nodes::runLoop(bus, hb, ctl.time(), [&] { return std::string(ess::navigation::toString(ctl.state())); },
+                        [&] { if (exit_at_end && ended()) ess::nodes::requestStop(); });
     ctl.writeTimeline(dir + "/mission_timeline.png");
     ess::log::info(name, ": stopped in ", ess::navigation::toString(ctl.state()));
     return 0;

@@ -22,9 +22,11 @@ const char* kUsage = R"(usage: ess-leica WORLD_DIR --out DIR [--params FILE] [--
 The terrestrial scanner (Leica BLK360, thesis Sec. 2.3, 3.5.2, 5.1). On SCAN_REQUEST it refuses
 (SCAN_FAILED with a reason: busy, moving, no pose, a bad or existing name) or accepts, reports
 SCAN_PROGRESS as the head turns through [leica] sectors over [leica] duration_s of simulated time,
-simulates the scan at the ground-truth pose (GROUND_TRUTH_POSE + sensor_height_m) on WORLD_DIR's
-mesh, writes DIR/<stem>.<format> atomically (temporary file, fsync, rename) with the sensor pose
-and a checksum (meta "checksum"), and then publishes SCAN_DONE (path, point count, checksum).
+simulates the scan where the scanner truly stands (the simulator's GROUND_TRUTH_POSE + [robot]
+terrestrial_height_m) on WORLD_DIR's mesh, writes DIR/<stem>.<format> atomically (temporary file,
+fsync, rename) with the robot's estimated pose (LOCALIZATION_POSE; [leica] pose_source) and a
+checksum (meta "checksum"), the truth (true pose, labels) beside it in <stem>.truth, and then
+publishes SCAN_DONE (path, point count, checksum).
 Moving during the scan fails it. Stale temporary files of a killed writer are removed at start.
 
 `request` publishes one SCAN_REQUEST and waits for its SCAN_DONE (prints the path, exit 0) or
@@ -87,6 +89,8 @@ int main(int argc, char** argv) {
     const std::string name = ess::nodes::processName("ess-leica");
     ess::nodes::Bus bus(lcm, name);
     ess::nodes::SimScanBackend backend(mesh, spec);
+    ess::nodes::SimTruthPose truth(bus, cfg.sensor_height_m, mesh.bounds());  // the simulator's side
+    backend.simulateAt(&truth);
     ess::nodes::LeicaNode leica(bus, cfg, backend);
     ess::nodes::Heartbeat hb(bus, name);
     ess::nodes::installStopSignals();

@@ -61,6 +61,7 @@ const std::vector<Tool> kTools = {
     {"ess-renderer", "", "params/deploy/nodes.ini", "x --run-dir OUT", {"params/deploy/nodes.ini", "params/robot.ini"}, "renderer", "", "lidar_period", "lidar_period_ms"},
     {"ess-nav", "", "params/deploy/nodes.ini", "x", {"params/deploy/nodes.ini", "params/robot.ini"}, "nav", "", "max_step", "max_step_m"},
     {"ess-controller", "", "params/deploy/nodes.ini", "x --run-dir OUT", {"params/deploy/nodes.ini", "params/robot.ini"}, "controller", "", "max_sp", "max_sps"},
+    {"ess-report", "", "params/ess.ini", "x --prior y --truth z", {"params/ess.ini", "params/robot.ini"}, "pk", "", "resolutoin_m", "resolution_m"},
     {"ess-teleop", "", "params/deploy/nodes.ini", "", {"params/deploy/nodes.ini", "params/robot.ini"}, "teleop", "", "deadzon", "deadzone"},
 };
 
@@ -130,7 +131,7 @@ TEST(ParamsFiles, PrintParamsShowsTheEffectiveValues) {
   EXPECT_NE(w.out.find("\nresolution_m = 0.05\n"), std::string::npos) << w.out;
   const auto l = runTool("ess-launch", src("params/deploy/sim.ini") + " --print-params", t);
   ASSERT_EQ(l.status, 0) << l.err;
-  EXPECT_NE(l.out.find("\nprocesses = husky leica renderer slam\n"), std::string::npos) << l.out;
+  EXPECT_NE(l.out.find("\nprocesses = husky leica renderer slam nav planner controller\n"), std::string::npos) << l.out;
   const auto b = runTool("ess-bench", "--print-params --source " + std::string(ESS_SOURCE_DIR), t);
   ASSERT_EQ(b.status, 0) << b.err;
   EXPECT_NE(b.out.find("\n[check]\n"), std::string::npos);

@@ -125,6 +125,32 @@ TEST(LaunchDecayNetnsTest, OldRestartsNoLongerCount) {
   });
 }
 
+// Issue #15: a process with ends_deployment that exits by itself with status 0 (the controller at
+// END OF EXPERIMENT) ends the deployment: the others are stopped, ess-launch exits 0 long before
+// --for-s; one that exits with an error is respawned as usual.
+TEST(LaunchEndNetnsTest, AnEndsDeploymentProcessThatExitsZeroStopsEverything) {
+  ESS_IN_NETNS([](ess::test::Report& r) {
+    ess::test::TempDir dir;
+    ess::test::writeText(dir / "d.ini",
+                         "[deploy]\nname = t\nprocesses = worker flaky ender\nlogger = false\n"
+                         "[worker]\ncommand = sleep\nargs = 60\nheartbeat = false\n"
+                         "[flaky]\ncommand = sh\nargs = -c 'sleep 0.2; exit 3'\nheartbeat = false\nends_deployment = true\n"
+                         "respawn_delay_s = 0.1\nmax_restarts = 100\n"
+                         "[ender]\ncommand = sh\nargs = -c 'sleep 1.5; exit 0'\nheartbeat = false\nends_deployment = true\n");
+    const std::string run = dir / "run", log = run + "/logs/ess-launch.log";
+    const auto t0 = Clock::now();
+    const pid_t l = ess::test::startTool("ess-launch", {dir / "d.ini", "--run-dir", run, "--for-s", "50"}, dir / "launch.out");
+    const int rc = ess::test::waitTool(l, 40);
+    const double took = std::chrono::duration<double>(Clock::now() - t0).count();
+    const std::string text = ess::test::slurp(log);
+    r.check(rc == 0, "exit status " + std::to_string(rc) + ":\n" + text);
+    r.check(took < 20, "ess-launch ran " + std::to_string(took) + " s: the end did not stop it\n" + text);
+    r.check(text.find("ender: exited with status 0: it ends the deployment") != std::string::npos, "the end is not logged:\n" + text);
+    r.check(text.find("flaky: exited with status 3; restart") != std::string::npos, "an error exit was not respawned:\n" + text);
+    r.check(text.find("worker: stopping: Terminated") != std::string::npos, "the worker was not stopped:\n" + text);
+  });
+}
+
 // Item 1: a heartbeat with the right name and pid but without the auth of the child's key (here
 // forged by the test for a child that sends none) does not make it ready nor keep it alive: it
 // is restarted after startup_timeout_s, and the rejections are counted (status.ini) and logged.

@@ -85,6 +85,7 @@ struct LeicaRig : Rig {
     nodes::LeicaConfig c;
     c.duration_s = duration_s;
     c.out_dir = out;
+    c.pose_source = nodes::LeicaPoseSource::GroundTruth;  // no localization in these rigs
     return c;
   }
   explicit LeicaRig(nodes::ScanBackend* other = nullptr, double duration_s = 2.0)

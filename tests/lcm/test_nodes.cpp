@@ -234,6 +234,65 @@ TEST(LeicaTest, MovingDuringTheScanFailsIt) {
   EXPECT_FALSE(std::filesystem::exists(rig.dir / "scans/scan_9.pcd"));
 }
 
+TEST(LeicaTest, WritesTheLocalizationPoseAndScansWhereTheScannerTrulyStands) {
+  // The Husky stands at the origin (GROUND_TRUTH_POSE, the simulator's); the robot's estimate is
+  // 5 cm and 0.5 degree off. The file gets the estimate, flagged estimated; the points are the
+  // scan from where the scanner truly stands; the truth file has the true pose.
+  Rig rig;
+  const world::Scene scene = test::smallHall();
+  const auto mesh = sim::MeshScene::fromScene(scene);
+  test::TempDir dir;
+  nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::fromScene(scene));
+  const auto spec = sim::ScanSpec::terrestrial(2.0);
+  nodes::SimScanBackend backend(mesh, spec);
+  nodes::SimTruthPose truth(rig.bus, 1.0);
+  backend.simulateAt(&truth);
+  nodes::LeicaConfig cfg;
+  cfg.duration_s = 0.5;
+  cfg.out_dir = dir / "scans";
+  ASSERT_EQ(cfg.pose_source, nodes::LeicaPoseSource::Localization);  // the default
+  nodes::LeicaNode leica(rig.bus, cfg, backend);
+  std::vector<ess_msgs::scan_done_t> done;
+  std::vector<ess_msgs::scan_failed_t> failed;
+  rig.bus.subscribe<ess_msgs::scan_done_t>(msgs::kScanDone, [&](const ess_msgs::scan_done_t& m) { done.push_back(m); });
+  rig.bus.subscribe<ess_msgs::scan_failed_t>(msgs::kScanFailed, [&](const ess_msgs::scan_failed_t& m) { failed.push_back(m); });
+  rig.tick(3);
+  // The simulator's pose is there, the robot's estimate is not: no pose.
+  rig.bus.publish(msgs::kScanRequest, test::scanRequest(1, "", rig.clock.nowUs()));
+  rig.bus.drain();
+  ASSERT_EQ(failed.size(), 1u);
+  EXPECT_EQ(failed[0].code, +ess_msgs::scan_failed_t::NO_POSE);
+  bridge::PoseWithCov est;
+  est.utime = rig.clock.nowUs();
+  est.pose = bridge::fromPlanar(0.05, -0.03, 0.5 * M_PI / 180);
+  rig.bus.publish(msgs::kLocalizationPose, bridge::toLcm(est));
+  rig.bus.drain();
+  rig.bus.publish(msgs::kScanRequest, test::scanRequest(2, "", rig.clock.nowUs()));
+  rig.bus.drain();
+  rig.tick(60);
+  ASSERT_EQ(done.size(), 1u) << (failed.size() > 1 ? failed.back().reason : "");
+  const auto scan = io::readScan(done[0].path);
+  EXPECT_EQ(scan.pose_kind, io::PoseKind::Estimated);
+  const Eigen::Isometry3d want = est.pose * Eigen::Translation3d(0, 0, 1.0);
+  EXPECT_TRUE(scan.pose.isApprox(want, 1e-9)) << scan.pose.matrix();
+  const auto t = io::readScanTruth(io::truthPathOf(done[0].path));
+  EXPECT_TRUE(t.pose.isApprox(Eigen::Isometry3d(Eigen::Translation3d(0, 0, 1.0)), 1e-9)) << t.pose.matrix();
+  // The points: the scan simulated at the true pose with the request's seed, not at the estimate.
+  nodes::SimScanBackend plain(mesh, spec);
+  const auto at_truth = plain.acquire(t.pose, cfg.seed + 2);
+  const auto at_estimate = plain.acquire(want, cfg.seed + 2);
+  ASSERT_EQ(at_truth.scan.points.size(), scan.points.size());
+  std::size_t same_truth = 0, same_est = 0;
+  for (std::size_t i = 0; i < scan.points.size(); ++i) {
+    if (!scan.hasReturn(i)) continue;
+    same_truth += (scan.points[i] - at_truth.scan.points[i]).norm() < 1e-4;
+    same_est += at_estimate.scan.hasReturn(i) && (scan.points[i] - at_estimate.scan.points[i]).norm() < 1e-4;
+  }
+  EXPECT_EQ(same_truth, scan.returns());
+  // At the estimate the floor, the roof and the walls along x give the same ranges; the rest not.
+  EXPECT_GT(scan.returns() - same_est, scan.returns() / 10) << same_est << " of " << scan.returns();
+}
+
 TEST(RendererTest, PublishesLidarAtTenHertzOfSimTime) {
   Rig rig;
   const auto scene = test::smallHall();

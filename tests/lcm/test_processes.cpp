@@ -131,6 +131,10 @@ std::string writeNodesIni(const test::TempDir& dir, double rate) {
 
 std::string writeDeploy(const test::TempDir& dir) {
   std::string d = test::slurp(kSrc + "/params/deploy/sim.ini");
+  // The platform only (no mission: these tests drive and scan themselves); $(root) the repository.
+  for (const char* m : {"nav", "planner", "controller"})
+    d = std::regex_replace(d, std::regex(std::string("\\[") + m + "\\]\n"), std::string("[") + m + "]\nenabled = false\n");
+  d = std::regex_replace(d, std::regex("\\[deploy\\]\n"), "[deploy]\nroot = " + kSrc + "\n");
   d = std::regex_replace(d, std::regex("respawn_delay_s = 1\n"), "respawn_delay_s = 0.3\n");
   d = std::regex_replace(d, std::regex("grace_s = 5\n"), "grace_s = 1\n");
   d = std::regex_replace(d, std::regex("heartbeat_timeout_s = 10\n"), "heartbeat_timeout_s = 2\n");  // the renderer
@@ -149,7 +153,8 @@ Launch startLaunch(const test::TempDir& dir, double rate) {
   Launch l;
   l.run_dir = dir / "run";
   l.pid = spawn({kBin + "/ess-launch", deploy, "--run-dir", l.run_dir, "--set",
-                 "bin=" + kBin + ",params=" + nodes + ",world=" + kSrc + "/datasets/worlds/cell"},
+                 "bin=" + kBin + ",params=" + nodes + ",world=" + kSrc + "/datasets/worlds/cell,prior=" + kSrc +
+                     "/datasets/worlds/cell,markers=" + kSrc + "/params/markers/cell.ini"},
                 dir / "launch.out");
   return l;
 }
@@ -157,14 +162,17 @@ Launch startLaunch(const test::TempDir& dir, double rate) {
 struct Watch {
   std::map<std::string, pid_t> pid_of;
   std::set<pid_t> pids;
-  std::optional<bridge::PoseWithCov> pose;
+  std::optional<bridge::PoseWithCov> pose, loc;  // the simulator's, the localization's
   std::optional<ess_msgs::controller_state_t> state;
   std::vector<ess_msgs::scan_done_t> done;
   std::vector<ess_msgs::scan_failed_t> failed;
   std::vector<ess_msgs::scan_progress_t> progress;
   std::size_t lidar = 0, images = 0, localization = 0;
   explicit Watch(nodes::Bus& bus) {
-    bus.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t&) { ++localization; });
+    bus.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) {
+      ++localization;
+      loc = *bridge::fromLcm(m);
+    });
     bus.subscribe<ess_msgs::heartbeat_t>(msgs::kHeartbeat, [this](const ess_msgs::heartbeat_t& h) {
       pid_of[h.process] = h.pid;
       pids.insert(h.pid);
@@ -335,6 +343,10 @@ TEST(EndToEndNetnsTest, DrivesScansFindsTheFileAndTheLogReplays) {
     r.check(until(lcm, [&] { return w.state && !w.state->moving; }, 10), "the robot did not stop");
     until(lcm, [] { return false; }, 0.2);
     const Eigen::Vector3d at = w.pose->pose.translation();
+    // The scan gets the localization's pose: wait until ess-slam has caught up with the stop (not
+    // in lockstep here, it may lag on a loaded machine).
+    const std::int64_t stopped_us = w.pose->utime;
+    r.check(until(lcm, [&] { return w.loc && w.loc->utime >= stopped_us; }, 20), "ess-slam did not catch up with the stop");
     publishRequest(bus, 42, "e2e");
     r.check(until(lcm, [&] { return !w.done.empty() || !w.failed.empty(); }, 30), "no SCAN_DONE or SCAN_FAILED");
     r.check(w.failed.empty(), w.failed.empty() ? "" : "scan failed: " + w.failed[0].reason);
@@ -345,8 +357,13 @@ TEST(EndToEndNetnsTest, DrivesScansFindsTheFileAndTheLogReplays) {
       const auto scan = io::readScan(d.path);
       r.check(bridge::scanChecksum(scan) == d.checksum, "checksum mismatch");
       r.check(static_cast<std::int64_t>(scan.returns()) == d.num_points, "point count mismatch");
-      r.check((scan.pose.translation().head<2>() - at.head<2>()).norm() < 0.02, "scan pose is not where the robot stands");
-      r.check(scan.pose_kind == io::PoseKind::GroundTruth, "the ground-truth pose is not flagged");
+      // The pose written is ess-slam's estimate (within a few cm of the truth after 2 m), the
+      // truth file has where the scanner truly stood.
+      const double off = (scan.pose.translation().head<2>() - at.head<2>()).norm();
+      r.check(off < 0.05, "scan pose is not where the robot stands: " + std::to_string(off) + " m away");
+      r.check(scan.pose_kind == io::PoseKind::Estimated, "the scan's pose is not the localization's estimate");
+      const auto truth = io::readScanTruth(io::truthPathOf(d.path));
+      r.check((truth.pose.translation().head<2>() - at.head<2>()).norm() < 0.02, "the truth file's pose is not the true one");
       r.check(w.progress.size() >= 3, "too few progress messages");
     }
     r.check(w.lidar >= 5, "too few LiDAR scans: " + std::to_string(w.lidar));
@@ -395,7 +412,8 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
         bridge::PoseWithCov p;
         p.utime = t_us;
         p.pose = bridge::fromPlanar(0.0, 3.5, 0.0);
-        bus.publish(msgs::kGroundTruthPose, bridge::toLcm(p));
+        bus.publish(msgs::kGroundTruthPose, bridge::toLcm(p));  // where the simulated scanner scans
+        bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));  // the pose ess-leica writes
         t_us += 10000;
         lcm.handleTimeout(10);
       }

@@ -67,6 +67,9 @@ params::Schema processSchema(const std::string& name, ProcessSection& f, Process
   s.boolean("heartbeat", p.heartbeat, "expects heartbeat_t from ESS_PROCESS_NAME");
   s.number("heartbeat_timeout_s", p.heartbeat_timeout_s, "s", params::positive(), "silent longer (after the first): restart");
   s.number("startup_timeout_s", p.startup_timeout_s, "s", params::positive(), "first heartbeat within this: else restart");
+  s.boolean("ends_deployment", p.ends_deployment,
+            "its own exit with status 0 ends the deployment: the others are stopped, ess-launch exits 0 (the mission "
+            "controller at END OF EXPERIMENT)");
   return s;
 }
 

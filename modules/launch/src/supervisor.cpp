@@ -82,7 +82,7 @@ class Sheriff {
   int run(double for_s) {
     const auto t0 = Clock::now();
     say("", "deployment " + d_.name + " (" + d_.source + "), run directory " + d_.run_dir + ", LCM " + d_.lcm_url);
-    while (!nodes::stopRequested() && (for_s <= 0 || since(t0) < for_s)) {
+    while (!nodes::stopRequested() && !ended_ && (for_s <= 0 || since(t0) < for_s)) {
       step();
       pump(100);
     }
@@ -186,6 +186,13 @@ class Sheriff {
     if (stopping_all_ || (was_stopping && !p.restart_after_stop)) {
       p.state = State::Stopped;
       say(p.spec.name, how);
+      writeStatus();
+      return;
+    }
+    if (p.spec.ends_deployment && !was_stopping && WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+      p.state = State::Stopped;
+      ended_ = true;
+      say(p.spec.name, how + ": it ends the deployment (ends_deployment): stopping everything");
       writeStatus();
       return;
     }
@@ -310,7 +317,7 @@ class Sheriff {
   std::vector<Proc> procs_;
   std::ofstream log_;
   std::string recording_;  ///< the logger's current file
-  bool stopping_all_ = false, gave_up_ = false, status_failed_ = false;
+  bool stopping_all_ = false, gave_up_ = false, status_failed_ = false, ended_ = false;
 };
 
 }  // namespace

@@ -26,6 +26,7 @@ void installStopSignals() {
 }
 
 bool stopRequested() { return g_stop.load() != 0; }
+void requestStop() { g_stop = -1; }
 int stopSignal() { return g_stop.load(); }
 
 world::Scene loadScene(const std::string& world_dir) {

@@ -35,8 +35,27 @@ AcquiredScan toAcquiredScan(const sim::SimulatedScan& s, const sim::ScanSpec& sp
   return a;
 }
 
+SimTruthPose::SimTruthPose(Bus& bus, double sensor_height_m, std::optional<Eigen::AlignedBox3d> workspace)
+    : bus_(bus), height_m_(sensor_height_m), gate_(std::move(workspace)) {
+  bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kGroundTruthPose, [this](const ess_msgs::pose_cov_t& m) {
+    const auto pose = bridge::fromLcm(m)->pose;
+    if (gate_.accept(bus_.process(), msgs::kGroundTruthPose, pose)) base_ = pose;
+  });
+}
+
+std::optional<Eigen::Isometry3d> SimTruthPose::sensorPose() const {
+  if (!base_) return std::nullopt;
+  return Eigen::Isometry3d(*base_ * Eigen::Translation3d(0, 0, height_m_));
+}
+
 AcquiredScan SimScanBackend::acquire(const Eigen::Isometry3d& pose, std::uint64_t seed) {
-  return toAcquiredScan(sim::simulateScan(scene_, spec_, pose, seed), spec_);
+  Eigen::Isometry3d at = pose;
+  if (truth_) {
+    const auto t = truth_->sensorPose();
+    if (!t) throw std::runtime_error("the simulator has published no GROUND_TRUTH_POSE yet");
+    at = *t;
+  }
+  return toAcquiredScan(sim::simulateScan(scene_, spec_, at, seed), spec_);
 }
 
 void LeicaConfig::checkValid() const {
@@ -65,9 +84,10 @@ LeicaNode::LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend)
       ess::log::warn(bus_.process(), ": removed the stale temporary file ", e.path().string());
     }
   }
-  bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kGroundTruthPose, [this](const ess_msgs::pose_cov_t& m) {
+  const char* pose_channel = cfg_.pose_source == LeicaPoseSource::Localization ? msgs::kLocalizationPose : msgs::kGroundTruthPose;
+  bus_.subscribe<ess_msgs::pose_cov_t>(pose_channel, [this, pose_channel](const ess_msgs::pose_cov_t& m) {
     const auto pose = bridge::fromLcm(m)->pose;
-    if (pose_gate_.accept(bus_.process(), msgs::kGroundTruthPose, pose)) base_pose_ = pose;
+    if (pose_gate_.accept(bus_.process(), pose_channel, pose)) base_pose_ = pose;
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
     base_state_ = m;
@@ -161,9 +181,10 @@ void LeicaNode::finish(std::int64_t utime) {
     job_.reset();
     return fail(j.request_id, ess_msgs::scan_failed_t::SIM_FAILED, "the scan has no points (nothing in range of the sensor)");
   }
-  // The pose the node was given: GROUND_TRUTH_POSE until localization publishes one - flagged.
+  // The pose the node was given: the localization's estimate (or, in simulator tests, the ground
+  // truth - flagged).
   d.scan.pose = j.sensor_pose;
-  d.scan.pose_kind = io::PoseKind::GroundTruth;
+  d.scan.pose_kind = cfg_.pose_source == LeicaPoseSource::Localization ? io::PoseKind::Estimated : io::PoseKind::GroundTruth;
   const std::string sum = bridge::scanChecksum(d.scan);
   d.scan.meta["checksum"] = sum;
   d.scan.meta["request_id"] = std::to_string(j.request_id);

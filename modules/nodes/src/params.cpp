@@ -75,6 +75,10 @@ void declareLeica(params::Schema& s, LeicaConfig& c) {
   s.count("seed", c.seed, "integer", "noise seed (request k uses seed + k)");
   s.number("moving_v_mps", c.moving_v_mps, "m/s", nonNegative(), "the base counts as moving above this speed");
   s.number("moving_w_radps", c.moving_w_radps, "rad/s", nonNegative(), "or above this turn rate");
+  s.choice("pose_source", c.pose_source, {{"localization", LeicaPoseSource::Localization}, {"ground_truth", LeicaPoseSource::GroundTruth}},
+           "the pose written with a scan: localization (LOCALIZATION_POSE, the robot's estimate; pose_kind estimated) "
+           "or ground_truth (GROUND_TRUTH_POSE, simulator tests only; pose_kind ground_truth). The simulated scanner "
+           "always scans where it truly stands");
 }
 
 void declareRenderer(params::Schema& s, NodesParams& p) {

@@ -273,7 +273,7 @@ void SlamCore::writeOutputs(const std::string& dir, const Json& extra) const {
   io::writeFileAtomic(dir + "/summary.json", s.dump(2) + "\n");
 }
 
-SlamNode::SlamNode(Bus& bus, SlamCore& core) : bus_(bus), core_(core) {
+SlamNode::SlamNode(Bus& bus, SlamCore& core) : bus_(bus), core_(core), time_(bus, {}) {
   bus_.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [this](const ess_msgs::lidar_scan_t& m) {
     auto r = bridge::fromLcm(m);
     if (!r) return;
@@ -314,7 +314,7 @@ SlamNode::SlamNode(Bus& bus, SlamCore& core) : bus_(bus), core_(core) {
   });
 }
 
-std::vector<std::string> SlamNode::channels() { return {msgs::kLidarScan, msgs::kOdometry, msgs::kCameraImage}; }
+std::vector<std::string> SlamNode::channels() { return {msgs::kLidarScan, msgs::kOdometry, msgs::kCameraImage, msgs::kSimClock}; }
 
 LogReplay replayLcmLog(const std::string& path, SlamCore& core) {
   LogReplay rep;

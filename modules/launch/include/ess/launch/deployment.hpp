@@ -27,6 +27,9 @@ struct ProcessSpec {
   bool heartbeat = true;                     ///< expects heartbeat_t from ESS_PROCESS_NAME
   double heartbeat_timeout_s = 5.0;          ///< silent longer (after the first): restart
   double startup_timeout_s = 30.0;           ///< first heartbeat within this: else restart
+  /// Its own exit with status 0 (not a stop the launcher asked for) ends the deployment: every
+  /// other process is stopped and ess-launch exits 0 (the mission controller at END OF EXPERIMENT).
+  bool ends_deployment = false;
 };
 
 struct Deployment {

@@ -17,6 +17,8 @@ namespace ess::nodes {
 /// SIGINT/SIGTERM set the stop flag (the loop ends, the process exits 0).
 void installStopSignals();
 bool stopRequested();
+/// Makes stopRequested() true, as a signal would (a process that decides to end: runLoop returns).
+void requestStop();
 /// The signal that requested the stop (0: none yet).
 int stopSignal();
 

@@ -4,9 +4,12 @@
 // name), reports progress on SCAN_PROGRESS as the head turns through its sectors over the
 // configured duration of simulated time, then acquires the scan at the pose where the scanner
 // stands, writes it atomically (temporary file, fsync, rename) in the scanner frame with the pose
-// it was given (today the ground truth of GROUND_TRUTH_POSE, flagged pose_kind ground_truth in the
-// file; the localization pose once a later issue publishes one) and its checksum, the simulator's
-// truth beside it (.truth), and only then publishes SCAN_DONE. Moving during the scan fails it; so does an empty scan. A base
+// it was given - the robot's estimate of LOCALIZATION_POSE (pose_kind estimated; [leica]
+// pose_source = ground_truth takes GROUND_TRUTH_POSE instead, for simulator tests, flagged
+// pose_kind ground_truth) - and its checksum, the simulator's truth beside it (.truth), and only
+// then publishes SCAN_DONE. The simulation backend takes the scan where the scanner truly stands
+// (SimTruthPose: the simulator's side); the node itself never reads the ground truth unless
+// pose_source says so. Moving during the scan fails it; so does an empty scan. A base
 // pose outside the backend's workspace (the hall) is not used.
 
 #include "ess/io/scan_io.hpp"
@@ -44,10 +47,31 @@ class ScanBackend {
   virtual std::optional<Eigen::AlignedBox3d> workspace() const { return std::nullopt; }
 };
 
+/// The simulator's side of the simulated scanner: where the scanner truly stands
+/// (GROUND_TRUTH_POSE with the mount height). Only SimScanBackend reads it, to place the simulated
+/// scan; the pose written with the scan is the node's (the estimate).
+class SimTruthPose {
+ public:
+  SimTruthPose(Bus& bus, double sensor_height_m, std::optional<Eigen::AlignedBox3d> workspace = std::nullopt);
+  SimTruthPose(const SimTruthPose&) = delete;
+  SimTruthPose& operator=(const SimTruthPose&) = delete;
+  /// The scanner's true pose (sensor -> world); unset before the first GROUND_TRUTH_POSE.
+  std::optional<Eigen::Isometry3d> sensorPose() const;
+
+ private:
+  Bus& bus_;
+  double height_m_;
+  PoseGate gate_;
+  std::optional<Eigen::Isometry3d> base_;
+};
+
 /// The Embree scanner simulation on the ground-truth mesh.
 class SimScanBackend : public ScanBackend {
  public:
   SimScanBackend(const sim::MeshScene& scene, sim::ScanSpec spec) : scene_(scene), spec_(std::move(spec)) {}
+  /// Simulates at `truth`'s pose (the scanner's true place) instead of the pose the node passes
+  /// (its estimate); throws in acquire() while `truth` has no pose. nullptr: at the node's pose.
+  void simulateAt(const SimTruthPose* truth) { truth_ = truth; }
   AcquiredScan acquire(const Eigen::Isometry3d& sensor_pose_world, std::uint64_t seed) override;
   std::string name() const override { return "sim:" + spec_.model.name; }
   /// The mesh's box (the hall's shell).
@@ -56,7 +80,11 @@ class SimScanBackend : public ScanBackend {
  private:
   const sim::MeshScene& scene_;
   sim::ScanSpec spec_;
+  const SimTruthPose* truth_ = nullptr;
 };
+
+/// The pose ess-leica writes with a scan: the robot's estimate, or the simulator's (tests).
+enum class LeicaPoseSource { Localization, GroundTruth };
 
 struct LeicaConfig {
   double duration_s = 180.0;       ///< simulated scan duration (BLK360: about 3 min)
@@ -67,6 +95,8 @@ struct LeicaConfig {
   double moving_v_mps = 0.01;      ///< faster than this (or turning) counts as moving
   double moving_w_radps = 0.01;
   std::uint64_t seed = 1;          ///< noise seed; request k uses seed + request_id
+  /// LOCALIZATION_POSE (estimated) or GROUND_TRUTH_POSE (simulation tests; flagged ground_truth).
+  LeicaPoseSource pose_source = LeicaPoseSource::Localization;
   void checkValid() const;
 };
 

@@ -105,7 +105,9 @@ std::string formatTum(const std::vector<localization::StampedPose>& traj);
 /// Parses TUM text (comments '#'); throws ess::ParseError naming `file` and the line.
 std::vector<localization::StampedPose> parseTum(const std::string& text, const std::string& file);
 
-/// SlamCore on the bus.
+/// SlamCore on the bus. In a lockstep simulation it acknowledges each SIM_CLOCK tick once the
+/// messages before it (the previous tick's LiDAR scan) are handled, so the clock never runs ahead
+/// of the localization; without SIM_CLOCK (the field, a log) the clock plays no part.
 class SlamNode {
  public:
   SlamNode(Bus& bus, SlamCore& core);
@@ -116,6 +118,7 @@ class SlamNode {
  private:
   Bus& bus_;
   SlamCore& core_;
+  SimTime time_;
 };
 
 /// An LCM log fed to `core` in log order through a memq:// bus and a SlamNode (no network):
