@@ -121,3 +121,8 @@ add_dependencies(test_nav_processes ess-husky ess-renderer ess-nav)
 # The robot mission's report (issue #15): a run directory the test writes.
 ess_add_gtest(test_mission_report SOURCES mission_report/test_mission_report.cpp
   DEPS ess::mission_report ess::nodes ess::io ess::world ess::sim LABELS integration)
+# The whole mission through the launcher in a private network namespace (issue #15).
+ess_add_gtest(test_mission_netns SOURCES lcm/test_mission_netns.cpp DEPS ess::mission_report ess::bridge ess::io
+  LABELS integration TIMEOUT 500)
+target_include_directories(test_mission_netns PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/lcm)
+add_dependencies(test_mission_netns ess-launch ess-husky ess-leica ess-renderer ess-slam ess-nav ess-controller)

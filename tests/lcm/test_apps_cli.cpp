@@ -55,4 +55,10 @@ TEST(LcmAppsCliTest, DeploymentFilesResolve) {
   EXPECT_NE(f.out.find("/ess-nav " + src + "/datasets/worlds/factory --params " + src + "/params/deploy/nodes.ini --clock-source wall"), std::string::npos) << f.out;
   EXPECT_NE(f.out.find("/ess-controller " + src + "/datasets/worlds/factory --run-dir"), std::string::npos) << f.out;
   EXPECT_EQ(s.out.find("--clock-source wall"), std::string::npos);  // the simulation: SIM_CLOCK
+  // The mission (issue #15): the planner on the twin, the controller ending the deployment.
+  EXPECT_NE(s.out.find("/ess-planner --world " + src + "/datasets/worlds/factory"), std::string::npos) << s.out;
+  EXPECT_NE(s.out.find("--exit-at-end"), std::string::npos) << s.out;
+  EXPECT_NE(f.out.find("/ess-planner --world " + src + "/datasets/worlds/factory"), std::string::npos) << f.out;
+  // The field has no simulator: nothing publishes SIM_CLOCK or GROUND_TRUTH_POSE there.
+  for (const char* sim : {"/ess-husky", "/ess-renderer", "/ess-leica"}) EXPECT_EQ(f.out.find(sim), std::string::npos) << sim << "\n" << f.out;
 }
