@@ -65,7 +65,7 @@ target_include_directories(test_launch_supervisor PRIVATE ${CMAKE_CURRENT_SOURCE
 add_dependencies(test_launch_supervisor ess-launch ess-test-heartbeat)
 ess_add_gtest(test_lcm_apps_cli SOURCES lcm/test_apps_cli.cpp DEPS ess::common LABELS integration)
 target_include_directories(test_lcm_apps_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer ess-nav ess-controller ess-teleop ess-slam ess-trial)
+add_dependencies(test_lcm_apps_cli ess-launch ess-husky ess-leica ess-renderer ess-nav ess-controller ess-teleop ess-planner ess-slam ess-trial)
 # The mission core (issue 10): its protocol (pure), and driven by hand on the cell world.
 ess_add_gtest(test_mission SOURCES mission/test_mission_protocol.cpp DEPS ess::mission LABELS unit)
 ess_add_gtest(test_mission_offline SOURCES mission/test_mission.cpp
@@ -83,7 +83,7 @@ ess_add_gtest(test_draw SOURCES draw/test_draw.cpp DEPS ess::draw LABELS unit)
 # The configuration layer across the tools (issue 10): committed files, unknown keys, [robot].
 ess_add_gtest(test_params_files SOURCES apps/test_params_files.cpp
   DEPS ess::pipeline ess::nodes ess::check_job ess::io LABELS integration TIMEOUT 300)
-add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench ess-nav ess-controller ess-teleop ess-slam ess-register)
+add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench ess-nav ess-controller ess-teleop ess-planner ess-slam ess-register)
 # Every main() under apps/ (benchmarks aside) is wiring: at most 150 lines.
 add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)
@@ -118,3 +118,6 @@ target_include_directories(test_nav_nodes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_nav_processes SOURCES navigation/test_nav_processes.cpp DEPS ess::nodes LABELS integration TIMEOUT 120)
 target_include_directories(test_nav_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_nav_processes ess-husky ess-renderer ess-nav)
+# The online ESS planner (issue #15): its protocol, and a mission in the cell world in-process.
+ess_add_gtest(test_planner SOURCES navigation/test_planner.cpp DEPS ess::nodes ess::navigation ess::pipeline ess::io LABELS integration)
+target_include_directories(test_planner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -57,7 +57,7 @@ TEST(EssPlan, PlansTheCellWorld) {
   std::ifstream csv(out + "/sps.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header, "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part,selection_rank,cumulative_coverage,is_start");
+  EXPECT_EQ(header, "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part,selection_rank,cumulative_coverage,is_start,status,reason");
   const auto sps = ess::io::readSpsCsv(out + "/sps.csv");
   ASSERT_EQ(sps.size(), 6u);
   EXPECT_EQ(sps[0].index, 1);

@@ -1,4 +1,4 @@
-// sps.csv: one schema for ess-plan and ess-offline, read by column name.
+// sps.csv: one schema for ess-plan, ess-offline and ess-planner, read by column name.
 #include "ess/common/error.hpp"
 #include "ess/io/sps_csv.hpp"
 #include "../test_util.hpp"
@@ -26,14 +26,25 @@ TEST(SpsCsv, WritesOneSchemaAndReadsItBack) {
   scan.decision_s = 2.5025;
   scan.scan_file = "scans/scan_02.ply";
   scan.part = 3;
-  const std::string text = ess::io::formatSpsCsv({plan, scan});
+  SpsRow skipped;  // an ess-planner row: an SP the navigation could not reach
+  skipped.index = 3;
+  skipped.phase = "nbs";
+  skipped.xy = {2, 3};
+  skipped.gain = 80;
+  skipped.status = "skipped";
+  skipped.reason = "the goal was refused: unreachable, no path";
+  const std::string text = ess::io::formatSpsCsv({plan, scan, skipped});
   EXPECT_EQ(text,
-            "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part,selection_rank,cumulative_coverage,is_start\n"
-            "1,pk,-5.9500,-4.4500,,19557,,,-1,1,0.173350,yes\n"
-            "2,nbs,1.0757,-3.9387,7.207,510,2.5025,scans/scan_02.ply,3,,,\n");
-  ess::io::writeSpsCsv(t / "sps.csv", {plan, scan});
+            "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part,selection_rank,cumulative_coverage,is_start,status,reason\n"
+            "1,pk,-5.9500,-4.4500,,19557,,,-1,1,0.173350,yes,,\n"
+            "2,nbs,1.0757,-3.9387,7.207,510,2.5025,scans/scan_02.ply,3,,,,,\n"
+            "3,nbs,2.0000,3.0000,,80,,,-1,,,,skipped,\"the goal was refused: unreachable, no path\"\n");
+  ess::io::writeSpsCsv(t / "sps.csv", {plan, scan, skipped});
   const auto rows = ess::io::readSpsCsv(t / "sps.csv");
-  ASSERT_EQ(rows.size(), 2u);
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[2].status, "skipped");
+  EXPECT_EQ(rows[2].reason, "the goal was refused: unreachable, no path");
+  EXPECT_TRUE(rows[1].status.empty());
   EXPECT_EQ(rows[0].is_start, true);
   EXPECT_EQ(rows[0].selection_rank, 1);
   EXPECT_FALSE(rows[0].path_m.has_value());

@@ -8,7 +8,7 @@ using ess::test::runTool;
 
 TEST(LcmAppsCliTest, HelpAndUsage) {
   ess::test::TempDir t;
-  for (const std::string tool : {"ess-husky", "ess-leica", "ess-renderer", "ess-launch", "ess-nav", "ess-controller", "ess-teleop"}) {
+  for (const std::string tool : {"ess-husky", "ess-leica", "ess-renderer", "ess-launch", "ess-nav", "ess-controller", "ess-teleop", "ess-planner"}) {
     const auto h = runTool(tool, "--help", t);
     EXPECT_EQ(h.status, 0) << tool;
     EXPECT_NE(h.out.find("usage: " + tool), std::string::npos) << tool;
@@ -17,7 +17,12 @@ TEST(LcmAppsCliTest, HelpAndUsage) {
   }
   EXPECT_EQ(runTool("ess-leica", std::string(ESS_SOURCE_DIR) + "/datasets/worlds/cell", t).status, 2);  // --out missing
   EXPECT_EQ(runTool("ess-controller", std::string(ESS_SOURCE_DIR) + "/datasets/worlds/cell", t).status, 2);  // --run-dir missing
+  EXPECT_EQ(runTool("ess-planner", "--world " + std::string(ESS_SOURCE_DIR) + "/datasets/worlds/cell", t).status, 2);  // --run-dir missing
+  EXPECT_EQ(runTool("ess-planner", "--run-dir " + (t / "p"), t).status, 2);  // --world missing
   EXPECT_EQ(runTool("ess-teleop", "--device " + (t / "no-such-js") + " --url memq://", t).status, 1);  // no joystick
+  const auto w = runTool("ess-planner", "--world " + (t / "no-such-world") + " --run-dir " + (t / "p") + " --url memq://", t);
+  EXPECT_EQ(w.status, 1);  // a world that does not load: an error naming it
+  EXPECT_NE(w.err.find("no-such-world"), std::string::npos) << w.err;
 }
 
 TEST(LcmAppsCliTest, BadInputIsAnErrorWithAReason) {

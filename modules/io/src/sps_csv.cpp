@@ -13,7 +13,7 @@ namespace ess::io {
 namespace {
 
 const char* const kHeader =
-    "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part,selection_rank,cumulative_coverage,is_start";
+    "index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part,selection_rank,cumulative_coverage,is_start,status,reason";
 
 template <typename T>
 std::string optional(const std::optional<T>& v, const char* format) {
@@ -75,6 +75,8 @@ SpsRow parseRow(const Fields& f) {
   r.cumulative_coverage = f.number<double>("cumulative_coverage");
   const std::string s = f.text("is_start");
   if (!s.empty()) r.is_start = s == "yes";
+  r.status = f.text("status");
+  r.reason = f.text("reason");
   return r;
 }
 
@@ -88,7 +90,8 @@ std::string formatSpsCsv(const std::vector<SpsRow>& rows) {
     std::snprintf(b, sizeof b, "%d,%s,%.4f,%.4f,", r.index, csvField(r.phase).c_str(), r.xy.x(), r.xy.y());
     out << b << optional(r.path_m, "%.3f") << "," << optional(r.gain, "%zu") << "," << optional(r.decision_s, "%.4f")
         << "," << csvField(r.scan_file) << "," << r.part << "," << optional(r.selection_rank, "%d") << ","
-        << optional(r.cumulative_coverage, "%.6f") << "," << (r.is_start ? (*r.is_start ? "yes" : "no") : "") << "\n";
+        << optional(r.cumulative_coverage, "%.6f") << "," << (r.is_start ? (*r.is_start ? "yes" : "no") : "") << "," << csvField(r.status) << ","
+        << csvField(r.reason) << "\n";
   }
   return out.str();
 }

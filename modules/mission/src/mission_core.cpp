@@ -256,6 +256,7 @@ Action MissionCore::goTo(const ScanPosition& sp, const pk::Grid2D& grid, const s
   Action a = action(Action::Kind::GoTo, reason);
   a.xy = sp.xy;
   a.phase = sp.phase;
+  a.gain = sp.gain;
   a.path = leg_;
   return a;
 }

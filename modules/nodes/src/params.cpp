@@ -164,6 +164,19 @@ void declareTeleop(params::Schema& s, NodesParams& p) {
   s.scaledInt("state_period_ms", c.state_period_us, 1e3, "ms (simulated)", {1, 10000, false, false}, "TELEOP period (and on every change)");
 }
 
+void declarePlanner(params::Schema& s, PlannerConfig& c) {
+  s.section("planner", "The online ESS planner (ess-planner, Sec. 3.4): the mission of params/ess.ini on the robot. LiDAR "
+                       "sweeps are placed at LOCALIZATION_POSE with the [robot] LiDAR mount and integrated one per [offline] "
+                       "lidar_spacing_m of travel (as ess-offline) plus one at each SP.");
+  s.integer("point_stride", c.point_stride, "count", 1, 1024, "every n-th return of an integrated sweep goes into the dynamic model (1: all)");
+  s.scaledInt("pose_max_gap_ms", c.pose_max_gap_us, 1e3, "ms (simulated)", {1, 10000, false, false},
+              "a sweep is placed between two localization poses at most this far apart, or at one this close to its time; else dropped");
+  s.integer("max_pending_scans", c.max_pending_scans, "count", 1, 1000, "sweeps waiting for their localization pose (the oldest beyond are dropped)");
+  s.number("sp_tolerance_m", c.sp_tolerance_m, "m", positive(),
+           "a scan farther than this from its SP is noted (stuck, timeout); the start scan is the first SP's within it");
+  s.number("trail_spacing_m", c.trail_spacing_m, "m", positive(), "the driven path in sps.png: one point per this much travel");
+}
+
 }  // namespace
 
 void declare(params::Schema& s, NodesParams& p) {
@@ -176,6 +189,7 @@ void declare(params::Schema& s, NodesParams& p) {
   declareNav(s, p.nav);
   declareController(s, p.controller);
   declareTeleop(s, p);
+  declarePlanner(s, p.planner);
   localization::declare(s, p.localization);
   declare(s, p.slam);
 }
@@ -209,6 +223,8 @@ void NodesParams::applySensors() {
   nav.planner.robot_radius_m = sensors.robot.footprint_radius_m;
   controller.pad = teleop.pad;
   nav.clock = controller.clock = teleop.clock = node_clock;
+  planner.base_T_lidar = Eigen::Isometry3d::Identity();
+  planner.base_T_lidar.translation() = Eigen::Vector3d(sensors.robot.lidar_x_m, sensors.robot.lidar_y_m, sensors.robot.lidar_height_m);
 }
 
 Eigen::Vector3d NodesParams::startPose(const Eigen::Vector2d& world_start) const {

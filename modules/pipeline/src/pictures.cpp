@@ -249,7 +249,7 @@ namespace ess::pipeline {
 
 void drawMissionPath(const std::string& path, const world::Grid2D& g, const std::vector<Eigen::Vector2d>& sps,
                      const std::vector<std::vector<Eigen::Vector2i>>& legs, const Eigen::Vector2d& start,
-                     const std::string& title) {
+                     const std::string& title, const std::vector<Eigen::Vector2d>& skipped) {
   const int scale = std::clamp(1000 / std::max(1, g.width), 1, 6);
   GridCanvas c(g.width, g.height, scale, 20, 40, 50);
   for (int j = 0; j < g.height; ++j)
@@ -270,6 +270,11 @@ void drawMissionPath(const std::string& path, const world::Grid2D& g, const std:
     cv::putText(c.img, n, p + cv::Point(8, -6), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
     cv::putText(c.img, n, p + cv::Point(8, -6), cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
   }
+  for (const auto& s : skipped) {
+    const auto p = px(s);
+    cv::line(c.img, p + cv::Point(-7, -7), p + cv::Point(7, 7), cv::Scalar(0, 0, 230), 3, cv::LINE_AA);
+    cv::line(c.img, p + cv::Point(-7, 7), p + cv::Point(7, -7), cv::Scalar(0, 0, 230), 3, cv::LINE_AA);
+  }
   draw::drawTitle(c.img, title, {20, 26}, 0.6);
   const int by = c.img.rows - 20;
   scaleBar(c.img, 20, by, g.resolution, scale);
@@ -277,6 +282,7 @@ void drawMissionPath(const std::string& path, const world::Grid2D& g, const std:
   legendItem(c.img, lx, by, "obstacle 0.1-0.9 m", cv::Scalar(150, 60, 20));
   legendItem(c.img, lx, by, "path", cv::Scalar(255, 0, 255));
   legendItem(c.img, lx, by, "start", cv::Scalar(0, 160, 0));
+  if (!skipped.empty()) legendItem(c.img, lx, by, "skipped SP", cv::Scalar(0, 0, 230));
   writePng(path, c.img);
 }
 

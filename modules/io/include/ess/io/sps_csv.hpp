@@ -1,7 +1,7 @@
 #pragma once
 // sps.csv: the scanning positions of a run in one schema, written by ess-plan (the PK phase's
 // ordered SPs) and ess-offline (the scans of a mission). A header row names the columns
-//   index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part,selection_rank,cumulative_coverage,is_start
+//   index,phase,x_m,y_m,path_m,gain,decision_s,scan_file,part,selection_rank,cumulative_coverage,is_start,status,reason
 // and readers find them by name, so columns may be added later. What does not apply to a row is
 // empty (part: -1).
 
@@ -26,6 +26,8 @@ struct SpsRow {
   std::optional<int> selection_rank;  ///< 1-based rank in the PK greedy selection (ess-plan)
   std::optional<double> cumulative_coverage;  ///< PK predicted coverage after it, path order (ess-plan)
   std::optional<bool> is_start;       ///< the PK candidate at the start (ess-plan)
+  std::string status;                 ///< scanned | skipped (ess-planner)
+  std::string reason;                 ///< why it was skipped, or a note (ess-planner)
 };
 
 /// The CSV text: the header row and one line per row.

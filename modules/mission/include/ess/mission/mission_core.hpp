@@ -64,6 +64,7 @@ struct Action {
   Eigen::Vector2d xy{Eigen::Vector2d::Zero()};  ///< GoTo, ReturnToStart: the goal; ScanHere: the SP
   double yaw_rad = 0;        ///< ScanHere: heading of the last leg (the scanners' yaw offline)
   SpPhase phase = SpPhase::Nbs;  ///< GoTo, ScanHere: the SP's phase
+  std::size_t gain = 0;      ///< GoTo: the SP's predicted gain (NBS) or PK new elements
   PlannedPath path;          ///< GoTo, ReturnToStart
   std::string reason;        ///< why (Done: the stop reason)
   std::vector<std::string> notes;  ///< decisions taken on the way to this action (a part done, ...), for the log

@@ -1,6 +1,6 @@
 #pragma once
 // The processes' parameter file (params/deploy/nodes.ini) declared once: [clock], [husky], [leica],
-// [renderer], [camera], [localization], [slam], [nav], [controller], [teleop], and the shared [robot], [scanner.terrestrial], [scanner.lidar] that it
+// [renderer], [camera], [localization], [slam], [nav], [controller], [teleop], [planner], and the shared [robot], [scanner.terrestrial], [scanner.lidar] that it
 // includes from params/robot.ini. Every simulated process reads the whole file, so a misspelled
 // key in any section is an error naming FILE:LINE, and --print-params shows every effective value.
 
@@ -9,6 +9,7 @@
 #include "ess/nodes/bus.hpp"
 #include "ess/nodes/controller.hpp"
 #include "ess/nodes/nav.hpp"
+#include "ess/nodes/planner.hpp"
 #include "ess/nodes/teleop.hpp"
 #include "ess/nodes/husky.hpp"
 #include "ess/nodes/leica.hpp"
@@ -53,6 +54,7 @@ struct NodesParams {
   NavConfig nav;                 ///< [nav] (ess-nav)
   ControllerConfig controller;   ///< [controller] (ess-controller; its pad mapping is [teleop]'s)
   TeleopConfig teleop;           ///< [teleop] (ess-teleop)
+  PlannerConfig planner;         ///< [planner] (ess-planner; its LiDAR mount is [robot]'s)
   std::string teleop_device = "/dev/input/js0";
 
   /// [localization] with the mounts of [robot] (LiDAR) and [camera], for ess-slam.

@@ -36,10 +36,11 @@ void drawVisibility3D(const std::string& path, const world::GridGeometry& geomet
 
 namespace ess::pipeline {
 
-/// A mission's path and scanning positions (numbered) over the 2D projection.
+/// A mission's path and scanning positions (numbered) over the 2D projection; `skipped` (SPs never
+/// scanned: unreachable, ...) are crossed out in red.
 void drawMissionPath(const std::string& path, const world::Grid2D& projection, const std::vector<Eigen::Vector2d>& sps,
                      const std::vector<std::vector<Eigen::Vector2i>>& legs, const Eigen::Vector2d& start,
-                     const std::string& title);
+                     const std::string& title, const std::vector<Eigen::Vector2d>& skipped = {});
 
 /// Line plot of several series against their index (1-based on the x axis), e.g. S and S_M
 /// against the scan number (Fig. 4.13).
