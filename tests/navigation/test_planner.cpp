@@ -232,7 +232,7 @@ TEST(PlannerNodeTest, RepliesRetriesSkipsAnUnreachableSpAndEndsWithDone) {
   EXPECT_EQ(b.request(id, "scanned", start, sps_done).status, +Reply::DONE);
 }
 
-TEST(PlannerNodeTest, ASweepIsPlacedAtTheLocalizationPoseNotAtItsSensorPosition) {
+TEST(PlannerNodeTest, ASweepIsPlacedAtTheInterpolatedLocalizationPoseNotAtItsSensorPosition) {
   lcm::LCM lcm("memq://");
   nodes::Bus bus(lcm, "test");
   const auto scene = test::smallHall(false);
@@ -240,9 +240,12 @@ TEST(PlannerNodeTest, ASweepIsPlacedAtTheLocalizationPoseNotAtItsSensorPosition)
   auto mc = quickMission(3, 1);
   mc.strategy = mission::Strategy::EssWithoutPk;  // the first action: scan where it stands
   nodes::PlannerNode planner(bus, plannerConfig(), prior, {-2, 1}, mc);
-  bridge::PoseWithCov p;
-  p.utime = 2'000'000;
-  p.pose = bridge::fromPlanar(-2, 1, 0);
+  // Poses 0.2 s apart around the sweep's time: it is placed between them, at (-2, 1).
+  bridge::PoseWithCov p0, p1;
+  p0.utime = 1'900'000;
+  p0.pose = bridge::fromPlanar(-2.1, 1, 0);
+  p1.utime = 2'100'000;
+  p1.pose = bridge::fromPlanar(-1.9, 1, 0);
   // A sweep whose sensor_position (the simulator's truth) says (+3, -3): a wall 1.55 m ahead.
   sensors::RangeImage r;
   r.utime = 2'000'000;
@@ -264,21 +267,24 @@ TEST(PlannerNodeTest, ASweepIsPlacedAtTheLocalizationPoseNotAtItsSensorPosition)
   m.sps_done = 0;
   m.has_target = m.paused = false;
   m.target_x_m = m.target_y_m = 0;
+  bus.publish(msgs::kLocalizationPose, bridge::toLcm(p0));
   bus.publish(msgs::kMissionState, m);
   bus.publish(msgs::kLidarScan, bridge::toLcm(r));
-  bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));  // after the sweep, as ess-slam publishes it
+  bus.drain();
+  EXPECT_EQ(planner.counters().lidar_placed, 0);  // it waits for a pose at or after its time
+  bus.publish(msgs::kLocalizationPose, bridge::toLcm(p1));
   bus.drain();
   EXPECT_EQ(planner.counters().lidar_placed, 1);
   EXPECT_EQ(planner.counters().lidar_at_sps, 1);
   ASSERT_EQ(planner.core().scans().size(), 1u);
   const auto& dyn = planner.core().dynamicModel();
-  // 1.55 m ahead of the localization pose: the wall; before it: free; where the truth would put
-  // the wall: nothing.
-  EXPECT_GT(statesIn(dyn, {-0.6, 0.5, 0.5}, {-0.3, 1.5, 1.1}, raycast::VoxelState::Occupied), 5u);
+  // 1.55 m ahead of the interpolated localization pose (x = -0.45, not -0.55 or -0.35 of the poses
+  // around it): the wall; before it: free; where the truth would put the wall: nothing.
+  EXPECT_GT(statesIn(dyn, {-0.5, 0.5, 0.5}, {-0.4, 1.5, 1.1}, raycast::VoxelState::Occupied), 5u);
   EXPECT_GT(statesIn(dyn, {-1.6, 0.9, 0.7}, {-0.9, 1.1, 0.9}, raycast::VoxelState::Free), 5u);
   EXPECT_EQ(statesIn(dyn, {4.0, -3.5, 0.5}, {5.0, -2.5, 1.5}, raycast::VoxelState::Occupied), 0u);
   EXPECT_EQ(statesIn(dyn, {-10, -10, -1}, {10, 10, 10}, raycast::VoxelState::Occupied),
-            statesIn(dyn, {-0.6, 0.5, 0.5}, {-0.3, 1.5, 1.1}, raycast::VoxelState::Occupied));  // nowhere else
+            statesIn(dyn, {-0.5, 0.5, 0.5}, {-0.4, 1.5, 1.1}, raycast::VoxelState::Occupied));  // nowhere else
 }
 
 namespace {
