@@ -63,6 +63,7 @@ const std::vector<Tool> kTools = {
     {"ess-controller", "", "params/deploy/nodes.ini", "x --run-dir OUT", {"params/deploy/nodes.ini", "params/robot.ini"}, "controller", "", "max_sp", "max_sps"},
     {"ess-report", "", "params/ess.ini", "x --prior y --truth z", {"params/ess.ini", "params/robot.ini"}, "pk", "", "resolutoin_m", "resolution_m"},
     {"ess-teleop", "", "params/deploy/nodes.ini", "", {"params/deploy/nodes.ini", "params/robot.ini"}, "teleop", "", "deadzon", "deadzone"},
+    {"ess-planner", "", "params/deploy/nodes.ini", "--world x --run-dir OUT", {"params/deploy/nodes.ini", "params/robot.ini", "params/ess.ini"}, "planner", "", "point_strid", "point_stride"},
 };
 
 }  // namespace

@@ -179,6 +179,10 @@ void SimTime::onClock(const ess_msgs::sim_clock_t& m) {
   ++bus_.work().offered;
   if (!started_) return follow(m, m.step_us);
   const std::int64_t dt = m.utime - now_us_;
+  if (dt == 0 && m.tick == tick_) {  // the lockstep clock sent this tick again: acknowledged, quietly
+    if (m.lockstep) acknowledge(bus_, m);
+    return;
+  }
   if (dt > 0 && dt <= maxJumpUs()) {
     candidate_.reset();
     ignored_.end(bus_.process(), "ignored SIM_CLOCK ticks");
@@ -206,6 +210,7 @@ void SimTime::follow(const ess_msgs::sim_clock_t& m, std::int64_t step_us) {
   if (!started_) step_us_ = m.step_us;
   started_ = true;
   now_us_ = m.utime;
+  tick_ = m.tick;
   ++ticks_;
   // Guarded here too, so that a failing tick is still acknowledged (lockstep goes on).
   if (m.paused || !on_tick_ || bus_.guarded(msgs::kSimClock, [&] { on_tick_(m.utime, step_us); })) ++bus_.work().handled;
@@ -239,6 +244,7 @@ void SimClock::publishTick() {
   m.paused = false;
   acked_.clear();
   last_tick_ = tick_;
+  last_msg_ = m;
   bus_.publish(msgs::kSimClock, m);
   ++tick_;
   next_us_ += cfg_.step_us;
@@ -268,9 +274,15 @@ void SimClock::run(const std::function<bool()>& keep_going, std::int64_t end_uti
     publishTick();
     if (cfg_.lockstep) {
       const auto t0 = Clock::now();
+      auto resent = t0;
       bool warned = false;
       while (keep_going() && !acked()) {
         bus_.lcm().handleTimeout(20);
+        if (!acked() && Clock::now() - resent > std::chrono::milliseconds(kResendMs)) {
+          bus_.publish(msgs::kSimClock, *last_msg_);  // late or lost: the same tick again
+          resent = Clock::now();
+          if (between) between();
+        }
         if (!warned && Clock::now() - t0 > std::chrono::duration<double>(cfg_.ack_timeout_s)) {
           ess::log::warn(bus_.process(), ": tick ", tick_ - 1, " not acknowledged by every participant after ",
                          cfg_.ack_timeout_s, " s; waiting");

@@ -264,7 +264,7 @@ class SimTime : public NodeTime {
   Bus& bus_;
   TickFn on_tick_;
   bool started_ = false;
-  std::int64_t now_us_ = 0, ticks_ = 0, step_us_ = 0;
+  std::int64_t now_us_ = 0, ticks_ = 0, step_us_ = 0, tick_ = -1;
   /// The ignored ticks that agree with each other so far: their last time and tick, how many.
   struct Candidate {
     std::int64_t utime = 0, tick = 0;
@@ -302,15 +302,20 @@ class SimClock {
   std::int64_t ticks() const { return tick_; }
   /// Runs until `keep_going()` is false or the simulated time reaches end_utime (< 0: forever):
   /// paces ticks by the rate (or as fast as possible / as fast as the acks come) and handles
-  /// incoming messages between them. `between` is called after each tick (heartbeat etc.).
+  /// incoming messages between them. `between` is called after each tick (heartbeat etc.) and
+  /// while it waits for acks. In lockstep a tick not yet acknowledged by every participant is
+  /// sent again every kResendMs of wall time (the same tick: a participant that started after it,
+  /// or lost it, acknowledges it; those that had it acknowledge the repeat too).
   void run(const std::function<bool()>& keep_going, std::int64_t end_utime = -1,
            const std::function<void()>& between = {});
+  static constexpr int kResendMs = 250;
 
  private:
   Bus& bus_;
   SimClockConfig cfg_;
   std::int64_t next_us_, tick_ = 0, last_tick_ = -1;
   std::vector<std::string> acked_;
+  std::optional<ess_msgs::sim_clock_t> last_msg_;
 };
 
 }  // namespace ess::nodes
