@@ -199,9 +199,11 @@ TEST(PlannerNodeTest, RepliesRetriesSkipsAnUnreachableSpAndEndsWithDone) {
     EXPECT_GT((go - sp2).norm(), 1e-6) << "the skipped SP was chosen again";
     b.navGoal(r);
     b.state(MS::MOVING, sps_done);
-    b.drive(here, go);
-    here = go;
-    b.state(MS::SCANNING, sps_done, "reached");
+    // The first leg ends 1.2 m short (the controller's reaching timeout): scanned where it stands, noted.
+    const Eigen::Vector2d stop = leg == 0 ? Eigen::Vector2d(go + (here - go).normalized() * 1.2) : go;
+    b.drive(here, stop);
+    here = stop;
+    b.state(MS::SCANNING, sps_done, leg == 0 ? "reaching timeout: scanning where it stands" : "reached");
     b.at(here);
     ++sps_done;
     r = b.request(id++, "scanned", here, sps_done);
@@ -221,6 +223,8 @@ TEST(PlannerNodeTest, RepliesRetriesSkipsAnUnreachableSpAndEndsWithDone) {
   EXPECT_EQ(rows[1].status, "skipped");
   EXPECT_EQ(rows[1].reason, why);
   EXPECT_EQ(rows[2].status, "scanned");
+  EXPECT_EQ(rows[2].reason, "scanned 1.20 m from the SP (reaching timeout: scanning where it stands)");
+  EXPECT_TRUE(rows[3].reason.empty()) << rows[3].reason;
   const Json j = Json::parse(io::readFile(dir / "run/planner.json"));
   EXPECT_TRUE(j.at("finished").get<bool>());
   EXPECT_EQ(j.at("scans").get<int>(), 3);
