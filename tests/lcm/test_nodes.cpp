@@ -97,6 +97,27 @@ TEST(HuskyTest, StopsAndReportsOnCollision) {
   EXPECT_LT(husky.base().state().gt_pose.x(), 2.2);
 }
 
+TEST(HuskyTest, TheBaseCollidesAsItsRectangle) {
+  // A box whose edge is 0.45 m beside the base's centre: the Husky's 0.67 m wide rectangle passes
+  // along it, the 0.6 m disc (its half-diagonal) would not; turned across, the rectangle hits it.
+  auto m = nodes::CollisionMap::box(-10, 10, -10, 10);
+  m.addPolygon({{-2, 0.45}, {2, 0.45}, {2, 1.5}, {-2, 1.5}}, "box");
+  EXPECT_EQ(m.collision(Eigen::Vector3d(0, 0, 0), 0.99, 0.67), "");
+  EXPECT_EQ(m.collision(Eigen::Vector2d(0, 0), 0.6), "box");
+  EXPECT_EQ(m.collision(Eigen::Vector3d(0, 0, M_PI / 2), 0.99, 0.67), "box");
+  EXPECT_EQ(m.collision(Eigen::Vector3d(9.6, 0, 0), 0.99, 0.67), "wall");
+  // The simulated base with [robot]'s rectangle drives along the box.
+  nodes::DiffDriveConfig c;
+  c.odometry_errors = false;
+  c.robot_length_m = 0.99;
+  c.robot_width_m = 0.67;
+  nodes::DiffDriveBase b(c, m, Eigen::Vector3d(-1.5, 0, 0));
+  b.command(0.5, 0.0);
+  for (int i = 0; i < 400; ++i) b.step(0.01);
+  EXPECT_FALSE(b.state().collided) << b.state().collision;
+  EXPECT_GT(b.state().gt_pose.x(), 0.3);
+}
+
 TEST(HuskyTest, OdometryDriftsButIsSeeded) {
   auto run = [](std::uint64_t seed) {
     Rig rig;

@@ -17,6 +17,7 @@ void TraversabilityConfig::checkValid() const {
   pos(max_obstacle_z_m, "max_obstacle_z_m");
   pos(max_range_m, "max_range_m");
   if (!(std::isfinite(floor_tolerance_m) && floor_tolerance_m >= 0)) throw std::invalid_argument("traversability: floor_tolerance_m must be >= 0");
+  if (!(std::isfinite(clear_min_range_m) && clear_min_range_m >= 0)) throw std::invalid_argument("traversability: clear_min_range_m must be >= 0");
   if (!std::isfinite(floor_z_m)) throw std::invalid_argument("traversability: floor_z_m must be finite");
 }
 
@@ -85,7 +86,8 @@ LocalGrid localTraversability(const Grid& grid, const std::vector<Eigen::Vector3
           const float hn = top[static_cast<std::size_t>(ny) * w + nx];
           if (std::isfinite(hn) && h - hn > step) obstacle = true;
         }
-      out.cells.push_back({gx, gy, obstacle ? Cell::Obstacle : Cell::Free});
+      const bool clears = (grid.centre(gx, gy) - sensor_xy).squaredNorm() >= cfg.clear_min_range_m * cfg.clear_min_range_m;
+      out.cells.push_back({gx, gy, obstacle ? Cell::Obstacle : Cell::Free, clears});
     }
   return out;
 }
@@ -111,7 +113,7 @@ void CellWindow::add(const CellWindow& w) {
 CellWindow merge(Grid& grid, const LocalGrid& local) {
   CellWindow changed;
   for (const auto& c : local.cells)
-    if (grid.at(c.ix, c.iy) != c.cell) {
+    if (grid.at(c.ix, c.iy) != c.cell && !(c.cell == Cell::Free && !c.clears && grid.at(c.ix, c.iy) == Cell::Obstacle)) {
       grid.set(c.ix, c.iy, c.cell);
       changed.add(c.ix, c.iy);
     }

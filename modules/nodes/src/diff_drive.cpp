@@ -74,6 +74,17 @@ std::string CollisionMap::collision(const Eigen::Vector2d& p, double r) const {
   return {};
 }
 
+std::string CollisionMap::collision(const Eigen::Vector3d& pose, double length_m, double width_m) const {
+  const Eigen::Vector2d c = pose.head<2>(), ax(std::cos(pose.z()), std::sin(pose.z())), ay(-ax.y(), ax.x());
+  const double hl = 0.5 * length_m, hw = 0.5 * width_m;
+  const world::Polygon2 rect{c + hl * ax + hw * ay, c - hl * ax + hw * ay, c - hl * ax - hw * ay, c + hl * ax - hw * ay};
+  for (const auto& q : rect)
+    if (q.x() < x_min_ || q.x() > x_max_ || q.y() < y_min_ || q.y() > y_max_) return "wall";
+  for (std::size_t i = 0; i < polys_.size(); ++i)
+    if (!polys_[i].empty() && world::convexOverlap(rect, polys_[i])) return names_[i];
+  return {};
+}
+
 void DiffDriveConfig::checkValid() const {
   auto pos = [](double v, const char* n) {
     if (!(v > 0) || !std::isfinite(v)) throw std::invalid_argument(std::string("DiffDriveConfig: ") + n + " must be positive");
@@ -99,7 +110,7 @@ struct DiffDriveBase::Impl {
 DiffDriveBase::DiffDriveBase(const DiffDriveConfig& cfg, CollisionMap map, const Eigen::Vector3d& start)
     : impl_(std::make_unique<Impl>()), cfg_(cfg), map_(std::move(map)) {
   cfg_.checkValid();
-  if (auto c = map_.collision(start.head<2>(), cfg_.robot_radius_m); !c.empty())
+  if (auto c = hits(start); !c.empty())
     throw std::invalid_argument("DiffDriveBase: the start pose collides with " + c);
   auto& s = impl_->sim;
   s.setDelayModelParams(0.0, 0.0);  // our own acceleration ramp, MRPT integrates exactly
@@ -129,6 +140,11 @@ void DiffDriveBase::command(double v, double w) {
   cmd_w_ = std::clamp(w, -cfg_.max_w_radps, cfg_.max_w_radps);
 }
 
+std::string DiffDriveBase::hits(const Eigen::Vector3d& pose) const {
+  if (cfg_.robot_length_m > 0 && cfg_.robot_width_m > 0) return map_.collision(pose, cfg_.robot_length_m, cfg_.robot_width_m);
+  return map_.collision(Eigen::Vector2d(pose.head<2>()), cfg_.robot_radius_m);
+}
+
 void DiffDriveBase::step(double dt) {
   if (!(dt > 0)) return;
   double tv = cmd_v_, tw = cmd_w_;
@@ -136,8 +152,10 @@ void DiffDriveBase::step(double dt) {
     // The base stands at its last free pose. A command is obeyed again once it leads away from
     // the obstacle (turning in place always does: the disc does not turn into anything).
     const double yaw = state_.gt_pose.z();
-    const Eigen::Vector2d probe = state_.gt_pose.head<2>() + 0.05 * (tv >= 0 ? 1.0 : -1.0) * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
-    if (tv != 0.0 && !map_.collision(probe, cfg_.robot_radius_m).empty()) tv = tw = 0.0;
+    Eigen::Vector3d probe = state_.gt_pose;
+    if (tv != 0.0) probe.head<2>() += 0.05 * (tv >= 0 ? 1.0 : -1.0) * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+    if (tw != 0.0) probe.z() += 0.05 * (tw >= 0 ? 1.0 : -1.0);  // a rectangle's corners may turn into it
+    if ((tv != 0.0 || tw != 0.0) && !hits(probe).empty()) tv = tw = 0.0;
     if (tv != 0.0 || tw != 0.0) {
       state_.collided = false;
       state_.collision.clear();
@@ -161,8 +179,7 @@ void DiffDriveBase::step(double dt) {
   const double adv = state_.time_s - t0_s_ + dt - s.getTime();
   if (adv > 0) s.simulateOneTimeStep(adv);
   const auto gt1 = s.getCurrentGTPose();
-  const Eigen::Vector2d p1(gt1.x, gt1.y);
-  if (auto c = map_.collision(p1, cfg_.robot_radius_m); !c.empty()) {
+  if (auto c = hits({gt1.x, gt1.y, gt1.phi}); !c.empty()) {
     s.setCurrentGTPose(gt0);
     s.movementCommand(0.0, 0.0);
     state_.v_mps = state_.w_radps = 0.0;

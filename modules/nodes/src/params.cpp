@@ -119,6 +119,9 @@ void declareNav(params::Schema& s, NavConfig& c) {
   s.number("max_step_m", c.grid.max_step_m, "m", positive(), "a height difference between neighbouring cells above this is an obstacle");
   s.number("max_obstacle_z_m", c.grid.max_obstacle_z_m, "m", positive(), "points higher above the floor do not block (the robot passes under)");
   s.number("max_range_m", c.grid.max_range_m, "m", positive(), "the local grid's radius around the LiDAR");
+  s.number("clear_min_range_m", c.grid.clear_min_range_m, "m", nonNegative(),
+           "a cell nearer to the LiDAR that shows only floor does not clear a known obstacle (its vertical field of view "
+           "does not reach max_obstacle_z_m above it: an arm overhanging the aisle stays an obstacle); 0: any");
   s.number("path_margin_m", c.planner.extra_margin_m, "m", nonNegative(), "the path keeps this much more than the robot radius from obstacles (room to manoeuvre)");
   s.number("cost_distance_m", c.planner.cost_distance_m, "m", nonNegative(), "the path's extra cost fades out at this clearance beyond the robot radius");
   s.number("cost_weight", c.planner.cost_weight, "factor", nonNegative(), "extra cost of a step at the robot radius from an obstacle (0: shortest path)");
@@ -219,6 +222,8 @@ localization::LocalizerConfig NodesParams::localizer() const {
 
 void NodesParams::applySensors() {
   husky.base.robot_radius_m = sensors.robot.footprint_radius_m;
+  husky.base.robot_length_m = sensors.robot.footprint_length_m;  // the simulated base collides as its rectangle
+  husky.base.robot_width_m = sensors.robot.footprint_width_m;
   leica.sensor_height_m = sensors.robot.terrestrial_height_m;
   renderer.lidar_height_m = sensors.robot.lidar_height_m;
   localization::setMounts(localization, sensors.robot);

@@ -23,6 +23,11 @@ struct TraversabilityConfig {
   double max_step_m = 0.08;         ///< a height difference above this makes the higher cell an obstacle
   double max_obstacle_z_m = 2.5;    ///< points higher than this above the floor do not block (the robot and its scanner mast pass under)
   double max_range_m = 8.0;         ///< the local grid's radius around the sensor
+  /// A cell nearer than this to the sensor that shows only floor does not clear a known obstacle:
+  /// from there the LiDAR's vertical field of view (the OS0's 45 deg up, at 1 m) does not reach
+  /// max_obstacle_z_m above the cell, so an overhang seen from afar (a manipulator's arm over the
+  /// aisle) is not forgotten as the robot comes close. Unknown cells still become free. 0: any.
+  double clear_min_range_m = 1.5;
   /// Throws std::invalid_argument naming the bad field.
   void checkValid() const;
 };
@@ -77,6 +82,7 @@ struct LocalGrid {
   struct Observed {
     int ix, iy;
     Cell cell;
+    bool clears = true;  ///< a Free verdict that may replace an Obstacle (seen from clear_min_range_m or farther)
   };
   std::vector<Observed> cells;
   std::size_t points_used = 0, reflections_dropped = 0, above_dropped = 0;

@@ -28,6 +28,9 @@ class CollisionMap {
   /// Empty when a disc of `radius_m` at `xy` is free; else what it hits ("wall", "pillar 3", the
   /// object's name).
   std::string collision(const Eigen::Vector2d& xy, double radius_m) const;
+  /// The same for the base's rectangle (`length_m` along its heading, `width_m` across) centred
+  /// at pose (x, y, yaw).
+  std::string collision(const Eigen::Vector3d& pose, double length_m, double width_m) const;
 
  private:
   double x_min_ = -1e9, x_max_ = 1e9, y_min_ = -1e9, y_max_ = 1e9;
@@ -40,7 +43,9 @@ struct DiffDriveConfig {
   double max_w_radps = 2.0;        ///< |w| limit
   double max_acc_mps2 = 3.0;       ///< linear acceleration limit
   double max_wacc_radps2 = 6.0;    ///< angular acceleration limit
-  double robot_radius_m = 0.45;    ///< collision disc
+  double robot_radius_m = 0.45;    ///< collision disc (when robot_length_m or robot_width_m is 0)
+  double robot_length_m = 0;       ///< collision rectangle centred on the base: along its heading ([robot] footprint_length_m)
+  double robot_width_m = 0;        ///< and across ([robot] footprint_width_m); 0: the disc
   double wheel_base_m = 0.555;     ///< track width, for the wheel travel
   bool odometry_errors = true;     ///< wheel odometry drifts (below); the ground truth never
   double odo_scale_error = 0.005;  ///< relative error of the travelled distance (wheel radius)
@@ -103,6 +108,8 @@ class DiffDriveBase {
 
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  /// What the base would hit at `pose` (its rectangle, or its disc): empty when free.
+  std::string hits(const Eigen::Vector3d& pose) const;
   DiffDriveConfig cfg_;
   CollisionMap map_;
   BaseState state_;
