@@ -161,6 +161,83 @@ TEST(LocalizationFloor, FilterRemovesMirrorReturnsAndKeepsTheFloor) {
   EXPECT_EQ(removed, 0);
 }
 
+namespace {
+
+/// A synthetic range image (LiDAR frame, 64 rows over -30..30 deg, 720 columns): a vertical wall
+/// 4 m ahead (azimuths within 40 deg of +x) and a horizontal table top 0.4 m below the LiDAR
+/// (within 40 deg of -x, from 1.2 m to 8 m behind it); no return elsewhere. Counts the returns of each that lie in
+/// the planar ICP's band.
+sensors::RangeImage wallAndTable(const localization::LocalizerConfig& cfg, long& wall_in_band, long& table_in_band) {
+  sensors::RangeImage im;
+  im.utime = 1'000'000;
+  im.rows = 64;
+  im.cols = 720;
+  im.min_range_m = 0.1f;
+  im.max_range_m = 50.0f;
+  for (int r = 0; r < im.rows; ++r) im.elevation_rad.push_back(static_cast<float>((-30.0 + 60.0 * r / (im.rows - 1)) * M_PI / 180.0));
+  im.range_m.assign(static_cast<std::size_t>(im.rows) * im.cols, std::nanf(""));
+  const double h = cfg.base_T_lidar.translation().z();
+  wall_in_band = table_in_band = 0;
+  for (int r = 0; r < im.rows; ++r)
+    for (int c = 0; c < im.cols; ++c) {
+      const Eigen::Vector3d d = im.direction(r, c).cast<double>();
+      double range = std::nan("");
+      bool wall = false;
+      if (d.x() > std::cos(40.0 * M_PI / 180.0) * d.head<2>().norm()) {
+        range = 4.0 / d.x();
+        wall = true;
+      } else if (-d.x() > std::cos(40.0 * M_PI / 180.0) * d.head<2>().norm() && d.z() < -1e-3) {
+        range = -0.4 / d.z();
+        const double reach = range * d.head<2>().norm();
+        if (reach < 1.2 || reach > 8.0) range = std::nan("");
+      }
+      if (!std::isfinite(range)) continue;
+      im.range_m[static_cast<std::size_t>(r) * im.cols + c] = static_cast<float>(range);
+      const double z = h + range * d.z();
+      if (range < cfg.min_range_m || range > cfg.max_range_m || z < cfg.band_min_z_m || z > cfg.band_max_z_m) continue;
+      ++(wall ? wall_in_band : table_in_band);
+    }
+  return im;
+}
+
+}  // namespace
+
+TEST(LocalizationScan, OnlyVerticalSurfacesFeedThePlanarIcp) {
+  // A horizontal (or sloped) surface in the band projects to an area whose points move with the
+  // viewpoint; a wall's column of returns projects to one point. The first are dropped.
+  auto cfg = test::localizerConfig();
+  long wall = 0, table = 0;
+  const auto im = wallAndTable(cfg, wall, table);
+  ASSERT_GT(wall, 1000);
+  ASSERT_GT(table, 1000);
+  Localizer loc(cfg, {}, Eigen::Isometry3d::Identity());
+  ASSERT_TRUE(loc.addLidar(im));
+  const long dropped = loc.counters().band_points_not_vertical;
+  std::printf("band returns: wall %ld, table %ld; dropped as not vertical %ld\n", wall, table, dropped);
+  EXPECT_GE(dropped, table * 99 / 100);     // the table top (its nearest rows land 6.6 cm apart)
+  EXPECT_LE(dropped, table + wall / 100);   // not the wall
+  // Off (0): nothing is dropped.
+  cfg.band_vertical_tolerance_m = 0.0;
+  Localizer off(cfg, {}, Eigen::Isometry3d::Identity());
+  ASSERT_TRUE(off.addLidar(im));
+  EXPECT_EQ(off.counters().band_points_not_vertical, 0);
+  // A one-row (2D) laser gives no evidence: every return is kept.
+  cfg.band_vertical_tolerance_m = 0.03;
+  cfg.band_min_z_m = 0.9;
+  cfg.band_max_z_m = 1.1;
+  sensors::RangeImage row = im;
+  row.rows = 1;
+  row.elevation_rad = {0.0f};
+  row.range_m.assign(static_cast<std::size_t>(row.cols), std::nanf(""));
+  for (int c = 0; c < row.cols; ++c) {
+    const Eigen::Vector3f d = row.direction(0, c);
+    if (d.x() > 0.5f) row.range_m[static_cast<std::size_t>(c)] = 4.0f / d.x();
+  }
+  Localizer planar(cfg, {}, Eigen::Isometry3d::Identity());
+  ASSERT_TRUE(planar.addLidar(row));
+  EXPECT_EQ(planar.counters().band_points_not_vertical, 0);
+}
+
 TEST(LocalizationDrive, PolishedFloorStillWithin2cm) {
   const auto w = test::loadDataset("cell");
   slamdrive::DriveConfig dc;

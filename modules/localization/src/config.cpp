@@ -18,6 +18,10 @@ void declare(params::Schema& s, LocalizerConfig& c) {
            "points lower than floor_z_m minus this are mirror returns of a polished floor (Sec. 5.2) and removed");
   s.number("band_min_z_m", c.band_min_z_m, "m", any(), "lowest base-frame height of the points the planar ICP uses");
   s.number("band_max_z_m", c.band_max_z_m, "m", any(), "highest base-frame height of the points the planar ICP uses");
+  s.number("band_vertical_tolerance_m", c.band_vertical_tolerance_m, "m", nonNegative(),
+           "a band point is used only on a vertical surface: when the LiDAR's return one elevation row up or down in its "
+           "column lies within this of it horizontally (walls, sides of equipment); sloped and horizontal surfaces, whose "
+           "projection to the plane moves with the viewpoint, are dropped (a point with no return above or below is kept); 0: off");
   s.number("voxel_m", c.voxel_m, "m", positive(), "planar voxel of a scan's points (one centroid per cell) before ICP");
   s.number("map_voxel_m", c.map_voxel_m, "m", positive(), "planar voxel of the ICP map (one point per cell)");
   s.number("map_cloud_voxel_m", c.map_cloud_voxel_m, "m", positive(), "voxel of the 3D map cloud written as the map");

@@ -274,6 +274,29 @@ struct Localizer::Impl {
       for (int c = 0; c < s.cols; ++c) dirs[static_cast<std::size_t>(r) * s.cols + c] = R * s.direction(r, c);
   }
 
+  /// Whether the surface at pixel i (base-frame point p) is vertical: a return in the same column
+  /// one elevation row up or down lies within sqrt(tol2) of it horizontally (on a vertical surface
+  /// the rays of one column land on one vertical line; on a sloped or horizontal one, or across an
+  /// edge, they do not). A return out of the used range is still a neighbour (another surface); a
+  /// pixel with no return above or below (a one-row 2D laser, an isolated return) gives no
+  /// evidence and is kept.
+  bool verticalAt(const sensors::RangeImage& s, std::size_t i, const Eigen::Vector3f& p, float tol2) const {
+    const std::size_t cols = static_cast<std::size_t>(s.cols), n = s.range_m.size();
+    const Eigen::Vector2f t = cfg.base_T_lidar.translation().head<2>().cast<float>();
+    bool any = false;
+    for (int k = 0; k < 2; ++k) {
+      if (k == 0 && i < cols) continue;
+      const std::size_t j = k == 0 ? i - cols : i + cols;
+      if (j >= n) continue;
+      const float d = s.range_m[j];
+      if (!std::isfinite(d) || d <= 0) continue;  // no return: no evidence (a far one is: another surface)
+      any = true;
+      const Eigen::Vector2f q = t + dirs[j].head<2>() * d;
+      if ((q - p.head<2>()).squaredNorm() <= tol2) return true;
+    }
+    return !any;
+  }
+
   struct PreparedScan {
     std::vector<Eigen::Vector2f> band;      // planar ICP points (voxel centroids), base frame
   };
@@ -307,7 +330,8 @@ struct Localizer::Impl {
     std::vector<Acc> acc;
     acc.reserve(8192);
     const float off = static_cast<float>(half);
-    long removed = 0, floor_kept = 0;
+    long removed = 0, floor_kept = 0, not_vertical = 0;
+    const float vtol2 = static_cast<float>(cfg.band_vertical_tolerance_m * cfg.band_vertical_tolerance_m);
     const std::size_t n = s.range_m.size();
     for (std::size_t i = 0; i < n; ++i) {
       const float d = s.range_m[i];
@@ -323,6 +347,10 @@ struct Localizer::Impl {
       }
       if (p.z() <= floor_top) ++floor_kept;
       if (p.z() < zlo || p.z() > zhi) continue;
+      if (vtol2 > 0 && !verticalAt(s, i, p, vtol2)) {
+        ++not_vertical;
+        continue;
+      }
       const int ix = static_cast<int>((p.x() + off) * inv), iy = static_cast<int>((p.y() + off) * inv);
       if (ix < 0 || iy < 0 || ix >= n_side || iy >= n_side) continue;
       const int cell = iy * n_side + ix;
@@ -337,6 +365,7 @@ struct Localizer::Impl {
       ++a.n;
     }
     counters.floor_points_removed += removed;
+    counters.band_points_not_vertical += not_vertical;
     counters.floor_points_kept += floor_kept;
     // Cells in grid order (deterministic), the grid cleared for the next scan.
     std::sort(acc.begin(), acc.end(), [](const Acc& a, const Acc& b) { return a.cell < b.cell; });

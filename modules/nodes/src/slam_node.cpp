@@ -161,6 +161,7 @@ Json SlamCore::summary() const {
   j["keyframes"] = c.keyframes;
   j["loops"] = {{"attempts", c.loop_attempts}, {"accepted", c.loops_accepted}, {"optimisations", c.loop_optimisations}};
   j["floor_points_removed"] = c.floor_points_removed;
+  j["band_points_not_vertical"] = c.band_points_not_vertical;
   j["nan_ranges"] = c.nan_ranges;
   j["odometry_used"] = c.odometry_used;
   j["images"] = counters_.images;

@@ -40,6 +40,7 @@ struct LocalizerConfig {
   double floor_tolerance_m = 0.05;   ///< m: points below floor_z_m - this are mirror returns
   double band_min_z_m = 0.25;        ///< m: lowest base-frame height used by the planar ICP
   double band_max_z_m = 3.0;         ///< m: highest base-frame height used by the planar ICP
+  double band_vertical_tolerance_m = 0.03;  ///< m: a band point is used where a column neighbour lies within this horizontally (vertical surfaces); 0: off
   double voxel_m = 0.05;             ///< m: planar voxel of the scan points given to the ICP
   double map_voxel_m = 0.05;         ///< m: planar voxel of the ICP map (one point per cell)
   double map_cloud_voxel_m = 0.10;   ///< m: voxel of the 3D map cloud (mapPoints)
@@ -154,6 +155,7 @@ struct Counters {
   long nan_ranges = 0;             ///< non-finite ranges (no return) skipped in used scans
   long floor_points_removed = 0;   ///< mirror returns below the floor
   long floor_points_kept = 0;      ///< returns on the floor itself (within the tolerance)
+  long band_points_not_vertical = 0;  ///< band points dropped as not on a vertical surface (band_vertical_tolerance_m)
   long icp_failed = 0, degenerate_scans = 0, keyframes = 0;
   long loop_attempts = 0, loops_accepted = 0, loop_optimisations = 0;  ///< loop closure (pose graph)
   long odometry_used = 0;
