@@ -1,6 +1,7 @@
 // Density of the measured cloud (Fig. 3.10, 4.17): reference point -> nearest measured point.
 #include "ess/check/check.hpp"
-#include "kdtree.hpp"
+#include "ess/common/kdtree.hpp"
+#include "parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -66,7 +67,7 @@ DensityResult computeDensity(const world::Scene& prior, const MeasuredCloud& mea
     std::vector<Eigen::Vector3f> crop;
     crop.reserve(idx.size());
     for (auto k : idx) crop.push_back(measured.points()[k]);
-    const detail::KdTree tree(crop);
+    const KdTree3f tree(crop);
     std::vector<float> d(ref.points.size(), fcap);
     std::vector<std::size_t> hist(nbins, 0);
     std::vector<std::pair<std::size_t, float>> cells;

@@ -1,7 +1,8 @@
 // Missing and unexpected equipment: ray evidence through the prior surfaces, and clusters of the
 // hall-wide occupancy that no object explains (issue #17).
 #include "ess/check/evidence.hpp"
-#include "kdtree.hpp"
+#include "ess/common/kdtree.hpp"
+#include "parallel.hpp"
 
 #include "ess/sim/mesh_scene.hpp"
 
@@ -230,7 +231,7 @@ std::vector<UnexpectedCluster> findUnexpected(const world::Scene& prior, const s
       envelopes.push_back({c.head<2>(), o.parts.reach_m, o.bounds.max.z() + 1.0});
     }
   }
-  const detail::KdTree tree(surf);
+  const KdTree3f tree(surf);
   const auto vox = occupancy.voxels();
   const double inv = 1.0 / cfg.unexpected_voxel_m;
   const float d2 = static_cast<float>(cfg.unexpected_distance_m * cfg.unexpected_distance_m);

@@ -1,6 +1,6 @@
 // Model surfaces: samples with normals, nearest-neighbour index, point-to-plane ICP.
 #include "ess/check/check.hpp"
-#include "kdtree.hpp"
+#include "ess/common/kdtree.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -40,7 +40,7 @@ SurfaceSamples sampleWithNormals(const world::Mesh& mesh, double density_per_m2,
 
 struct SurfaceModel::Impl {
   SurfaceSamples samples;
-  detail::KdTree tree;
+  KdTree3f tree;
   explicit Impl(SurfaceSamples s) : samples(std::move(s)), tree(samples.points) {}
 };
 

@@ -1,7 +1,7 @@
 // Per-object pose (Sec. 3.6.2 and beyond): crop, neighbour exclusion, point-to-plane ICP, a coarse
 // (x, y, yaw) search when the fit is poor, and the "not enough data" verdict.
 #include "ess/check/check.hpp"
-#include "kdtree.hpp"
+#include "parallel.hpp"
 
 #include <algorithm>
 #include <functional>

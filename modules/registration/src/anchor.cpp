@@ -61,9 +61,8 @@ AnchorResult anchorBlock(const std::vector<const PreparedScan*>& scans, const st
     absr.clear();
     for (std::size_t k = 0; k < pts.size(); ++k) {
       const Eigen::Vector3d q = A * pts[k];
-      std::uint32_t idx;
-      float dd;
-      if (!S.tree->nearestWithin(q.cast<float>(), d2, idx, dd)) continue;
+      const auto [idx, dd] = S.tree->nearest(q.cast<float>());
+      if (dd > d2) continue;  // none within d (an empty tree gives +inf)
       const Eigen::Vector3d n = S.normals[idx].cast<double>();
       if (std::abs((R * nrm[k]).dot(n)) < cos_min) continue;
       const double r = n.dot(q - S.points[idx].cast<double>());
@@ -131,9 +130,8 @@ ShellFit fitScanOnShell(const PreparedScan& scan, const Eigen::Isometry3d& pose,
     for (std::size_t i = 0; i < sm.size(); ++i) {
       if (sn[i].squaredNorm() == 0) continue;
       const Eigen::Vector3d q = T * P[sm[i]].cast<double>();
-      std::uint32_t idx;
-      float dd;
-      if (!S.tree->nearestWithin(q.cast<float>(), d2, idx, dd)) continue;
+      const auto [idx, dd] = S.tree->nearest(q.cast<float>());
+      if (dd > d2) continue;  // none within d (an empty tree gives +inf)
       const Eigen::Vector3d n = S.normals[idx].cast<double>();
       if (std::abs((T.linear() * sn[i].cast<double>()).dot(n)) < cos_min) continue;
       const double r = n.dot(q - S.points[idx].cast<double>());

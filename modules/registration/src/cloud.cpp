@@ -51,7 +51,7 @@ std::size_t RegistrationResult::registered() const {
 
 namespace detail {
 
-Eigen::Vector3f pcaNormal(const KdTree& tree, const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q, int k,
+Eigen::Vector3f pcaNormal(const KdTree3f& tree, const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q, int k,
                           double max_planarity) {
   std::uint32_t idx[64];
   float d2[64];
@@ -207,7 +207,7 @@ PreparedScan::PreparedScan(std::string name, const std::vector<Eigen::Vector3f>&
     lv.voxel_m = c.voxel_levels_m[l];
     lv.points.reserve(tables[l].size());
     tables[l].forEach([&](const Eigen::Vector3d& s, std::uint32_t n) { lv.points.push_back((s / n).cast<float>()); });
-    lv.tree = std::make_unique<KdTree>(&lv.points);
+    lv.tree = std::make_unique<KdTree3f>(lv.points);
     // The fixed moving-side subset: a partial Fisher-Yates shuffle.
     std::vector<std::uint32_t> idx(lv.points.size());
     for (std::uint32_t i = 0; i < idx.size(); ++i) idx[i] = i;
@@ -260,7 +260,7 @@ HallShell::HallShell(const world::Mesh& mesh, double density, std::uint64_t seed
       impl_->normals.push_back(n);
     }
   }
-  impl_->tree = std::make_unique<KdTree>(&impl_->points);
+  impl_->tree = std::make_unique<KdTree3f>(impl_->points);
 }
 
 HallShell HallShell::fromScene(const world::Scene& prior, const RegistrationConfig& c) {

@@ -1,10 +1,10 @@
 #pragma once
-// Private to ess::registration: the nearest-neighbour index (nanoflann), PCA normals, the
+// Private to ess::registration: PCA normals (the nearest-neighbour index is ess::KdTree3f), the
 // Impl structs behind the public classes, a parallel loop.
 
 #include "ess/registration/registration.hpp"
 
-#include <nanoflann.hpp>
+#include "ess/common/kdtree.hpp"
 
 #include <atomic>
 #include <exception>
@@ -15,57 +15,8 @@
 
 namespace ess::registration::detail {
 
-struct CloudAdaptor {
-  const std::vector<Eigen::Vector3f>* pts = nullptr;
-  std::size_t kdtree_get_point_count() const { return pts->size(); }
-  float kdtree_get_pt(std::size_t i, std::size_t d) const { return (*pts)[i][static_cast<int>(d)]; }
-  template <class B>
-  bool kdtree_get_bbox(B&) const { return false; }
-};
-
-using KdTreeBase = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>,
-                                                        CloudAdaptor, 3, std::uint32_t>;
-
-/// A kd-tree over points it does not own (the vector must outlive it, unchanged and unmoved).
-class KdTree {
- public:
-  KdTree(const KdTree&) = delete;  // nanoflann's index refers to adaptor_: never moved
-  KdTree& operator=(const KdTree&) = delete;
-  explicit KdTree(const std::vector<Eigen::Vector3f>* pts) : adaptor_{pts} {
-    if (!pts->empty()) {
-      tree_ = std::make_unique<KdTreeBase>(3, adaptor_, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-      tree_->buildIndex();
-    }
-  }
-  /// Nearest point within sqrt(max_d2): true and (index, squared distance) when there is one.
-  bool nearestWithin(const Eigen::Vector3f& q, float max_d2, std::uint32_t& index, float& d2) const {
-    if (!tree_) return false;
-    std::uint32_t idx = 0;
-    float dist = 0;
-    nanoflann::KNNResultSet<float, std::uint32_t> rs(1);
-    rs.init(&idx, &dist);
-    tree_->findNeighbors(rs, q.data(), nanoflann::SearchParams());
-    if (rs.size() == 0 || dist > max_d2) return false;
-    index = idx;
-    d2 = dist;
-    return true;
-  }
-  /// The k nearest points' indices (fewer when the cloud is smaller).
-  std::size_t knn(const Eigen::Vector3f& q, std::size_t k, std::uint32_t* idx, float* d2) const {
-    if (!tree_) return 0;
-    nanoflann::KNNResultSet<float, std::uint32_t> rs(k);
-    rs.init(idx, d2);
-    tree_->findNeighbors(rs, q.data(), nanoflann::SearchParams());
-    return rs.size();
-  }
-
- private:
-  CloudAdaptor adaptor_;
-  std::unique_ptr<KdTreeBase> tree_;
-};
-
 /// The PCA normal of the k nearest points of `q` in `pts` (zero when not planar enough).
-Eigen::Vector3f pcaNormal(const KdTree& tree, const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q,
+Eigen::Vector3f pcaNormal(const KdTree3f& tree, const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q,
                           int k, double max_planarity);
 
 /// Packs a voxel index (21 bits per axis).
@@ -81,7 +32,7 @@ struct Level {
   std::vector<Eigen::Vector3f> points;
   std::vector<std::uint32_t> sample;
   std::vector<Eigen::Vector3f> sample_normals;
-  std::unique_ptr<KdTree> tree;
+  std::unique_ptr<KdTree3f> tree;
 };
 
 }  // namespace ess::registration::detail
@@ -100,7 +51,7 @@ struct PreparedScan::Impl {
 
 struct HallShell::Impl {
   std::vector<Eigen::Vector3f> points, normals;
-  std::unique_ptr<detail::KdTree> tree;
+  std::unique_ptr<KdTree3f> tree;
 };
 
 }  // namespace ess::registration

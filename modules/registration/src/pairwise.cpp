@@ -36,9 +36,8 @@ class Target {
  public:
   Target(const detail::Level& lv, int k, double max_planarity) : lv_(lv), k_(k), planarity_(max_planarity) {}
   bool pair(const Eigen::Vector3f& q, float max_d2, Eigen::Vector3f& t, Eigen::Vector3f& n) {
-    std::uint32_t idx;
-    float d2;
-    if (!lv_.tree->nearestWithin(q, max_d2, idx, d2)) return false;
+    const auto [idx, d2] = lv_.tree->nearest(q);
+    if (d2 > max_d2) return false;  // none within (an empty tree gives +inf)
     auto it = normals_.find(idx);
     if (it == normals_.end()) it = normals_.emplace(idx, pcaNormal(*lv_.tree, lv_.points, lv_.points[idx], k_, planarity_)).first;
     if (it->second.squaredNorm() == 0) return false;
