@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -331,4 +333,169 @@ TEST(Lzf, RoundTripOfNoiseRunsAndLongMatches) {
   EXPECT_FALSE(io::detail::lzfDecompress(packed.data(), packed.size(), back.data(), back.size() - 1));
   EXPECT_FALSE(io::detail::lzfDecompress(packed.data(), packed.size() / 2, back.data(), back.size()));
   EXPECT_TRUE(io::detail::lzfCompress(nullptr, 0).empty());
+}
+
+namespace {
+// A format-3 file written by hand: `fields` (PCD FIELDS/SIZE/TYPE lines), records made by
+// `record(i)` (binary) or the columns `soa` (binary_compressed).
+std::string handMadeScan(std::size_t rows, std::size_t cols, const io::ScanGridLayout& L, const Eigen::Isometry3d& pose,
+                         const std::string& fields, const std::string& data_kind, const std::string& data) {
+  char b[512];
+  const Eigen::Quaterniond q(pose.linear());
+  std::snprintf(b, sizeof b,
+                "# .PCD v0.7 - Point Cloud Data file format\n# ess scan 3\n# ess pose_kind estimated\n"
+                "# ess grid azimuth0_deg %.17g azimuth_step_deg %.17g polar0_deg %.17g polar_step_deg %.17g\n",
+                L.azimuth0_deg, L.azimuth_step_deg, L.polar0_deg, L.polar_step_deg);
+  std::string h = b;
+  h += "VERSION 0.7\n" + fields + "WIDTH " + std::to_string(cols) + "\nHEIGHT " + std::to_string(rows) + "\n";
+  const Eigen::Vector3d t = pose.translation();
+  std::snprintf(b, sizeof b, "VIEWPOINT %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", t.x(), t.y(), t.z(), q.w(), q.x(),
+                q.y(), q.z());
+  h += b;
+  h += "POINTS " + std::to_string(rows * cols) + "\nDATA " + data_kind + "\n";
+  return h + data;
+}
+}  // namespace
+
+// The format-3 reader (blocks of rows streamed through a small buffer, straight array loops)
+// against the plain computation of each cell, bit for bit: a random grid with NaN cells (quiet,
+// negative, signalling and payload NaNs, with intensities the reader must drop), over several
+// blocks of rows and columns not a multiple of the reader's segments; the writer's 5-byte records,
+// a wider record with the fields in another order, and binary_compressed.
+TEST(ScanFormat, FastReadEqualsThePlainComputation) {
+  test::TempDir dir;
+  const std::size_t rows = 45, cols = 1101, n = rows * cols;  // 2 blocks of rows; 17 x 64 + 13 columns
+  const io::ScanGridLayout L{-3.7, 360.0 / cols, 0.8, 0.17};
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> ur(0.3f, 45.0f);
+  std::uniform_int_distribution<int> ui(0, 255), un(0, 99);
+  const std::uint32_t nans[4] = {0x7fc00000u, 0xffc00000u, 0x7f800001u, 0x7fc12345u};
+  std::vector<float> range(n);
+  std::vector<std::uint8_t> inten(n);
+  std::size_t returns = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    inten[i] = static_cast<std::uint8_t>(ui(rng));
+    const int k = un(rng);
+    if (k < 15) std::memcpy(&range[i], &nans[k % 4], 4);
+    else range[i] = k == 99 ? 0.0f : ur(rng);
+    returns += !std::isnan(range[i]);
+  }
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = Eigen::Quaterniond(0.8, -0.05, 0.1, 0.58).normalized().toRotationMatrix();
+  pose.translation() = Eigen::Vector3d(31.2, -7.9, 1.4);
+  // The three encodings of the same grid.
+  std::string aos5, aos9, soa(5 * n, '\0');
+  for (std::size_t i = 0; i < n; ++i) {
+    aos5.append(reinterpret_cast<const char*>(&range[i]), 4);
+    aos5 += static_cast<char>(inten[i]);
+    const float other = 0.5f;
+    aos9 += static_cast<char>(inten[i]);
+    aos9.append(reinterpret_cast<const char*>(&range[i]), 4);
+    aos9.append(reinterpret_cast<const char*>(&other), 4);
+    std::memcpy(&soa[4 * i], &range[i], 4);
+    soa[4 * n + i] = static_cast<char>(inten[i]);
+  }
+  const std::string packed = io::detail::lzfCompress(soa.data(), soa.size());
+  const std::uint32_t sizes[2] = {static_cast<std::uint32_t>(packed.size()), static_cast<std::uint32_t>(soa.size())};
+  const std::string f5 = "FIELDS range intensity\nSIZE 4 1\nTYPE F U\nCOUNT 1 1\n";
+  test::writeText(dir / "a.pcd", handMadeScan(rows, cols, L, pose, f5, "binary", aos5));
+  test::writeText(dir / "b.pcd", handMadeScan(rows, cols, L, pose,
+                                              "FIELDS intensity range normal_x\nSIZE 1 4 4\nTYPE U F F\nCOUNT 1 1 1\n",
+                                              "binary", aos9));
+  test::writeText(dir / "c.pcd", handMadeScan(rows, cols, L, pose, f5, "binary_compressed",
+                                              std::string(reinterpret_cast<const char*>(sizes), 8) + packed));
+  // The plain computation, cell by cell: the direction's sines and cosines in double rounded to
+  // float, the scanner-frame point in float; the hall-frame point (docs/scan-format.md) from the
+  // rotated direction tables A = cos(theta) R e_x + sin(theta) R e_y, B = cos(phi) R e_z (double,
+  // rounded to float) as d (sin(phi) A + B) + t in float.
+  const Eigen::Isometry3d file_pose = io::readScanHeader(dir / "a.pcd").pose;
+  Eigen::Isometry3d other = file_pose;
+  other.linear() = (Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()) * file_pose.linear()).eval();
+  other.translation() += Eigen::Vector3d(-2.5, 0.75, 0.125);
+  const float qnan = std::numeric_limits<float>::quiet_NaN();
+  auto hallPoint = [](const Eigen::Isometry3d& T, float sp, float cp, float ct, float st, float d) {
+    const Eigen::Matrix3d& R = T.linear();
+    Eigen::Vector3f w;
+    for (int k = 0; k < 3; ++k) {
+      const float a = float(double(ct) * R(k, 0) + double(st) * R(k, 1)), b = float(double(cp) * R(k, 2));
+      w[k] = d * (sp * a + b) + float(T.translation()[k]);
+    }
+    return w;
+  };
+  std::vector<Eigen::Vector3f> pts(n), hall, hall_other;
+  double worst = 0.0;  // against R (d u) + t in double
+  for (std::size_t r = 0, i = 0; r < rows; ++r)
+    for (std::size_t c = 0; c < cols; ++c, ++i) {
+      const double phi = (L.polar0_deg + double(r) * L.polar_step_deg) * (M_PI / 180.0);
+      const double th = (L.azimuth0_deg + double(c) * L.azimuth_step_deg) * (M_PI / 180.0);
+      const float sp = float(std::sin(phi)), cp = float(std::cos(phi)), ct = float(std::cos(th)), st = float(std::sin(th));
+      const float d = range[i];
+      if (std::isnan(d)) {
+        pts[i] = Eigen::Vector3f(qnan, qnan, qnan);
+        continue;
+      }
+      pts[i] = Eigen::Vector3f(d * (sp * ct), d * (sp * st), d * cp);
+      hall.push_back(hallPoint(file_pose, sp, cp, ct, st, d));
+      hall_other.push_back(hallPoint(other, sp, cp, ct, st, d));
+      worst = std::max(worst, (hall.back().cast<double>() - file_pose * pts[i].cast<double>()).norm());
+      // At the identity (the scanner frame, what ess-register reads): the grid's points themselves.
+      ASSERT_EQ(hallPoint(Eigen::Isometry3d::Identity(), sp, cp, ct, st, d), pts[i]) << i;
+    }
+  EXPECT_LT(worst, 2e-5);  // float rounding at 50 m
+  ASSERT_EQ(hall.size(), returns);
+  ASSERT_GT(returns, n / 2);
+  ASSERT_LT(returns, n);
+  for (const char* name : {"a.pcd", "b.pcd", "c.pcd"}) {
+    SCOPED_TRACE(name);
+    const io::Scan s = io::readScan(dir / name);
+    ASSERT_EQ(s.rows, rows);
+    ASSERT_EQ(s.cols, cols);
+    ASSERT_EQ(s.points.size(), n);
+    ASSERT_EQ(s.range.size(), n);
+    ASSERT_EQ(s.intensity.size(), n);
+    EXPECT_EQ(s.returns(), returns);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (std::isnan(range[i])) {
+        ASSERT_FALSE(s.hasReturn(i)) << i;
+        ASSERT_TRUE(std::isnan(s.points[i].x()) && std::isnan(s.points[i].y()) && std::isnan(s.points[i].z())) << i;
+        ASSERT_TRUE(std::isnan(s.range[i])) << i;
+        ASSERT_EQ(s.intensity[i], 0) << i;
+      } else {
+        ASSERT_EQ(s.points[i], pts[i]) << i;
+        ASSERT_EQ(std::memcmp(&s.range[i], &range[i], 4), 0) << i;
+        ASSERT_EQ(s.intensity[i], inten[i]) << i;
+      }
+    }
+    EXPECT_EQ(io::worldPoints(s, file_pose), hall);
+    const io::ScanPoints own = io::readScanPoints(dir / name);
+    EXPECT_EQ(own.points_in_file, returns);
+    EXPECT_TRUE(own.points == hall);
+    const io::ScanPoints moved = io::readScanPoints(dir / name, {}, &other);
+    EXPECT_TRUE(moved.points == hall_other);
+    // With `keep`: every return offered once, in grid order, the accepted ones kept.
+    std::vector<Eigen::Vector3f> offered, want;
+    const io::ScanPoints kept = io::readScanPoints(dir / name, [&](const Eigen::Vector3f& p) {
+      offered.push_back(p);
+      return p.z() > 1.4f;
+    });
+    for (const auto& p : hall)
+      if (p.z() > 1.4f) want.push_back(p);
+    EXPECT_TRUE(offered == hall);
+    EXPECT_TRUE(kept.points == want);
+    EXPECT_EQ(kept.points_in_file, returns);
+    const Eigen::Isometry3d id = Eigen::Isometry3d::Identity();
+    std::vector<Eigen::Vector3f> scanner_frame;
+    for (const auto& p : pts)
+      if (p.allFinite()) scanner_frame.push_back(p);
+    EXPECT_TRUE(io::readScanPoints(dir / name, {}, &id).points == scanner_frame);
+  }
+  std::printf("hall-frame points within %.3g m of R (d u) + t in double\n", worst);
+  // A bad range in the second block of rows is named by its cell.
+  for (const float bad : {-0.25f, std::numeric_limits<float>::infinity()}) {
+    std::string data = aos5;
+    std::memcpy(&data[5 * 40000], &bad, 4);
+    test::writeText(dir / "bad.pcd", handMadeScan(rows, cols, L, pose, f5, "binary", data));
+    expectParseErrorNaming(dir / "bad.pcd", [&] { io::readScan(dir / "bad.pcd"); }, "cell 40000 has range");
+    expectParseErrorNaming(dir / "bad.pcd", [&] { io::readScanPoints(dir / "bad.pcd"); }, "cell 40000 has range");
+  }
 }

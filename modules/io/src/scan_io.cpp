@@ -9,6 +9,10 @@
 
 #include <sys/mman.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -68,13 +72,6 @@ std::string poseProblem(const Eigen::Isometry3d& pose) {
   return "";
 }
 
-std::vector<Eigen::Vector3f> worldPoints(const Scan& scan, const Eigen::Isometry3d& pose) {
-  std::vector<Eigen::Vector3f> out;
-  out.reserve(scan.points.size());
-  for (const auto& p : scan.points)
-    if (p.allFinite()) out.push_back((pose * p.cast<double>()).cast<float>());
-  return out;
-}
 
 namespace {
 
@@ -361,37 +358,368 @@ std::size_t eachReturn(const std::string& path, const Bytes& raw, const Parsed& 
 }
 
 
-// Calls sink(i, p_scanner) for each cell with a return of a format-3 (range) scan, in grid order;
-// a negative or infinite range (NaN marks no return) is a ParseError. Returns the count of returns.
-template <class Sink>
-std::size_t eachRange(const std::string& path, const Bytes& raw, const Parsed& P, const GridDirs& D, Sink&& sink) {
-  std::size_t returns = 0;
-  const char* base = raw.data() + P.range.base;
-  const std::size_t stride = P.range.stride, rows = P.header.rows, cols = P.header.cols;
-  for (std::size_t r = 0, i = 0; r < rows; ++r)
-    for (std::size_t c = 0; c < cols; ++c, ++i) {
-      float d;
-      std::memcpy(&d, base + i * stride, 4);
-      if (std::isnan(d)) continue;
-      if (!(d >= 0.0f) || std::isinf(d))
-        throw ParseError(path, 0, "cell " + std::to_string(i) + " has range " + num(d) + " (NaN marks no return)");
-      ++returns;
-      sink(i, D.point(r, c, d));
+// The 8-bit intensity of a field value at `at` of type `t` (a float one in [0, 1] or a wider
+// integer one scaled or clamped to 8 bits).
+std::uint8_t intensityOf(const char* at, detail::Ty t) {
+  if (t == detail::Ty::U8 || t == detail::Ty::I8) return static_cast<std::uint8_t>(*at);
+  const double v = detail::decode(at, t);
+  const double s8 = t == detail::Ty::F32 || t == detail::Ty::F64 ? v * 255.0 : v;
+  return static_cast<std::uint8_t>(std::clamp(std::lround(s8), 0L, 255L));
+}
+
+// The 8-bit intensity of cell i (0 when the file has none).
+std::uint8_t intensityAt(const Bytes& raw, const Parsed& P, std::size_t i) {
+  if (!P.intensity.present) return 0;
+  return intensityOf(raw.data() + P.intensity.base + i * P.intensity.stride, P.intensity.type);
+}
+
+// The first 4 bytes of each of k 5-byte records (a float range) into range[]: four records at a
+// time with SSE2 (two loads, byte shifts, unpacks), the rest one by one.
+void splitRecords5(const char* __restrict src, std::size_t k, float* __restrict range) {
+  std::size_t j = 0;
+#if defined(__SSE2__)
+  for (; j + 4 <= k; j += 4) {
+    const char* p = src + 5 * j;  // 20 bytes: both loads stay inside them
+    const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+    const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 4));
+    const __m128i r01 = _mm_unpacklo_epi32(a, _mm_srli_si128(a, 5));
+    const __m128i r23 = _mm_unpacklo_epi32(_mm_srli_si128(a, 10), _mm_srli_si128(b, 11));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(range + j), _mm_unpacklo_epi64(r01, r23));
+  }
+#endif
+  for (; j < k; ++j) std::memcpy(range + j, src + 5 * j, 4);
+}
+
+#if defined(__SSE2__)
+// Stores the points (x[i], y[i], z[i]), i < 4, as 12 consecutive floats at o (16-byte aligned
+// when Stream: non-temporal stores, the output is far larger than the cache).
+template <bool Stream>
+inline void storeXyz4(float* o, __m128 x, __m128 y, __m128 z) {
+  // x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3
+  const __m128 xy_lo = _mm_unpacklo_ps(x, y), xy_hi = _mm_unpackhi_ps(x, y);
+  const __m128 zx = _mm_shuffle_ps(z, x, _MM_SHUFFLE(1, 1, 0, 0));      // z0 z0 x1 x1
+  const __m128 yz = _mm_shuffle_ps(y, z, _MM_SHUFFLE(2, 1, 2, 1));      // y1 y2 z1 z2
+  const __m128 zz = _mm_shuffle_ps(z, xy_hi, _MM_SHUFFLE(3, 2, 3, 2));  // z2 z3 x3 y3
+  const __m128 o0 = _mm_shuffle_ps(xy_lo, zx, _MM_SHUFFLE(2, 0, 1, 0));
+  const __m128 o1 = _mm_shuffle_ps(yz, xy_hi, _MM_SHUFFLE(1, 0, 2, 0));
+  const __m128 o2 = _mm_shuffle_ps(zz, zz, _MM_SHUFFLE(1, 3, 2, 0));
+  if (Stream) {
+    _mm_stream_ps(o, o0);
+    _mm_stream_ps(o + 4, o1);
+    _mm_stream_ps(o + 8, o2);
+  } else {
+    _mm_storeu_ps(o, o0);
+    _mm_storeu_ps(o + 4, o1);
+    _mm_storeu_ps(o + 8, o2);
+  }
+}
+#endif
+
+// Cells before the first one whose point (12 bytes a point from xyz) starts 16-byte aligned
+// (at most 3), so that four points at a time are stored aligned from there (0 for an xyz that is
+// not float-aligned).
+inline std::size_t cellsToAlign(const float* xyz) {
+  std::size_t j = 0;
+  for (auto a = reinterpret_cast<std::uintptr_t>(xyz); (a & 15) != 0 && j < 4; a += 12) ++j;
+  return j < 4 ? j : 0;
+}
+
+// Orders the non-temporal stores before whatever follows (another thread may take the points).
+inline void endStreaming() {
+#if defined(__SSE2__)
+  _mm_sfence();
+#endif
+}
+
+// ---- the format-3 reader (perf, scan_io bench: the data is streamed through a small buffer and
+// every loop below is a straight pass over arrays, no call or allocation per cell) ----
+
+// The cells of a format-3 scan in grid order, block by block: the range and the 8-bit intensity
+// of the next k cells. Uncompressed data (what writeScan writes) is read from the file in blocks
+// straight into a buffer that stays in the cache and deinterleaved from there; binary_compressed
+// data is decoded whole first (its columns are already apart).
+class RangeStream {
+ public:
+  RangeStream(const std::string& path, detail::DataFile& file, const Parsed& P, std::size_t max_cells)
+      : path_(path), file_(file), P_(P) {
+    if (P.compressed) {
+      raw_ = rawData(path, file, P);
+      return;
     }
-  if (returns == 0) throw ParseError(path, 0, "empty scan: no cell of the " + std::to_string(P.header.rows) + " x " +
-                                                  std::to_string(P.header.cols) + " grid has a return");
+    const std::size_t avail = file.availableFrom(P.pcd.data_offset);
+    if (P.raw_bytes > avail)
+      throw ParseError(path, 0, "truncated: " + std::to_string(P.n) + " points need " + std::to_string(P.raw_bytes) +
+                                    " bytes of data, the file has " + std::to_string(avail));
+    file.startData(P.pcd.data_offset);
+    rec_ = P.raw_bytes / P.n;
+    buf_.reset(new char[max_cells * rec_]);
+  }
+
+  // The next k cells: k ranges into `range`, k intensities into `inten` (null: not wanted; 0
+  // where the file has no intensity).
+  void next(std::size_t k, float* __restrict range, std::uint8_t* __restrict inten) {
+    const Col &R = P_.range, &I = P_.intensity;
+    const char* src;
+    std::size_t first = 0;  // the first cell's index in src
+    if (P_.compressed) {
+      src = raw_.data();
+      first = at_;
+    } else {
+      if (!file_.take(buf_.get(), k * rec_))
+        throw ParseError(path_, 0, "truncated: the data ended early (the file shrank while read)");
+      src = buf_.get();
+    }
+    at_ += k;
+    const char* rs = src + R.base + first * R.stride;
+    if (R.stride == 5 && R.base == 0 && !P_.compressed) {  // writeScan's records: range, then an 8-bit intensity
+      splitRecords5(rs, k, range);
+      if (inten && I.present && I.base == 4 && (I.type == detail::Ty::U8 || I.type == detail::Ty::I8)) {
+        for (std::size_t j = 0; j < k; ++j) inten[j] = static_cast<std::uint8_t>(rs[5 * j + 4]);
+        return;
+      }
+    } else if (R.stride == 4) {
+      std::memcpy(range, rs, 4 * k);
+    } else {
+      for (std::size_t j = 0; j < k; ++j) std::memcpy(range + j, rs + j * R.stride, 4);
+    }
+    if (!inten) return;
+    if (!I.present) {
+      std::memset(inten, 0, k);
+      return;
+    }
+    const char* is = src + I.base + first * I.stride;
+    if (I.type == detail::Ty::U8 || I.type == detail::Ty::I8) {
+      for (std::size_t j = 0; j < k; ++j) inten[j] = static_cast<std::uint8_t>(is[j * I.stride]);
+    } else {
+      for (std::size_t j = 0; j < k; ++j) inten[j] = intensityOf(is + j * I.stride, I.type);
+    }
+  }
+
+ private:
+  const std::string& path_;
+  detail::DataFile& file_;
+  const Parsed& P_;
+  Bytes raw_;                     // binary_compressed: all the data, decoded
+  std::unique_ptr<char[]> buf_;   // uncompressed: one block of records
+  std::size_t rec_ = 0, at_ = 0;  // record size; cells given so far
+};
+
+// Rows per block: about 32 k cells (a block of records and its ranges stay in the cache), at
+// least one row.
+std::size_t rowsPerBlock(std::size_t cols) { return std::max<std::size_t>(1, (std::size_t(1) << 15) / cols); }
+
+// Checks k ranges of cells first.. (NaN: no return; else finite and >= 0), makes every NaN the
+// quiet NaN when Canonical, and returns the count of returns; a negative or infinite range is a
+// ParseError naming the first such cell. (One pass of compares and selects: vectorised.)
+template <bool Canonical>
+std::size_t checkRanges(const std::string& path, float* __restrict d, std::size_t k, std::size_t first) {
+  constexpr float kMax = std::numeric_limits<float>::max(), qnan = std::numeric_limits<float>::quiet_NaN();
+  unsigned returns = 0, bad = 0;
+  for (std::size_t j = 0; j < k; ++j) {
+    const float v = d[j];
+    const unsigned ret = static_cast<unsigned>(v >= 0.0f) & static_cast<unsigned>(v <= kMax);
+    const unsigned nan = static_cast<unsigned>(v != v);
+    returns += ret;
+    bad |= (ret | nan) ^ 1u;
+    if (Canonical) d[j] = nan ? qnan : v;
+  }
+  if (bad)
+    for (std::size_t j = 0; j < k; ++j)
+      if (!std::isnan(d[j]) && !(d[j] >= 0.0f && d[j] <= kMax))
+        throw ParseError(path, 0, "cell " + std::to_string(first + j) + " has range " + num(d[j]) + " (NaN marks no return)");
   return returns;
 }
 
-// The 8-bit intensity of cell i (0 when the file has none; a float one in [0, 1] or a wider
-// integer one scaled or clamped to 8 bits).
-std::uint8_t intensityAt(const Bytes& raw, const Parsed& P, std::size_t i) {
-  if (!P.intensity.present) return 0;
-  const char* at = raw.data() + P.intensity.base + i * P.intensity.stride;
-  if (P.intensity.type == detail::Ty::U8 || P.intensity.type == detail::Ty::I8) return static_cast<std::uint8_t>(*at);
-  const double v = detail::decode(at, P.intensity.type);
-  const double s8 = P.intensity.type == detail::Ty::F32 || P.intensity.type == detail::Ty::F64 ? v * 255.0 : v;
-  return static_cast<std::uint8_t>(std::clamp(std::lround(s8), 0L, 255L));
+[[noreturn]] void throwEmpty(const std::string& path, const Parsed& P) {
+  throw ParseError(path, 0, "empty scan: no cell of the " + std::to_string(P.header.rows) + " x " +
+                                std::to_string(P.header.cols) + " grid has a return");
+}
+
+// Row r of a grid: xyz[3c..3c+2] = GridDirs::point(r, c, d[c]) (NaN where d[c] is NaN; SSE2 with
+// non-temporal stores, the same products as GridDirs::point) and the intensity of a cell without a
+// return set to 0.
+void gridRow(const GridDirs& D, std::size_t r, std::size_t cols, const float* __restrict d, std::uint8_t* __restrict inten,
+             float* __restrict xyz) {
+  const float sp = D.sp[r], cp = D.cp[r];
+  const float* __restrict ct = D.ct.data();
+  const float* __restrict st = D.st.data();
+  auto one = [&](std::size_t c) {
+    const float v = d[c];
+    xyz[3 * c] = v * (sp * ct[c]);
+    xyz[3 * c + 1] = v * (sp * st[c]);
+    xyz[3 * c + 2] = v * cp;
+  };
+  std::size_t c = 0;
+#if defined(__SSE2__)
+  for (const std::size_t head = std::min(cols, cellsToAlign(xyz)); c < head; ++c) one(c);
+  const bool aligned = (reinterpret_cast<std::uintptr_t>(xyz + 3 * c) & 15) == 0;
+  const __m128 sp4 = _mm_set1_ps(sp), cp4 = _mm_set1_ps(cp);
+  for (; c + 4 <= cols; c += 4) {
+    const __m128 v = _mm_loadu_ps(d + c);
+    const __m128 x = _mm_mul_ps(v, _mm_mul_ps(sp4, _mm_loadu_ps(ct + c)));
+    const __m128 y = _mm_mul_ps(v, _mm_mul_ps(sp4, _mm_loadu_ps(st + c))), z = _mm_mul_ps(v, cp4);
+    if (aligned) storeXyz4<true>(xyz + 3 * c, x, y, z);
+    else storeXyz4<false>(xyz + 3 * c, x, y, z);
+  }
+#endif
+  for (; c < cols; ++c) one(c);
+  for (std::size_t k = 0; k < cols; ++k) inten[k] = d[k] == d[k] ? inten[k] : 0;
+}
+
+constexpr std::size_t kSegment = 64;  // cells transformed and squeezed at a time (readScanPoints)
+
+// The hall-frame point of cell (r, c) with range d at a pose (R, t), in float: with the rotated
+// direction tables A_c = cos(theta_c) R e_x + sin(theta_c) R e_y (per column) and B_r =
+// cos(phi_r) R e_z (per row), both rounded from double, w = d (sin(phi_r) A_c + B_r) + t, which is
+// R (d u_rc) + t within float rounding (a few 1e-6 m at 50 m) and, at the identity, bit for bit
+// GridDirs::point(r, c, d).
+struct HallKernel {
+  const GridDirs& D;
+  std::vector<float> ax, ay, az, bx, by, bz;
+  float tx, ty, tz;
+  HallKernel(const GridDirs& dirs, const Eigen::Isometry3d& pose)
+      : D(dirs), ax(dirs.ct.size()), ay(dirs.ct.size()), az(dirs.ct.size()), bx(dirs.cp.size()), by(dirs.cp.size()),
+        bz(dirs.cp.size()) {
+    const Eigen::Matrix3d R = pose.linear();
+    for (std::size_t c = 0; c < ax.size(); ++c) {
+      const double ct = D.ct[c], st = D.st[c];
+      ax[c] = static_cast<float>(ct * R(0, 0) + st * R(0, 1));
+      ay[c] = static_cast<float>(ct * R(1, 0) + st * R(1, 1));
+      az[c] = static_cast<float>(ct * R(2, 0) + st * R(2, 1));
+    }
+    for (std::size_t r = 0; r < bx.size(); ++r) {
+      const double cp = D.cp[r];
+      bx[r] = static_cast<float>(cp * R(0, 2));
+      by[r] = static_cast<float>(cp * R(1, 2));
+      bz[r] = static_cast<float>(cp * R(2, 2));
+    }
+    tx = static_cast<float>(pose.translation().x());
+    ty = static_cast<float>(pose.translation().y());
+    tz = static_cast<float>(pose.translation().z());
+  }
+  // xyz[3j..3j+2] = the point of cell (r, c0 + j) with range d[j], for j < m (NaN where d[j] is).
+  void dense(std::size_t r, std::size_t c0, std::size_t m, const float* d, float* xyz) const {
+    points(r, m, d, ax.data() + c0, ay.data() + c0, az.data() + c0, xyz);
+  }
+  // The points of the returns among cells (r, c0 + j), j < m <= kSegment, one after the other at
+  // xyz (room for m points); `returns` of the m cells have a range. Returns `returns`. A segment
+  // with cells without a return has its returns' ranges and direction tables gathered first.
+  // (Plain stores: non-temporal ones, with a segment's unaligned ends, were slower here.)
+  std::size_t returnsOf(std::size_t r, std::size_t c0, std::size_t m, const float* d, std::size_t returns, float* xyz) const {
+    const float *a0 = ax.data() + c0, *a1 = ay.data() + c0, *a2 = az.data() + c0;
+    if (returns == m) {
+      points(r, m, d, a0, a1, a2, xyz);
+      return m;
+    }
+    alignas(16) float g[4][kSegment];
+    std::size_t w = 0;
+    for (std::size_t j = 0; j < m; ++j) {  // every cell stored at the next place, which moves on by a return only
+      g[0][w] = d[j];
+      g[1][w] = a0[j];
+      g[2][w] = a1[j];
+      g[3][w] = a2[j];
+      w += d[j] == d[j];
+    }
+    points(r, w, g[0], g[1], g[2], g[3], xyz);
+    return w;
+  }
+
+ private:
+  // xyz[3j..3j+2] = d[j] (sp_r A_j + B_r) + t for j < m, A_j = (a0[j], a1[j], a2[j]). Four cells
+  // at a time with SSE2 (GCC does not vectorise the three-way interleaved store), the same
+  // operations in the same order one by one for the rest, so every cell's bits are the same
+  // either way.
+  void points(std::size_t r, std::size_t m, const float* __restrict d, const float* __restrict a0, const float* __restrict a1,
+              const float* __restrict a2, float* __restrict xyz) const {
+    const float sp = D.sp[r], bxr = bx[r], byr = by[r], bzr = bz[r];
+    auto one = [&](std::size_t j) {
+      const float v = d[j];
+      xyz[3 * j] = v * (sp * a0[j] + bxr) + tx;
+      xyz[3 * j + 1] = v * (sp * a1[j] + byr) + ty;
+      xyz[3 * j + 2] = v * (sp * a2[j] + bzr) + tz;
+    };
+    std::size_t j = 0;
+#if defined(__SSE2__)
+    const __m128 s4 = _mm_set1_ps(sp), bx4 = _mm_set1_ps(bxr), by4 = _mm_set1_ps(byr), bz4 = _mm_set1_ps(bzr);
+    const __m128 tx4 = _mm_set1_ps(tx), ty4 = _mm_set1_ps(ty), tz4 = _mm_set1_ps(tz);
+    for (; j + 4 <= m; j += 4) {
+      const __m128 v = _mm_loadu_ps(d + j);
+      const __m128 x = _mm_add_ps(_mm_mul_ps(v, _mm_add_ps(_mm_mul_ps(s4, _mm_loadu_ps(a0 + j)), bx4)), tx4);
+      const __m128 y = _mm_add_ps(_mm_mul_ps(v, _mm_add_ps(_mm_mul_ps(s4, _mm_loadu_ps(a1 + j)), by4)), ty4);
+      const __m128 z = _mm_add_ps(_mm_mul_ps(v, _mm_add_ps(_mm_mul_ps(s4, _mm_loadu_ps(a2 + j)), bz4)), tz4);
+      storeXyz4<false>(xyz + 3 * j, x, y, z);
+    }
+#endif
+    for (; j < m; ++j) one(j);
+  }
+};
+
+// Counts the cells of d[0, m) with a range.
+std::size_t countReturns(const float* __restrict d, std::size_t m) {
+  unsigned n = 0;
+  for (std::size_t j = 0; j < m; ++j) n += static_cast<unsigned>(d[j] == d[j]);
+  return n;
+}
+
+// readScan of a format-3 file: every cell written once, no intermediate copy of the data, no
+// memset (Eigen's vectors and UninitAllocator leave resize() uninitialised).
+void readGrid(const std::string& path, detail::DataFile& file, const Parsed& P, Scan& s) {
+  const std::size_t rows = P.header.rows, cols = P.header.cols, block = rowsPerBlock(cols);
+  resizeHuge(s.points, P.n);  // every cell is written below
+  resizeHuge(s.intensity, P.n);
+  resizeHuge(s.range, P.n);
+  RangeStream in(path, file, P, block * cols);
+  const GridDirs D(s.layout, rows, cols);
+  float* range = s.range.data();
+  std::uint8_t* inten = s.intensity.data();
+  float* xyz = s.points.data()->data();
+  std::size_t returns = 0;
+  for (std::size_t r0 = 0; r0 < rows; r0 += block) {
+    const std::size_t r1 = std::min(rows, r0 + block), i0 = r0 * cols, k = (r1 - r0) * cols;
+    in.next(k, range + i0, inten + i0);
+    returns += checkRanges<true>(path, range + i0, k, i0);
+    for (std::size_t r = r0; r < r1; ++r) gridRow(D, r, cols, range + r * cols, inten + r * cols, xyz + 3 * r * cols);
+  }
+  endStreaming();
+  if (returns == 0) throwEmpty(path, P);
+}
+
+// readScanPoints of a format-3 file: the returns at `pose` (HallKernel), written straight into
+// out.points (without `keep`: sized for every cell, then cut to the returns).
+void readGridPoints(const std::string& path, detail::DataFile& file, const Parsed& P, const Eigen::Isometry3d& pose,
+                    const std::function<bool(const Eigen::Vector3f&)>& keep, ScanPoints& out) {
+  const std::size_t rows = P.header.rows, cols = P.header.cols, block = rowsPerBlock(cols);
+  RangeStream in(path, file, P, block * cols);
+  const GridDirs D(P.header.layout, rows, cols);
+  const HallKernel K(D, pose);
+  std::unique_ptr<float[]> range(new float[block * cols]);
+  alignas(64) float seg[3 * kSegment];
+  if (!keep) resizeHuge(out.points, P.n);
+  float* dst = keep ? nullptr : out.points.data()->data();
+  std::size_t returns = 0, written = 0;
+  for (std::size_t r0 = 0; r0 < rows; r0 += block) {
+    const std::size_t r1 = std::min(rows, r0 + block), k = (r1 - r0) * cols;
+    in.next(k, range.get(), nullptr);
+    returns += checkRanges<false>(path, range.get(), k, r0 * cols);
+    for (std::size_t r = r0; r < r1; ++r)
+      for (std::size_t c0 = 0; c0 < cols; c0 += kSegment) {
+        const std::size_t m = std::min(kSegment, cols - c0);
+        const float* d = range.get() + (r - r0) * cols + c0;
+        if (dst) {
+          written += K.returnsOf(r, c0, m, d, countReturns(d, m), dst + 3 * written);
+          continue;
+        }
+        K.dense(r, c0, m, d, seg);
+        for (std::size_t j = 0; j < m; ++j) {
+          if (d[j] != d[j]) continue;
+          const Eigen::Vector3f w(seg[3 * j], seg[3 * j + 1], seg[3 * j + 2]);
+          if (keep(w)) out.points.push_back(w);
+        }
+      }
+  }
+  if (returns == 0) throwEmpty(path, P);
+  if (dst) out.points.resize(written);
+  out.points_in_file = returns;
 }
 
 // The checks writeScan makes on everything but the points; the count of returns.
@@ -436,25 +764,26 @@ std::string viewpointLine(const Eigen::Isometry3d& pose) {
          num(q.y()) + " " + num(q.z()) + "\n";
 }
 
+// Whether scan.range holds the range of every cell and every point is still its range along its
+// cell's direction (NaN range: no return), as readScan and snapToStored leave a scan.
+bool carriesItsRanges(const Scan& scan, const GridDirs& D) {
+  if (scan.range.size() != scan.points.size() || scan.points.size() != scan.rows * scan.cols) return false;
+  for (std::size_t r = 0, i = 0; r < scan.rows; ++r)
+    for (std::size_t c = 0; c < scan.cols; ++c, ++i) {
+      const float d = scan.range[i];
+      const Eigen::Vector3f& p = scan.points[i];
+      if (std::isnan(d) ? p.allFinite() : !(p.allFinite() && p == D.point(r, c, d))) return false;
+    }
+  return true;
+}
+
 // The range of each cell (NaN: no return) after checking that each point lies along its cell:
 // scan.range when every point is still D.point of it, else the points' norms.
-std::vector<float> rangesOf(const Scan& scan, const GridDirs& D) {
-  if (scan.range.size() == scan.points.size()) {
-    bool same = true;
-    for (std::size_t r = 0, i = 0; r < scan.rows && same; ++r)
-      for (std::size_t c = 0; c < scan.cols; ++c, ++i) {
-        const float d = scan.range[i];
-        const Eigen::Vector3f& p = scan.points[i];
-        if (std::isnan(d) ? p.allFinite() : !(p.allFinite() && p == D.point(r, c, d))) {
-          same = false;
-          break;
-        }
-      }
-    if (same) return scan.range;
-  }
+ScanFloats rangesOf(const Scan& scan, const GridDirs& D) {
+  if (carriesItsRanges(scan, D)) return scan.range;
   const double tol_deg = std::max(scan.layout.azimuth_step_deg, scan.layout.polar_step_deg);
   const double sin_tol = std::sin(std::min(tol_deg, 90.0) * M_PI / 180.0);
-  std::vector<float> range(scan.points.size(), std::numeric_limits<float>::quiet_NaN());
+  ScanFloats range(scan.points.size(), std::numeric_limits<float>::quiet_NaN());
   for (std::size_t r = 0, i = 0; r < scan.rows; ++r)
     for (std::size_t c = 0; c < scan.cols; ++c, ++i) {
       const Eigen::Vector3f& p = scan.points[i];
@@ -473,6 +802,30 @@ std::vector<float> rangesOf(const Scan& scan, const GridDirs& D) {
 
 }  // namespace
 
+std::vector<Eigen::Vector3f> worldPoints(const Scan& scan, const Eigen::Isometry3d& pose) {
+  std::vector<Eigen::Vector3f> out;
+  if (scan.layout.valid() && scan.rows > 0 && scan.cols > 0) {
+    const GridDirs D(scan.layout, scan.rows, scan.cols);
+    if (carriesItsRanges(scan, D)) {  // as readScanPoints computes a format-3 file
+      const HallKernel K(D, pose);
+      out.resize(scan.points.size());
+      std::size_t written = 0;
+      for (std::size_t r = 0; r < scan.rows; ++r)
+        for (std::size_t c0 = 0; c0 < scan.cols; c0 += kSegment) {
+          const std::size_t m = std::min(kSegment, scan.cols - c0);
+          const float* d = scan.range.data() + r * scan.cols + c0;
+          written += K.returnsOf(r, c0, m, d, countReturns(d, m), out.data()->data() + 3 * written);
+        }
+      out.resize(written);
+      return out;
+    }
+  }
+  out.reserve(scan.points.size());
+  for (const auto& p : scan.points)
+    if (p.allFinite()) out.push_back((pose * p.cast<double>()).cast<float>());
+  return out;
+}
+
 void snapToStored(Scan& scan) {
   if (!scan.layout.valid()) throw std::invalid_argument("snapToStored: the scan has no valid grid layout");
   if (scan.points.size() != scan.rows * scan.cols) throw std::invalid_argument("snapToStored: the grid's sizes disagree");
@@ -490,7 +843,7 @@ void writeScan(const std::string& path, const Scan& scan) {
   const std::size_t n = scan.rows * scan.cols;
   if (5 * n > std::numeric_limits<std::uint32_t>::max()) throw std::invalid_argument("writeScan: grid too large for a PCD");
   const GridDirs D(scan.layout, scan.rows, scan.cols);
-  const std::vector<float> range = rangesOf(scan, D);
+  const ScanFloats range = rangesOf(scan, D);
   std::string head = headerStart(scan, kFormatComment3);
   head += "VERSION 0.7\nFIELDS range intensity\nSIZE 4 1\nTYPE F U\nCOUNT 1 1\n";
   head += "WIDTH " + std::to_string(scan.cols) + "\nHEIGHT " + std::to_string(scan.rows) + "\n";
@@ -550,7 +903,6 @@ Scan readScan(const std::string& path) {
   detail::DataFile file(path);
   checkExtension(path);
   const Parsed P = parseHeader(path, file);
-  const Bytes raw = rawData(path, file, P);
   Scan s;
   s.rows = P.header.rows;
   s.cols = P.header.cols;
@@ -560,29 +912,10 @@ Scan readScan(const std::string& path) {
   s.meta = P.header.meta;
   const float qnan = std::numeric_limits<float>::quiet_NaN();
   if (P.header.format == 3) {
-    resizeHuge(s.points, P.n);  // every cell is written below
-    resizeHuge(s.intensity, P.n);
-    resizeHuge(s.range, P.n);
-    const GridDirs D(s.layout, s.rows, s.cols);
-    std::size_t next = 0;  // cells before it are written
-    auto gap = [&](std::size_t upto) {
-      for (; next < upto; ++next) {
-        s.points[next] = Eigen::Vector3f(qnan, qnan, qnan);
-        s.intensity[next] = 0;
-        s.range[next] = qnan;
-      }
-    };
-    const char* range_at = raw.data() + P.range.base;
-    eachRange(path, raw, P, D, [&](std::size_t i, const Eigen::Vector3f& p) {
-      gap(i);
-      s.points[i] = p;
-      s.intensity[i] = intensityAt(raw, P, i);
-      std::memcpy(&s.range[i], range_at + i * P.range.stride, 4);
-      next = i + 1;
-    });
-    gap(P.n);
+    readGrid(path, file, P, s);
     return s;
   }
+  const Bytes raw = rawData(path, file, P);
   s.points.assign(P.n, Eigen::Vector3f(qnan, qnan, qnan));
   s.intensity.assign(P.n, 0);
   eachReturn(path, raw, P, [&](std::size_t i, const Eigen::Vector3f& p) {
@@ -597,27 +930,25 @@ ScanPoints readScanPoints(const std::string& path, const std::function<bool(cons
   detail::DataFile file(path);
   checkExtension(path);
   const Parsed P = parseHeader(path, file);
-  const Bytes raw = rawData(path, file, P);
   ScanPoints out;
   out.header = P.header;
   out.pose = pose ? *pose : P.header.pose;
   if (const std::string why = poseProblem(out.pose); !why.empty()) throw ParseError(path, 0, "the pose applied to the scan: " + why);
+  if (P.header.format == 3) {
+    readGridPoints(path, file, P, out.pose, keep, out);
+    return out;
+  }
+  const Bytes raw = rawData(path, file, P);
   const Eigen::Matrix3d Rd = out.pose.linear();
   const Eigen::Vector3d td = out.pose.translation();
   if (!keep) {
     out.points.reserve(P.n);
     adviseHugePages(out.points.data(), P.n * sizeof(Eigen::Vector3f));
   }
-  auto sink = [&](std::size_t, const Eigen::Vector3f& p) {
+  out.points_in_file = eachReturn(path, raw, P, [&](std::size_t, const Eigen::Vector3f& p) {
     const Eigen::Vector3f w = (Rd * p.cast<double>() + td).cast<float>();
     if (!keep || keep(w)) out.points.push_back(w);
-  };
-  if (P.header.format == 3) {
-    const GridDirs D(P.header.layout, P.header.rows, P.header.cols);
-    out.points_in_file = eachRange(path, raw, P, D, sink);
-  } else {
-    out.points_in_file = eachReturn(path, raw, P, sink);
-  }
+  });
   return out;
 }
 
@@ -632,10 +963,10 @@ std::size_t exportScanPly(const std::string& scan_path, const std::string& ply_p
   std::string content(head.size() + 13 * n, '\0');
   std::memcpy(content.data(), head.data(), head.size());
   char* rec = content.data() + head.size();
-  for (std::size_t i = 0; i < s.points.size(); ++i) {
+  const std::vector<Eigen::Vector3f> w = worldPoints(s, T);  // what readScanPoints gives, in grid order
+  for (std::size_t i = 0, k = 0; i < s.points.size(); ++i) {
     if (!s.hasReturn(i)) continue;
-    const Eigen::Vector3f w = (T * s.points[i].cast<double>()).cast<float>();
-    std::memcpy(rec, w.data(), 12);
+    std::memcpy(rec, w[k++].data(), 12);
     rec[12] = static_cast<char>(s.intensity[i]);
     rec += 13;
   }

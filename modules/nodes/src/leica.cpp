@@ -23,7 +23,7 @@ AcquiredScan toAcquiredScan(const sim::SimulatedScan& s, const sim::ScanSpec& sp
   a.scan.rows = a.truth.rows = g.rows;
   a.scan.cols = a.truth.cols = g.cols;
   a.scan.points = std::move(g.points_sensor);
-  a.scan.intensity = std::move(g.intensity);
+  a.scan.intensity.assign(g.intensity.begin(), g.intensity.end());
   a.scan.layout = {g.azimuth0_deg, g.azimuth_step_deg, g.polar0_deg, g.polar_step_deg};
   io::snapToStored(a.scan);  // what the file holds: range x the cell's direction
   a.scan.meta["sensor"] = spec.model.name;

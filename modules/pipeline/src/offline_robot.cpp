@@ -140,7 +140,7 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
     s.file.rows = s.truth.rows = g.rows;
     s.file.cols = s.truth.cols = g.cols;
     s.file.points = std::move(g.points_sensor);
-    s.file.intensity = std::move(g.intensity);
+    s.file.intensity.assign(g.intensity.begin(), g.intensity.end());
     s.file.layout = {g.azimuth0_deg, g.azimuth_step_deg, g.polar0_deg, g.polar_step_deg};
     // The simulation continues with what the file holds (range x the cell's direction, float), so
     // that a mission resumed from its files (readBack) ends exactly as an uninterrupted one.

@@ -16,7 +16,11 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
+#include <new>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 namespace ess::io {
@@ -31,6 +35,28 @@ enum class PoseKind {
 const char* toString(PoseKind k);
 /// The inverse of toString; false for another word.
 bool poseKindFrom(const std::string& word, PoseKind& out);
+
+/// std::allocator, except that value-initialising an element (vector::resize(n)) leaves a
+/// trivial one uninitialised: a reader that writes every element skips the memset (tens of MB a
+/// scan). resize(n, value), assign() and the constructors with a value fill as usual.
+template <class T>
+struct UninitAllocator : std::allocator<T> {
+  using std::allocator<T>::allocator;
+  template <class U>
+  struct rebind {
+    using other = UninitAllocator<U>;
+  };
+  template <class U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible<U>::value) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using ScanFloats = std::vector<float, UninitAllocator<float>>;
+using ScanBytes = std::vector<std::uint8_t, UninitAllocator<std::uint8_t>>;
 
 /// The angular layout of a scan's grid: the direction of cell (row r, column c) is polar angle
 /// phi = polar0 + r * polar_step from +z (the zenith) and azimuth theta = azimuth0 + c *
@@ -49,12 +75,12 @@ struct Scan {
   /// The grid's directions; writeScan needs it (a format-2 file read back has none: invalid).
   ScanGridLayout layout;
   std::vector<Eigen::Vector3f> points;    ///< rows * cols, metres, scanner frame; NaN x y z: no return
-  std::vector<std::uint8_t> intensity;    ///< rows * cols (0 where no return)
+  ScanBytes intensity;                    ///< rows * cols (0 where no return)
   /// rows * cols ranges (NaN: no return) as the file holds them, or empty. readScan and
   /// snapToStored fill it; writeScan stores it as it is when every point is still its range x its
   /// cell's direction (else it stores the points' ranges), so a scan read and written again, or
   /// snapped and written, keeps its bits.
-  std::vector<float> range;
+  ScanFloats range;
   Eigen::Isometry3d pose{Eigen::Isometry3d::Identity()};  ///< scanner -> hall, as known (see pose_kind)
   PoseKind pose_kind = PoseKind::Estimated;
   std::map<std::string, std::string> meta;  ///< free key/value pairs (sensor, h_res_deg, v_res_deg, ...)
@@ -116,6 +142,11 @@ ScanHeader readScanHeader(const std::string& path);
 /// installation check): each return transformed by `pose` (scanner -> hall: the registered one)
 /// or, when `pose` is null, by the file's own pose. With `keep`, only the points it accepts are
 /// returned (tested in the hall frame as they are decoded, from the calling thread, in grid order).
+/// Format 3: the point of cell (r, c) with range d is computed in float from rotated direction
+/// tables, d (sin(phi_r) A_c + B_r) + t with A_c = cos(theta_c) R e_x + sin(theta_c) R e_y and
+/// B_r = cos(phi_r) R e_z (each rounded from double): R (d u_rc) + t within float rounding, and at
+/// the identity pose exactly the grid's point (what readScan gives). Format 2: (pose *
+/// p.cast<double>()).cast<float>(). Single-threaded, the data streamed through a small buffer.
 struct ScanPoints {
   std::vector<Eigen::Vector3f> points;  ///< metres, hall frame
   std::size_t points_in_file = 0;       ///< the scan's returns (before `keep`)
@@ -125,8 +156,11 @@ struct ScanPoints {
 ScanPoints readScanPoints(const std::string& path, const std::function<bool(const Eigen::Vector3f&)>& keep = {},
                           const Eigen::Isometry3d* pose = nullptr);
 
-/// The hall-frame returns of `scan` at `pose` (scanner -> hall), in grid order, each computed as
-/// (pose * p.cast<double>()).cast<float>() (what readScanPoints returns).
+/// The hall-frame returns of `scan` at `pose` (scanner -> hall), in grid order, bit for bit what
+/// readScanPoints returns of the file the scan was read from: from its ranges as readScanPoints
+/// computes a format-3 file when the scan carries them (a valid layout, `range` filled and every
+/// point still its range along its cell: read from format 3 or snapped), else each point as
+/// (pose * p.cast<double>()).cast<float>() (format 2).
 std::vector<Eigen::Vector3f> worldPoints(const Scan& scan, const Eigen::Isometry3d& pose);
 
 /// Writes the returns of the scan file `scan_path` in the hall frame at `pose` (null: the file's
