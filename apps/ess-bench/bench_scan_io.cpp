@@ -10,6 +10,7 @@
 #include "ess/world/scene.hpp"
 
 #include <chrono>
+#include <ctime>
 #include <filesystem>
 #include <stdexcept>
 
@@ -18,14 +19,27 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// The best of `n` runs of f() (the file is in the page cache after the first).
+// This thread's CPU time (a reader's cost where the machine is shared: the wall clock also
+// counts the time the process waited for a core).
+double cpuNow() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+double g_cpu = 0;  // the best CPU time of the last best()
+
+// The best wall time of `n` runs of f() (the file is in the page cache after the first); g_cpu:
+// the best CPU time.
 template <class F>
 double best(int n, F&& f) {
   double b = 1e30;
+  g_cpu = 1e30;
   for (int k = 0; k < n; ++k) {
     const auto t = Clock::now();
+    const double c = cpuNow();
     f();
     b = std::min(b, since(t));
+    g_cpu = std::min(g_cpu, cpuNow() - c);
   }
   return b;
 }
@@ -74,14 +88,18 @@ Json benchScanIo(const std::string& source_dir, const std::string& scratch_dir) 
       fs::remove(truth);
       continue;
     }
+    // Each timed call reads (and frees) the scan, no more: counting a grid's returns is a pass over
+    // its 65 MB of points that the baseline's size() does not make, so it is done outside.
     std::size_t n = 0;
-    j["scan_io.read_s_" + tag] = best(3, [&] { n = io::readScan(pcd).returns(); });
-    if (n != s.size()) throw std::logic_error("bench scan_io: the scan read back differs");
+    j["scan_io.read_s_" + tag] = best(3, [&] { n = io::readScan(pcd).points.size(); });
+    j["scan_io.cpu_read_s_" + tag] = g_cpu;
+    if (io::readScan(pcd).returns() != s.size()) throw std::logic_error("bench scan_io: the scan read back differs");
     j["scan_io.read_points_s_" + tag] = best(3, [&] { n = io::readScanPoints(pcd).points.size(); });
+    j["scan_io.cpu_read_points_s_" + tag] = g_cpu;
     j["scan_io.read_header_s_" + tag] = best(3, [&] { io::readScanHeader(pcd); });
     // Format 2 read by the same readers (old run directories).
-    j["scan_io.format2_read_s_" + tag] = best(3, [&] { n = io::readScan(pcd2).returns(); });
-    if (n != s.size()) throw std::logic_error("bench scan_io: the format-2 scan read back differs");
+    j["scan_io.format2_read_s_" + tag] = best(3, [&] { n = io::readScan(pcd2).points.size(); });
+    if (io::readScan(pcd2).returns() != s.size()) throw std::logic_error("bench scan_io: the format-2 scan read back differs");
     j["scan_io.format2_read_points_s_" + tag] = best(3, [&] { n = io::readScanPoints(pcd2).points.size(); });
     fs::remove(pcd2);
     // The baseline: the same returns in the world frame with their labels, binary PLY (ESS before #13).
@@ -91,7 +109,9 @@ Json benchScanIo(const std::string& source_dir, const std::string& scratch_dir) 
     j["scan_io.baseline_write_s_" + tag] = since(t_lw);
     j["scan_io.baseline_bytes_per_scan_" + tag] = static_cast<unsigned long>(fs::file_size(ply));
     j["scan_io.baseline_read_s_" + tag] = best(3, [&] { n = io::legacy::readScan(ply).points_world.size(); });
+    j["scan_io.cpu_baseline_read_s_" + tag] = g_cpu;
     j["scan_io.baseline_read_points_s_" + tag] = best(3, [&] { n = io::legacy::readScanPoints(ply).points.size(); });
+    j["scan_io.cpu_baseline_read_points_s_" + tag] = g_cpu;
     j["scan_io.read_speed_vs_baseline_" + tag] =
         j["scan_io.baseline_read_points_s_" + tag].get<double>() / j["scan_io.read_points_s_" + tag].get<double>();
     j["scan_io.read_scan_speed_vs_baseline_" + tag] =

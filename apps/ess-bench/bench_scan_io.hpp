@@ -14,6 +14,7 @@ namespace ess::bench {
 /// files' bytes, read_s_0p1deg (readScan: the grid) and read_points_s_0p1deg (readScanPoints:
 /// hall-frame points, what ess-check does), write_s_0p1deg, and the baseline's bytes and read
 /// times (baseline_*; target: read at least as fast: read_speed_vs_baseline_0p1deg and
-/// read_scan_speed_vs_baseline_0p1deg >= 1).
+/// read_scan_speed_vs_baseline_0p1deg >= 1), each read's best wall time and (cpu_*) its best CPU
+/// time (less sensitive to a shared machine).
 Json benchScanIo(const std::string& source_dir, const std::string& scratch_dir);
 }  // namespace ess::bench
