@@ -16,6 +16,8 @@
 #include <ess_msgs/scan_done_t.hpp>
 #include <ess_msgs/scan_request_t.hpp>
 
+#include <ess_msgs/scan_failed_t.hpp>
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -85,10 +87,12 @@ TEST(MissionRunTest, BlockedCorridorGivesStuckStoppedGoingBackAndTheRunEndsAtThe
   sim::MeshScene mesh = sim::MeshScene::fromScene(blocked);
   nodes::SimScanBackend backend(mesh, sim::ScanSpec::terrestrial(6.0));
   nodes::LeicaConfig lc;
-  lc.duration_s = 2.0;
+  lc.duration_s = 8.0;  // longer than the controller's retry_s: its progress answers the request
   lc.out_dir = dir / "scans";
   nodes::LeicaNode leica(rig.bus, lc, backend);
   PlannerStandIn planner(rig.bus, {{6, 0}});
+  int busy = 0;
+  rig.bus.subscribe<ess_msgs::scan_failed_t>(msgs::kScanFailed, [&](const ess_msgs::scan_failed_t& f) { busy += f.code == ess_msgs::scan_failed_t::BUSY; });
   nodes::ControllerConfig cc;
   cc.journal_path = dir / "journal.json";
   nodes::ControllerNode ctl(rig.bus, cc, {-6, 0});
@@ -115,6 +119,7 @@ TEST(MissionRunTest, BlockedCorridorGivesStuckStoppedGoingBackAndTheRunEndsAtThe
   EXPECT_TRUE(took(tr, M::ReadyToMove, M::EndOfExperiment)) << seq;
   EXPECT_TRUE(took(tr, M::EndOfExperiment, M::Idle)) << seq;
   EXPECT_EQ(ctl.state(), M::Idle) << seq;
+  EXPECT_EQ(busy, 0) << "a scan under way was asked for again";
   bool failed_blocked = false;
   for (const auto& s : rig.status)
     if (s.state == S::FAILED && s.reason == S::REASON_BLOCKED) {

@@ -16,6 +16,7 @@
 #include <ess_msgs/pose_cov_t.hpp>
 #include <ess_msgs/scan_done_t.hpp>
 #include <ess_msgs/scan_failed_t.hpp>
+#include <ess_msgs/scan_progress_t.hpp>
 #include <ess_msgs/scan_request_t.hpp>
 #include <ess_msgs/teleop_t.hpp>
 
@@ -158,6 +159,11 @@ ControllerNode::ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vect
     scan_id_ = -1;
     last_result_ = "scanned";
     handle(event(EventKind::ScanDone, "scan " + std::to_string(m.request_id)));
+  });
+  // A scan under way is answered: it is asked again only retry_s after it should have ended.
+  bus_.subscribe<ess_msgs::scan_progress_t>(msgs::kScanProgress, [this](const ess_msgs::scan_progress_t& m) {
+    if (m.request_id != scan_id_) return;
+    scan_sent_s_ = std::max(scan_sent_s_, nowS() + static_cast<double>(m.remaining_us) * 1e-6);
   });
   bus_.subscribe<ess_msgs::scan_failed_t>(msgs::kScanFailed, [this](const ess_msgs::scan_failed_t& m) {
     if (m.request_id != scan_id_) return;
