@@ -180,6 +180,7 @@ void SimTime::onClock(const ess_msgs::sim_clock_t& m) {
   if (!started_) return follow(m, m.step_us);
   const std::int64_t dt = m.utime - now_us_;
   if (dt == 0 && m.tick == tick_) {  // the lockstep clock sent this tick again: acknowledged, quietly
+    ++bus_.work().handled;             // (nothing is left undone: the health stays OK)
     if (m.lockstep) acknowledge(bus_, m);
     return;
   }
