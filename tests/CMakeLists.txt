@@ -118,3 +118,8 @@ target_include_directories(test_nav_nodes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_nav_processes SOURCES navigation/test_nav_processes.cpp DEPS ess::nodes LABELS integration TIMEOUT 120)
 target_include_directories(test_nav_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_nav_processes ess-husky ess-renderer ess-nav)
+# The Naex-like baseline (issue #15 item 3): its pure parts, and a run of the simulated robot in the
+# small hall (in-process over memq://).
+ess_add_gtest(test_naex SOURCES naex/test_naex.cpp DEPS ess::naex LABELS unit)
+ess_add_gtest(test_naex_run SOURCES naex/test_naex_run.cpp DEPS ess::naex_job ess::nodes LABELS integration TIMEOUT 300)
+target_include_directories(test_naex_run PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

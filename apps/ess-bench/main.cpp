@@ -12,6 +12,7 @@
 #include "bench_check.hpp"
 #include "bench_lcm.hpp"
 #include "bench_nav.hpp"
+#include "bench_naex.hpp"
 #include "bench_mrpt_icp_slam.hpp"
 #include "bench_nbs_models.hpp"
 #include "bench_pk.hpp"
@@ -68,6 +69,9 @@ Benchmarks:
   slam_mrpt           MRPT's icp-slam application beside ess-slam on one simulated drive (the cell world): ms/scan, ATE
   offline_mission     one Sec. 4.2.3 mission (medium factory, seed 1, comb 0, pk15, 30 scans, not saved):
                       seconds and its profile (simulation, integration, static estimate, gain, scoring)
+  naex                the Naex-like baseline on the robot beside ESS on the 'nine' factory (issue #15 item 3, Tab. 4.1/4.2 vs 4.7):
+                      exploration (params/experiments/naex_nine.ini), its 2 cm map checked; the offline ESS mission,
+                      registered and checked: naex.* and ess_nine.* (accuracy, sensitivity, median error; slow)
   slam_mrpt_factory   MRPT's icp-slam on the slam benchmark's factory drive as 2D scans (run with slam): slam.mrpt_icp_slam.*
 )";
 
@@ -130,6 +134,7 @@ const std::map<std::string, Bench>& registry() {
       {"lidar_render_egl", [](const Context& c) { return ess::bench::benchLidarRenderEgl(c.source_dir); }},
       {"slam", [](const Context& c) { return ess::bench::benchSlam(c.source_dir); }},
       {"nav", [](const Context& c) { return ess::bench::benchNav(c.source_dir); }},
+      {"naex", [](const Context& c) { return ess::bench::benchNaex(c.source_dir, c.scratch_dir); }},
       {"slam_mrpt", [](const Context& c) { return ess::bench::benchSlamMrpt(c.source_dir, c.scratch_dir); }},
       {"offline_mission", [](const Context& c) { return ess::bench::benchOfflineMission(c.source_dir, c.scratch_dir); }},
       {"slam_mrpt_factory", [](const Context& c) { return ess::bench::benchSlamMrptFactory(c.source_dir, c.scratch_dir); }},

@@ -14,7 +14,7 @@
 #include <sstream>
 
 namespace {
-const char* kUsage = R"(usage: ess-check RUN_DIR... --prior WORLD_DIR --out REPORT_DIR [--truth TRUTH]
+const char* kUsage = R"(usage: ess-check RUN_DIR... | --cloud FILE  --prior WORLD_DIR --out REPORT_DIR [--truth TRUTH]
                  [--poses FILE] [--use-estimated-poses] [--params FILE] [--scans N] [--sp-series K,K,...]
                  [--summary FILE] [--force]
 
@@ -27,6 +27,8 @@ with different numbers of SPs) add the error percentiles against the number of S
 the last one is reported in full. --sp-series 10,15,20 does the same with the first K scans of
 the (last) run.
 
+  --cloud FILE       instead of RUN_DIRs: one point cloud in the hall frame (PCD or PLY), e.g. the
+                     Naex baseline's 2 cm LiDAR map (Sec. 4.1); no viewpoints, so no rays are cast
   --prior WORLD_DIR  world directory of the prior (layout.tsv, world.ini, templates/)
   --truth TRUTH      ground_truth.csv of 'ess-world disturb', or its directory: adds the confusion
                      matrices (Tab. 4.1, 4.7), accuracy, sensitivity and the x-y errors, and the
@@ -90,7 +92,7 @@ int main(int argc, char** argv) {
   ess::io::useHugePageMalloc(argv);
   try {
     ess::Args a(argc, argv, 1, {"help", "force", "print-params", "use-estimated-poses"},
-                {"prior", "truth", "out", "params", "scans", "sp-series", "summary", "poses"});
+                {"prior", "truth", "out", "params", "scans", "sp-series", "summary", "poses", "cloud"});
     if (a.flag("help")) {
       std::cout << kUsage;
       return 0;
@@ -100,11 +102,12 @@ int main(int argc, char** argv) {
       std::cout << ess::io::printParams<ess::checkjob::CheckParams>(params_file);
       return 0;
     }
-    if (a.positional().empty()) throw ess::UsageError("expected at least one RUN_DIR");
+    if (a.positional().empty() == !a.has("cloud")) throw ess::UsageError("expected at least one RUN_DIR or --cloud FILE (not both)");
     if (!a.has("prior")) throw ess::UsageError("--prior WORLD_DIR is required");
     if (!a.has("out")) throw ess::UsageError("--out REPORT_DIR is required");
     ess::checkjob::CheckJobOptions opt;
     opt.run_dirs = a.positional();
+    opt.cloud = a.get("cloud", "");
     opt.prior_dir = a.get("prior", "");
     opt.truth = a.get("truth", "");
     opt.out_dir = a.get("out", "");

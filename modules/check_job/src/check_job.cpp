@@ -5,6 +5,7 @@
 
 #include "ess/check_job/check_report.hpp"
 #include "ess/common/error.hpp"
+#include "ess/io/cloud_io.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/io/scan_io.hpp"
 #include "ess/io/world_io.hpp"
@@ -13,7 +14,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <future>
+
+namespace fs = std::filesystem;
 
 namespace ess::checkjob {
 
@@ -153,7 +157,13 @@ Inputs readInputs(const CheckJobOptions& opt, const Log& say) {
     const world::Layout moved = trueLayout(W.layout, in.truth);
     in.density_scene = std::make_shared<const world::Scene>(world::buildScene(W.hall, moved, W.templates, W.layout_path));
   }
-  in.scans = scanLists(opt);
+  if (opt.cloud.empty()) {
+    in.scans = scanLists(opt);
+  } else {
+    if (!fs::is_regular_file(opt.cloud)) throw IoError(opt.cloud + ": no such point cloud");
+    in.scans.emplace_back();
+    in.scans.back().run_dir = opt.cloud;
+  }
   return in;
 }
 
@@ -211,7 +221,7 @@ struct MainClouds {
 MainClouds readMainRun(const CheckJobOptions& opt, const Inputs& in, const CheckParams& params, bool bars,
                        const Log& say, std::vector<SeriesPoint>& series) {
   const auto& files = in.scans.back().scans;
-  say("main run " + opt.run_dirs.back() + ": " + std::to_string(files.size()) + " scans");
+  say("main run " + (opt.cloud.empty() ? opt.run_dirs.back() : opt.cloud) + ": " + std::to_string(files.size()) + " scans");
   const bool own_density =
       in.density_scene != in.prior && !priorRegionHolds(*in.prior, *in.density_scene, params.check);
   check::MeasuredCloudBuilder builder(*in.prior, params.check);
@@ -222,9 +232,22 @@ MainClouds readMainRun(const CheckJobOptions& opt, const Inputs& in, const Check
   c.occupancy = std::make_shared<check::HallOccupancy>(in.prior->hall, params.check);
   const auto t_read = Clock::now();
   double series_s = 0;
+  if (!opt.cloud.empty()) {
+    // One point cloud in the hall frame: no viewpoints, so no rays; the occupancy takes every
+    // unexpected_stride-th point off floor and shell, as from scans.
+    const auto cloud = io::readCloud(opt.cloud);
+    const std::size_t stride = static_cast<std::size_t>(params.check.unexpected_stride);
+    std::vector<Eigen::Vector3f> loose;
+    for (std::size_t k = 0; k < cloud.points.size(); ++k)
+      if ((k + 1) % stride == 0 && c.occupancy->keeps(cloud.points[k])) loose.push_back(cloud.points[k]);
+    c.occupancy->add(loose);
+    builder.add(cloud.points);
+    if (dbuilder) dbuilder->add(cloud.points);
+    say("cloud " + opt.cloud + ": " + std::to_string(cloud.points.size()) + " points");
+  }
   ScanFeed feed(builder, dbuilder.get());
   feed.evidence(c.rays.get(), c.occupancy.get(), params.check);
-  feed.run(files, bars, [&](std::size_t k) {
+  if (opt.cloud.empty()) feed.run(files, bars, [&](std::size_t k) {
     const auto& sp = opt.sp_series;
     if (std::find(sp.begin(), sp.end(), static_cast<int>(k)) == sp.end() || k == files.size()) return;
     const auto t = Clock::now();
@@ -239,7 +262,7 @@ MainClouds readMainRun(const CheckJobOptions& opt, const Inputs& in, const Check
   c.received = builder.pointsReceived();
   c.kept = builder.pointsKept();
   if (c.measured->size() == 0)
-    throw std::runtime_error(opt.run_dirs.back() + ": no measured point near any object of the prior (" +
+    throw std::runtime_error((opt.cloud.empty() ? opt.run_dirs.back() : opt.cloud) + ": no measured point near any object of the prior (" +
                              std::to_string(c.received) + " points read; are the scans empty, or not in the world frame?)");
   say("measured cloud: " + std::to_string(c.received) + " points read, " + std::to_string(c.kept) + " near objects, " +
       std::to_string(c.measured->size()) + " voxels of " + fmt("%.1f mm", params.check.voxel_m * 1000));
@@ -284,11 +307,13 @@ CheckJobResult computeCheck(const CheckJobOptions& opt, const CheckParams& param
     if (log) log(s);
   };
   params.check.checkValid();
-  if (opt.run_dirs.empty()) throw std::invalid_argument("computeCheck: no run directory");
+  if (opt.run_dirs.empty() && opt.cloud.empty()) throw std::invalid_argument("computeCheck: no run directory");
+  if (!opt.run_dirs.empty() && !opt.cloud.empty()) throw std::invalid_argument("computeCheck: run directories or a cloud, not both");
   const Inputs in = readInputs(opt, say);  // every input error before the scans are read
   CheckJobResult r;
   r.prior_dir = opt.prior_dir;
-  r.run_dir = opt.run_dirs.back();
+  r.run_dir = opt.cloud.empty() ? opt.run_dirs.back() : opt.cloud;
+  r.from_cloud = !opt.cloud.empty();
   r.scans = in.scans.back().scans.size();
   r.scan_poses = in.scans.back();
   for (const auto& n : r.scan_poses.notes) say("scans: " + n);

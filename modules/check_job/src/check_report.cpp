@@ -153,7 +153,7 @@ Json summaryJson(const CheckJobResult& r) {
   s["check.density_within_1cm"] = r.density.overall.within_1cm;
   const RunScans& sp = r.scan_poses;
   const int kinds = (sp.registered > 0) + (sp.estimated > 0) + (sp.ground_truth > 0);
-  s["check.scan_poses"] = kinds > 1 ? "mixed" : sp.estimated > 0 ? "estimated" : sp.ground_truth > 0 ? "ground_truth" : "registered";
+  s["check.scan_poses"] = r.from_cloud ? "cloud" : kinds > 1 ? "mixed" : sp.estimated > 0 ? "estimated" : sp.ground_truth > 0 ? "ground_truth" : "registered";
   s["check.scans_registered"] = sp.registered;
   s["check.scans_estimated"] = sp.estimated;
   s["check.scans_ground_truth"] = sp.ground_truth;
@@ -216,8 +216,10 @@ std::string objectsCsv(const CheckJobResult& res) {
 namespace {
 
 void addIntro(doc::Document& d, const CheckJobResult& r) {
-  Inline p = {text("Prior world "), doc::code(r.prior_dir), text(", run "), doc::code(r.run_dir),
-              text(" (" + std::to_string(r.scans) + " scans)")};
+  Inline p = r.from_cloud ? Inline{text("Prior world "), doc::code(r.prior_dir), text(", one point cloud "), doc::code(r.run_dir),
+                                   text(" (hall frame, no viewpoints: no rays cast)")}
+                          : Inline{text("Prior world "), doc::code(r.prior_dir), text(", run "), doc::code(r.run_dir),
+                                   text(" (" + std::to_string(r.scans) + " scans)")};
   if (r.have_truth) {
     p.push_back(text(", ground truth "));
     p.push_back(doc::code(r.truth.csv_path));
@@ -483,7 +485,7 @@ doc::Document reportDocument(const CheckJobResult& r) {
   d.title = "Installation check";
   addIntro(d, r);
   addActionSummary(d, r);
-  addScanPoses(d, r);
+  if (!r.from_cloud) addScanPoses(d, r);
   addShifted(d, r);
   addMissing(d, r);
   addConfiguration(d, r);

@@ -139,6 +139,34 @@ void declareNav(params::Schema& s, NavConfig& c) {
   s.scaledInt("cmd_timeout_ms", c.cmd_timeout_us, 1e3, "ms (simulated)", {1, 1000, false, false}, "CMD_VEL's dead-man");
 }
 
+void declareNaex(params::Schema& s, NaexConfig& c) {
+  auto& e = c.explorer;
+  auto& f = e.frontier;
+  s.section("naex", "The Naex-like baseline (thesis Sec. 2.6, 4.1; issue #15 item 3): continuous LiDAR-only frontier "
+                    "exploration driving ess-nav, and the 2 cm point map of the LiDAR scans placed at LOCALIZATION_POSE. "
+                    "Its traversability grid and robot margin are [nav]'s.");
+  s.integer("min_cluster_cells", f.min_cluster_cells, "cells", 1, 100000, "frontier clusters smaller than this are ignored");
+  s.number("goal_search_m", f.goal_search_m, "m", positive(), "a cluster's goal: the reachable cell within this of one of its cells nearest to its centroid");
+  s.number("cost_offset_m", f.cost_offset_m, "m", positive(), "score = cells^reward_exponent / (path + this)");
+  s.number("reward_exponent", f.reward_exponent, "1", positive(), "the reward is the cluster's size to this power");
+  s.number("ignore_radius_m", f.ignore_radius_m, "m", nonNegative(), "frontier cells this near a visited or failed goal are dropped");
+  s.number("min_goal_distance_m", f.min_goal_distance_m, "m", nonNegative(), "a goal nearer than this to the robot is not taken");
+  s.number("goal_timeout_s", e.goal_timeout_s, "s (simulated)", positive(), "a goal not reached in this long is cancelled and the next taken");
+  s.number("replan_period_s", e.replan_period_s, "s (simulated)", positive(), "the frontiers are recomputed this often while a goal is followed");
+  s.number("goal_tolerance_m", e.goal_tolerance_m, "m", positive(), "a frontier goal is reached within this");
+  s.number("checkpoint_spacing_m", e.checkpoint_spacing_m, "m", positive(), "own checkpoints along the path (stuck without ess-nav's checkpoint: back to the previous)");
+  s.number("max_path_m", e.max_path_m, "m", nonNegative(), "exploration budget: path driven, then back to the start (0: none)");
+  s.number("max_time_s", e.max_time_s, "s (simulated)", nonNegative(), "exploration budget: time, then back to the start (0: none)");
+  s.integer("return_attempts", e.return_attempts, "count", 1, 100, "the way back to the start is tried this often");
+  s.number("start_tolerance_m", e.start_tolerance_m, "m", positive(), "back at the start within this");
+  s.number("map_voxel_m", c.map_voxel_m, "m", positive(), "the point map's voxel: one point (the centroid) per voxel (the thesis: 0.02)");
+  s.number("map_min_range_m", c.map_min_range_m, "m", nonNegative(), "LiDAR returns nearer than this are not mapped");
+  s.number("map_max_range_m", c.map_max_range_m, "m", positive(), "nor farther than this");
+  s.integer("map_every_n", c.map_every_n, "count", 1, 1000, "every n-th placed scan goes into the point map (all go into the grid)");
+  s.boolean("fill_free_columns", c.fill_free_columns, "the frontier grid also takes as free the unknown cells a LiDAR column's rays passed over at floor level (up to its nearest obstacle return, else its farthest floor return; within [nav] max_range_m): the floor between the rings and under the robot");
+  s.number("step_period_s", c.step_period_s, "s (simulated)", positive(), "the explorer decides this often");
+}
+
 void declareController(params::Schema& s, ControllerConfig& c) {
   s.section("controller", "The mission-state controller (ess-controller, Sec. 3.5.1, Fig. 3.8).");
   s.boolean("start_is_sp", c.mission.start_is_sp, "the start is a scanning position (IDLE -> SCANNING)");
@@ -174,6 +202,7 @@ void declare(params::Schema& s, NodesParams& p) {
   declareRenderer(s, p);
   declareCamera(s, p.camera);
   declareNav(s, p.nav);
+  declareNaex(s, p.naex);
   declareController(s, p.controller);
   declareTeleop(s, p);
   localization::declare(s, p.localization);
@@ -209,6 +238,10 @@ void NodesParams::applySensors() {
   nav.planner.robot_radius_m = sensors.robot.footprint_radius_m;
   controller.pad = teleop.pad;
   nav.clock = controller.clock = teleop.clock = node_clock;
+  naex.lidar_height_m = nav.lidar_height_m;
+  naex.grid = nav.grid;
+  naex.planner = nav.planner;
+  naex.clock = node_clock;
 }
 
 Eigen::Vector3d NodesParams::startPose(const Eigen::Vector2d& world_start) const {

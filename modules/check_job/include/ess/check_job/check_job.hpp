@@ -27,6 +27,10 @@ struct CheckJobOptions {
   bool overwrite = false;
   std::string poses_file;             ///< registered poses of the main run ("" = RUN/registration/poses.csv if any)
   bool use_estimated_poses = false;   ///< accept scans that carry only an unregistered estimated pose
+  /// Instead of run_dirs (which must then be empty): one point cloud in the hall frame (PCD or PLY,
+  /// io::readCloud; e.g. the Naex baseline's 2 cm LiDAR map, Sec. 4.1). It carries no viewpoints,
+  /// so no rays are cast (no object is found missing by rays); labels are never read.
+  std::string cloud;
 };
 
 /// Which model the density's reference points were sampled on (Sec. 4.1.2: "the point cloud
@@ -63,7 +67,8 @@ struct CheckTimings {
 /// Everything the check found; the writers turn it into files.
 struct CheckJobResult {
   // Inputs.
-  std::string prior_dir, run_dir;
+  std::string prior_dir, run_dir;                     ///< run_dir: the cloud's path with a cloud input
+  bool from_cloud = false;                            ///< the measured points came from one point cloud (opt.cloud)
   std::size_t scans = 0;                              ///< of the main run (used)
   RunScans scan_poses;                                ///< the main run's scans and where their poses came from
   CheckParams params;

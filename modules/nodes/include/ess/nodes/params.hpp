@@ -9,6 +9,7 @@
 #include "ess/nodes/bus.hpp"
 #include "ess/nodes/controller.hpp"
 #include "ess/nodes/nav.hpp"
+#include "ess/nodes/naex_node.hpp"
 #include "ess/nodes/teleop.hpp"
 #include "ess/nodes/husky.hpp"
 #include "ess/nodes/leica.hpp"
@@ -51,6 +52,7 @@ struct NodesParams {
   localization::LocalizerConfig localization;  ///< [localization] (mounts from [robot] and [camera])
   SlamConfig slam;                             ///< [slam]: ess-slam
   NavConfig nav;                 ///< [nav] (ess-nav)
+  NaexConfig naex;               ///< [naex] (the Naex-like baseline; its grid and margin are [nav]'s)
   ControllerConfig controller;   ///< [controller] (ess-controller; its pad mapping is [teleop]'s)
   TeleopConfig teleop;           ///< [teleop] (ess-teleop)
   std::string teleop_device = "/dev/input/js0";
