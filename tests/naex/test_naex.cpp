@@ -126,6 +126,10 @@ TEST(NaexExplorerTest, StuckBacksUpToThePreviousCheckpointThenExploresOn) {
   EXPECT_EQ(e.step(t, g, field).kind, naex::Action::None);  // still following, B still there
   e.goalEnded(naex::GoalOutcome::Stuck);                      // no checkpoint from the navigation
   a = e.step(t, g, field);
+  ASSERT_EQ(a.kind, naex::Action::Reverse);  // first backwards, away from what it ran into
+  EXPECT_GT(a.seconds, 0.0);
+  EXPECT_GT(a.speed_mps, 0.0);
+  a = e.step(t, g, field);
   ASSERT_EQ(a.kind, naex::Action::SendGoal);
   EXPECT_EQ(e.phase(), naex::Phase::BackingUp);
   EXPECT_LT(a.xy.x(), 6.0 - 0.9);  // a checkpoint at least the spacing behind
@@ -139,6 +143,7 @@ TEST(NaexExplorerTest, StuckBacksUpToThePreviousCheckpointThenExploresOn) {
   EXPECT_GT((a.xy - first).norm(), 1.0);  // the stuck goal's frontier is not taken again
   // With the navigation's checkpoint, it backs up there.
   e.goalEnded(naex::GoalOutcome::Stuck, Eigen::Vector2d(2.5, 5.5));
+  ASSERT_EQ(e.step(t, g, field).kind, naex::Action::Reverse);
   a = e.step(t, g, field);
   ASSERT_EQ(a.kind, naex::Action::SendGoal);
   EXPECT_EQ(e.phase(), naex::Phase::BackingUp);

@@ -23,6 +23,7 @@ void ExplorerConfig::checkValid() const {
     throw std::invalid_argument("naex: goal_timeout_s, replan_period_s, goal_tolerance_m, checkpoint_spacing_m, start_tolerance_m must be > 0");
   if (!(max_path_m >= 0) || !(max_time_s >= 0)) throw std::invalid_argument("naex: max_path_m and max_time_s must be >= 0 (0: no budget)");
   if (return_attempts < 1) throw std::invalid_argument("naex: return_attempts must be >= 1");
+  if (!(reverse_s >= 0) || !(reverse_mps > 0) || reverse_mps > 1) throw std::invalid_argument("naex: reverse_s >= 0, reverse_mps in (0, 1]");
 }
 
 Explorer::Explorer(ExplorerConfig cfg, const Eigen::Vector2d& start_xy) : cfg_(std::move(cfg)), start_(start_xy) { cfg_.checkValid(); }
@@ -80,6 +81,7 @@ void Explorer::goalEnded(GoalOutcome o, const std::optional<Eigen::Vector2d>& ch
       if (o != GoalOutcome::Cancelled) ignore_.push_back(goal_);
       if (o == GoalOutcome::Stuck) {
         ++stats_.stuck;
+        reverse_pending_ = cfg_.reverse_s > 0;
         if (checkpoint) {
           backup_to_ = *checkpoint;
         } else if (last_xy_) {
@@ -151,6 +153,15 @@ Action Explorer::step(double time_s, const navigation::Grid& grid, const std::ve
   }
   if (phase_ == Phase::BackingUp) phase_ = Phase::Exploring;  // (the backup goal ended)
   if (phase_ == Phase::Exploring) {
+    if (reverse_pending_) {
+      reverse_pending_ = false;
+      Action r;
+      r.kind = Action::Reverse;
+      r.seconds = cfg_.reverse_s;
+      r.speed_mps = cfg_.reverse_mps;
+      r.why = "stuck: reversing";
+      return r;
+    }
     if (backup_to_) {
       const Eigen::Vector2d b = *backup_to_;
       backup_to_.reset();

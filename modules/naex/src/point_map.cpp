@@ -56,7 +56,46 @@ void PointMap::add(const Eigen::Vector3f& p) {
 }
 
 void PointMap::add(const std::vector<Eigen::Vector3f>& points_world) {
-  for (const auto& p : points_world) add(p);
+  // In batches: the keys first, their slots prefetched, then the inserts (a map of millions of
+  // voxels misses the cache on nearly every insert).
+  constexpr std::size_t kBatch = 32;
+  std::uint64_t keys[kBatch];
+  float off[kBatch][3];
+  for (std::size_t b = 0; b < points_world.size(); b += kBatch) {
+    const std::size_t n = std::min(kBatch, points_world.size() - b);
+    while (2 * (size_ + n) > slots_.size()) grow();
+    std::size_t m = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+      const auto& p = points_world[b + q];
+      const double x = p.x(), y = p.y(), z = p.z();
+      if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) continue;
+      const double fx = std::floor(x * inv_), fy = std::floor(y * inv_), fz = std::floor(z * inv_);
+      const std::int64_t i = static_cast<std::int64_t>(fx) + kHalf, j = static_cast<std::int64_t>(fy) + kHalf,
+                         k = static_cast<std::int64_t>(fz) + kHalf;
+      if (i < 0 || j < 0 || k < 0 || i >= 2 * kHalf || j >= 2 * kHalf || k >= 2 * kHalf) continue;
+      keys[m] = ((static_cast<std::uint64_t>(i) << 42) | (static_cast<std::uint64_t>(j) << 21) | static_cast<std::uint64_t>(k)) + 1;
+      off[m][0] = static_cast<float>(x - fx * voxel_);
+      off[m][1] = static_cast<float>(y - fy * voxel_);
+      off[m][2] = static_cast<float>(z - fz * voxel_);
+      __builtin_prefetch(&slots_[slotOf(keys[m], shift_)], 1);
+      ++m;
+    }
+    const std::size_t mask = slots_.size() - 1;
+    for (std::size_t q = 0; q < m; ++q) {
+      std::size_t s = slotOf(keys[q], shift_);
+      while (slots_[s].key && slots_[s].key != keys[q]) s = (s + 1) & mask;
+      Slot& a = slots_[s];
+      if (!a.key) {
+        a.key = keys[q];
+        ++size_;
+      }
+      a.sx += off[q][0];
+      a.sy += off[q][1];
+      a.sz += off[q][2];
+      ++a.n;
+      ++added_;
+    }
+  }
 }
 
 std::vector<Eigen::Vector3f> PointMap::points() const {

@@ -103,9 +103,22 @@ void NaexNode::place(const ess_msgs::lidar_scan_t& m, const Eigen::Isometry3d& b
   const Eigen::Matrix3f R = sensor.rotation().cast<float>();
   const Eigen::Vector3f t = sensor.translation().cast<float>();
   const bool to_map = placed_ % static_cast<std::size_t>(cfg_.map_every_n) == 0;
-  std::vector<Eigen::Vector3f> pts;
+  // The rays' directions, kept while the scan layout stays (sin and cos per ray were a tenth of
+  // the run's time).
+  if (dirs_rows_ != img->rows || dirs_cols_ != img->cols || dirs_az0_ != img->azimuth0_rad || dirs_el_ != img->elevation_rad) {
+    dirs_rows_ = img->rows;
+    dirs_cols_ = img->cols;
+    dirs_az0_ = img->azimuth0_rad;
+    dirs_el_ = img->elevation_rad;
+    dirs_.resize(static_cast<std::size_t>(img->rows) * img->cols);
+    for (int r = 0; r < img->rows; ++r)
+      for (int c = 0; c < img->cols; ++c) dirs_[static_cast<std::size_t>(r) * img->cols + c] = img->direction(r, c);
+  }
+  std::vector<Eigen::Vector3f> pts, to_map_pts;
   pts.reserve(img->range_m.size());
+  if (to_map) to_map_pts.reserve(img->range_m.size());
   const float r0 = static_cast<float>(cfg_.map_min_range_m), r1 = static_cast<float>(cfg_.map_max_range_m);
+  const float zmin = static_cast<float>(cfg_.map_min_z_m);
   // Per column: the nearest obstacle return (above the floor band, below max_obstacle_z_m) and the
   // farthest floor return nearer than it, as horizontal distances with their directions.
   const float floor_z = static_cast<float>(cfg_.grid.floor_z_m), band = static_cast<float>(cfg_.grid.max_step_m);
@@ -118,9 +131,9 @@ void NaexNode::place(const ess_msgs::lidar_scan_t& m, const Eigen::Isometry3d& b
     for (int c = 0; c < img->cols; ++c) {
       const float d = img->range_m[static_cast<std::size_t>(r) * img->cols + c];
       if (!(d > 0)) continue;
-      const Eigen::Vector3f p = R * (img->direction(r, c) * d) + t;
+      const Eigen::Vector3f p = R * (dirs_[static_cast<std::size_t>(r) * img->cols + c] * d) + t;
       pts.push_back(p);
-      if (to_map && d >= r0 && d <= r1) map_.add(p);
+      if (to_map && d >= r0 && d <= r1 && p.z() >= zmin) to_map_pts.push_back(p);
       if (!cfg_.fill_free_columns) continue;
       const Eigen::Vector2f h = p.head<2>() - s2;
       const float hd = h.norm();
@@ -133,6 +146,7 @@ void NaexNode::place(const ess_msgs::lidar_scan_t& m, const Eigen::Isometry3d& b
         if (floor_far[k] == 0.f) dir[k] = h / hd;
       }
     }
+  if (to_map) map_.add(to_map_pts);
   auto local = navigation::localTraversability(grid_, pts, sensor.translation().head<2>(), cfg_.grid);
   planner_.mapChanged(navigation::merge(grid_, local));
   if (cfg_.fill_free_columns) {
@@ -179,6 +193,22 @@ void NaexNode::onStatus(const S& s) {
 }
 
 void NaexNode::onTick(std::int64_t utime) {
+  if (reverse_until_us_ >= 0) {
+    // Backing up in reverse (ess-nav is idle after a FAILED goal): straight back, then a stop.
+    const bool on = utime < reverse_until_us_;
+    if (on && utime < next_cmd_us_) return;
+    bridge::VelocityCommand c;
+    c.utime = utime;
+    c.source = "naex";
+    c.v_mps = on ? -reverse_mps_ : 0.0;
+    c.w_radps = 0;
+    c.timeout_us = 300000;
+    bus_.publish(msgs::kCmdVel, bridge::toLcm(c));
+    next_cmd_us_ = utime + 100000;
+    if (on) return;
+    reverse_until_us_ = -1;
+    next_step_us_ = utime;
+  }
   if (next_step_us_ >= 0 && utime < next_step_us_) return;
   next_step_us_ = utime + static_cast<std::int64_t>(cfg_.step_period_s * 1e6);
   if (done()) return;
@@ -196,6 +226,12 @@ void NaexNode::onTick(std::int64_t utime) {
     g.tolerance_m = a.tolerance_m;
     ess::log::info(bus_.process(), ": goal ", goal_id_, " (", a.xy.x(), ", ", a.xy.y(), ") ", naex::toString(explorer_.phase()), ": ", a.why);
     bus_.publish(msgs::kNavGoal, g);
+  } else if (a.kind == naex::Action::Reverse) {
+    ess::log::info(bus_.process(), ": ", a.why, " for ", a.seconds, " s at ", a.speed_mps, " m/s");
+    reverse_until_us_ = utime + static_cast<std::int64_t>(a.seconds * 1e6);
+    reverse_mps_ = a.speed_mps;
+    next_cmd_us_ = utime;
+    onTick(utime);
   } else if (a.kind == naex::Action::Cancel) {
     ess_msgs::nav_command_t c;
     c.version = c.kVersion;

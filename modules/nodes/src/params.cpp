@@ -158,10 +158,13 @@ void declareNaex(params::Schema& s, NaexConfig& c) {
   s.number("max_path_m", e.max_path_m, "m", nonNegative(), "exploration budget: path driven, then back to the start (0: none)");
   s.number("max_time_s", e.max_time_s, "s (simulated)", nonNegative(), "exploration budget: time, then back to the start (0: none)");
   s.integer("return_attempts", e.return_attempts, "count", 1, 100, "the way back to the start is tried this often");
+  s.number("reverse_s", e.reverse_s, "s (simulated)", nonNegative(), "stuck: first this long in reverse (CMD_VEL while ess-nav is idle), then to the previous checkpoint (0: no reversing)");
+  s.number("reverse_mps", e.reverse_mps, "m/s", {0, 1, true, false}, "the reversing speed");
   s.number("start_tolerance_m", e.start_tolerance_m, "m", positive(), "back at the start within this");
   s.number("map_voxel_m", c.map_voxel_m, "m", positive(), "the point map's voxel: one point (the centroid) per voxel (the thesis: 0.02)");
   s.number("map_min_range_m", c.map_min_range_m, "m", nonNegative(), "LiDAR returns nearer than this are not mapped");
   s.number("map_max_range_m", c.map_max_range_m, "m", positive(), "nor farther than this");
+  s.number("map_min_z_m", c.map_min_z_m, "m (world z)", any(), "returns lower than this are not mapped (e.g. 0.05: the floor, which the check never uses; default: everything)");
   s.integer("map_every_n", c.map_every_n, "count", 1, 1000, "every n-th placed scan goes into the point map (all go into the grid)");
   s.boolean("fill_free_columns", c.fill_free_columns, "the frontier grid also takes as free the unknown cells a LiDAR column's rays passed over at floor level (up to its nearest obstacle return, else its farthest floor return; within [nav] max_range_m): the floor between the rings and under the robot");
   s.number("step_period_s", c.step_period_s, "s (simulated)", positive(), "the explorer decides this often");

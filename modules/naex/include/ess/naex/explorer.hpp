@@ -3,8 +3,9 @@
 // chooses a frontier cluster by reward / cost (frontier.hpp) and hands its goal to the navigation;
 // while a goal is followed it re-plans every replan_period_s as the map grows (the goal's frontier
 // gone: a new goal); the follower takes the next goal when the path completes, fails, or
-// goal_timeout_s passes; when the navigation reports the robot stuck it backs up to the previous
-// checkpoint (the navigation's, else its own: one every checkpoint_spacing_m of path). Exploration
+// goal_timeout_s passes; when the navigation reports the robot stuck it backs up: first in
+// reverse for reverse_s (the base may be pressed against what it could not see), then to the
+// previous checkpoint (the navigation's, else its own: one every checkpoint_spacing_m of path). Exploration
 // ends when no reachable frontier is left, or at the budget (path, time); then it returns to the
 // start. Pure: the caller passes the time, the pose, the grid and what became of each goal.
 
@@ -29,6 +30,8 @@ struct ExplorerConfig {
   double max_path_m = 0;              ///< exploration budget: path driven (0: none)
   double max_time_s = 0;              ///< exploration budget: time since the start (0: none)
   int return_attempts = 3;            ///< the way back to the start is tried this often
+  double reverse_s = 3.0;             ///< stuck: first this long in reverse (0: straight to the checkpoint)
+  double reverse_mps = 0.3;           ///< at this speed
   double start_tolerance_m = 0.5;     ///< back at the start within this
   void checkValid() const;
 };
@@ -40,9 +43,10 @@ const char* toString(Phase p);
 enum class GoalOutcome { Reached, Failed, Stuck, Cancelled };
 
 struct Action {
-  enum Kind { None, SendGoal, Cancel } kind = None;
+  enum Kind { None, SendGoal, Cancel, Reverse } kind = None;  ///< Reverse: drive backwards for `seconds` at `speed_mps`
   Eigen::Vector2d xy{Eigen::Vector2d::Zero()};
   double tolerance_m = 0.5;
+  double seconds = 0, speed_mps = 0;
   std::string why;
 };
 
@@ -86,6 +90,7 @@ class Explorer {
   Eigen::Vector2d goal_{Eigen::Vector2d::Zero()};
   double goal_start_s_ = 0, last_replan_s_ = -1e9, t0_s_ = -1;
   std::optional<Eigen::Vector2d> backup_to_;
+  bool reverse_pending_ = false;
   std::optional<Eigen::Vector2d> last_xy_;
   double since_cp_ = 0;
   std::deque<Eigen::Vector2d> checkpoints_;

@@ -6,8 +6,9 @@
 // sensor_position (the simulator's truth): into the node's own traversability grid (the
 // frontiers) and into the 2 cm point map (every map_every_n-th scan, returns between
 // map_min_range_m and map_max_range_m). Every step_period_s the explorer (ess::naex) decides:
-// a frontier goal, a backup to the previous checkpoint, a cancel (timeout, its frontier explored,
-// the budget spent), the return to the start. It never subscribes to GROUND_TRUTH_POSE.
+// a frontier goal, a backup when stuck (reverse_s in reverse on CMD_VEL while ess-nav is idle,
+// then a goal at the previous checkpoint), a cancel (timeout, its frontier explored, the budget
+// spent), the return to the start. It never subscribes to GROUND_TRUTH_POSE.
 
 #include "ess/naex/explorer.hpp"
 #include "ess/naex/point_map.hpp"
@@ -39,6 +40,7 @@ struct NaexConfig {
   double map_voxel_m = 0.02;              ///< the point map's voxel (the thesis: 2 cm)
   double map_min_range_m = 0.5;           ///< returns nearer than this are not mapped (the robot)
   double map_max_range_m = 10.0;          ///< nor farther (the OS0 noise grows with range; the factory roof, 10 m up, stays out)
+  double map_min_z_m = -1000.0;           ///< returns lower than this (world z) are not mapped (the floor; default: everything)
   int map_every_n = 1;                    ///< every n-th placed scan goes into the point map
   /// The frontier grid also takes as Free the Unknown cells each LiDAR column's rays passed over at
   /// floor level: from the sensor to the column's nearest obstacle return (else its farthest floor
@@ -88,7 +90,13 @@ class NaexNode {
   std::deque<std::pair<std::int64_t, Eigen::Isometry3d>> poses_;
   std::vector<Stamped> traj_;
   std::int64_t next_step_us_ = -1, goal_id_ = 0;
+  std::int64_t reverse_until_us_ = -1, next_cmd_us_ = 0;  ///< backing up in reverse until (CMD_VEL)
+  double reverse_mps_ = 0;
   std::size_t placed_ = 0, dropped_ = 0;
+  std::vector<Eigen::Vector3f> dirs_;  ///< the rays' unit directions (sensor frame) for this layout
+  int dirs_rows_ = -1, dirs_cols_ = -1;
+  float dirs_az0_ = 0;
+  std::vector<float> dirs_el_;
 };
 
 }  // namespace ess::nodes
