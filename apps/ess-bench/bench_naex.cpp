@@ -52,7 +52,10 @@ Json benchNaex(const std::string& source_dir, const std::string& scratch_dir) {
     o.truth_dir = dir + "/truth";
     o.out_dir = dir + "/naex";
     o.overwrite = true;
-    const Json s = naexjob::runNaexJob(o, P, cp, [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); });
+    // The check of the 2 cm LiDAR map with the map's resolution and the LiDAR's noise
+    // (params/experiments/naex_check.ini); ESS's scans below with params/check.ini.
+    const auto ncp = checkjob::readCheckParams(source_dir + "/params/experiments/naex_check.ini");
+    const Json s = naexjob::runNaexJob(o, P, ncp, [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); });
     for (const char* k : {"naex.path_m", "naex.sim_s", "naex.wall_s", "naex.explore_wall_s", "naex.check_wall_s", "naex.map_points",
                           "naex.points_mapped", "naex.scans_placed", "naex.goals", "naex.reached", "naex.failed", "naex.timeouts",
                           "naex.stuck", "naex.backups", "naex.switches", "naex.end_reason", "naex.returned", "naex.collisions",

@@ -8,7 +8,8 @@ namespace ess::bench {
 /// Tab. 4.7): the default factory disturbed with 'nine' (seed 1). Naex: the simulated robot
 /// (HuskySim, RendererNode, SlamNode, NavNode, NaexNode in-process, the simulation clock as fast as
 /// possible) explores with the LiDAR alone under params/experiments/naex_nine.ini (params/deploy/
-/// nodes.ini with its budget), its 2 cm map is checked (ess-check --cloud). ESS: the default offline
+/// nodes.ini with its budget), its 2 cm map is checked (ess-check --cloud, with
+/// params/experiments/naex_check.ini: 2 cm voxels, 3 cm inliers). ESS: the default offline
 /// mission (params/ess.ini: 15 PK SPs, 25 scans), ess-register, the check - as check_real and
 /// registration run them. Keys naex.*: path_m, sim_s, wall_s (exploration + check),
 /// explore_wall_s, map_points, goals, backups, end_reason, returned, collisions, localization_ate_xy_m,

@@ -21,11 +21,11 @@ ess-slam, ess-nav and the explorer, in-process, the simulation clock as fast as 
 explores TRUTH_DIR (the world the simulator renders, e.g. 'ess-world disturb' output) from the
 prior's start with its LiDAR alone: frontier clusters chosen by reward over path cost, re-planned
 as the map grows, a backup to the previous checkpoint when stuck, until no reachable frontier is
-left or the [naex] budget is spent, then back to the start. Every LiDAR scan is placed at the
+left or the [exploration] budget is spent, then back to the start. Every LiDAR scan is placed at the
 localization's pose (never the ground truth) into a 2 cm point map. Then ess-check's job runs on
 that map (--cloud) against PRIOR_DIR, with TRUTH_DIR as the truth for the evaluation figures.
 
-  --params FILE        default params/deploy/nodes.ini ([naex], [nav], [localization], [husky], ...);
+  --params FILE        default params/deploy/nodes.ini ([exploration], [nav], [localization], [husky], ...);
                        params/experiments/naex_nine.ini holds the benchmark's budget
   --check-params FILE  default params/check.ini
   --max-sim-s S        safety stop in simulated seconds (default 7200)

@@ -62,6 +62,7 @@ const std::vector<Tool> kTools = {
     {"ess-nav", "", "params/deploy/nodes.ini", "x", {"params/deploy/nodes.ini", "params/robot.ini"}, "nav", "", "max_step", "max_step_m"},
     {"ess-controller", "", "params/deploy/nodes.ini", "x --run-dir OUT", {"params/deploy/nodes.ini", "params/robot.ini"}, "controller", "", "max_sp", "max_sps"},
     {"ess-teleop", "", "params/deploy/nodes.ini", "", {"params/deploy/nodes.ini", "params/robot.ini"}, "teleop", "", "deadzon", "deadzone"},
+    {"ess-naex", "", "params/deploy/nodes.ini", "x y --out OUT", {"params/deploy/nodes.ini", "params/robot.ini"}, "exploration", "", "max_path", "max_path_m"},
 };
 
 }  // namespace

@@ -1,5 +1,6 @@
 // End-to-end tests of ess-check on the cell world: simulated scans of a disturbed copy, bad inputs.
 #include "ess/common/json.hpp"
+#include "ess/io/cloud_io.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/io/scan_io.hpp"
 #include "ess/nodes/leica.hpp"
@@ -350,4 +351,37 @@ TEST(EssCheck, RegisteredPosesEstimatedPosesAndFailedScans) {
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("scan_03.pcd"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(t / "o4"));
+}
+
+TEST(EssCheck, OnePointCloudInsteadOfScans) {
+  // The scans merged into one hall-frame cloud (as the Naex baseline's map): --cloud finds the
+  // moved object as the scans do; no rays are cast; RUN_DIRs and --cloud exclude each other.
+  TempDir t;
+  makeRun(t, "car_body_holder", 0.08, -0.05);
+  ess::world::LabeledCloud cloud;
+  for (const auto& e : fs::directory_iterator(t / "run/scans")) {
+    if (e.path().extension() != ".pcd") continue;
+    const auto sp = ess::io::readScanPoints(e.path().string());
+    cloud.points.insert(cloud.points.end(), sp.points.begin(), sp.points.end());
+  }
+  cloud.labels.assign(cloud.points.size(), 7);  // labels are never read
+  ess::io::writePcd(t / "map.pcd", cloud);
+  const std::string args = " --prior " + src("datasets/worlds/cell") + " --truth " + (t / "ground_truth.csv");
+  const auto r = runTool("ess-check", "--cloud " + (t / "map.pcd") + args + " --out " + (t / "c"), t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto s = ess::Json::parse(ess::io::readFile(t / "c/summary.json"));
+  EXPECT_EQ(s.at("check.scan_poses").get<std::string>(), "cloud");
+  EXPECT_EQ(s.at("check.rays_cast").get<double>(), 0.0);
+  EXPECT_EQ(s.at("check.sensitivity@0.02").get<double>(), 1.0);
+  EXPECT_GE(s.at("check.accuracy@0.02").get<double>(), 0.9);
+  EXPECT_LT(s.at("check.median_xy_error_m").get<double>(), 0.003);
+  const auto row = csvRow(t / "c/objects.csv", "car_body_holder");
+  ASSERT_GT(row.size(), 7u);
+  EXPECT_NEAR(std::stod(row[5]), 0.08, 0.01);
+  EXPECT_NEAR(std::stod(row[6]), -0.05, 0.01);
+  EXPECT_NE(ess::io::readFile(t / "c/report.md").find("one point cloud"), std::string::npos);
+  EXPECT_EQ(runTool("ess-check", (t / "run") + " --cloud " + (t / "map.pcd") + args + " --out " + (t / "d"), t).status, 2);
+  EXPECT_EQ(runTool("ess-check", "--cloud " + (t / "nope.pcd") + args + " --out " + (t / "e"), t).status, 1);
+  EXPECT_FALSE(fs::exists(t / "d"));
+  EXPECT_FALSE(fs::exists(t / "e"));
 }

@@ -204,4 +204,16 @@ TEST(NaexExplorerTest, ReplansTimesOutSpendsItsBudgetAndReturnsToTheStart) {
   a = b.step(t + 0.5, g2, f2);
   ASSERT_EQ(a.kind, naex::Action::SendGoal);
   EXPECT_EQ(b.phase(), naex::Phase::Returning);
+  // Stuck on the way back: it reverses, then tries the way back again.
+  b.goalEnded(naex::GoalOutcome::Stuck);
+  ASSERT_EQ(b.step(t + 5, g2, f2).kind, naex::Action::Reverse);
+  a = b.step(t + 8, g2, f2);
+  ASSERT_EQ(a.kind, naex::Action::SendGoal);  // a checkpoint of its path, at least 2 m behind
+  EXPECT_LT(a.xy.x(), 9.5 - 1.9);
+  EXPECT_GT(a.xy.x(), 1.5);
+  EXPECT_EQ(b.phase(), naex::Phase::Returning);
+  b.goalEnded(naex::GoalOutcome::Reached);
+  a = b.step(t + 12, g2, f2);
+  ASSERT_EQ(a.kind, naex::Action::SendGoal);  // then the way back again
+  EXPECT_NEAR((a.xy - Eigen::Vector2d(1.0, 5.0)).norm(), 0.0, 1e-12);
 }

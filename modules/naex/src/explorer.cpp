@@ -101,6 +101,17 @@ void Explorer::goalEnded(GoalOutcome o, const std::optional<Eigen::Vector2d>& ch
         stats_.returned = true;
         phase_ = Phase::Done;
       }
+      if (o == GoalOutcome::Stuck) {
+        // Reverse, then to a checkpoint of its own path behind (a way it came), then the way back again.
+        ++stats_.stuck;
+        reverse_pending_ = cfg_.reverse_s > 0;
+        if (last_xy_)
+          for (const auto& c : checkpoints_)
+            if ((c - *last_xy_).norm() >= 2 * cfg_.checkpoint_spacing_m) {
+              backup_to_ = c;
+              break;
+            }
+      }
       break;
     case Phase::Done: break;
   }
@@ -184,6 +195,21 @@ Action Explorer::step(double time_s, const navigation::Grid& grid, const std::ve
     }
   }
   if (phase_ == Phase::Returning) {
+    if (reverse_pending_ && (here - start_).norm() > cfg_.start_tolerance_m && return_tries_ < cfg_.return_attempts) {
+      reverse_pending_ = false;
+      Action r;
+      r.kind = Action::Reverse;
+      r.seconds = cfg_.reverse_s;
+      r.speed_mps = cfg_.reverse_mps;
+      r.why = "stuck on the way back: reversing";
+      return r;
+    }
+    if (backup_to_) {
+      const Eigen::Vector2d b = *backup_to_;
+      backup_to_.reset();
+      ++stats_.backups;
+      return send(time_s, b, cfg_.goal_tolerance_m, "stuck on the way back: to a checkpoint behind");
+    }
     if ((here - start_).norm() <= cfg_.start_tolerance_m) {
       stats_.returned = true;
       phase_ = Phase::Done;

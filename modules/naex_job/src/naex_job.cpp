@@ -225,7 +225,8 @@ Json runNaexJob(const NaexJobOptions& opt, const nodes::NodesParams& P, const ch
     co.out_dir = opt.out_dir + "/check";
     co.overwrite = true;
     const auto r = checkjob::runCheckJob(co, cp, say, false);
-    for (const auto& [k, v] : checkjob::summaryJson(r).items()) s[k] = v;
+    const Json cs = checkjob::summaryJson(r);  // (iterating a temporary's items() dangles)
+    for (const auto& [k, v] : cs.items()) s[k] = v;
     s["naex.check_wall_s"] = std::chrono::duration<double>(Clock::now() - tc).count();
   }
   s["naex.wall_s"] = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -70,14 +70,12 @@ void NaexNode::tryPlace() {
   // a newer pose shows that theirs will not come.
   while (!scans_.empty()) {
     const auto& s = scans_.front();
-    const std::optional<Eigen::Isometry3d>* found = nullptr;
     std::optional<Eigen::Isometry3d> hit;
     bool newer = false;
     for (const auto& [t, p] : poses_) {
       if (std::llabs(t - s.utime) <= cfg_.match_tolerance_us) hit = p;
       if (t > s.utime + cfg_.match_tolerance_us) newer = true;
     }
-    (void)found;
     if (hit) {
       place(s, *hit);
       scans_.pop_front();

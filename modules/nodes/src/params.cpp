@@ -142,7 +142,7 @@ void declareNav(params::Schema& s, NavConfig& c) {
 void declareNaex(params::Schema& s, NaexConfig& c) {
   auto& e = c.explorer;
   auto& f = e.frontier;
-  s.section("naex", "The Naex-like baseline (thesis Sec. 2.6, 4.1; issue #15 item 3): continuous LiDAR-only frontier "
+  s.section("exploration", "The Naex-like baseline (thesis Sec. 2.6, 4.1; issue #15 item 3): continuous LiDAR-only frontier "
                     "exploration driving ess-nav, and the 2 cm point map of the LiDAR scans placed at LOCALIZATION_POSE. "
                     "Its traversability grid and robot margin are [nav]'s.");
   s.integer("min_cluster_cells", f.min_cluster_cells, "cells", 1, 100000, "frontier clusters smaller than this are ignored");

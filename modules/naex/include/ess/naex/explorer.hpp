@@ -29,7 +29,7 @@ struct ExplorerConfig {
   double checkpoint_spacing_m = 1.0;  ///< own checkpoints along the path
   double max_path_m = 0;              ///< exploration budget: path driven (0: none)
   double max_time_s = 0;              ///< exploration budget: time since the start (0: none)
-  int return_attempts = 3;            ///< the way back to the start is tried this often
+  int return_attempts = 5;            ///< the way back to the start is tried this often (stuck: reversing before each)
   double reverse_s = 3.0;             ///< stuck: first this long in reverse (0: straight to the checkpoint)
   double reverse_mps = 0.3;           ///< at this speed
   double start_tolerance_m = 0.5;     ///< back at the start within this

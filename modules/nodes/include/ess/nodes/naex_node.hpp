@@ -30,7 +30,7 @@
 
 namespace ess::nodes {
 
-/// [naex]
+/// [exploration]
 struct NaexConfig {
   naex::ExplorerConfig explorer;
   navigation::TraversabilityConfig grid;  ///< the frontiers' grid ([nav]'s settings by default)
@@ -39,7 +39,7 @@ struct NaexConfig {
   double lidar_height_m = 0.8;            ///< [robot] lidar_height_m
   double map_voxel_m = 0.02;              ///< the point map's voxel (the thesis: 2 cm)
   double map_min_range_m = 0.5;           ///< returns nearer than this are not mapped (the robot)
-  double map_max_range_m = 10.0;          ///< nor farther (the OS0 noise grows with range; the factory roof, 10 m up, stays out)
+  double map_max_range_m = 20.0;          ///< nor farther (the OS0 noise grows with range)
   double map_min_z_m = -1000.0;           ///< returns lower than this (world z) are not mapped (the floor; default: everything)
   int map_every_n = 1;                    ///< every n-th placed scan goes into the point map
   /// The frontier grid also takes as Free the Unknown cells each LiDAR column's rays passed over at

@@ -52,7 +52,7 @@ struct NodesParams {
   localization::LocalizerConfig localization;  ///< [localization] (mounts from [robot] and [camera])
   SlamConfig slam;                             ///< [slam]: ess-slam
   NavConfig nav;                 ///< [nav] (ess-nav)
-  NaexConfig naex;               ///< [naex] (the Naex-like baseline; its grid and margin are [nav]'s)
+  NaexConfig naex;               ///< [exploration] (the Naex-like baseline; its grid and margin are [nav]'s)
   ControllerConfig controller;   ///< [controller] (ess-controller; its pad mapping is [teleop]'s)
   TeleopConfig teleop;           ///< [teleop] (ess-teleop)
   std::string teleop_device = "/dev/input/js0";
