@@ -83,7 +83,7 @@ ess_add_gtest(test_draw SOURCES draw/test_draw.cpp DEPS ess::draw LABELS unit)
 # The configuration layer across the tools (issue 10): committed files, unknown keys, [robot].
 ess_add_gtest(test_params_files SOURCES apps/test_params_files.cpp
   DEPS ess::pipeline ess::nodes ess::check_job ess::io LABELS integration TIMEOUT 300)
-add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench ess-nav ess-controller ess-teleop ess-planner ess-slam ess-register ess-report)
+add_dependencies(test_params_files ess-plan ess-offline ess-check ess-world ess-husky ess-leica ess-renderer ess-launch ess-bench ess-nav ess-controller ess-teleop ess-planner ess-slam ess-register ess-report ess-naex)
 # Every main() under apps/ (benchmarks aside) is wiring: at most 150 lines.
 add_test(NAME apps_mains_are_wiring
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DMAX_LINES=150 -P ${PROJECT_SOURCE_DIR}/cmake/CheckMainLength.cmake)
@@ -129,3 +129,8 @@ add_dependencies(test_mission_netns ess-launch ess-husky ess-leica ess-renderer 
 # The online ESS planner (issue #15): its protocol, and a mission in the cell world in-process.
 ess_add_gtest(test_planner SOURCES navigation/test_planner.cpp DEPS ess::nodes ess::navigation ess::pipeline ess::io LABELS integration)
 target_include_directories(test_planner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The Naex-like baseline (issue #15 item 3): its pure parts, and a run of the simulated robot in the
+# small hall (in-process over memq://).
+ess_add_gtest(test_naex SOURCES naex/test_naex.cpp DEPS ess::naex LABELS unit)
+ess_add_gtest(test_naex_run SOURCES naex/test_naex_run.cpp DEPS ess::naex_job ess::nodes LABELS integration TIMEOUT 300)
+target_include_directories(test_naex_run PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
