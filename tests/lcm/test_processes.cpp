@@ -389,7 +389,7 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
   ESS_IN_NETNS([](test::Report& r) {
     test::TempDir dir;
     test::paramsOverriding(kSrc + "/params/deploy/nodes.ini", dir.str(), "nodes.ini",
-                           {{"leica", "duration_s", "0.05"}, {"scanner.terrestrial", "h_res_deg", "0.2"},
+                           {{"leica", "duration_s", "0.05"}, {"leica", "pose_source", "ground_truth"}, {"scanner.terrestrial", "h_res_deg", "0.2"},
                             {"scanner.terrestrial", "v_res_deg", "0.2"}});
     const std::string out = dir / "scans";
     lcm::LCM lcm;
@@ -412,8 +412,7 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
         bridge::PoseWithCov p;
         p.utime = t_us;
         p.pose = bridge::fromPlanar(0.0, 3.5, 0.0);
-        bus.publish(msgs::kGroundTruthPose, bridge::toLcm(p));  // where the simulated scanner scans
-        bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));  // the pose ess-leica writes
+        bus.publish(msgs::kGroundTruthPose, bridge::toLcm(p));  // the pose (pose_source ground_truth) and where it scans
         t_us += 10000;
         lcm.handleTimeout(10);
       }
@@ -446,7 +445,7 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
       r.check(until(lcm, [&] { pump(0.02); return w.pid_of.count("ess-leica") && w.pid_of["ess-leica"] == leica; }, 30), "ess-leica did not come up");
       w.progress.clear();
       w.done.clear();
-      r.check(requestUntilWriting(1000, "calibration", 0.005), "no WRITING progress");
+      r.check(requestUntilWriting(1000, "calibration", 0.005), "no WRITING progress:\n" + test::slurp(dir / "leica.out"));
       const auto t0 = Clock::now();
       r.check(until(lcm, [&] { pump(0.005); return !w.done.empty(); }, 30), "no SCAN_DONE for the calibration scan");
       t_write_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -464,7 +463,7 @@ TEST(LeicaNetnsTest, AKilledScannerLeavesNoPartialFile) {
       r.check(until(lcm, [&] { pump(0.02); return w.pid_of.count("ess-leica") && w.pid_of["ess-leica"] == leica; }, 30), "ess-leica did not come up");
       w.progress.clear();
       // Kill once it starts acquiring/writing (the WRITING progress), after a delay.
-      r.check(requestUntilWriting(static_cast<std::int64_t>(k + 1), "killed", 0.01), "no WRITING progress");
+      r.check(requestUntilWriting(static_cast<std::int64_t>(k + 1), "killed", 0.01), "no WRITING progress:\n" + test::slurp(dir / "leica.out"));
       std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(kill_after_ms[k]));
       kill(leica, SIGKILL);
       waitExit(leica, 10);
