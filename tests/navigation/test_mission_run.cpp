@@ -91,8 +91,11 @@ TEST(MissionRunTest, BlockedCorridorGivesStuckStoppedGoingBackAndTheRunEndsAtThe
   lc.out_dir = dir / "scans";
   nodes::LeicaNode leica(rig.bus, lc, backend);
   PlannerStandIn planner(rig.bus, {{6, 0}});
-  int busy = 0;
-  rig.bus.subscribe<ess_msgs::scan_failed_t>(msgs::kScanFailed, [&](const ess_msgs::scan_failed_t& f) { busy += f.code == ess_msgs::scan_failed_t::BUSY; });
+  int busy = 0, moving = 0;
+  rig.bus.subscribe<ess_msgs::scan_failed_t>(msgs::kScanFailed, [&](const ess_msgs::scan_failed_t& f) {
+    busy += f.code == ess_msgs::scan_failed_t::BUSY;
+    moving += f.code == ess_msgs::scan_failed_t::MOVING;
+  });
   nodes::ControllerConfig cc;
   cc.journal_path = dir / "journal.json";
   nodes::ControllerNode ctl(rig.bus, cc, {-6, 0});
@@ -120,6 +123,7 @@ TEST(MissionRunTest, BlockedCorridorGivesStuckStoppedGoingBackAndTheRunEndsAtThe
   EXPECT_TRUE(took(tr, M::EndOfExperiment, M::Idle)) << seq;
   EXPECT_EQ(ctl.state(), M::Idle) << seq;
   EXPECT_EQ(busy, 0) << "a scan under way was asked for again";
+  EXPECT_EQ(moving, 0) << "a scan was asked for before the base stood still";
   bool failed_blocked = false;
   for (const auto& s : rig.status)
     if (s.state == S::FAILED && s.reason == S::REASON_BLOCKED) {

@@ -36,8 +36,8 @@ struct Recorded {
   }
 };
 
-/// Stand-ins: the planner replies SPs along +x; the navigation confirms every goal (ACTIVE) and
-/// reports REACHED when told.
+/// Stand-ins: the planner replies SPs along +x; the navigation confirms every goal (ACTIVE),
+/// reports REACHED when told and, as ess-nav, stops the base when its goal is cancelled.
 struct ControllerRig : test::Rig {
   nodes::HuskySim husky;
   std::vector<ess_msgs::nav_goal_t> goals;
@@ -52,7 +52,15 @@ struct ControllerRig : test::Rig {
       goals.push_back(g);
       status(g.goal_id, ess_msgs::nav_status_t::ACTIVE);
     });
-    bus.subscribe<ess_msgs::nav_command_t>(msgs::kNavCommand, [this](const ess_msgs::nav_command_t& c) { nav_cmds.push_back(c); });
+    bus.subscribe<ess_msgs::nav_command_t>(msgs::kNavCommand, [this](const ess_msgs::nav_command_t& c) {
+      nav_cmds.push_back(c);
+      if (c.command == c.CANCEL && !nav_cmd_on) {  // as ess-nav: a cancelled goal stops the base
+        bridge::VelocityCommand stop;
+        stop.utime = clock.nowUs();
+        stop.source = "nav";
+        bus.publish(msgs::kCmdVel, bridge::toLcm(stop));
+      }
+    });
     bus.subscribe<ess_msgs::scan_request_t>(msgs::kScanRequest, [this](const ess_msgs::scan_request_t& r) { scans.push_back(r); });
     bus.subscribe<ess_msgs::teleop_t>(msgs::kTeleop, [this](const ess_msgs::teleop_t& t) { pads.push_back(t); });
     bus.subscribe<ess_msgs::velocity_cmd_t>(msgs::kCmdVel, [this](const ess_msgs::velocity_cmd_t& c) {

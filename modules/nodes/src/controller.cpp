@@ -39,8 +39,9 @@ using navigation::MissionState;
 void ControllerConfig::checkValid() const {
   mission.checkValid();
   pad.checkValid();
-  if (!(goal_tolerance_m > 0) || !(stopped_v_mps > 0) || !(state_period_s > 0) || !(retry_s > 0) || scan_retries < 0)
-    throw std::invalid_argument("controller: goal_tolerance_m, stopped_v_mps, state_period_s, retry_s must be > 0");
+  if (!(goal_tolerance_m > 0) || !(stopped_v_mps > 0) || !(stopped_w_radps > 0) || !(state_period_s > 0) || !(retry_s > 0) ||
+      !(stop_wait_s >= 0) || scan_retries < 0)
+    throw std::invalid_argument("controller: goal_tolerance_m, stopped_v_mps, stopped_w_radps, state_period_s, retry_s must be > 0, stop_wait_s >= 0");
 }
 
 std::string formatJournal(const navigation::MissionSnapshot& s, std::int64_t next_id) {
@@ -135,7 +136,7 @@ ControllerNode::ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vect
     have_pose_ = true;
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
-    base_moving_ = std::abs(m.v_mps) > cfg_.stopped_v_mps || std::abs(m.w_radps) > 5 * cfg_.stopped_v_mps;
+    base_moving_ = std::abs(m.v_mps) > cfg_.stopped_v_mps || std::abs(m.w_radps) > cfg_.stopped_w_radps;
     if (!base_moving_ && fsm_.state() == MissionState::Stuck) handle(event(EventKind::BaseStopped, "v = " + std::to_string(m.v_mps)));
   });
   bus_.subscribe<ess_msgs::nav_status_t>(msgs::kNavStatus, [this](const ess_msgs::nav_status_t& m) {
@@ -252,16 +253,10 @@ void ControllerNode::apply(const std::vector<Action>& actions) {
       case ActionKind::RequestScan: {
         scan_id_ = next_id_++;
         scan_tries_ = 0;
-        scan_sent_s_ = nowS();
-        char name[32];
-        std::snprintf(name, sizeof name, "sp%02d", fsm_.snapshot().sps_done + 1);
-        ess_msgs::scan_request_t r;
-        r.version = r.kVersion;
-        r.utime = time_->nowUs();
-        r.request_id = scan_id_;
-        r.requester = bus_.process();
-        r.name = name;
-        bus_.publish(msgs::kScanRequest, r);
+        // A base still rolling out at the SP would be refused ("the robot is moving"): wait for it.
+        scan_waiting_ = base_moving_ && cfg_.stop_wait_s > 0;
+        scan_wait_since_s_ = nowS();
+        if (!scan_waiting_) sendScanRequest();
         break;
       }
       case ActionKind::RequestNextSp: {
@@ -309,6 +304,20 @@ void ControllerNode::apply(const std::vector<Action>& actions) {
   }
 }
 
+void ControllerNode::sendScanRequest() {
+  scan_waiting_ = false;
+  scan_sent_s_ = nowS();
+  char name[32];
+  std::snprintf(name, sizeof name, "sp%02d", fsm_.snapshot().sps_done + 1);
+  ess_msgs::scan_request_t r;
+  r.version = r.kVersion;
+  r.utime = time_->nowUs();
+  r.request_id = scan_id_;
+  r.requester = bus_.process();
+  r.name = name;
+  bus_.publish(msgs::kScanRequest, r);
+}
+
 void ControllerNode::onTick(std::int64_t utime) {
   bus_.work().handled++;
   const double t = nowS();
@@ -322,7 +331,9 @@ void ControllerNode::onTick(std::int64_t utime) {
   // Requests without an answer are sent again (a lost message, a process that restarted).
   if (sp_request_id_ >= 0 && t - sp_sent_s_ > cfg_.retry_s && fsm_.state() == MissionState::ReadyToMove)
     apply({{ActionKind::RequestNextSp, {}, "again (no reply)"}});
-  if (scan_id_ >= 0 && t - scan_sent_s_ > cfg_.retry_s && fsm_.state() == MissionState::Scanning && !base_moving_) {
+  if (scan_waiting_ && scan_id_ >= 0 && fsm_.state() == MissionState::Scanning && (!base_moving_ || t - scan_wait_since_s_ > cfg_.stop_wait_s))
+    sendScanRequest();
+  if (scan_id_ >= 0 && !scan_waiting_ && t - scan_sent_s_ > cfg_.retry_s && fsm_.state() == MissionState::Scanning && !base_moving_) {
     const int tries = scan_tries_ + 1;
     apply({{ActionKind::RequestScan, {}, "again"}});
     scan_tries_ = tries;

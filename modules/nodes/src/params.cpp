@@ -187,6 +187,9 @@ void declareController(params::Schema& s, ControllerConfig& c) {
   s.boolean("autostart", c.autostart, "start once a LOCALIZATION_POSE arrived (else --start or button B)");
   s.number("goal_tolerance_m", c.goal_tolerance_m, "m", positive(), "the SPs' tolerance in NAV_GOAL");
   s.number("retry_s", c.retry_s, "s (simulated)", positive(), "an unanswered next-SP or scan request is sent again after this");
+  s.number("stopped_v_mps", c.stopped_v_mps, "m/s", positive(), "the base stands still at or below this speed (keep <= [leica] moving_v_mps)");
+  s.number("stopped_w_radps", c.stopped_w_radps, "rad/s", positive(), "and at or below this turn rate (keep <= [leica] moving_w_radps)");
+  s.number("stop_wait_s", c.stop_wait_s, "s (simulated)", nonNegative(), "a scan is asked once the base stands still, or after this long anyway (0: at once)");
   s.integer("scan_retries", c.scan_retries, "count", 0, 100, "a refused scan is asked again this often, then counted (noted)");
   s.number("state_period_s", c.state_period_s, "s (simulated)", positive(), "MISSION_STATE period (and on every transition)");
 }

@@ -26,7 +26,9 @@ struct ControllerConfig {
   std::string journal_path;        ///< "" : no journal
   bool autostart = true;           ///< Start once a LOCALIZATION_POSE arrived (else start() or button B)
   double goal_tolerance_m = 0.3;   ///< NAV_GOAL's tolerance
-  double stopped_v_mps = 0.02;     ///< the base counts as stopped below this speed
+  double stopped_v_mps = 0.01;     ///< the base counts as stopped at or below this speed (the Leica's moving_v_mps)
+  double stopped_w_radps = 0.01;   ///< and at or below this turn rate (the Leica's moving_w_radps)
+  double stop_wait_s = 3.0;        ///< a scan is asked once the base stands still, or after this long anyway
   double state_period_s = 1.0;     ///< MISSION_STATE period
   double retry_s = 3.0;            ///< a request (next SP, scan) not answered in this long is sent again
   int scan_retries = 3;            ///< a refused scan is asked again this often, then counted as done (noted)
@@ -80,6 +82,9 @@ class ControllerNode {
   std::int64_t goal_id_ = -1, scan_id_ = -1, sp_request_id_ = -1;
   double scan_sent_s_ = -1, sp_sent_s_ = -1, last_state_pub_s_ = -1e9;
   int scan_tries_ = 0;
+  bool scan_waiting_ = false;  // the scan is asked for once the base stands still (or after stop_wait_s)
+  double scan_wait_since_s_ = -1;
+  void sendScanRequest();
   std::string last_result_ = "start";
   std::size_t logged_ = 0;
 };
