@@ -46,6 +46,7 @@ class RendererNode {
   SimTime time_;
   PoseGate pose_gate_;
   std::optional<Eigen::Isometry3d> pose_;
+  std::int64_t pose_utime_ = 0;  // the GROUND_TRUTH_POSE's time: the sensors' time stamps
   std::int64_t next_lidar_ = -1, next_cam_ = -1, next_map_ = -1;
   std::size_t scans_ = 0, images_ = 0;
   Burst map_failures_;
