@@ -308,39 +308,21 @@ Json benchCheckReal(const std::string& source_dir, const std::string& scratch_di
   dc.preset = world::DisturbPreset::Real;
   dc.seed = 1;
   pipeline::disturbWorld(io::loadWorld(prior_dir), dc, dir + "/truth", true);
-  const auto op = pipeline::readOfflineParams(source_dir + "/params/ess.ini");
-  pipeline::prepareOfflineRunDir(dir + "/mission", true);
-  const auto mission = pipeline::runOffline(prior_dir, dir + "/truth", op, dir + "/mission");
-  // The scans carry the robot's estimated poses ([offline] pose_error_*): register them first, as
-  // scripts/demo does; the check then reads mission/registration/poses.csv.
-  const auto tr0 = Clock::now();
-  regjob::RegisterJobOptions ro;
-  ro.run_dir = dir + "/mission";
-  ro.prior_dir = prior_dir;
-  ro.out_dir = dir + "/mission/registration";
-  ro.overwrite = true;
-  regjob::runRegisterJob(ro, regjob::readRegisterParams(source_dir + "/params/register.ini"), {}, false);
-  const auto t1 = Clock::now();
-  checkjob::CheckJobOptions opt;
-  opt.run_dirs = {dir + "/mission"};
-  opt.prior_dir = prior_dir;
-  opt.truth = dir + "/truth";
-  opt.out_dir = dir + "/report";
-  opt.overwrite = true;
-  const auto params = checkjob::readCheckParams(source_dir + "/params/check.ini");
-  const auto r = checkjob::runCheckJob(opt, params, {}, false);
-  const auto t2 = Clock::now();
+  const auto t0_mission = Clock::now();
+  const auto cm = runCheckedOfflineMission(source_dir, prior_dir, dir + "/truth", dir + "/mission", dir + "/report",
+                                           checkjob::readCheckParams(source_dir + "/params/check.ini"));
+  const auto& r = cm.check;
   const Json summary = checkjob::summaryJson(r);
 
   Json j = Json::object();
-  j["check_real.mission_s"] = seconds(t0, tr0);
-  j["check_real.registration_job_s"] = seconds(tr0, t1);
-  j["check_real.seconds"] = seconds(t1, t2);
+  j["check_real.mission_s"] = seconds(t0, t0_mission) + cm.mission_s;  // the disturbed world and the mission
+  j["check_real.registration_job_s"] = cm.registration_s;
+  j["check_real.seconds"] = cm.check_s;
   j["check_real.read_s"] = r.timings.read_s;
   j["check_real.density_s"] = r.timings.density_s;
   j["check_real.registration_s"] = r.timings.registration_s;
   j["check_real.evidence_s"] = r.timings.evidence_s;
-  j["check_real.scans"] = static_cast<unsigned long>(mission.scans.size());
+  j["check_real.scans"] = static_cast<unsigned long>(cm.scans);
   j["check_real.objects"] = static_cast<unsigned long>(r.objects.size());
   for (const char* k : {"check.missing", "check.unexpected", "check.configuration_differs", "check.not_enough_data",
                         "check.accuracy@0.005", "check.accuracy@0.01", "check.accuracy@0.02", "check.accuracy@0.05",
@@ -386,6 +368,38 @@ Json benchCheckReal(const std::string& source_dir, const std::string& scratch_di
   j["check_real.target_false_shifted"] = 0;
   fs::remove_all(dir);
   return j;
+}
+
+CheckedMission runCheckedOfflineMission(const std::string& source_dir, const std::string& prior_dir, const std::string& truth_dir,
+                                        const std::string& run_dir, const std::string& check_dir,
+                                        const checkjob::CheckParams& check_params) {
+  CheckedMission out;
+  const auto t0 = Clock::now();
+  const auto op = pipeline::readOfflineParams(source_dir + "/params/ess.ini");
+  pipeline::prepareOfflineRunDir(run_dir, true);
+  out.scans = pipeline::runOffline(prior_dir, truth_dir, op, run_dir).scans.size();
+  // The scans carry the robot's estimated poses ([offline] pose_error_*): registered first, as
+  // scripts/demo does; the check then reads run_dir/registration/poses.csv.
+  const auto t1 = Clock::now();
+  regjob::RegisterJobOptions ro;
+  ro.run_dir = run_dir;
+  ro.prior_dir = prior_dir;
+  ro.out_dir = run_dir + "/registration";
+  ro.overwrite = true;
+  regjob::runRegisterJob(ro, regjob::readRegisterParams(source_dir + "/params/register.ini"), {}, false);
+  const auto t2 = Clock::now();
+  checkjob::CheckJobOptions co;
+  co.run_dirs = {run_dir};
+  co.prior_dir = prior_dir;
+  co.truth = truth_dir;
+  co.out_dir = check_dir;
+  co.overwrite = true;
+  out.check = checkjob::runCheckJob(co, check_params, {}, false);
+  const auto t3 = Clock::now();
+  out.mission_s = seconds(t0, t1);
+  out.registration_s = seconds(t1, t2);
+  out.check_s = seconds(t2, t3);
+  return out;
 }
 
 }  // namespace ess::bench

@@ -1,6 +1,8 @@
 #pragma once
+#include "ess/check_job/check_job.hpp"
 #include "ess/common/json.hpp"
 
+#include <cstddef>
 #include <string>
 
 namespace ess::bench {
@@ -28,4 +30,18 @@ Json benchCheckFactory(const std::string& source_dir, const std::string& scratch
 /// the targets beside the measured values: reposed_bases_right (of reposed), removed_missing (of
 /// removed), added_0_3m_found (of added_0_3m), false_shifted (target 0).
 Json benchCheckReal(const std::string& source_dir, const std::string& scratch_dir);
+
+/// What runCheckedOfflineMission measured: the mission's scans, the three steps' wall seconds and
+/// the check's result.
+struct CheckedMission {
+  std::size_t scans = 0;
+  double mission_s = 0, registration_s = 0, check_s = 0;
+  checkjob::CheckJobResult check;
+};
+/// scripts/demo's offline steps on a truth world: the default offline mission (params/ess.ini of
+/// `source_dir`) into `run_dir`, its scans registered (params/register.ini) into
+/// `run_dir`/registration, then ess-check's job with `check_params` and the truth into `check_dir`.
+CheckedMission runCheckedOfflineMission(const std::string& source_dir, const std::string& prior_dir, const std::string& truth_dir,
+                                        const std::string& run_dir, const std::string& check_dir,
+                                        const checkjob::CheckParams& check_params);
 }  // namespace ess::bench

@@ -1,5 +1,7 @@
 #include "bench_naex.hpp"
 
+#include "bench_check.hpp"
+
 #include "ess/check_job/check_job.hpp"
 #include "ess/check_job/check_report.hpp"
 #include "ess/io/world_io.hpp"
@@ -68,31 +70,13 @@ Json benchNaex(const std::string& source_dir, const std::string& scratch_dir) {
 
   // ESS on the same world: the default offline mission, its registration, the check.
   {
-    const auto t0 = Clock::now();
-    const auto op = pipeline::readOfflineParams(source_dir + "/params/ess.ini");
-    pipeline::prepareOfflineRunDir(dir + "/mission", true);
-    const auto mission = pipeline::runOffline(prior_dir, dir + "/truth", op, dir + "/mission");
-    const auto t1 = Clock::now();
-    regjob::RegisterJobOptions ro;
-    ro.run_dir = dir + "/mission";
-    ro.prior_dir = prior_dir;
-    ro.out_dir = dir + "/mission/registration";
-    ro.overwrite = true;
-    regjob::runRegisterJob(ro, regjob::readRegisterParams(source_dir + "/params/register.ini"), {}, false);
-    const auto t2 = Clock::now();
-    checkjob::CheckJobOptions co;
-    co.run_dirs = {dir + "/mission"};
-    co.prior_dir = prior_dir;
-    co.truth = dir + "/truth";
-    co.out_dir = dir + "/mission_check";
-    co.overwrite = true;
-    const auto r = checkjob::runCheckJob(co, cp, {}, false);
-    const auto t3 = Clock::now();
-    j["ess_nine.scans"] = static_cast<unsigned long>(mission.scans.size());
-    j["ess_nine.mission_s"] = seconds(t0, t1);
-    j["ess_nine.registration_s"] = seconds(t1, t2);
-    j["ess_nine.check_s"] = seconds(t2, t3);
-    j["ess_nine.wall_s"] = seconds(t0, t3);
+    const auto cm = runCheckedOfflineMission(source_dir, prior_dir, dir + "/truth", dir + "/mission", dir + "/mission_check", cp);
+    const auto& r = cm.check;
+    j["ess_nine.scans"] = static_cast<unsigned long>(cm.scans);
+    j["ess_nine.mission_s"] = cm.mission_s;
+    j["ess_nine.registration_s"] = cm.registration_s;
+    j["ess_nine.check_s"] = cm.check_s;
+    j["ess_nine.wall_s"] = cm.mission_s + cm.registration_s + cm.check_s;
     copyCheck(checkjob::summaryJson(r), "ess_nine.", j);
     fs::remove_all(dir + "/mission/scans");  // the large part; the report stays
   }

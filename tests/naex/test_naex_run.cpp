@@ -4,6 +4,7 @@
 // the true surfaces; the map is placed with the localization pose only (a scan's sensor_position,
 // the simulator's truth, is ignored) and the explorer never subscribes to GROUND_TRUTH_POSE.
 #include "lcm/scene_util.hpp"
+#include "navigation/nav_rig.hpp"
 
 #include "ess/bridge/convert.hpp"
 #include "ess/msgs/channels.hpp"
@@ -109,21 +110,7 @@ TEST(NaexRunTest, ScansArePlacedAtTheLocalizationPoseOfTheirTimeNotAtTheirTruthP
   clock.publishTick();
   bus.drain();
   // A scan whose sensor_position (the simulator's truth) says (+3, -3): a wall 1.5 m ahead.
-  auto scanAt = [](std::int64_t utime) {
-    sensors::RangeImage r;
-    r.utime = utime;
-    r.rows = 3;
-    r.cols = 90;
-    r.elevation_rad = {-0.1f, 0.0f, 0.1f};
-    r.range_m.assign(270, 0.f);
-    for (int row = 0; row < 3; ++row)
-      for (int col = -3; col <= 3; ++col) {
-        const int c = (col + 90) % 90;
-        r.range_m[static_cast<std::size_t>(row) * 90 + c] = 1.5f / std::cos(r.elevation_rad[row]) / std::cos(c * 2 * M_PI / 90);
-      }
-    r.sensor_pose_world = bridge::fromPlanar(3, -3, 1.0, 0.8);
-    return r;
-  };
+  auto scanAt = [](std::int64_t utime) { return test::wallAheadScan(1.5f, utime); };
   auto poseAt = [&](std::int64_t utime, double x, double y) {
     bridge::PoseWithCov p;
     p.utime = utime;

@@ -23,6 +23,25 @@
 
 namespace ess::test {
 
+/// A 3 x 90 LiDAR sweep that sees a wall `range_m` ahead (7 columns around azimuth 0) and whose
+/// sensor_position (the simulator's truth) says (+3, -3): where a node that read the truth would
+/// put the wall.
+inline sensors::RangeImage wallAheadScan(float range_m, std::int64_t utime = 0) {
+  sensors::RangeImage r;
+  r.utime = utime;
+  r.rows = 3;
+  r.cols = 90;
+  r.elevation_rad = {-0.1f, 0.0f, 0.1f};
+  r.range_m.assign(270, 0.f);
+  for (int row = 0; row < 3; ++row)
+    for (int col = -3; col <= 3; ++col) {
+      const int c = (col + 90) % 90;
+      r.range_m[static_cast<std::size_t>(row) * 90 + c] = range_m / std::cos(r.elevation_rad[row]) / std::cos(c * 2 * M_PI / 90);
+    }
+  r.sensor_pose_world = bridge::fromPlanar(3, -3, 1.0, 0.8);
+  return r;
+}
+
 /// TEST FIXTURE standing in for the localization (issue #12): GROUND_TRUTH_POSE + N(0, 1 cm) in
 /// x, y and N(0, 0.2 deg) in yaw, published as LOCALIZATION_POSE. `paused`: nothing is published
 /// (a localization that stopped: the pose goes stale).

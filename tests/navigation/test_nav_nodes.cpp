@@ -136,18 +136,7 @@ TEST(NavNodeTest, PointsArePlacedWithTheLocalizationPoseNotTheScansTruthPose) {
   p.pose = bridge::fromPlanar(-2, 1, 0);
   bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));
   // A scan whose sensor_position (the simulator's truth) says (+3, -3): a wall 1.5 m ahead.
-  sensors::RangeImage r;
-  r.rows = 3;
-  r.cols = 90;
-  r.elevation_rad = {-0.1f, 0.0f, 0.1f};
-  r.range_m.assign(270, 0.f);
-  for (int row = 0; row < 3; ++row)
-    for (int col = -3; col <= 3; ++col) {
-      const int c = (col + 90) % 90;
-      r.range_m[static_cast<std::size_t>(row) * 90 + c] = 1.5f / std::cos(r.elevation_rad[row]) / std::cos(c * 2 * M_PI / 90);
-    }
-  r.sensor_pose_world = bridge::fromPlanar(3, -3, 1.0, 0.8);
-  bus.publish(msgs::kLidarScan, bridge::toLcm(r));
+  bus.publish(msgs::kLidarScan, bridge::toLcm(test::wallAheadScan(1.5f)));
   bus.drain();
   EXPECT_EQ(nav.scansUsed(), 1u);
   EXPECT_EQ(nav.grid().atPoint({-0.5, 1.0}), navigation::Cell::Obstacle);  // 1.5 m ahead of the localization pose

@@ -251,18 +251,7 @@ TEST(PlannerNodeTest, ASweepIsPlacedAtTheInterpolatedLocalizationPoseNotAtItsSen
   p1.utime = 2'100'000;
   p1.pose = bridge::fromPlanar(-1.9, 1, 0);
   // A sweep whose sensor_position (the simulator's truth) says (+3, -3): a wall 1.55 m ahead.
-  sensors::RangeImage r;
-  r.utime = 2'000'000;
-  r.rows = 3;
-  r.cols = 90;
-  r.elevation_rad = {-0.1f, 0.0f, 0.1f};
-  r.range_m.assign(270, 0.f);
-  for (int row = 0; row < 3; ++row)
-    for (int col = -3; col <= 3; ++col) {
-      const int c = (col + 90) % 90;
-      r.range_m[static_cast<std::size_t>(row) * 90 + c] = 1.55f / std::cos(r.elevation_rad[row]) / std::cos(c * 2 * M_PI / 90);
-    }
-  r.sensor_pose_world = bridge::fromPlanar(3, -3, 1.0, 0.8);
+  const sensors::RangeImage r = test::wallAheadScan(1.55f, 2'000'000);
   MS m;
   m.version = m.kVersion;
   m.utime = 1'900'000;

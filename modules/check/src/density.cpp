@@ -1,7 +1,7 @@
 // Density of the measured cloud (Fig. 3.10, 4.17): reference point -> nearest measured point.
 #include "ess/check/check.hpp"
 #include "ess/common/kdtree.hpp"
-#include "parallel.hpp"
+#include "ess/common/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -57,7 +57,7 @@ DensityResult computeDensity(const world::Scene& prior, const MeasuredCloud& mea
   std::mutex m;
   std::size_t done = 0;
   const float fcap = static_cast<float>(cap);
-  detail::parallelFor(prior.objects.size(), cfg.num_threads, [&](std::size_t oi) {
+  ess::parallelFor(prior.objects.size(), cfg.num_threads, [&](std::size_t oi) {
     const auto& o = prior.objects[oi];
     const SurfaceSamples ref =
         sampleWithNormals(o.mesh, cfg.density_reference_density_per_m2, cfg.seed * 7919 + static_cast<std::uint64_t>(oi));

@@ -2,7 +2,7 @@
 // hall-wide occupancy that no object explains (issue #17).
 #include "ess/check/evidence.hpp"
 #include "ess/common/kdtree.hpp"
-#include "parallel.hpp"
+#include "ess/common/parallel.hpp"
 
 #include "ess/sim/mesh_scene.hpp"
 
@@ -47,7 +47,7 @@ void RayEvidence::addScan(const Eigen::Vector3d& origin, const std::vector<Eigen
   const std::size_t nchunks = (points.size() + chunk - 1) / chunk;
   std::mutex m;
   const double tol = I.cfg.ray_tolerance_m;
-  detail::parallelFor(nchunks, I.cfg.num_threads, [&](std::size_t c) {
+  ess::parallelFor(nchunks, I.cfg.num_threads, [&](std::size_t c) {
     const std::size_t b = c * chunk, e = std::min(points.size(), b + chunk);
     std::vector<Eigen::Vector3d> dirs;
     std::vector<double> range;
@@ -236,7 +236,7 @@ std::vector<UnexpectedCluster> findUnexpected(const world::Scene& prior, const s
   const double inv = 1.0 / cfg.unexpected_voxel_m;
   const float d2 = static_cast<float>(cfg.unexpected_distance_m * cfg.unexpected_distance_m);
   std::vector<char> loose(vox.size(), 0);
-  detail::parallelFor(vox.size(), cfg.num_threads, [&](std::size_t k) {
+  ess::parallelFor(vox.size(), cfg.num_threads, [&](std::size_t k) {
     const auto& p = vox[k].centroid;
     for (const auto& e : envelopes)
       if (p.z() <= e.top && (p.head<2>().cast<double>() - e.axis).norm() <= e.reach) return;

@@ -1,7 +1,7 @@
 // Per-object pose (Sec. 3.6.2 and beyond): crop, neighbour exclusion, point-to-plane ICP, a coarse
 // (x, y, yaw) search when the fit is poor, and the "not enough data" verdict.
 #include "ess/check/check.hpp"
-#include "parallel.hpp"
+#include "ess/common/parallel.hpp"
 
 #include <algorithm>
 #include <functional>
@@ -68,7 +68,7 @@ class Registrar {
   Registrar(const world::Scene& s, const MeasuredCloud& m, const CheckConfig& c) : scene_(s), measured_(m), cfg_(c) {
     const std::size_t n = s.objects.size();
     models_.resize(n);
-    detail::parallelFor(n, c.num_threads, [&](std::size_t i) {
+    ess::parallelFor(n, c.num_threads, [&](std::size_t i) {
       models_[i] = std::make_unique<SurfaceModel>(
           sampleWithNormals(s.objects[i].mesh, c.icp_reference_density_per_m2, c.seed * 1000003ULL + i));
     });
@@ -469,7 +469,7 @@ std::vector<ObjectResult> registerObjects(const world::Scene& prior, const Measu
   std::mutex m;
   std::size_t done = 0;
   const std::size_t total = cfg.second_pass ? 2 * n : n;
-  detail::parallelFor(n, cfg.num_threads, [&](std::size_t i) {
+  ess::parallelFor(n, cfg.num_threads, [&](std::size_t i) {
     out[i] = reg.run(i, motion, trusted, false);
     std::lock_guard<std::mutex> l(m);
     if (progress) progress(++done, total);
@@ -489,7 +489,7 @@ std::vector<ObjectResult> registerObjects(const world::Scene& prior, const Measu
     for (int j : reg.neighbours(i)) redo[i] |= moved(static_cast<std::size_t>(j));
   }
   std::vector<ObjectResult> second(n);
-  detail::parallelFor(n, cfg.num_threads, [&](std::size_t i) {
+  ess::parallelFor(n, cfg.num_threads, [&](std::size_t i) {
     if (redo[i]) second[i] = reg.run(i, motion, trusted, true);
     std::lock_guard<std::mutex> l(m);
     if (progress) progress(++done, total);

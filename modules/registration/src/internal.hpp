@@ -5,6 +5,7 @@
 #include "ess/registration/registration.hpp"
 
 #include "ess/common/kdtree.hpp"
+#include "ess/common/parallel.hpp"
 
 #include <atomic>
 #include <exception>
@@ -58,32 +59,7 @@ struct HallShell::Impl {
 
 namespace ess::registration::detail {
 
-/// Runs fn(i) for i in [0, n) on `threads` workers; the first exception is rethrown.
-template <class Fn>
-void parallelFor(std::size_t n, int threads, Fn&& fn) {
-  threads = std::max(1, std::min<int>(threads, static_cast<int>(n)));
-  if (threads <= 1) {
-    for (std::size_t i = 0; i < n; ++i) fn(i);
-    return;
-  }
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr err;
-  std::mutex m;
-  auto work = [&] {
-    try {
-      for (std::size_t i; (i = next.fetch_add(1)) < n;) fn(i);
-    } catch (...) {
-      std::lock_guard<std::mutex> l(m);
-      if (!err) err = std::current_exception();
-      next = n;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (err) std::rethrow_exception(err);
-}
+using ess::parallelFor;  // ess/common/parallel.hpp
 
 /// Robust point-to-plane Gauss-Newton step accumulation and solve, shared by the pairwise ICP
 /// and the anchoring. Rotations about `centre`.
