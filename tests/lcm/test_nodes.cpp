@@ -341,6 +341,29 @@ TEST(RendererTest, PublishesLidarAtTenHertzOfSimTime) {
   EXPECT_NEAR(r.sensor_pose_world.translation().z(), 0.8, 1e-9);
 }
 
+TEST(RendererTest, AScanCarriesTheTimeOfThePoseItIsRenderedAt) {
+  // In lockstep the husky's GROUND_TRUTH_POSE of a tick can arrive after the tick: the scan then
+  // shows the scene at the previous pose and must carry that pose's time, not the tick's.
+  Rig rig;
+  const auto scene = test::smallHall();
+  const auto mesh = sim::MeshScene::fromScene(scene);
+  sensors::EmbreeLidar lidar(mesh, sim::ScanSpec::lidar(2.0, 2.0), false, 1);
+  nodes::RendererNode renderer(rig.bus, nodes::RendererConfig{}, lidar);
+  std::vector<bridge::RangeImage> got;
+  rig.bus.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [&](const ess_msgs::lidar_scan_t& m) { got.push_back(*bridge::fromLcm(m)); });
+  rig.tick(5);  // the clock at 50 ms, no pose yet: nothing rendered
+  EXPECT_TRUE(got.empty());
+  bridge::PoseWithCov p;
+  p.utime = rig.clock.nowUs() - 10000;  // the pose of the tick before
+  p.pose = bridge::fromPlanar(1.0, 0.5, 0.0);
+  rig.bus.publish(msgs::kGroundTruthPose, bridge::toLcm(p));
+  rig.bus.drain();
+  rig.tick();
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].utime, p.utime) << "the tick's time is " << rig.clock.nowUs();
+  EXPECT_NEAR(got[0].sensor_pose_world.translation().x(), 1.0, 1e-9);
+}
+
 TEST(SimClockTest, LockstepWaitsForEveryParticipant) {
   Rig rig;
   nodes::SimClockConfig c;
