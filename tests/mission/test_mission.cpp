@@ -160,3 +160,47 @@ TEST(MissionCoreGoals, FailedGoalsAreSkippedAndTheMissionEnds) {
   EXPECT_TRUE(core.done());
   EXPECT_EQ(core.position(), w.start_xy);
 }
+
+// Scans not saved (a sweep): the robot skips the scan files' grids, and its terrestrial returns,
+// hence its terrestrial model and every score, are the ones of a robot that builds the files.
+// The terrestrial scanner here has every effect of [scanner.terrestrial] (pointing error, losses,
+// mixed pixels) and a 0.5-deg grid, so that the snapping is exercised on many returns.
+TEST(OfflineRobotFiles, NoFilesSameReturnsModelsAndScores) {
+  TempDir t;
+  const std::string truth = disturbedCell(t);
+  OfflineParams P = quickParams(ess::mission::Strategy::EssWithPk, 4, 2);
+  P.sensors.terrestrial.h_res_deg = P.sensors.terrestrial.v_res_deg = 0.5;
+  const auto w = ess::pipeline::loadOfflineWorlds(kCell, truth, P.resolution_m);
+  const auto comb = ess::pipeline::offlineScanners(P);
+  ASSERT_GT(comb.terrestrial.effects.mixed_pixel_probability, 0.0);
+  ASSERT_GT(comb.terrestrial.effects.angular_sigma_deg, 0.0);
+  MissionCore core_a(w.prior, w.start_xy, ess::pipeline::missionConfigOf(P, comb));
+  MissionCore core_b(w.prior, w.start_xy, ess::pipeline::missionConfigOf(P, comb));
+  OfflineRobot with_files(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m);
+  OfflineRobot without(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m);
+  without.keepFiles(false);
+  std::size_t scans = 0;
+  for (int step = 0; step < 200; ++step) {
+    const Action a = core_a.next(), b = core_b.next();
+    ASSERT_EQ(a.kind, b.kind);
+    if (a.kind == Action::Kind::Done) break;
+    if (a.kind != Action::Kind::ScanHere) {
+      with_files.drive(a, core_a);
+      without.drive(b, core_b);
+      continue;
+    }
+    const auto sa = with_files.scan(a, core_a), sb = without.scan(b, core_b);
+    SCOPED_TRACE("scan " + std::to_string(++scans));
+    EXPECT_FALSE(sa.file.points.empty());
+    EXPECT_TRUE(sb.file.points.empty());
+    EXPECT_GT(sa.record.terrestrial_points, 1000u);
+    EXPECT_EQ(sa.record.terrestrial_points, sb.record.terrestrial_points);
+    EXPECT_EQ(sa.record.xy, sb.record.xy);
+    EXPECT_EQ(sa.record.S_terrestrial, sb.record.S_terrestrial);
+    EXPECT_EQ(sa.record.SM_terrestrial, sb.record.SM_terrestrial);
+    EXPECT_EQ(sa.record.SM_lidar, sb.record.SM_lidar);
+    // The whole terrestrial model, byte for byte.
+    EXPECT_TRUE(with_files.terrestrialModel().data() == without.terrestrialModel().data());
+  }
+  EXPECT_EQ(scans, 4u);
+}

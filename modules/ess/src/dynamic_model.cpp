@@ -43,6 +43,34 @@ std::uint64_t voxelKey(const Eigen::Vector3i& v) {
   return k;
 }
 
+// The counters of pass 2.
+struct Carve {
+  std::uint8_t* data;
+  std::size_t freed = 0, erased = 0, steps = 0;
+};
+
+// One ray of pass 2: ordinary scans b = b & -(b & 1) (Occupied and kFresh kept, Free and Unknown
+// -> Free); eraser scans b = b == kFresh ? kFresh : Free. The counters of the walk are locals of
+// this function (registers), not stores through the lambda's references at every voxel.
+template <bool kErase>
+void carveSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Carve& c) {
+  std::uint8_t* const data = c.data;
+  std::size_t freed = 0, erased = 0;
+  const std::size_t n = forEachVoxelOnSegment(g, a, b, false, [&freed, &erased, data](std::size_t idx) {
+    const std::uint8_t v = data[idx];
+    freed += v == kUnk;
+    if constexpr (kErase) {
+      erased += v == kOcc;
+      data[idx] = v == kFresh ? kFresh : kFree;
+    } else {
+      data[idx] = static_cast<std::uint8_t>(v & static_cast<std::uint8_t>(-(v & 1)));
+    }
+  });
+  c.freed += freed;
+  c.erased += erased;
+  c.steps += n;
+}
+
 }  // namespace
 
 DynamicModel::DynamicModel(const world::GridGeometry& geometry) : grid_(geometry, raycast::VoxelState::Unknown) {}
@@ -132,33 +160,23 @@ IntegrateStats DynamicModel::integrateScan(const Eigen::Isometry3d& pose, const 
   }
 
   // Pass 2: carve.
-  std::size_t freed = 0, erased = 0, steps = 0;
-  const auto keep = [&freed, data](std::size_t idx) {
-    const std::uint8_t b = data[idx];
-    freed += b == kUnk;
-    data[idx] = static_cast<std::uint8_t>(b & static_cast<std::uint8_t>(-(b & 1)));
-  };
-  const auto erase = [&freed, &erased, data](std::size_t idx) {
-    const std::uint8_t b = data[idx];
-    freed += b == kUnk;
-    erased += b == kOcc;
-    data[idx] = b == kFresh ? kFresh : kFree;
-  };
+  Carve c{data};
   const bool eraser = st.eraser_ran;
   for (const std::uint32_t i : reps_) {
     const Eigen::Vector3d p = points[i].cast<double>();
-    steps += eraser ? forEachVoxelOnSegment(g, o, p, false, erase) : forEachVoxelOnSegment(g, o, p, false, keep);
+    eraser ? carveSegment<true>(g, o, p, c) : carveSegment<false>(g, o, p, c);
   }
   for (const auto& [key, i] : far_) {
     const Eigen::Vector3d p = points[i].cast<double>();
     if (key & kTruncatedBit) {
       const Eigen::Vector3d dv = p - o;
       const Eigen::Vector3d end = o + dv * (max_r / std::sqrt(dv.squaredNorm()));
-      steps += forEachVoxelOnSegment(g, o, end, false, keep);
+      carveSegment<false>(g, o, end, c);
     } else {
-      steps += eraser ? forEachVoxelOnSegment(g, o, p, false, erase) : forEachVoxelOnSegment(g, o, p, false, keep);
+      eraser ? carveSegment<true>(g, o, p, c) : carveSegment<false>(g, o, p, c);
     }
   }
+  const std::size_t freed = c.freed, erased = c.erased, steps = c.steps;
 
   // Pass 3: this scan's endpoints become Occupied.
   for (const std::size_t idx : rep_voxels_) data[idx] = kOcc;

@@ -261,6 +261,7 @@ OfflineResult runMission(const std::string& prior_dir, const std::string& truth_
   OfflineRobot robot(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m, P.pose_error);
   // Scans of an interrupted run that prepareOfflineRunDir(..., resume) kept are read back.
   if (P.save_scans) robot.reuseScansFrom(run_dir + "/scans");
+  robot.keepFiles(P.save_scans);  // not saved: no file grids (the same returns, models and scores)
 
   // The mission: the core decides, the simulated robot drives and scans.
   OfflineResult R;

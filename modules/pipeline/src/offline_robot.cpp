@@ -28,6 +28,39 @@ struct Timed {
 constexpr std::uint64_t kSeedStride = 1000003ULL;
 constexpr std::uint64_t kDriveSeedOffset = 1000000ULL;
 constexpr std::uint64_t kPoseErrorSeedOffset = 500000ULL;
+
+// What io::snapToStored leaves of the returns (the file's grid, then each return along its cell's
+// direction at its float range), computed on the returns alone: the same float arithmetic as the
+// file's grid directions (io's GridDirs: sin/cos of the layout's angles in double, rounded to
+// float; point = range * (sin(phi) cos(theta), sin(phi) sin(theta), cos(phi))). points_world
+// follow from the pose. OfflineRobotFiles.NoFilesSameReturnsModelsAndScores compares both.
+void snapAsStored(sim::SimulatedScan& s, const raycast::ScannerModel& m) {
+  const std::size_t cols = sim::gridColumns(m);
+  if (cols == 0 || s.num_rays % cols != 0)
+    throw std::invalid_argument("snapAsStored: " + std::to_string(s.num_rays) + " rays are not a grid of " +
+                                std::to_string(cols) + " columns");
+  const std::size_t rows = s.num_rays / cols;
+  constexpr double kDeg = M_PI / 180.0;
+  const double az0 = -0.5 * m.h_fov_deg, az_step = m.h_res_deg, pol0 = m.polarRangeDeg().first, pol_step = m.v_res_deg;
+  std::vector<float> sp(rows), cp(rows), ct(cols), st(cols);
+  for (std::size_t r = 0; r < rows; ++r) {
+    const double phi = (pol0 + static_cast<double>(r) * pol_step) * kDeg;
+    sp[r] = static_cast<float>(std::sin(phi));
+    cp[r] = static_cast<float>(std::cos(phi));
+  }
+  for (std::size_t c = 0; c < cols; ++c) {
+    const double th = (az0 + static_cast<double>(c) * az_step) * kDeg;
+    ct[c] = static_cast<float>(std::cos(th));
+    st[c] = static_cast<float>(std::sin(th));
+  }
+  const Eigen::Isometry3d& pose = s.sensor_pose_world;
+  for (std::size_t k = 0; k < s.points_sensor.size(); ++k) {
+    const std::size_t i = s.ray_index[k], r = i / cols, c = i % cols;
+    const float d = static_cast<float>(s.points_sensor[k].cast<double>().norm());
+    s.points_sensor[k] = Eigen::Vector3f(d * (sp[r] * ct[c]), d * (sp[r] * st[c]), d * cp[r]);
+    s.points_world[k] = (pose * s.points_sensor[k].cast<double>()).cast<float>();
+  }
+}
 }  // namespace
 
 Eigen::Isometry3d disturbedPose(const Eigen::Isometry3d& true_pose, const PoseErrorModel& e, std::uint64_t seed) {
@@ -49,7 +82,8 @@ OfflineRobot::OfflineRobot(const sim::MeshScene& truth_mesh, const raycast::Stat
                            const sim::AngComb& scanners, std::uint64_t seed, double lidar_spacing_m,
                            PoseErrorModel pose_error)
     : mesh_(truth_mesh), truth_(truth), comb_(scanners), seed_(seed), lidar_spacing_m_(lidar_spacing_m),
-      pose_error_(pose_error), ter_(truth.geometry()) {
+      pose_error_(pose_error), ter_(truth.geometry()), lidar_dirs_(raycast::directionSet(comb_.lidar.model)),
+      ter_dirs_(raycast::directionSet(comb_.terrestrial.model)) {
   ter_opt_.operator_filter = false;
   ter_opt_.eraser_period = 0;
   ter_opt_.max_range_m = comb_.terrestrial.model.max_range_m;
@@ -69,13 +103,13 @@ void OfflineRobot::drive(const mission::Action& go, mission::MissionCore& core) 
       const Eigen::Vector2d d = go.path.xy[k + 1] - go.path.xy[k - 1];
       const auto pose = comb_.lidar.sensorPose(xy.x(), xy.y(), std::atan2(d.y(), d.x()));
       ++drive_scans_;
-      sim::SimulatedScan scan;
       {
         Timed t(prof_.simulation_s);
-        scan = sim::simulateScan(mesh_, comb_.lidar, pose, seed_ * kSeedStride + kDriveSeedOffset + 7 * drive_scans_);
+        sim::simulateScan(mesh_, comb_.lidar, lidar_dirs_, pose, seed_ * kSeedStride + kDriveSeedOffset + 7 * drive_scans_,
+                          lidar_scan_);
       }
       Timed t(prof_.integration_s);
-      core.onLidarScan(pose, scan.points_world);
+      core.onLidarScan(pose, lidar_scan_.points_world);
     }
   }
   core.onGoalReached(go.xy);  // placed exactly
@@ -87,7 +121,7 @@ std::string offlineScanName(std::uint64_t index) {
   return name;
 }
 
-bool OfflineRobot::readBack(std::uint64_t index, SpScans& s) const {
+bool OfflineRobot::readBack(std::uint64_t index, SpScans& s) {
   if (reuse_dir_.empty()) return false;
   const std::string path = reuse_dir_ + "/" + offlineScanName(index).substr(6);
   std::error_code ec;
@@ -103,7 +137,7 @@ bool OfflineRobot::readBack(std::uint64_t index, SpScans& s) const {
     }
     if (t.rows != f.rows || t.cols != f.cols) throw std::runtime_error("the truth file's grid differs from the scan's");
     // The simulation's result as it was: the returns in grid order, at the true pose.
-    sim::SimulatedScan& r = s.terrestrial;
+    sim::SimulatedScan& r = ter_scan_;
     r = sim::SimulatedScan{};
     r.sensor_pose_world = s.terrestrial_pose;
     r.num_rays = f.points.size();
@@ -131,12 +165,18 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
   SpScans s;
   s.terrestrial_pose = comb_.terrestrial.sensorPose(at.xy.x(), at.xy.y(), at.yaw_rad);
   auto t_sim = std::make_unique<Timed>(prof_.simulation_s);
-  const auto lscan = sim::simulateScan(mesh_, comb_.lidar, lpose, seed_ * kSeedStride + 2 * index);
+  const sim::SimulatedScan& lscan = lidar_scan_;
+  sim::simulateScan(mesh_, comb_.lidar, lidar_dirs_, lpose, seed_ * kSeedStride + 2 * index, lidar_scan_);
   s.reused = readBack(index, s);
+  sim::SimulatedScan& ter = ter_scan_;
   if (!s.reused) {
-    s.terrestrial = sim::simulateScan(mesh_, comb_.terrestrial, s.terrestrial_pose, seed_ * kSeedStride + 2 * index + 1);
+    sim::simulateScan(mesh_, comb_.terrestrial, ter_dirs_, s.terrestrial_pose, seed_ * kSeedStride + 2 * index + 1, ter);
+  }
+  if (!s.reused && !keep_files_) {
+    snapAsStored(ter, comb_.terrestrial.model);
+  } else if (!s.reused) {
     // The files: the grid in the scanner frame with the pose as the robot knows it, and the truth.
-    sim::ScanGrid g = sim::toGrid(s.terrestrial, comb_.terrestrial.model);
+    sim::ScanGrid g = sim::toGrid(ter, comb_.terrestrial.model);
     s.file.rows = s.truth.rows = g.rows;
     s.file.cols = s.truth.cols = g.cols;
     s.file.points = std::move(g.points_sensor);
@@ -145,9 +185,9 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
     // The simulation continues with what the file holds (range x the cell's direction, float), so
     // that a mission resumed from its files (readBack) ends exactly as an uninterrupted one.
     io::snapToStored(s.file);
-    for (std::size_t k = 0; k < s.terrestrial.points_sensor.size(); ++k) {
-      s.terrestrial.points_sensor[k] = s.file.points[s.terrestrial.ray_index[k]];
-      s.terrestrial.points_world[k] = (s.terrestrial_pose * s.terrestrial.points_sensor[k].cast<double>()).cast<float>();
+    for (std::size_t k = 0; k < ter.points_sensor.size(); ++k) {
+      ter.points_sensor[k] = s.file.points[ter.ray_index[k]];
+      ter.points_world[k] = (s.terrestrial_pose * ter.points_sensor[k].cast<double>()).cast<float>();
     }
     s.file.pose = disturbedPose(s.terrestrial_pose, pose_error_, seed_ * kSeedStride + kPoseErrorSeedOffset + index);
     s.file.pose_kind = io::PoseKind::Estimated;
@@ -163,7 +203,7 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
   {
     Timed t(prof_.integration_s);
     core.onLidarScan(lpose, lscan.points_world);
-    ter_.integrateScan(s.terrestrial_pose, s.terrestrial.points_world, ter_opt_);
+    ter_.integrateScan(s.terrestrial_pose, ter.points_world, ter_opt_);
   }
   {
     Timed t(prof_.static_s);
@@ -180,7 +220,7 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
   r.decision_s = sp.decision_s;
   r.part = sp.part;
   r.lidar_points = lscan.size();
-  r.terrestrial_points = s.terrestrial.size();
+  r.terrestrial_points = ter.size();
   Timed t_score(prof_.scoring_s);
   const auto ct = nbs::compareModels(truth_, ter_.grid());
   const auto cl = nbs::compareModels(truth_, core.dynamicModel());

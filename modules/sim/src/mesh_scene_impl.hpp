@@ -53,7 +53,9 @@ struct MeshScene::Impl {
   }
 
   /// Traces `n` rays from `o` along unit directions dir(i) (Eigen::Vector3d), in coherent
-  /// packets of 16; calls on_ray(i, dir, range_m, face, label) in order, range_m = +inf and
+  /// packets of 16 (dir(i) for the 16 rays i of a packet, base = 16 k, before on_ray for any of
+  /// them: simulateScan keeps the packet's directions by i & 15); calls on_ray(i, dir, range_m,
+  /// face, label) in order, range_m = +inf and
   /// label = kNoHitLabel on a miss. The exact range is <= tfar_m; tnear_m is applied in
   /// single precision (a surface within ~1e-7 relative of tnear_m may be found or not).
   template <class DirFn, class OnRay>

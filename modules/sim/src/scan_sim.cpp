@@ -117,9 +117,13 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
   Rng ang_rng(seed ^ 0x9E3779B97F4A7C15ULL);      // pointing error: two normals per ray
   Rng mix_rng(seed ^ 0xC2B2AE3D27D4EB4FULL);      // mixed pixels
   const auto& planes = scene.impl().planes;
+  // The nominal directions of the packet being traced (traceFan asks for 16 beams, then reports
+  // their 16 rays), so that each is normalised once.
+  Eigen::Vector3d nominal[16];
   // The beam: the nominal direction, off by the pointing error when there is one.
   auto beam = [&](std::size_t i) -> Eigen::Vector3d {
     const Eigen::Vector3d dn = directions_sensor[i].cast<double>().normalized();
+    nominal[i & 15] = dn;
     if (ang_sigma <= 0.0) return (R * dn).normalized();
     const Eigen::Vector3d e1 = (std::abs(dn.z()) < 0.9 ? dn.cross(Eigen::Vector3d::UnitZ()) : dn.cross(Eigen::Vector3d::UnitX())).normalized();
     const Eigen::Vector3d e2 = dn.cross(e1);
@@ -135,8 +139,7 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
     if (cos_inc < cos_max_inc) return;  // grazing: lost
     if (fx.min_signal > 0.0 && refl * cos_inc * std::min(1.0, 100.0 / (r * r)) < fx.min_signal) return;  // too dark / far
     const double measured = noisy ? r + spec.noise.sigmaM(r) * rng.normal() : r;
-    const Eigen::Vector3d dn = directions_sensor[i].cast<double>().normalized();
-    s.points_sensor.push_back((dn * measured).cast<float>());
+    s.points_sensor.push_back((nominal[i & 15] * measured).cast<float>());
     s.labels.push_back(label);
     s.intensity.push_back(static_cast<std::uint8_t>(std::clamp(std::lround(255.0 * refl * cos_inc), 0L, 255L)));
     s.ray_index.push_back(static_cast<std::uint32_t>(i));

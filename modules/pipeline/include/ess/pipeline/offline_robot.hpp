@@ -29,12 +29,16 @@ class OfflineRobot {
   /// The scans of one ScanHere.
   struct SpScans {
     ScanRecord record;               ///< the core's SP with the points and the scores
-    sim::SimulatedScan terrestrial;  ///< points_world: the returns at the TRUE pose (the models, the scores)
     Eigen::Isometry3d terrestrial_pose{Eigen::Isometry3d::Identity()};  ///< the true pose
     io::Scan file;                   ///< what the scan file holds: the grid, the ESTIMATED pose (pose_error)
     io::ScanTruth truth;             ///< its truth file: the true pose and the labels
     bool reused = false;             ///< read back from the scan file of an interrupted run
   };
+  /// false (scans not saved, as in a sweep): SpScans::file and ::truth stay empty and the
+  /// terrestrial returns go to the model without the grid of the file; the returns are the same
+  /// (each snapped to its cell's direction at its float range, as the file stores it), so are
+  /// the models and the scores. Default true.
+  void keepFiles(bool keep) { keep_files_ = keep; }
   /// Resuming an interrupted mission: a terrestrial scan whose files DIR/scan_NN.pcd and
   /// scan_NN.truth exist, read, and were taken at the same true pose is read back instead of
   /// simulated (the same points, so the mission goes on exactly as it would have); the LiDAR,
@@ -51,7 +55,7 @@ class OfflineRobot {
   const MissionProfile& profile() const { return prof_; }
 
  private:
-  bool readBack(std::uint64_t index, SpScans& s) const;
+  bool readBack(std::uint64_t index, SpScans& s);
   const sim::MeshScene& mesh_;
   const raycast::StateGrid& truth_;
   sim::AngComb comb_;
@@ -62,6 +66,11 @@ class OfflineRobot {
   nbs::DynamicModel ter_;
   nbs::IntegrateOptions ter_opt_;
   std::uint64_t drive_scans_ = 0;
+  bool keep_files_ = true;
+  // The scanners' direction sets and the scans' buffers, kept from scan to scan (a terrestrial
+  // scan at 0.1 deg is 5.4 M rays: no per-scan recomputation, allocation and page faults).
+  std::vector<Eigen::Vector3f> lidar_dirs_, ter_dirs_;
+  sim::SimulatedScan lidar_scan_, ter_scan_;
   MissionProfile prof_;
 };
 
