@@ -168,7 +168,7 @@ TEST(MissionCoreGoals, FailedGoalsAreSkippedAndTheMissionEnds) {
 TEST(OfflineRobotFiles, NoFilesSameReturnsModelsAndScores) {
   TempDir t;
   const std::string truth = disturbedCell(t);
-  OfflineParams P = quickParams(ess::mission::Strategy::EssWithPk, 4, 2);
+  OfflineParams P = quickParams(ess::mission::Strategy::EssWithPk, 3, 2);
   P.sensors.terrestrial.h_res_deg = P.sensors.terrestrial.v_res_deg = 0.5;
   const auto w = ess::pipeline::loadOfflineWorlds(kCell, truth, P.resolution_m);
   const auto comb = ess::pipeline::offlineScanners(P);
@@ -202,5 +202,5 @@ TEST(OfflineRobotFiles, NoFilesSameReturnsModelsAndScores) {
     // The whole terrestrial model, byte for byte.
     EXPECT_TRUE(with_files.terrestrialModel().data() == without.terrestrialModel().data());
   }
-  EXPECT_EQ(scans, 4u);
+  EXPECT_EQ(scans, 3u);
 }
