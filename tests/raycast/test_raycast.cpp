@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -336,6 +337,94 @@ TEST(RaycastAgreement, NearlyDiagonalRaysAgree) {
   }
   EXPECT_EQ(same, total);
   std::printf("dense vs octomap: %d of %d nearly diagonal rays agree\n", same, total);
+}
+
+namespace {
+// Directions for the castMany tests: random ones mixed with the edge cases of the traversal (axes,
+// exact and nearly exact diagonals whose tDeltas tie, a zero vector, tiny components), shuffled so
+// that consecutive rays change major axis.
+std::vector<Eigen::Vector3f> mixedDirections(std::uint32_t seed, int n_random) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> n(0.f, 1.f);
+  std::vector<Eigen::Vector3f> dirs;
+  for (int i = 0; i < n_random; ++i) dirs.push_back(Eigen::Vector3f(n(rng), n(rng), n(rng)).normalized());
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        dirs.push_back(Eigen::Vector3f(dx, dy, dz).normalized());  // includes the zero vector (0, 0, 0)
+        dirs.push_back(Eigen::Vector3f(dx, dy * (1.f + 1e-7f), dz * (1.f - 1e-7f)).normalized());
+        dirs.push_back(Eigen::Vector3f(dx + 1e-6f, dy, dz + 1e-30f).normalized());
+      }
+  std::shuffle(dirs.begin(), dirs.end(), rng);
+  return dirs;
+}
+}  // namespace
+
+TEST(DenseRayCaster, CastManyMatchesOctomapAndCastOnRandomAndEdgeRays) {
+  // castMany runs rays two at a time (SSE2 lanes) with its own hit and hand-over paths; it must
+  // give castRay's hits for origins inside the grid, and exactly cast()'s results everywhere
+  // (origins outside the grid, on voxel borders and on the box faces included).
+  for (const std::uint32_t seed : {42u, 9u}) {
+    const auto world = randomWorld(seed);
+    const auto tree = toOctree(*world);
+    const DenseRayCaster dense(*world);
+    const OctomapRayCaster octo(*tree, world->geometry());
+    const auto& g = world->geometry();
+    std::mt19937 rng(seed + 1);
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    const auto dirs = mixedDirections(seed, 3000);
+    std::size_t checked = 0, same_octo = 0, inside_rays = 0, kinds[4] = {0, 0, 0, 0};
+    for (int k = 0; k < 24; ++k) {
+      Vector3d o;
+      for (int a = 0; a < 3; ++a) o[a] = g.origin[a] + (u01(rng) * 1.2 - 0.1) * g.size[a] * g.resolution;
+      if (k % 6 == 1) o = g.center(g.voxelOf(o));                             // a voxel centre (ties)
+      if (k % 6 == 2) o = g.origin + Vector3d(1.0, 1.3, 0.7);                 // on voxel borders
+      if (k % 6 == 3) o.x() = g.origin.x() + g.size.x() * g.resolution;      // on the box's face
+      const CastQuery q = Q(k % 4 == 0 ? 60.0 : 0.5 + 11.5 * u01(rng), k % 2 == 0);
+      std::vector<RayHit> many;
+      dense.castMany(o, dirs, q, many);
+      ASSERT_EQ(many.size(), dirs.size());
+      const bool inside = g.contains(g.voxelOf(o)) && world->at(g.voxelOf(o)) != VoxelState::Occupied;
+      for (std::size_t i = 0; i < dirs.size(); ++i) {
+        const RayHit one = dense.cast(o, dirs[i].cast<double>(), q);
+        ASSERT_EQ(many[i].kind, one.kind) << "origin " << k << " ray " << i;
+        ASSERT_EQ(many[i].voxel, one.voxel) << "origin " << k << " ray " << i;
+        ASSERT_FLOAT_EQ(many[i].range_m, one.range_m) << "origin " << k << " ray " << i;
+        ++checked;
+        ++kinds[static_cast<int>(one.kind)];
+        if (inside && dirs[i].squaredNorm() > 0.f) {
+          ++inside_rays;
+          same_octo += sameHit(many[i], octo.cast(o, dirs[i].cast<double>(), q));
+        }
+      }
+    }
+    EXPECT_EQ(checked, 24 * dirs.size());
+    EXPECT_GT(inside_rays, 20000u);
+    EXPECT_EQ(same_octo, inside_rays) << "seed " << seed;
+    for (int k = 0; k < 4; ++k) EXPECT_GT(kinds[k], 200u) << "seed " << seed << " kind " << k;
+  }
+}
+
+TEST(DenseRayCaster, CastManyOnFewRaysAndEmptyInput) {
+  // One, two and three rays (lanes left alone at the end), and none.
+  const auto room = makeRoom();
+  const DenseRayCaster c(*room);
+  const Vector3d o = P(10.5, 10.5, 10.5);
+  std::vector<RayHit> out(5);
+  c.castMany(o, {}, Q(), out);
+  EXPECT_TRUE(out.empty());
+  const std::vector<Eigen::Vector3f> d = {{1, 0, 0}, {0, -1, 0}, {0, 0, 1}};
+  for (std::size_t n = 1; n <= d.size(); ++n) {
+    c.castMany(o, std::vector<Eigen::Vector3f>(d.begin(), d.begin() + n), Q(), out);
+    ASSERT_EQ(out.size(), n);
+    EXPECT_EQ(out[0].voxel, Vector3i(59, 10, 10));
+    if (n > 1) {
+      EXPECT_EQ(out[1].voxel, Vector3i(10, 0, 10));
+    }
+    if (n > 2) {
+      EXPECT_EQ(out[2].voxel, Vector3i(10, 10, 29));
+    }
+  }
 }
 
 TEST(SkipRayCaster, SameHitsAsDenseOnRandomRays) {

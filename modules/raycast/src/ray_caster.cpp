@@ -424,6 +424,164 @@ inline RayHit castOne(const Ray& r, float fx, float fy, float fz) {
   return traverse(r, s);
 }
 
+#if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR)
+// ---- Two rays at once (castMany) ---------------------------------------------------------------
+// The round of rounds() is latency-bound: each minor axis's t is a compare-and-add chain through
+// the round. Two rays with the same major axis M run their rounds side by side in the two lanes of
+// SSE2 registers: the same IEEE operations as the scalar rounds (so the same voxels), half the
+// floating-point instructions per ray, and twice the independent work per cycle. A lane stops at
+// the first round that could hit or reaches t_fast; that ray is finished by the scalar code from
+// the lane's state (traverse(), which redoes the stopped round) and the lane takes the next ray.
+template <int M>
+struct LanePair {
+  Trav s[2];
+  std::size_t ray[2];
+  int busy = 0;  // lanes in use: bit 0, bit 1
+};
+
+// Runs both lanes until one of them hits or stops. A hit is written to `out` and its lane freed;
+// the state of the other lanes is written back; returns the stopped lanes (to finish with the
+// scalar code).
+template <int M>
+int runPair(const Ray& r, LanePair<M>& P, RayHit* out) {
+  constexpr int A = M == 0 ? 1 : 0;  // the minor axes, A < B
+  constexpr int B = M == 2 ? 1 : 2;
+  const std::uint8_t* const data = r.g->data;
+  const std::uint8_t mask = r.mask;
+  Trav& s0 = P.s[0];
+  Trav& s1 = P.s[1];
+  __m128d tM = _mm_set_pd(s1.t_max[M], s0.t_max[M]);
+  __m128d tA = _mm_set_pd(s1.t_max[A], s0.t_max[A]);
+  __m128d tB = _mm_set_pd(s1.t_max[B], s0.t_max[B]);
+  const __m128d dM = _mm_set_pd(s1.t_delta[M], s0.t_delta[M]);
+  const __m128d dA = _mm_set_pd(s1.t_delta[A], s0.t_delta[A]);
+  const __m128d dB = _mm_set_pd(s1.t_delta[B], s0.t_delta[B]);
+  const __m128d tf = _mm_set_pd(s1.t_fast, s0.t_fast);
+  const __m128i sM = _mm_set_epi64x(s1.sstride[M], s0.sstride[M]);
+  const __m128i sA = _mm_set_epi64x(s1.sstride[A], s0.sstride[A]);
+  const __m128i sB = _mm_set_epi64x(s1.sstride[B], s0.sstride[B]);
+  __m128i idx = _mm_set_epi64x(s1.idx, s0.idx);
+  int stopped, hit = 0;
+  for (;;) {
+    // As the checked round of rounds(): a round whose M crossing reaches t_fast is not taken.
+    const int st = _mm_movemask_pd(_mm_cmpge_pd(tM, tf));
+    if (st) {
+      stopped = st;
+      break;
+    }
+    const __m128d eA = A > M ? _mm_cmple_pd(tA, tM) : _mm_cmplt_pd(tA, tM);
+    const __m128d eB = B > M ? _mm_cmple_pd(tB, tM) : _mm_cmplt_pd(tB, tM);
+    const __m128d a_first = _mm_cmplt_pd(tA, tB);           // equal t: B (the higher axis) first
+    const __m128d fA = _mm_andnot_pd(_mm_andnot_pd(a_first, eB), eA);  // A's step is the first
+    const __m128d fB = _mm_andnot_pd(fA, eB);
+    const __m128i ieA = _mm_castpd_si128(eA), ieB = _mm_castpd_si128(eB);
+    const __m128i ifA = _mm_castpd_si128(fA), ifB = _mm_castpd_si128(fB);
+    const __m128i i1 = _mm_add_epi64(idx, _mm_add_epi64(_mm_and_si128(ifA, sA), _mm_and_si128(ifB, sB)));
+    const __m128i i2 = _mm_add_epi64(idx, _mm_add_epi64(_mm_and_si128(ieA, sA), _mm_and_si128(ieB, sB)));
+    const __m128i i3 = _mm_add_epi64(i2, sM);
+    const long a1 = _mm_cvtsi128_si64(i1), b1 = _mm_cvtsi128_si64(_mm_unpackhi_epi64(i1, i1));
+    const long a2 = _mm_cvtsi128_si64(i2), b2 = _mm_cvtsi128_si64(_mm_unpackhi_epi64(i2, i2));
+    const long a3 = _mm_cvtsi128_si64(i3), b3 = _mm_cvtsi128_si64(_mm_unpackhi_epi64(i3, i3));
+    const unsigned h0 = (data[a1] | data[a2] | data[a3]) & mask;
+    const unsigned h1 = (data[b1] | data[b2] | data[b3]) & mask;
+    if (h0 | h1) {
+      // The first blocking voxel of the round is the hit (the current voxel is not blocking).
+      const Grid& g = *r.g;
+      if (h0) {
+        const long h = (data[a1] & mask) ? a1 : (data[a2] & mask) ? a2 : a3;
+        g.decode(h, s0.v);
+        out[P.ray[0]] = makeHit(kindOf(data[h]), s0.v, std::sqrt(g.dist2(s0.v, r.o)));
+      }
+      if (h1) {
+        const long h = (data[b1] & mask) ? b1 : (data[b2] & mask) ? b2 : b3;
+        g.decode(h, s1.v);
+        out[P.ray[1]] = makeHit(kindOf(data[h]), s1.v, std::sqrt(g.dist2(s1.v, r.o)));
+      }
+      stopped = 0;
+      hit = (h0 ? 1 : 0) | (h1 ? 2 : 0);
+      break;
+    }
+    tA = _mm_add_pd(tA, _mm_and_pd(eA, dA));
+    tB = _mm_add_pd(tB, _mm_and_pd(eB, dB));
+    tM = _mm_add_pd(tM, dM);
+    idx = i3;
+  }
+  alignas(16) double t[3][2];
+  alignas(16) long ix[2];
+  _mm_store_pd(t[0], tM);
+  _mm_store_pd(t[1], tA);
+  _mm_store_pd(t[2], tB);
+  _mm_store_si128(reinterpret_cast<__m128i*>(ix), idx);
+  P.busy &= ~hit;
+  for (int l = 0; l < 2; ++l) {
+    Trav& s = P.s[l];
+    s.t_max[M] = t[0][l];
+    s.t_max[A] = t[1][l];
+    s.t_max[B] = t[2][l];
+    s.idx = ix[l];
+  }
+  return stopped;
+}
+
+// Finishes the ray of lane l with the scalar code from the lane's state.
+template <int M>
+void finishLane(const Ray& r, LanePair<M>& P, int l, RayHit* out) {
+  Trav& s = P.s[l];
+  r.g->decode(s.idx, s.v);
+  out[P.ray[l]] = traverse(r, s);
+  P.busy &= ~(1 << l);
+}
+
+// Adds a set-up ray to the pair of its major axis; runs the pair while both lanes are busy.
+template <int M>
+void addRay(const Ray& r, LanePair<M>& P, const Trav& s, std::size_t ray, RayHit* out) {
+  const int l = (P.busy & 1) ? 1 : 0;
+  P.s[l] = s;
+  P.ray[l] = ray;
+  P.busy |= 1 << l;
+  while (P.busy == 3) {
+    const int stopped = runPair(r, P, out);
+    for (int k = 0; k < 2; ++k)
+      if (stopped & (1 << k)) finishLane(r, P, k, out);
+  }
+}
+
+template <int M>
+void drain(const Ray& r, LanePair<M>& P, RayHit* out) {
+  for (int k = 0; k < 2; ++k)
+    if (P.busy & (1 << k)) finishLane(r, P, k, out);
+}
+
+// Does this ray need the scalar rounds' guard (a minor tDelta within rounding of M's)?
+bool needsGuard(const Trav& s, int M) {
+  const int A = M == 0 ? 1 : 0, B = M == 2 ? 1 : 2;
+  const double slack = 1e-12 * (std::fabs(s.t_fast) + s.t_delta[A] + s.t_delta[B]);
+  return s.t_delta[A] - s.t_delta[M] <= slack || s.t_delta[B] - s.t_delta[M] <= slack;
+}
+
+void castManyPaired(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayHit* out) {
+  LanePair<0> p0;
+  LanePair<1> p1;
+  LanePair<2> p2;
+  for (std::size_t i = 0; i < dirs.size(); ++i) {
+    Trav s;
+    if (!setup(r, dirs[i].x(), dirs[i].y(), dirs[i].z(), s, out[i])) continue;
+    const double* d = s.t_delta;
+    const int M = (d[0] <= d[1] && d[0] <= d[2]) ? 0 : d[1] <= d[2] ? 1 : 2;
+    if (needsGuard(s, M)) {
+      out[i] = traverse(r, s);
+      continue;
+    }
+    if (M == 0) addRay(r, p0, s, i, out);
+    else if (M == 1) addRay(r, p1, s, i, out);
+    else addRay(r, p2, s, i, out);
+  }
+  drain(r, p0, out);
+  drain(r, p1, out);
+  drain(r, p2, out);
+}
+#endif
+
 }  // namespace
 
 struct DenseRayFan::Impl {
@@ -461,8 +619,12 @@ void DenseRayCaster::castMany(const Eigen::Vector3d& origin, const std::vector<E
   out.resize(directions.size());
   const Grid g(grid_);
   const Ray r(g, origin, query);
+#if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR) && !defined(NOPAIR)
+  castManyPaired(r, directions, out.data());
+#else
   for (std::size_t i = 0; i < directions.size(); ++i)
     out[i] = castOne(r, directions[i].x(), directions[i].y(), directions[i].z());
+#endif
 }
 
 // ---- SkipRayCaster: DenseRayCaster's walk with jumps over the distance field ------------------

@@ -52,6 +52,9 @@ class RayCaster {
 /// outside the grid is clipped to the grid box: the ray starts in the voxel where it enters (tested
 /// like any next voxel, range first) and is LeftMap when it misses the box. Reads the grid in
 /// place on every call (no derived state), so the grid may change between calls. Thread-safe.
+/// castMany runs rays with the same major axis two at a time in the lanes of SSE2 registers (the
+/// same IEEE operations, hence the same voxels, as cast()), which hides the latency of the
+/// per-round compare-and-add chains; it returns exactly what repeated cast() calls return.
 class DenseRayCaster final : public RayCaster {
  public:
   explicit DenseRayCaster(const StateGrid& grid);
