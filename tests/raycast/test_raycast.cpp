@@ -361,9 +361,10 @@ std::vector<Eigen::Vector3f> mixedDirections(std::uint32_t seed, int n_random) {
 }  // namespace
 
 TEST(DenseRayCaster, CastManyMatchesOctomapAndCastOnRandomAndEdgeRays) {
-  // castMany runs rays two at a time (SSE2 lanes) with its own hit and hand-over paths; it must
-  // give castRay's hits for origins inside the grid, and exactly cast()'s results everywhere
-  // (origins outside the grid, on voxel borders and on the box faces included).
+  // castMany runs rays side by side in SIMD lanes (2, 4 or 8) with its own hit and hand-over
+  // paths; at every width it must give castRay's hits for origins inside the grid, and exactly
+  // cast()'s results everywhere (origins outside the grid, on voxel borders and on the box faces
+  // included).
   for (const std::uint32_t seed : {42u, 9u}) {
     const auto world = randomWorld(seed);
     const auto tree = toOctree(*world);
@@ -381,20 +382,27 @@ TEST(DenseRayCaster, CastManyMatchesOctomapAndCastOnRandomAndEdgeRays) {
       if (k % 6 == 2) o = g.origin + Vector3d(1.0, 1.3, 0.7);                 // on voxel borders
       if (k % 6 == 3) o.x() = g.origin.x() + g.size.x() * g.resolution;      // on the box's face
       const CastQuery q = Q(k % 4 == 0 ? 60.0 : 0.5 + 11.5 * u01(rng), k % 2 == 0);
-      std::vector<RayHit> many;
-      dense.castMany(o, dirs, q, many);
-      ASSERT_EQ(many.size(), dirs.size());
+      // Every lane width this CPU has (8 and 4 run as 2 or 4 where AVX-512 or AVX2 is missing).
+      std::vector<RayHit> many[3];
+      for (int w = 0; w < 3; ++w) {
+        const int previous = ess::raycast::detail::setCastManyLanes(8 >> w);
+        dense.castMany(o, dirs, q, many[w]);
+        ess::raycast::detail::setCastManyLanes(previous);
+        ASSERT_EQ(many[w].size(), dirs.size());
+      }
       const bool inside = g.contains(g.voxelOf(o)) && world->at(g.voxelOf(o)) != VoxelState::Occupied;
       for (std::size_t i = 0; i < dirs.size(); ++i) {
         const RayHit one = dense.cast(o, dirs[i].cast<double>(), q);
-        ASSERT_EQ(many[i].kind, one.kind) << "origin " << k << " ray " << i;
-        ASSERT_EQ(many[i].voxel, one.voxel) << "origin " << k << " ray " << i;
-        ASSERT_FLOAT_EQ(many[i].range_m, one.range_m) << "origin " << k << " ray " << i;
+        for (int w = 0; w < 3; ++w) {
+          ASSERT_EQ(many[w][i].kind, one.kind) << "lanes " << (8 >> w) << " origin " << k << " ray " << i;
+          ASSERT_EQ(many[w][i].voxel, one.voxel) << "lanes " << (8 >> w) << " origin " << k << " ray " << i;
+          ASSERT_FLOAT_EQ(many[w][i].range_m, one.range_m) << "lanes " << (8 >> w) << " origin " << k << " ray " << i;
+        }
         ++checked;
         ++kinds[static_cast<int>(one.kind)];
         if (inside && dirs[i].squaredNorm() > 0.f) {
           ++inside_rays;
-          same_octo += sameHit(many[i], octo.cast(o, dirs[i].cast<double>(), q));
+          same_octo += sameHit(many[0][i], octo.cast(o, dirs[i].cast<double>(), q));
         }
       }
     }

@@ -31,6 +31,7 @@
 #include "ess/raycast/ray_caster.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -41,6 +42,12 @@
 #endif
 
 namespace ess::raycast {
+
+namespace {
+std::atomic<int> g_max_lanes{8};  // detail::setCastManyLanes
+}  // namespace
+
+int detail::setCastManyLanes(int lanes) { return g_max_lanes.exchange(lanes); }
 
 void RayCaster::castMany(const Eigen::Vector3d& origin, const std::vector<Eigen::Vector3f>& directions,
                          const CastQuery& query, std::vector<RayHit>& out) const {
@@ -582,6 +589,258 @@ void castManyPaired(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayH
 }
 #endif
 
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(ESS_RAYCAST_SCALAR) && \
+    !defined(ESS_RAYCAST_NO_AVX)
+#define ESS_RAYCAST_WIDE 1
+// ---- Four or eight rays at once (castMany, AVX2 / AVX-512 where the CPU has them) ---------------
+// As the pair above with the lanes of 256-bit (AVX2, 4 rays) or 512-bit (AVX-512, 8 rays)
+// registers. Only runLanes() uses those instructions; it is compiled for them (without FMA, so that
+// nothing is contracted and the arithmetic stays castRay's) and only called when the CPU reports
+// them. The lanes' state lives in arrays (one per quantity, a slot per lane) between runs.
+template <int M, int L>
+struct Lanes {
+  alignas(64) double tM[L], tA[L], tB[L], dM[L], dA[L], dB[L], tf[L];
+  alignas(64) long idx[L], sM[L], sA[L], sB[L];
+  std::size_t ray[L];
+  unsigned busy = 0;  // lanes in use, one bit each
+  // The indices of the last round's voxels per lane (v1, v2, v3 of rounds()), kept by runLanes.
+  alignas(64) long v[3][L];
+};
+
+// Runs all lanes (all busy) until at least one of them meets a blocking voxel (returned in *hit,
+// its round's voxels in Q.v) or reaches t_fast (returned); writes the lanes' state back.
+template <int M, int L>
+unsigned runLanes(const Ray& r, Lanes<M, L>& Q, unsigned* hit);
+
+}  // namespace
+}  // namespace ess::raycast
+#include <immintrin.h>
+namespace ess::raycast {
+namespace {
+
+#pragma GCC push_options
+#pragma GCC target("avx2")
+template <>
+unsigned runLanes<0, 4>(const Ray& r, Lanes<0, 4>& Q, unsigned* hit);
+template <>
+unsigned runLanes<1, 4>(const Ray& r, Lanes<1, 4>& Q, unsigned* hit);
+template <>
+unsigned runLanes<2, 4>(const Ray& r, Lanes<2, 4>& Q, unsigned* hit);
+
+template <int M>
+unsigned runLanes4(const Ray& r, Lanes<M, 4>& Q, unsigned* hit_out) {
+  constexpr int A = M == 0 ? 1 : 0;
+  constexpr int B = M == 2 ? 1 : 2;
+  const std::uint8_t* const data = r.g->data;
+  const unsigned mask = r.mask;
+  __m256d tM = _mm256_load_pd(Q.tM), tA = _mm256_load_pd(Q.tA), tB = _mm256_load_pd(Q.tB);
+  const __m256d dM = _mm256_load_pd(Q.dM), dA = _mm256_load_pd(Q.dA), dB = _mm256_load_pd(Q.dB);
+  const __m256d tf = _mm256_load_pd(Q.tf);
+  const __m256i sM = _mm256_load_si256(reinterpret_cast<const __m256i*>(Q.sM));
+  const __m256i sA = _mm256_load_si256(reinterpret_cast<const __m256i*>(Q.sA));
+  const __m256i sB = _mm256_load_si256(reinterpret_cast<const __m256i*>(Q.sB));
+  __m256i idx = _mm256_load_si256(reinterpret_cast<const __m256i*>(Q.idx));
+  long(&v)[3][4] = Q.v;
+  unsigned stopped = 0, hit = 0;
+  for (;;) {
+    stopped = static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(tM, tf, _CMP_GE_OQ)));
+    if (stopped) break;
+    const __m256d eA = _mm256_cmp_pd(tA, tM, A > M ? _CMP_LE_OQ : _CMP_LT_OQ);
+    const __m256d eB = _mm256_cmp_pd(tB, tM, B > M ? _CMP_LE_OQ : _CMP_LT_OQ);
+    const __m256d a_first = _mm256_cmp_pd(tA, tB, _CMP_LT_OQ);  // equal t: B (the higher axis) first
+    const __m256d fA = _mm256_andnot_pd(_mm256_andnot_pd(a_first, eB), eA);
+    const __m256d fB = _mm256_andnot_pd(fA, eB);
+    const __m256i i1 = _mm256_add_epi64(idx, _mm256_add_epi64(_mm256_and_si256(_mm256_castpd_si256(fA), sA),
+                                                              _mm256_and_si256(_mm256_castpd_si256(fB), sB)));
+    const __m256i i2 = _mm256_add_epi64(idx, _mm256_add_epi64(_mm256_and_si256(_mm256_castpd_si256(eA), sA),
+                                                              _mm256_and_si256(_mm256_castpd_si256(eB), sB)));
+    const __m256i i3 = _mm256_add_epi64(i2, sM);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(v[0]), i1);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(v[1]), i2);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(v[2]), i3);
+    const unsigned h0 = data[v[0][0]] | data[v[1][0]] | data[v[2][0]];
+    const unsigned h1 = data[v[0][1]] | data[v[1][1]] | data[v[2][1]];
+    const unsigned h2 = data[v[0][2]] | data[v[1][2]] | data[v[2][2]];
+    const unsigned h3 = data[v[0][3]] | data[v[1][3]] | data[v[2][3]];
+    if ((h0 | h1 | h2 | h3) & mask) {
+      hit = ((h0 & mask) ? 1u : 0u) | ((h1 & mask) ? 2u : 0u) | ((h2 & mask) ? 4u : 0u) | ((h3 & mask) ? 8u : 0u);
+      break;
+    }
+    tA = _mm256_add_pd(tA, _mm256_and_pd(eA, dA));
+    tB = _mm256_add_pd(tB, _mm256_and_pd(eB, dB));
+    tM = _mm256_add_pd(tM, dM);
+    idx = i3;
+  }
+  _mm256_store_pd(Q.tM, tM);
+  _mm256_store_pd(Q.tA, tA);
+  _mm256_store_pd(Q.tB, tB);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(Q.idx), idx);
+  *hit_out = hit;
+  return stopped;
+}
+template <>
+unsigned runLanes<0, 4>(const Ray& r, Lanes<0, 4>& Q, unsigned* hit) { return runLanes4<0>(r, Q, hit); }
+template <>
+unsigned runLanes<1, 4>(const Ray& r, Lanes<1, 4>& Q, unsigned* hit) { return runLanes4<1>(r, Q, hit); }
+template <>
+unsigned runLanes<2, 4>(const Ray& r, Lanes<2, 4>& Q, unsigned* hit) { return runLanes4<2>(r, Q, hit); }
+#pragma GCC pop_options
+
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+template <int M>
+unsigned runLanes8(const Ray& r, Lanes<M, 8>& Q, unsigned* hit_out) {
+  constexpr int A = M == 0 ? 1 : 0;
+  constexpr int B = M == 2 ? 1 : 2;
+  const std::uint8_t* const data = r.g->data;
+  const unsigned mask = r.mask;
+  __m512d tM = _mm512_load_pd(Q.tM), tA = _mm512_load_pd(Q.tA), tB = _mm512_load_pd(Q.tB);
+  const __m512d dM = _mm512_load_pd(Q.dM), dA = _mm512_load_pd(Q.dA), dB = _mm512_load_pd(Q.dB);
+  const __m512d tf = _mm512_load_pd(Q.tf);
+  const __m512i sM = _mm512_load_si512(Q.sM), sA = _mm512_load_si512(Q.sA), sB = _mm512_load_si512(Q.sB);
+  __m512i idx = _mm512_load_si512(Q.idx);
+  long(&v)[3][8] = Q.v;
+  unsigned stopped = 0, hit = 0;
+  for (;;) {
+    stopped = _mm512_cmp_pd_mask(tM, tf, _CMP_GE_OQ);
+    if (stopped) break;
+    const __mmask8 eA = _mm512_cmp_pd_mask(tA, tM, A > M ? _CMP_LE_OQ : _CMP_LT_OQ);
+    const __mmask8 eB = _mm512_cmp_pd_mask(tB, tM, B > M ? _CMP_LE_OQ : _CMP_LT_OQ);
+    const __mmask8 a_first = _mm512_cmp_pd_mask(tA, tB, _CMP_LT_OQ);  // equal t: B first
+    const __mmask8 fA = static_cast<__mmask8>(eA & ~(eB & ~a_first));
+    const __mmask8 fB = static_cast<__mmask8>(eB & ~fA);
+    const __m512i i1 = _mm512_mask_add_epi64(_mm512_mask_add_epi64(idx, fA, idx, sA), fB,
+                                             _mm512_mask_add_epi64(idx, fA, idx, sA), sB);
+    const __m512i iA = _mm512_mask_add_epi64(idx, eA, idx, sA);
+    const __m512i i2 = _mm512_mask_add_epi64(iA, eB, iA, sB);
+    const __m512i i3 = _mm512_add_epi64(i2, sM);
+    _mm512_store_si512(v[0], i1);
+    _mm512_store_si512(v[1], i2);
+    _mm512_store_si512(v[2], i3);
+    unsigned h[8], any = 0;
+    for (int l = 0; l < 8; ++l) any |= h[l] = data[v[0][l]] | data[v[1][l]] | data[v[2][l]];
+    if (any & mask) {
+      for (int l = 0; l < 8; ++l) hit |= (h[l] & mask) ? 1u << l : 0u;
+      break;
+    }
+    tA = _mm512_mask_add_pd(tA, eA, tA, dA);
+    tB = _mm512_mask_add_pd(tB, eB, tB, dB);
+    tM = _mm512_add_pd(tM, dM);
+    idx = i3;
+  }
+  _mm512_store_pd(Q.tM, tM);
+  _mm512_store_pd(Q.tA, tA);
+  _mm512_store_pd(Q.tB, tB);
+  _mm512_store_si512(Q.idx, idx);
+  *hit_out = hit;
+  return stopped;
+}
+template <>
+unsigned runLanes<0, 8>(const Ray& r, Lanes<0, 8>& Q, unsigned* hit) { return runLanes8<0>(r, Q, hit); }
+template <>
+unsigned runLanes<1, 8>(const Ray& r, Lanes<1, 8>& Q, unsigned* hit) { return runLanes8<1>(r, Q, hit); }
+template <>
+unsigned runLanes<2, 8>(const Ray& r, Lanes<2, 8>& Q, unsigned* hit) { return runLanes8<2>(r, Q, hit); }
+#pragma GCC pop_options
+
+// Finishes lane l, which reached t_fast, with the scalar code from the lane's state.
+template <int M, int L>
+void lanesFinish(const Ray& r, Lanes<M, L>& Q, int l, RayHit* out) {
+  constexpr int A = M == 0 ? 1 : 0;
+  constexpr int B = M == 2 ? 1 : 2;
+  Trav s;
+  s.t_max[M] = Q.tM[l];
+  s.t_max[A] = Q.tA[l];
+  s.t_max[B] = Q.tB[l];
+  s.t_delta[M] = Q.dM[l];
+  s.t_delta[A] = Q.dA[l];
+  s.t_delta[B] = Q.dB[l];
+  s.sstride[M] = Q.sM[l];
+  s.sstride[A] = Q.sA[l];
+  s.sstride[B] = Q.sB[l];
+  for (int a = 0; a < 3; ++a) s.step[a] = (s.sstride[a] > 0) - (s.sstride[a] < 0);  // strides are positive
+  s.t_fast = Q.tf[l];
+  s.idx = Q.idx[l];
+  r.g->decode(s.idx, s.v);
+  out[Q.ray[l]] = traverse(r, s);
+  Q.busy &= ~(1u << l);
+}
+
+// Puts a set-up ray into a free lane of its major axis's group; runs the group while all its
+// lanes are busy.
+template <int M, int L>
+void lanesAdd(const Ray& r, Lanes<M, L>& Q, const Trav& s, std::size_t ray, RayHit* out) {
+  constexpr int A = M == 0 ? 1 : 0;
+  constexpr int B = M == 2 ? 1 : 2;
+  constexpr unsigned kAll = (1u << L) - 1;
+  const int l = __builtin_ctz(~Q.busy & kAll);
+  Q.ray[l] = ray;
+  Q.tM[l] = s.t_max[M];
+  Q.tA[l] = s.t_max[A];
+  Q.tB[l] = s.t_max[B];
+  Q.dM[l] = s.t_delta[M];
+  Q.dA[l] = s.t_delta[A];
+  Q.dB[l] = s.t_delta[B];
+  Q.tf[l] = s.t_fast;
+  Q.idx[l] = s.idx;
+  Q.sM[l] = s.sstride[M];
+  Q.sA[l] = s.sstride[A];
+  Q.sB[l] = s.sstride[B];
+  Q.busy |= 1u << l;
+  const Grid& g = *r.g;
+  const std::uint8_t* const data = g.data;
+  while (Q.busy == kAll) {
+    unsigned hit = 0;
+    const unsigned stopped = runLanes(r, Q, &hit);
+    for (unsigned m = hit; m; m &= m - 1) {
+      // The first blocking voxel of the round is the hit (the current voxel is not blocking).
+      const int k = __builtin_ctz(m);
+      const long h = (data[Q.v[0][k]] & r.mask) ? Q.v[0][k] : (data[Q.v[1][k]] & r.mask) ? Q.v[1][k] : Q.v[2][k];
+      long vox[3];
+      g.decode(h, vox);
+      out[Q.ray[k]] = makeHit(kindOf(data[h]), vox, std::sqrt(g.dist2(vox, r.o)));
+    }
+    Q.busy &= ~hit;
+    for (unsigned m = stopped; m; m &= m - 1) lanesFinish(r, Q, __builtin_ctz(m), out);
+  }
+}
+
+template <int M, int L>
+void lanesDrain(const Ray& r, Lanes<M, L>& Q, RayHit* out) {
+  for (unsigned m = Q.busy; m; m &= m - 1) lanesFinish(r, Q, __builtin_ctz(m), out);
+}
+
+template <int L>
+void castManyLanes(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayHit* out) {
+  Lanes<0, L> q0;
+  Lanes<1, L> q1;
+  Lanes<2, L> q2;
+  for (std::size_t i = 0; i < dirs.size(); ++i) {
+    Trav s;
+    if (!setup(r, dirs[i].x(), dirs[i].y(), dirs[i].z(), s, out[i])) continue;
+    const double* d = s.t_delta;
+    const int M = (d[0] <= d[1] && d[0] <= d[2]) ? 0 : d[1] <= d[2] ? 1 : 2;
+    if (needsGuard(s, M)) {
+      out[i] = traverse(r, s);
+      continue;
+    }
+    if (M == 0) lanesAdd(r, q0, s, i, out);
+    else if (M == 1) lanesAdd(r, q1, s, i, out);
+    else lanesAdd(r, q2, s, i, out);
+  }
+  lanesDrain(r, q0, out);
+  lanesDrain(r, q1, out);
+  lanesDrain(r, q2, out);
+}
+
+// The widest lanes this CPU runs (8: AVX-512F, 4: AVX2, else 2).
+int cpuLanes() {
+  static const int lanes = __builtin_cpu_supports("avx512f") ? 8 : __builtin_cpu_supports("avx2") ? 4 : 2;
+  return lanes;
+}
+#endif
+
 }  // namespace
 
 struct DenseRayFan::Impl {
@@ -619,7 +878,17 @@ void DenseRayCaster::castMany(const Eigen::Vector3d& origin, const std::vector<E
   out.resize(directions.size());
   const Grid g(grid_);
   const Ray r(g, origin, query);
-#if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR) && !defined(NOPAIR)
+#if defined(ESS_RAYCAST_WIDE)
+  const int lanes = std::min(cpuLanes(), g_max_lanes.load(std::memory_order_relaxed));
+  if (lanes == 8) return castManyLanes<8>(r, directions, out.data());
+  if (lanes == 4) return castManyLanes<4>(r, directions, out.data());
+#endif
+#if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR)
+  if (g_max_lanes.load(std::memory_order_relaxed) < 2) {
+    for (std::size_t i = 0; i < directions.size(); ++i)
+      out[i] = castOne(r, directions[i].x(), directions[i].y(), directions[i].z());
+    return;
+  }
   castManyPaired(r, directions, out.data());
 #else
   for (std::size_t i = 0; i < directions.size(); ++i)

@@ -141,6 +141,13 @@ class OctomapRayCaster final : public RayCaster {
   world::GridGeometry geom_;
 };
 
+namespace detail {
+/// Test hook: the most rays DenseRayCaster::castMany runs side by side (1: one at a time, 2: SSE2
+/// pairs, 4 and 8: AVX2 and AVX-512 lanes where the CPU has them; default 8, the widest the CPU
+/// runs). The results do not depend on it. Returns the previous value.
+int setCastManyLanes(int lanes);
+}  // namespace detail
+
 /// Builds an OcTree holding `grid`'s occupied and free voxels (unknown ones absent).
 std::unique_ptr<octomap::OcTree> toOctree(const StateGrid& grid);
 
