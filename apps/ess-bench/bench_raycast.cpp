@@ -9,6 +9,7 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <random>
@@ -115,6 +116,16 @@ Json benchRaycast(const std::string& source_dir) {
   const double t_dense = 0.5 * (t_dense_1 + t_dense_2);
   std::vector<raycast::RayHit> hd_os0;
   const double t_dense_os0 = timeCaster(dense, {sets[1]}, q, hd_os0);
+  // The same caster one ray at a time (castMany without SIMD lanes: the traversal of cast()), the
+  // baseline of the lanes in the same run.
+  std::vector<raycast::RayHit> hd1;
+  const int lanes_before = raycast::detail::setCastManyLanes(1);
+  const double t_dense_single = timeCaster(dense, sets, q, hd1);
+  raycast::detail::setCastManyLanes(lanes_before);
+  const bool lanes_same = hd1.size() == hd.size() &&
+                          std::equal(hd1.begin(), hd1.end(), hd.begin(), [](const auto& a, const auto& b) {
+                            return a.kind == b.kind && a.voxel == b.voxel && a.range_m == b.range_m;
+                          });
 
   // Agreement and exact DDA step counts (each step moves one axis by one voxel).
   const auto sameHit = [](const raycast::RayHit& a, const raycast::RayHit& b) {
@@ -150,6 +161,10 @@ Json benchRaycast(const std::string& source_dir) {
   j["raycast.rays_per_s_octomap"] = rays / t_octo;
   j["raycast.ratio"] = t_octo / t_dense;
   j["raycast.hit_agreement"] = static_cast<double>(same) / rays;
+  j["raycast.seconds_project_one_ray_at_a_time"] = t_dense_single;
+  j["raycast.ratio_one_ray_at_a_time"] = t_octo / t_dense_single;
+  j["raycast.lanes_speedup"] = t_dense_single / t_dense;
+  j["raycast.lanes_hits_identical"] = lanes_same;
   j["raycast.rays_per_s_skip"] = rays / t_skip;
   j["raycast.ratio_skip"] = t_octo / t_skip;
   j["raycast.hit_agreement_skip"] = static_cast<double>(same_skip) / rays;
