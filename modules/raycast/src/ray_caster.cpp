@@ -24,6 +24,17 @@
 // at 0.1 m the rounds gave about +20 % over the branchy loop; the byte grid is read in place, with
 // no derived structure, so the grid may change between calls.
 //
+// castMany runs the rounds of several rays side by side in SIMD lanes: rays are grouped by major
+// axis (so that the lanes share the tie rules), and each group runs 8 (AVX-512), 4 (AVX2) or 2
+// (SSE2) rays until one of them meets a blocking voxel (finished in place) or reaches t_fast
+// (finished by the scalar code); the freed lane takes the group's next ray. The lanes perform the
+// scalar rounds' IEEE operations, so castMany returns exactly what cast() returns. Measured on the
+// benchmark's 2.6 M factory rays (loaded 2-core machine, same run): 1.30-1.37x the one-ray-at-a-time
+// castMany. Tried and not kept: AVX2 gathers for the voxel bytes (1.5x slower than scalar loads),
+// software prefetch along the ray, transparent huge pages for the grid, a 1-bit occupancy copy of
+// the grid (no gain: the lanes are not limited by the grid's footprint), keeping hit lanes parked
+// until several have hit (slower: idle lanes), tiled ray orders (5 %).
+//
 // Origins outside the grid: the ray is clipped to the grid box (slab test) and starts in the voxel
 // where it enters; that entry voxel is tested like any next voxel (range, then state), ranges stay
 // measured from the true origin, and a ray that misses the box is LeftMap. (castRay would walk the
