@@ -29,8 +29,8 @@
 // (SSE2) rays until one of them meets a blocking voxel (finished in place) or reaches t_fast
 // (finished by the scalar code); the freed lane takes the group's next ray. The lanes perform the
 // scalar rounds' IEEE operations, so castMany returns exactly what cast() returns. Measured on the
-// benchmark's 2.6 M factory rays (loaded 2-core machine, same run): 1.30-1.37x the one-ray-at-a-time
-// castMany. Tried and not kept: AVX2 gathers for the voxel bytes (1.5x slower than scalar loads),
+// benchmark's 2.6 M factory rays (2-core machine at load 6-7, same run): 1.2-1.5x the
+// one-ray-at-a-time castMany in five runs; raycast.ratio 18.0-19.5, short of the 20 of #18. Tried and not kept: AVX2 gathers for the voxel bytes (1.5x slower than scalar loads),
 // software prefetch along the ray, transparent huge pages for the grid, a 1-bit occupancy copy of
 // the grid (no gain: the lanes are not limited by the grid's footprint), keeping hit lanes parked
 // until several have hit (slower: idle lanes), tiled ray orders (5 %).
