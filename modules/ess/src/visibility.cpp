@@ -1,6 +1,8 @@
 #include "ess/pk/visibility.hpp"
 
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <cmath>
 #include <set>
 
@@ -180,33 +182,333 @@ BitSet visibility3DReverse(const raycast::RayCaster& caster, const OccupiedIndex
   return seen;
 }
 
+namespace {
+
+constexpr auto kOcc = static_cast<std::uint8_t>(raycast::VoxelState::Occupied);
+
+// ---- The dense caster's traversal, replayed with a tie guard ----------------------------------
+//
+// raycast::DenseRayCaster (castRay's Amanatides-Woo walk) moves from voxel to voxel at the crossing
+// distances t0[a] + k td[a] of each axis a, computed by repeated additions, always across the
+// smallest one (on equal t the higher axis). Whenever the smallest crossing is more than kTieT
+// below the next one, the voxel it enters does not depend on the last bits of those additions, so
+// a walk that starts from crossings computed as t0 + k td (a few ulps from the repeated sums, far
+// below kTieT) visits exactly the caster's voxels. The walk gives up (the caller then casts with
+// raycast::DenseRayFan) where two crossings come closer than kTieT.
+constexpr double kTieT = 1e-9;  // m along the ray; the sums differ by < 1e-11 for rays < 1000 m
+
+// ray_caster.cpp's per-origin constants (Grid, Ray) for an origin inside the grid.
+struct DdaFrame {
+  const std::uint8_t* data;
+  long n[3], off[3], stride[3];
+  double res;
+  float of[3];  // the origin rounded to float, as the caster (OctoMap's point3d)
+  long ov[3];
+  double border[3][2];
+  DdaFrame(const raycast::StateGrid& grid, const Eigen::Vector3d& origin) {
+    const auto& ge = grid.geometry();
+    data = grid.data().data();
+    res = ge.resolution;
+    const double inv_res = 1.0 / res;
+    for (int a = 0; a < 3; ++a) {
+      n[a] = ge.size[a];
+      off[a] = std::lround(ge.origin[a] / res);
+      of[a] = static_cast<float>(origin[a]);
+      ov[a] = static_cast<long>(std::floor(of[a] * inv_res)) - off[a];
+      const double c = (static_cast<double>(ov[a] + off[a]) + 0.5) * res;
+      border[a][0] = c + static_cast<double>(-1 * res * 0.5);
+      border[a][1] = c + static_cast<double>(1 * res * 0.5);
+    }
+    stride[0] = 1;
+    stride[1] = n[0];
+    stride[2] = n[0] * n[1];
+  }
+  bool originInside() const {
+    for (int a = 0; a < 3; ++a)
+      if (ov[a] < 0 || ov[a] >= n[a]) return false;
+    return true;
+  }
+  long index(const long v[3]) const { return v[0] + v[1] * stride[1] + v[2] * stride[2]; }
+};
+
+// One ray's setup, as ray_caster.cpp's setup() computes it from DenseRayFan::cast's direction.
+struct DdaRay {
+  double d[3], t0[3], td[3];
+  int step[3];
+};
+
+bool ddaSetup(const DdaFrame& f, const Eigen::Vector3d& dir, DdaRay& r) {
+  const float fx = static_cast<float>(dir.x()), fy = static_cast<float>(dir.y()), fz = static_cast<float>(dir.z());
+  const float norm_sq = fx * fx + fy * fy + fz * fz;
+  const double norm = std::sqrt(static_cast<double>(norm_sq));
+  if (!(norm > 0.0)) return false;
+  const float fnorm = static_cast<float>(norm);
+  r.d[0] = fx / fnorm;
+  r.d[1] = fy / fnorm;
+  r.d[2] = fz / fnorm;
+  for (int a = 0; a < 3; ++a) {
+    if (r.d[a] != 0.0) {
+      const bool up = r.d[a] > 0.0;
+      r.step[a] = up ? 1 : -1;
+      r.t0[a] = (f.border[a][up] - f.of[a]) / r.d[a];
+      r.td[a] = f.res / std::fabs(r.d[a]);
+    } else {
+      r.step[a] = 0;
+      r.t0[a] = r.td[a] = std::numeric_limits<double>::max();
+    }
+  }
+  return true;
+}
+
+enum : long { kWalkTie = -1, kWalkResumeTie = -2, kWalkFar = -3 };
+
+// The caster's walk from the voxel it is in at distance `x` (every voxel before is known to be
+// free): the linear index of the first occupied voxel, or kWalkResumeTie (a crossing within kTieT
+// of x), kWalkTie (two crossings within kTieT, or the walk leaves the grid), kWalkFar (no occupied
+// voxel entered below t_end). `steps` counts the voxels entered.
+long ddaWalk(const DdaFrame& f, const DdaRay& r, double x, double t_end, std::size_t& steps) {
+  double tm[3];
+  long v[3];
+  for (int a = 0; a < 3; ++a) {
+    v[a] = f.ov[a];
+    tm[a] = r.t0[a];
+    if (r.step[a] == 0 || !(x > r.t0[a])) continue;
+    const long k = static_cast<long>(std::floor((x - r.t0[a]) / r.td[a])) + 1;  // crossings below x
+    const double prev = r.t0[a] + static_cast<double>(k - 1) * r.td[a];
+    tm[a] = r.t0[a] + static_cast<double>(k) * r.td[a];
+    if (!(prev < x - kTieT) || !(tm[a] > x + kTieT)) return kWalkResumeTie;
+    v[a] += r.step[a] * k;
+    if (v[a] < 0 || v[a] >= f.n[a]) return kWalkResumeTie;
+  }
+  long idx = f.index(v);
+  const long ss[3] = {r.step[0] * f.stride[0], r.step[1] * f.stride[1], r.step[2] * f.stride[2]};
+  const std::uint8_t* const data = f.data;
+  std::size_t n = 0;
+  for (;;) {
+    int dim;
+    double second;
+    if (tm[0] < tm[1]) {
+      if (tm[0] < tm[2]) {
+        dim = 0;
+        second = std::min(tm[1], tm[2]);
+      } else {
+        dim = 2;
+        second = tm[0];
+      }
+    } else if (tm[1] < tm[2]) {
+      dim = 1;
+      second = std::min(tm[0], tm[2]);
+    } else {
+      dim = 2;
+      second = tm[1];
+    }
+    if (!(second - tm[dim] > kTieT)) return steps += n, kWalkTie;
+    if (tm[dim] > t_end) return steps += n, kWalkFar;
+    tm[dim] += r.td[dim];
+    v[dim] += r.step[dim];
+    idx += ss[dim];
+    ++n;
+    if (v[dim] < 0 || v[dim] >= f.n[dim]) return steps += n, kWalkTie;
+    if (data[idx] & kOcc) return steps += n, idx;
+  }
+}
+
+// ---- A lower bound of the distance to the first occupied voxel, per direction -----------------
+//
+// A cube map around the origin (6 faces of N x N bins, u = a / |k|, v = b / |k| for the main
+// axis k) with a mip pyramid: every occupied voxel a ray from the origin can enter first (one with
+// a free face towards the origin) writes its distance from the origin into the bins its projection
+// (the projected corners of those faces, a convex polygon) can cover, at the pyramid level where
+// that is at most 4 x 4 cells; after a push-down, level 0 holds per bin the least such distance.
+// A ray whose direction lies in a bin enters no occupied voxel before that distance: at the
+// distance t where it enters one, its point lies on that voxel's face, so its direction is in the
+// face's projection and t is at least the voxel's distance.
+class DepthMap {
+ public:
+  static constexpr int kLog = 9, kN = 1 << kLog, kLevels = kLog + 1;
+
+  DepthMap() {
+    std::size_t total = 0;
+    for (int l = 0; l < kLevels; ++l) {
+      offset_[l] = total;
+      total += 6 * static_cast<std::size_t>(kN >> l) * static_cast<std::size_t>(kN >> l);
+    }
+    cells_.resize(total);
+  }
+  void reset() { std::fill(cells_.begin(), cells_.end(), std::numeric_limits<float>::infinity()); }
+
+  // Bin of coordinate u in [-1, 1] (clamped).
+  static int bin(double u) {
+    const double b = std::floor((u + 1.0) * (0.5 * kN));
+    return b < 0 ? 0 : b >= kN ? kN - 1 : static_cast<int>(b);
+  }
+  // Writes `depth` over the level-0 bins [i0, i1] x [j0, j1] of `face`.
+  void write(int face, int i0, int i1, int j0, int j1, float depth) {
+    int l = 0;
+    while (l < kLevels - 1 && ((i1 >> l) - (i0 >> l) > 3 || (j1 >> l) - (j0 >> l) > 3)) ++l;
+    const int nl = kN >> l;
+    float* base = cells_.data() + offset_[l] + static_cast<std::size_t>(face) * nl * nl;
+    for (int j = j0 >> l; j <= (j1 >> l); ++j)
+      for (int i = i0 >> l; i <= (i1 >> l); ++i) {
+        float& c = base[static_cast<std::size_t>(j) * nl + i];
+        if (depth < c) c = depth;
+      }
+  }
+  void writeFace(int face, float depth) { write(face, 0, kN - 1, 0, kN - 1, depth); }
+  void finish() {
+    for (int l = kLevels - 2; l >= 0; --l) {
+      const int nl = kN >> l;
+      for (int face = 0; face < 6; ++face) {
+        float* c = cells_.data() + offset_[l] + static_cast<std::size_t>(face) * nl * nl;
+        const float* p = cells_.data() + offset_[l + 1] + static_cast<std::size_t>(face) * (nl / 2) * (nl / 2);
+        for (int j = 0; j < nl; ++j)
+          for (int i = 0; i < nl; ++i) {
+            const float q = p[static_cast<std::size_t>(j >> 1) * (nl / 2) + (i >> 1)];
+            float& x = c[static_cast<std::size_t>(j) * nl + i];
+            if (q < x) x = q;
+          }
+      }
+    }
+  }
+  // Face of main axis k and sign s: 2k + (s > 0); its (u, v) axes are the other two, ascending.
+  float query(const double d[3]) const {
+    const double ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
+    int k, a, b;
+    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
+    else if (ay >= az) k = 1, a = 0, b = 2;
+    else k = 2, a = 0, b = 1;
+    const double z = std::fabs(d[k]);
+    const int face = 2 * k + (d[k] > 0 ? 1 : 0);
+    return cells_[offset_[0] + static_cast<std::size_t>(face) * kN * kN +
+                  static_cast<std::size_t>(bin(d[b] / z)) * kN + static_cast<std::size_t>(bin(d[a] / z))];
+  }
+
+ private:
+  std::size_t offset_[kLevels];
+  std::vector<float> cells_;
+};
+
+// Corners (bit 0: +x, bit 1: +y, bit 2: +z) of the faces in a face mask (bit 2a: -a, 2a+1: +a).
+constexpr std::uint8_t cornersOf(unsigned faces) {
+  std::uint8_t m = 0;
+  for (unsigned c = 0; c < 8; ++c)
+    for (unsigned a = 0; a < 3; ++a)
+      if ((faces >> (2 * a + ((c >> a) & 1u))) & 1u) m = static_cast<std::uint8_t>(m | (1u << c));
+  return m;
+}
+
+// Writes one box (relative to the origin: lo, hi) whose faces in `corners` can be entered first.
+// `reach`: a box straddling a cube face's base plane meets that face's pyramid only within this
+// distance of the origin (the pyramid holds no point farther than sqrt(3) |z| and |z| <= edge there).
+void rasterize(DepthMap& dm, const double lo[3], const double hi[3], std::uint8_t corners, float depth,
+               double dist, double reach) {
+  double q[8][3];
+  int nc = 0;
+  for (unsigned c = 0; c < 8; ++c)
+    if ((corners >> c) & 1u) {
+      q[nc][0] = (c & 1u) ? hi[0] : lo[0];
+      q[nc][1] = (c & 2u) ? hi[1] : lo[1];
+      q[nc][2] = (c & 4u) ? hi[2] : lo[2];
+      ++nc;
+    }
+  constexpr double kUv = 1e-9;  // slack of the projected rectangle (rounding of the projections)
+  // The common case: every corner well inside one face's pyramid (then so is the convex box part).
+  {
+    const double cx = lo[0] + hi[0], cy = lo[1] + hi[1], cz = lo[2] + hi[2];
+    const double ax = std::fabs(cx), ay = std::fabs(cy), az = std::fabs(cz);
+    int k, a, b;
+    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
+    else if (ay >= az) k = 1, a = 0, b = 2;
+    else k = 2, a = 0, b = 1;
+    const double s = (k == 0 ? cx : k == 1 ? cy : cz) > 0 ? 1.0 : -1.0;
+    double umin = 2, umax = -2, vmin = 2, vmax = -2;
+    bool inside = true;
+    for (int i = 0; i < nc && inside; ++i) {
+      const double z = s * q[i][k];
+      if (!(z > 0)) {
+        inside = false;
+        break;
+      }
+      const double u = q[i][a] / z, v = q[i][b] / z;
+      if (!(std::fabs(u) < 1 - 1e-7 && std::fabs(v) < 1 - 1e-7)) inside = false;
+      umin = std::min(umin, u);
+      umax = std::max(umax, u);
+      vmin = std::min(vmin, v);
+      vmax = std::max(vmax, v);
+    }
+    if (inside) {
+      dm.write(2 * k + (s > 0 ? 1 : 0), DepthMap::bin(umin - kUv), DepthMap::bin(umax + kUv), DepthMap::bin(vmin - kUv),
+               DepthMap::bin(vmax + kUv), depth);
+      return;
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    const int a = k == 0 ? 1 : 0, b = k == 2 ? 1 : 2;
+    for (int side = 0; side < 2; ++side) {
+      const double s = side ? 1.0 : -1.0;
+      int pos = 0;
+      double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
+      for (int i = 0; i < nc; ++i) {
+        const double z = s * q[i][k];
+        if (z > 0) {
+          ++pos;
+          umin = std::min(umin, q[i][a] / z);
+          umax = std::max(umax, q[i][a] / z);
+          vmin = std::min(vmin, q[i][b] / z);
+          vmax = std::max(vmax, q[i][b] / z);
+        }
+      }
+      if (pos == 0) continue;  // behind the face's base plane: outside its pyramid
+      if (pos < nc) {
+        if (dist <= reach) dm.writeFace(2 * k + side, depth);
+        continue;
+      }
+      if (umax < -1 - kUv || umin > 1 + kUv || vmax < -1 - kUv || vmin > 1 + kUv) continue;
+      dm.write(2 * k + side, DepthMap::bin(umin - kUv), DepthMap::bin(umax + kUv), DepthMap::bin(vmin - kUv),
+               DepthMap::bin(vmax + kUv), depth);
+    }
+  }
+}
+
+}  // namespace
+
 ExactVisibility::ExactVisibility(const raycast::StateGrid& grid, const OccupiedIndex& index)
     : grid_(grid), index_(index), free_faces_(index.size(), 0) {
   const auto& g = grid.geometry();
-  const auto occ = static_cast<std::uint8_t>(raycast::VoxelState::Occupied);
   const auto& data = grid.data();
-  for (std::size_t id = 0; id < index.size(); ++id) {
-    const Eigen::Vector3i& v = index.voxel(id);
+  const auto freeFaces = [&](const Eigen::Vector3i& v) {
     std::uint8_t bits = 0;
     for (int a = 0; a < 3; ++a)
       for (int side = 0; side < 2; ++side) {
         Eigen::Vector3i u = v;
         u[a] += side ? 1 : -1;
         // A neighbour outside the grid cannot be entered from: the traversal never comes back.
-        if (u[a] >= 0 && u[a] < g.size[a] && data[g.index(u)] != occ) bits |= static_cast<std::uint8_t>(1u << (2 * a + side));
+        if (u[a] >= 0 && u[a] < g.size[a] && data[g.index(u)] != kOcc) bits |= static_cast<std::uint8_t>(1u << (2 * a + side));
       }
-    free_faces_[id] = bits;
-  }
+    return bits;
+  };
+  for (std::size_t id = 0; id < index.size(); ++id) free_faces_[id] = freeFaces(index.voxel(id));
+  std::size_t lin = 0;
+  for (int k = 0; k < g.size.z(); ++k)
+    for (int j = 0; j < g.size.y(); ++j)
+      for (int i = 0; i < g.size.x(); ++i, ++lin) {
+        if (data[lin] != kOcc) continue;
+        const std::uint8_t f = freeFaces({i, j, k});
+        if (f) boundary_.push_back({i, j, k, f});
+      }
 }
 
 BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m, double max_range_m,
                                     ExactVisibilityStats* stats) const {
   const auto& g = grid_.geometry();
   const double r = g.resolution, a = 0.499 * r;
+  const DdaFrame frame(grid_, o);
   // An origin outside (or on the border of) the grid box: the traversal clips the ray to the box,
-  // which the face argument below does not cover; the reference answers.
+  // which the face argument below does not cover; an occupied origin voxel stops every ray at
+  // once. The reference answers.
   const Eigen::Vector3d box_lo = g.origin, box_hi = g.origin + g.size.cast<double>() * r;
-  if (!((o.array() > box_lo.array() + r).all() && (o.array() < box_hi.array() - r).all())) {
+  if (!((o.array() > box_lo.array() + r).all() && (o.array() < box_hi.array() - r).all()) || !frame.originInside() ||
+      grid_.data()[static_cast<std::size_t>(frame.index(frame.ov))] == kOcc) {
     const raycast::DenseRayCaster dense(grid_);
     BitSet ref = visibility3DReverse(dense, index_, o, min_range_m, max_range_m);
     if (stats) {
@@ -215,19 +517,50 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
     }
     return ref;
   }
-  const Eigen::Vector3i ov = g.voxelOf(o);
   const raycast::DenseRayFan fan(grid_, o);
   ExactVisibilityStats st;
   BitSet seen(index_.size());
   const auto& data = grid_.data();
-  const auto occ = static_cast<std::uint8_t>(raycast::VoxelState::Occupied);
   const Eigen::Vector3d inv_r = Eigen::Vector3d::Constant(1.0 / r);
   const Eigen::Vector3i size = g.size;
 
-  // Is the point o + t d (t < 1: before the sample point p = o + d) at least 1 % of a voxel
-  // inside an occupied voxel other than v? Then the traversal towards p, which follows the ray
-  // to within micrometres, is in that voxel there and cannot have entered v before (the ray
-  // enters the convex v once, and p lies in it): the ray is blocked.
+  // The depth bound from the float origin (the caster's), with margins far above the rounding of
+  // the projections and of the ray's length (the float direction's norm is 1 within 1e-6).
+  thread_local DepthMap dm;
+  dm.reset();
+  {
+    const double of[3] = {frame.of[0], frame.of[1], frame.of[2]};
+    const double reach = std::sqrt(3.0) * r * 1.01 + 1e-6;
+    const std::uint8_t* corner_table = nullptr;
+    static const auto table = [] {
+      std::array<std::uint8_t, 64> t{};
+      for (unsigned f = 0; f < 64; ++f) t[f] = cornersOf(f);
+      return t;
+    }();
+    corner_table = table.data();
+    for (const Boundary& b : boundary_) {
+      double lo[3], hi[3];
+      const std::int32_t vb[3] = {b.x, b.y, b.z};
+      std::uint8_t facing = 0;
+      double d2 = 0;
+      for (int ax = 0; ax < 3; ++ax) {
+        lo[ax] = static_cast<double>(vb[ax] + frame.off[ax]) * r - of[ax];
+        hi[ax] = lo[ax] + r;
+        // A face can be entered only by a ray that crosses its plane outwards-in.
+        if (lo[ax] >= -1e-6) facing |= static_cast<std::uint8_t>(1u << (2 * ax));
+        if (hi[ax] <= 1e-6) facing |= static_cast<std::uint8_t>(1u << (2 * ax + 1));
+        const double gap = lo[ax] > 0 ? lo[ax] : hi[ax] < 0 ? -hi[ax] : 0.0;
+        d2 += gap * gap;
+      }
+      const std::uint8_t entry = b.free_faces & facing;
+      if (!entry) continue;
+      const double dist = std::sqrt(d2);
+      rasterize(dm, lo, hi, corner_table[entry], static_cast<float>(dist * (1 - 1e-5) - 1e-5), dist, reach);
+      ++st.depth_writes;
+    }
+    dm.finish();
+  }
+
   const Eigen::Vector3d o_vox = (o - g.origin).cwiseProduct(inv_r);  // the origin in voxel units
   // Is the point o + t d (t < 1: before the sample point p = o + d; d_vox = d in voxel units) at
   // least 1 % of a voxel inside an occupied voxel other than v? Then the traversal towards p,
@@ -245,7 +578,7 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
       if (idx[ax] < 0 || idx[ax] >= size[ax]) return false;
     }
     if (idx[0] == v.x() && idx[1] == v.y() && idx[2] == v.z()) return false;
-    return data[(static_cast<std::size_t>(idx[2]) * size.y() + idx[1]) * size.x() + idx[0]] == occ;
+    return data[(static_cast<std::size_t>(idx[2]) * size.y() + idx[1]) * size.x() + idx[0]] == kOcc;
   };
   // Probes around the distance `hint_m` from the origin where another ray met an occupied voxel.
   const auto probe = [&](const Eigen::Vector3d& d, double len, double hint_m, const Eigen::Vector3i& v) {
@@ -256,29 +589,94 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
       if (blockedAt(d_vox, (hint_m + k * r) * inv_len, v)) return true;
     return false;
   };
+  // All 9 sample rays blocked at once: scaled by `lam` (< 1) about the origin, v's sample points
+  // form a cube of half-edge 0.499 r lam around o + lam (c - o); when that cube, grown by 1 % of a
+  // voxel, lies in occupied voxels other than v, each sample ray is (as in blockedAt) inside one
+  // of them before its sample point, and the traversal, at most micrometres off the ray, is in
+  // one of them there: every ray stops before v.
+  const auto coneBlocked = [&](const Eigen::Vector3d& c_vox, double lam, const Eigen::Vector3i& v) {
+    if (!(lam > 0.0 && lam < 0.999)) return false;
+    const double h = 0.499 * lam + 0.01;
+    int lo[3], hi[3];
+    for (int ax = 0; ax < 3; ++ax) {
+      const double x = o_vox[ax] + lam * (c_vox[ax] - o_vox[ax]);
+      lo[ax] = static_cast<int>(std::floor(x - h));
+      hi[ax] = static_cast<int>(std::floor(x + h));
+      if (lo[ax] < 0 || hi[ax] >= size[ax] || hi[ax] - lo[ax] > 1) return false;
+    }
+    for (int k = lo[2]; k <= hi[2]; ++k)
+      for (int j = lo[1]; j <= hi[1]; ++j)
+        for (int i = lo[0]; i <= hi[0]; ++i) {
+          if (i == v.x() && j == v.y() && k == v.z()) return false;
+          if (data[(static_cast<std::size_t>(k) * size.y() + j) * size.x() + i] != kOcc) return false;
+        }
+    return true;
+  };
+  // Where the segment o + t (q - o), t in [0, 1], runs through the box of voxel w: the middle of
+  // that stretch as a fraction of the segment, or -1 when it misses.
+  const auto midThrough = [&](const Eigen::Vector3d& q_vox, const long w[3]) {
+    double t_in = 0.0, t_out = 1.0;
+    for (int ax = 0; ax < 3; ++ax) {
+      const double dd = q_vox[ax] - o_vox[ax];
+      const double lo = static_cast<double>(w[ax]) - o_vox[ax], hi = lo + 1.0;
+      if (dd == 0.0) {
+        if (lo > 0.0 || hi < 0.0) return -1.0;
+        continue;
+      }
+      double t1 = lo / dd, t2 = hi / dd;
+      if (t1 > t2) std::swap(t1, t2);
+      t_in = std::max(t_in, t1);
+      t_out = std::min(t_out, t2);
+    }
+    return t_in < t_out ? 0.5 * (t_in + t_out) : -1.0;
+  };
+  // The cone test at the fractions where the ray to the centre runs through the middle of the
+  // blocker w: the middle of its stretch in w's box, and where it meets each of w's mid-planes.
+  const auto coneThrough = [&](const Eigen::Vector3d& c_vox, const long w[3], const Eigen::Vector3i& v) {
+    const double lam = midThrough(c_vox, w);
+    if (lam > 0.0 && coneBlocked(c_vox, lam, v)) return true;
+    for (int ax = 0; ax < 3; ++ax) {
+      const double dd = c_vox[ax] - o_vox[ax];
+      if (std::fabs(dd) < 1e-9) continue;
+      const double l = (static_cast<double>(w[ax]) + 0.5 - o_vox[ax]) / dd;
+      if (std::fabs(l - lam) > 1e-3 && coneBlocked(c_vox, l, v)) return true;
+    }
+    return false;
+  };
+  const auto decode = [&](long idx, long w[3]) {
+    w[0] = idx % size.x();
+    const long q = idx / size.x();
+    w[1] = q % size.y();
+    w[2] = q / size.y();
+  };
 
   double prev_hint = -1.0;  // where the previous voxel's rays were blocked, m
+  long prev_blocker[3] = {-1, -1, -1};  // the voxel that blocked them
+  bool have_blocker = false;
   for (std::size_t id = 0; id < index_.size(); ++id) {
     const Eigen::Vector3i& v = index_.voxel(id);
     const Eigen::Vector3d c = g.center(v);
     const double dist = (c - o).norm();  // as visibility3DReverse
     if (dist < min_range_m || dist > max_range_m) continue;
     ++st.in_range;
-    const bool at_origin = v == ov;
-    if (!at_origin) {
-      // A ray moving +x (some sample point has x above the origin's) enters by the -x face, etc.
-      std::uint8_t need = 0;
-      for (int ax = 0; ax < 3; ++ax) {
-        const double dc = c[ax] - o[ax];
-        if (dc > -0.5 * r) need |= static_cast<std::uint8_t>(1u << (2 * ax));
-        if (dc < 0.5 * r) need |= static_cast<std::uint8_t>(1u << (2 * ax + 1));
-      }
-      if ((free_faces_[id] & need) == 0) {
-        ++st.hidden_faces;
-        continue;
-      }
+    // A ray moving +x (some sample point has x above the origin's) enters by the -x face, etc.
+    std::uint8_t need = 0;
+    for (int ax = 0; ax < 3; ++ax) {
+      const double dc = c[ax] - o[ax];
+      if (dc > -0.5 * r) need |= static_cast<std::uint8_t>(1u << (2 * ax));
+      if (dc < 0.5 * r) need |= static_cast<std::uint8_t>(1u << (2 * ax + 1));
     }
-    bool visible = false;
+    if ((free_faces_[id] & need) == 0) {
+      ++st.hidden_faces;
+      continue;
+    }
+    const Eigen::Vector3d c_vox = (c - g.origin).cwiseProduct(inv_r);
+    // The previous voxel's blocker, where the ray to this centre runs through it.
+    if (have_blocker && coneThrough(c_vox, prev_blocker, v)) {
+      ++st.hidden_cone;
+      continue;
+    }
+    bool visible = false, cone_tried = false;
     double hint = prev_hint;
     const std::size_t casts0 = st.casts;
     // The set is the same whichever sample ray shows the voxel, so the likeliest go first. A ray
@@ -286,14 +684,10 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
     // face towards the origin on one axis and at the far side on the others is entered by that
     // face, so for each free face towards the origin (the axis the view runs most along first)
     // that corner goes first (a far floor voxel's centre ray passes through the floor before it,
-    // its far upper corner does not), then the centre, then the other corners. The voxel holding
-    // the origin keeps the reference's order and plain casts (there a sample point may coincide
-    // with the origin, where the reference stops).
+    // its far upper corner does not), then the centre, then the other corners.
     int order[9];
     int n_order = 0;
-    if (at_origin) {
-      for (int k = 0; k < 9; ++k) order[n_order++] = k;
-    } else {
+    {
       int near = 0;
       for (int ax = 0; ax < 3; ++ax)
         if (o[ax] > c[ax]) near |= 1 << ax;
@@ -318,7 +712,9 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
       add(0);
       for (int k = 1; k < 9; ++k) add(k);
     }
-    for (int k = 0; k < 9 && !visible; ++k) {
+    const long v_lin = static_cast<long>(g.index(v));
+    bool hidden = false;
+    for (int k = 0; k < 9 && !visible && !hidden; ++k) {
       const int s = order[k];
       const Eigen::Vector3d p = s == 0 ? c
                                        : Eigen::Vector3d(c + Eigen::Vector3d((s - 1) & 1 ? a : -a, (s - 1) & 2 ? a : -a,
@@ -326,21 +722,50 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
       const Eigen::Vector3d d = p - o;
       const double len = d.norm();
       if (len <= 0) break;
-      if (!at_origin && probe(d, len, hint, v)) {
+      if (probe(d, len, hint, v)) {
         ++st.proven_blocked;
         continue;
       }
-      const auto hit = fan.cast(d / len, len + r);
+      // As visibility3DReverse: cast towards p with range len + r (the caster's direction is d / len).
+      const Eigen::Vector3d dir = d / len;
       ++st.casts;
-      if (hit.kind != raycast::HitKind::Occupied) continue;
-      if (hit.voxel == v)
-        visible = true;
-      else
-        hint = hit.range_m;
+      long hit_lin = kWalkTie;
+      DdaRay ray;
+      if (ddaSetup(frame, dir, ray)) {
+        const double start = static_cast<double>(dm.query(ray.d));
+        hit_lin = ddaWalk(frame, ray, start > 0.0 ? start : 0.0, len + r, st.walk_steps);
+        if (hit_lin == kWalkResumeTie) hit_lin = ddaWalk(frame, ray, 0.0, len + r, st.walk_steps);
+      }
+      long w[3];
+      if (hit_lin >= 0) {
+        if (hit_lin == v_lin) {
+          visible = true;
+          break;
+        }
+        decode(hit_lin, w);
+      } else {
+        ++st.exact_casts;
+        const auto hit = fan.cast(dir, len + r);
+        if (hit.kind != raycast::HitKind::Occupied) continue;
+        if (hit.voxel == v) {
+          visible = true;
+          break;
+        }
+        for (int ax = 0; ax < 3; ++ax) w[ax] = hit.voxel[ax];
+      }
+      const Eigen::Vector3d wc = g.center(Eigen::Vector3i(static_cast<int>(w[0]), static_cast<int>(w[1]), static_cast<int>(w[2])));
+      hint = (wc - o).norm();
+      for (int ax = 0; ax < 3; ++ax) prev_blocker[ax] = w[ax];
+      have_blocker = true;
+      if (!cone_tried) {
+        cone_tried = true;
+        if (coneThrough(c_vox, w, v)) hidden = true;
+      }
     }
+    if (hidden) ++st.hidden_cone;
     prev_hint = visible ? -1.0 : hint;
-    if (visible) st.casts_visible += st.casts - casts0;
     if (visible) {
+      st.casts_visible += st.casts - casts0;
       seen.set(id);
       ++st.visible;
     }

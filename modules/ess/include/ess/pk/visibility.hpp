@@ -92,6 +92,10 @@ struct ExactVisibilityStats {
   std::size_t proven_blocked = 0; ///< rays skipped: they pass through the inside of a known occupied voxel
   std::size_t visible = 0;
   std::size_t casts_visible = 0;  ///< casts spent on voxels found visible
+  std::size_t hidden_cone = 0;    ///< hidden without further rays: all 9 sample rays pass inside occupied voxels
+  std::size_t walk_steps = 0;     ///< voxel steps of the casts (from where the depth bound starts them)
+  std::size_t exact_casts = 0;    ///< casts that met a possible tie and were cast by raycast::DenseRayFan
+  std::size_t depth_writes = 0;   ///< boxes written into the depth bound
 };
 
 /// The terrestrial scanner's exact voxel-to-SP visibility (Sec. 3.3.3) with the visible sets of
@@ -99,13 +103,25 @@ struct ExactVisibilityStats {
 ///  - a voxel whose faces towards the origin (those a ray to one of its sample points can enter
 ///    by) all touch occupied voxels is hidden without a ray: the traversal steps face by face and
 ///    stops at the first occupied voxel, so it can never enter it;
+///  - a voxel in the shadow of an occupied voxel met by an earlier ray is hidden without a ray
+///    when its 9 sample points, scaled towards the origin to where the ray to its centre runs
+///    through the middle of that blocker, fit (1 % of a voxel inside) in occupied voxels other
+///    than itself: each sample ray passes inside them before its sample point, and the traversal,
+///    micrometres off the ray, is in one of them there;
 ///  - a sample ray that passes through the inside (1 % of a voxel away from its faces) of an
-///    occupied voxel already hit by another ray, of this voxel or of the previous ones, is blocked
-///    without casting it: the traversal, which follows the ray to within micrometres, visits that
-///    voxel before this one;
-///  - the rays that remain are cast exactly as visibility3DReverse casts them (same origin,
-///    direction, range and traversal), with the per-origin setup done once (raycast::DenseRayFan).
-/// Precomputes each counted voxel's free faces once; visibleFrom() is const and thread-safe.
+///    occupied voxel already hit by another ray is blocked without casting it (the same argument);
+///  - the rays that remain are cast as visibility3DReverse casts them (same float origin,
+///    direction, range and traversal: castRay's crossings and tie rule), but each starts where a
+///    per-origin depth bound puts it: a cube map (6 x 512 x 512 bins, with a mip pyramid) holding
+///    per direction a lower bound of the distance to the first occupied voxel a ray can enter
+///    (each occupied voxel with a free face towards the origin writes its distance over the bins
+///    its projection covers), so the traversal resumes from the crossings t0 + k tdelta there
+///    instead of walking from the origin. Where two crossings come within 1e-9 m (a tie whose
+///    outcome depends on the last bits of the caster's repeated additions: origins on voxel
+///    faces, edges, corners), the ray is cast by raycast::DenseRayFan itself.
+/// Origins outside the grid box (or within a voxel of its border) or in an occupied voxel take
+/// visibility3DReverse. Precomputes each counted voxel's free faces and the grid's occupied voxels
+/// with a free face once; visibleFrom() is const and thread-safe (a per-thread depth map, 8 MB).
 class ExactVisibility {
  public:
   ExactVisibility(const raycast::StateGrid& grid, const OccupiedIndex& index);
@@ -113,9 +129,15 @@ class ExactVisibility {
                      ExactVisibilityStats* stats = nullptr) const;
 
  private:
+  /// An occupied voxel with a free face neighbour in the grid (one that a traversal can enter).
+  struct Boundary {
+    std::int32_t x, y, z;
+    std::uint8_t free_faces;  ///< bit 2a (-a face) and 2a+1 (+a face): the neighbour there is free
+  };
   const raycast::StateGrid& grid_;
   const OccupiedIndex& index_;
   std::vector<std::uint8_t> free_faces_;  ///< per id: bit 2a (-a face) and 2a+1 (+a face) not occupied
+  std::vector<Boundary> boundary_;        ///< every occupied voxel of the grid with a free face
 };
 
 }  // namespace ess::pk
