@@ -185,6 +185,7 @@ BitSet visibility3DReverse(const raycast::RayCaster& caster, const OccupiedIndex
 namespace {
 
 constexpr auto kOcc = static_cast<std::uint8_t>(raycast::VoxelState::Occupied);
+constexpr int kBrick = 1;  // edge (voxels) of the bricks the depth bound is written by
 
 // ---- The dense caster's traversal, replayed with a tie guard ----------------------------------
 //
@@ -262,11 +263,20 @@ bool ddaSetup(const DdaFrame& f, const Eigen::Vector3d& dir, DdaRay& r) {
 
 enum : long { kWalkTie = -1, kWalkResumeTie = -2, kWalkFar = -3 };
 
+constexpr unsigned kJumpMin = 4;  // jump where the free cube reaches at least 3 voxels around
+
 // The caster's walk from the voxel it is in at distance `x` (every voxel before is known to be
 // free): the linear index of the first occupied voxel, or kWalkResumeTie (a crossing within kTieT
 // of x), kWalkTie (two crossings within kTieT, or the walk leaves the grid), kWalkFar (no occupied
-// voxel entered below t_end). `steps` counts the voxels entered.
-long ddaWalk(const DdaFrame& f, const DdaRay& r, double x, double t_end, std::size_t& steps) {
+// voxel entered below t_end). `steps` counts the voxel steps and jumps.
+//
+// `dist` holds per voxel 0 when it is occupied, else its chessboard distance D (capped at 255) to
+// the nearest occupied voxel: every voxel within D - 1 steps on each axis is free, so where D is
+// at least kJumpMin the walk moves to the crossings just before it leaves that cube (each axis
+// advanced by the crossings below, computed as tm + m td and checked to be kTieT clear of the
+// jump point: the caster, whose sums differ by a few ulps, is in the same voxel there, having
+// passed only voxels of the cube).
+long ddaWalk(const DdaFrame& f, const std::uint8_t* dist, const DdaRay& r, double x, double t_end, std::size_t& steps) {
   double tm[3];
   long v[3];
   for (int a = 0; a < 3; ++a) {
@@ -282,9 +292,40 @@ long ddaWalk(const DdaFrame& f, const DdaRay& r, double x, double t_end, std::si
   }
   long idx = f.index(v);
   const long ss[3] = {r.step[0] * f.stride[0], r.step[1] * f.stride[1], r.step[2] * f.stride[2]};
-  const std::uint8_t* const data = f.data;
   std::size_t n = 0;
+  unsigned here = dist[idx];  // the current voxel's distance (it is free)
   for (;;) {
+    if (here >= kJumpMin) {
+      // Leave the cube of free voxels around v just before its border.
+      const double span = static_cast<double>(here - 1);
+      const double xe = std::min(tm[0] + span * r.td[0], std::min(tm[1] + span * r.td[1], tm[2] + span * r.td[2])) - 4 * kTieT;
+      if (xe < t_end) {
+        long m[3];
+        bool ok = true;
+        for (int a = 0; a < 3 && ok; ++a) {
+          m[a] = 0;
+          if (r.step[a] == 0 || !(xe > tm[a])) {
+            ok = r.step[a] == 0 || tm[a] > xe + kTieT;
+            continue;
+          }
+          m[a] = static_cast<long>(std::ceil((xe - tm[a]) / r.td[a]));  // crossings at or above tm below xe
+          const double last = tm[a] + static_cast<double>(m[a] - 1) * r.td[a];
+          const double next = tm[a] + static_cast<double>(m[a]) * r.td[a];
+          ok = last < xe - kTieT && next > xe + kTieT && m[a] < static_cast<long>(here);
+        }
+        if (ok && (m[0] | m[1] | m[2])) {
+          for (int a = 0; a < 3; ++a) {
+            if (!m[a]) continue;
+            tm[a] += static_cast<double>(m[a]) * r.td[a];
+            v[a] += r.step[a] * m[a];
+            idx += ss[a] * m[a];
+          }
+          ++n;
+          here = dist[idx];
+          continue;
+        }
+      }
+    }
     int dim;
     double second;
     if (tm[0] < tm[1]) {
@@ -309,8 +350,56 @@ long ddaWalk(const DdaFrame& f, const DdaRay& r, double x, double t_end, std::si
     idx += ss[dim];
     ++n;
     if (v[dim] < 0 || v[dim] >= f.n[dim]) return steps += n, kWalkTie;
-    if (data[idx] & kOcc) return steps += n, idx;
+    here = dist[idx];
+    if (here == 0) return steps += n, idx;
   }
+}
+
+// Chessboard distance transform of the occupied voxels (two chamfer passes over the
+// 26-neighbourhood with unit weights, exact for this metric): 0 where occupied, else the
+// distance in voxels to the nearest occupied voxel, capped at 255.
+std::vector<std::uint8_t> chessboardDistance(const raycast::StateGrid& grid) {
+  const auto& ge = grid.geometry();
+  const long nx = ge.size[0], ny = ge.size[1], nz = ge.size[2];
+  const auto& d = grid.data();
+  std::vector<std::uint8_t> out(d.size());
+  for (std::size_t i = 0; i < d.size(); ++i) out[i] = (d[i] & kOcc) ? 0 : 255;
+  const long sy = nx, sz = nx * ny;
+  for (int pass = 0; pass < 2; ++pass) {
+    const long dir = pass == 0 ? 1 : -1;
+    for (long zi = 0; zi < nz; ++zi) {
+      const long z = pass == 0 ? zi : nz - 1 - zi;
+      for (long yi = 0; yi < ny; ++yi) {
+        const long y = pass == 0 ? yi : ny - 1 - yi;
+        // The causal neighbours: the 9 of the previous plane, the 3 of the previous row, the
+        // previous voxel of this row (in the pass's direction).
+        const std::uint8_t* rows[4];
+        int nr = 0;
+        const long pz = z - dir, py = y - dir;
+        if (pz >= 0 && pz < nz)
+          for (long dy = -1; dy <= 1; ++dy)
+            if (y + dy >= 0 && y + dy < ny) rows[nr++] = out.data() + pz * sz + (y + dy) * sy;
+        if (py >= 0 && py < ny) rows[nr++] = out.data() + z * sz + py * sy;
+        std::uint8_t* row = out.data() + z * sz + y * sy;
+        for (long xi = 0; xi < nx; ++xi) {
+          const long x = pass == 0 ? xi : nx - 1 - xi;
+          if (row[x] == 0) continue;
+          unsigned m = row[x];
+          for (int k = 0; k < nr; ++k) {
+            const std::uint8_t* q = rows[k];
+            unsigned w = q[x];
+            if (x > 0) w = std::min<unsigned>(w, q[x - 1]);
+            if (x + 1 < nx) w = std::min<unsigned>(w, q[x + 1]);
+            m = std::min(m, w + 1);
+          }
+          const long px = x - dir;
+          if (px >= 0 && px < nx) m = std::min<unsigned>(m, row[px] + 1u);
+          row[x] = static_cast<std::uint8_t>(std::min(m, 255u));
+        }
+      }
+    }
+  }
+  return out;
 }
 
 // ---- A lower bound of the distance to the first occupied voxel, per direction -----------------
@@ -402,6 +491,32 @@ constexpr std::uint8_t cornersOf(unsigned faces) {
 // distance of the origin (the pyramid holds no point farther than sqrt(3) |z| and |z| <= edge there).
 void rasterize(DepthMap& dm, const double lo[3], const double hi[3], std::uint8_t corners, float depth,
                double dist, double reach) {
+  constexpr double kUv = 1e-9;  // slack of the projected rectangle (rounding of the projections)
+  // The common case: the whole box well inside one face's pyramid (z > 0 over it); there u = q_a / z
+  // is least at q_a = lo_a (at the z end that makes lo_a / z least) and greatest at q_a = hi_a.
+  {
+    const double cx = lo[0] + hi[0], cy = lo[1] + hi[1], cz = lo[2] + hi[2];
+    const double ax = std::fabs(cx), ay = std::fabs(cy), az = std::fabs(cz);
+    int k, a, b;
+    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
+    else if (ay >= az) k = 1, a = 0, b = 2;
+    else k = 2, a = 0, b = 1;
+    const bool up = (k == 0 ? cx : k == 1 ? cy : cz) > 0;
+    const double zlo = up ? lo[k] : -hi[k], zhi = up ? hi[k] : -lo[k];
+    if (zlo > 0) {
+      const double i1 = 1.0 / zlo, i2 = 1.0 / zhi;
+      const double umin = std::min(lo[a] * i1, lo[a] * i2), umax = std::max(hi[a] * i1, hi[a] * i2);
+      const double vmin = std::min(lo[b] * i1, lo[b] * i2), vmax = std::max(hi[b] * i1, hi[b] * i2);
+      constexpr double kIn = 1 - 1e-7;
+      if (umin > -kIn && umax < kIn && vmin > -kIn && vmax < kIn) {
+        dm.write(2 * k + (up ? 1 : 0), DepthMap::bin(umin - kUv), DepthMap::bin(umax + kUv), DepthMap::bin(vmin - kUv),
+                 DepthMap::bin(vmax + kUv), depth);
+        return;
+      }
+    }
+  }
+  // Otherwise each face: the corners of the faces that can be entered, projected where all lie in
+  // front of its base plane; a part behind it means the box straddles that plane.
   double q[8][3];
   int nc = 0;
   for (unsigned c = 0; c < 8; ++c)
@@ -411,37 +526,6 @@ void rasterize(DepthMap& dm, const double lo[3], const double hi[3], std::uint8_
       q[nc][2] = (c & 4u) ? hi[2] : lo[2];
       ++nc;
     }
-  constexpr double kUv = 1e-9;  // slack of the projected rectangle (rounding of the projections)
-  // The common case: every corner well inside one face's pyramid (then so is the convex box part).
-  {
-    const double cx = lo[0] + hi[0], cy = lo[1] + hi[1], cz = lo[2] + hi[2];
-    const double ax = std::fabs(cx), ay = std::fabs(cy), az = std::fabs(cz);
-    int k, a, b;
-    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
-    else if (ay >= az) k = 1, a = 0, b = 2;
-    else k = 2, a = 0, b = 1;
-    const double s = (k == 0 ? cx : k == 1 ? cy : cz) > 0 ? 1.0 : -1.0;
-    double umin = 2, umax = -2, vmin = 2, vmax = -2;
-    bool inside = true;
-    for (int i = 0; i < nc && inside; ++i) {
-      const double z = s * q[i][k];
-      if (!(z > 0)) {
-        inside = false;
-        break;
-      }
-      const double u = q[i][a] / z, v = q[i][b] / z;
-      if (!(std::fabs(u) < 1 - 1e-7 && std::fabs(v) < 1 - 1e-7)) inside = false;
-      umin = std::min(umin, u);
-      umax = std::max(umax, u);
-      vmin = std::min(vmin, v);
-      vmax = std::max(vmax, v);
-    }
-    if (inside) {
-      dm.write(2 * k + (s > 0 ? 1 : 0), DepthMap::bin(umin - kUv), DepthMap::bin(umax + kUv), DepthMap::bin(vmin - kUv),
-               DepthMap::bin(vmax + kUv), depth);
-      return;
-    }
-  }
   for (int k = 0; k < 3; ++k) {
     const int a = k == 0 ? 1 : 0, b = k == 2 ? 1 : 2;
     for (int side = 0; side < 2; ++side) {
@@ -473,7 +557,7 @@ void rasterize(DepthMap& dm, const double lo[3], const double hi[3], std::uint8_
 }  // namespace
 
 ExactVisibility::ExactVisibility(const raycast::StateGrid& grid, const OccupiedIndex& index)
-    : grid_(grid), index_(index), free_faces_(index.size(), 0) {
+    : grid_(grid), index_(index), free_faces_(index.size(), 0), dist_(chessboardDistance(grid)) {
   const auto& g = grid.geometry();
   const auto& data = grid.data();
   const auto freeFaces = [&](const Eigen::Vector3i& v) {
@@ -488,13 +572,30 @@ ExactVisibility::ExactVisibility(const raycast::StateGrid& grid, const OccupiedI
     return bits;
   };
   for (std::size_t id = 0; id < index.size(); ++id) free_faces_[id] = freeFaces(index.voxel(id));
+  // The occupied voxels with a free face, gathered in bricks of kBrick^3 voxels: per brick the
+  // box around them and the union of their free faces.
+  const int bx = (g.size.x() + kBrick - 1) / kBrick, by = (g.size.y() + kBrick - 1) / kBrick;
+  const int bz = (g.size.z() + kBrick - 1) / kBrick;
+  std::vector<std::int32_t> slot(static_cast<std::size_t>(bx) * by * bz, -1);
   std::size_t lin = 0;
   for (int k = 0; k < g.size.z(); ++k)
     for (int j = 0; j < g.size.y(); ++j)
       for (int i = 0; i < g.size.x(); ++i, ++lin) {
         if (data[lin] != kOcc) continue;
         const std::uint8_t f = freeFaces({i, j, k});
-        if (f) boundary_.push_back({i, j, k, f});
+        if (!f) continue;
+        std::int32_t& sl = slot[(static_cast<std::size_t>(k / kBrick) * by + j / kBrick) * bx + i / kBrick];
+        if (sl < 0) {
+          sl = static_cast<std::int32_t>(boundary_.size());
+          boundary_.push_back({{i, j, k}, {i, j, k}, 0});
+        }
+        Boundary& b = boundary_[static_cast<std::size_t>(sl)];
+        const int v[3] = {i, j, k};
+        for (int a = 0; a < 3; ++a) {
+          b.lo[a] = std::min(b.lo[a], v[a]);
+          b.hi[a] = std::max(b.hi[a], v[a]);
+        }
+        b.free_faces |= f;
       }
 }
 
@@ -540,22 +641,23 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
     corner_table = table.data();
     for (const Boundary& b : boundary_) {
       double lo[3], hi[3];
-      const std::int32_t vb[3] = {b.x, b.y, b.z};
       std::uint8_t facing = 0;
       double d2 = 0;
       for (int ax = 0; ax < 3; ++ax) {
-        lo[ax] = static_cast<double>(vb[ax] + frame.off[ax]) * r - of[ax];
-        hi[ax] = lo[ax] + r;
-        // A face can be entered only by a ray that crosses its plane outwards-in.
-        if (lo[ax] >= -1e-6) facing |= static_cast<std::uint8_t>(1u << (2 * ax));
-        if (hi[ax] <= 1e-6) facing |= static_cast<std::uint8_t>(1u << (2 * ax + 1));
+        lo[ax] = static_cast<double>(b.lo[ax] + frame.off[ax]) * r - of[ax];
+        hi[ax] = static_cast<double>(b.hi[ax] + 1 + frame.off[ax]) * r - of[ax];
+        // A face can be entered only by a ray that crosses its plane outwards-in: a -a face of
+        // some voxel of the brick when the origin is below the highest such plane, etc.
+        if (hi[ax] - r >= -1e-6) facing |= static_cast<std::uint8_t>(1u << (2 * ax));
+        if (lo[ax] + r <= 1e-6) facing |= static_cast<std::uint8_t>(1u << (2 * ax + 1));
         const double gap = lo[ax] > 0 ? lo[ax] : hi[ax] < 0 ? -hi[ax] : 0.0;
         d2 += gap * gap;
       }
       const std::uint8_t entry = b.free_faces & facing;
       if (!entry) continue;
       const double dist = std::sqrt(d2);
-      rasterize(dm, lo, hi, corner_table[entry], static_cast<float>(dist * (1 - 1e-5) - 1e-5), dist, reach);
+      rasterize(dm, lo, hi, kBrick == 1 ? corner_table[entry] : std::uint8_t{0xff},
+                static_cast<float>(dist * (1 - 1e-5) - 1e-5), dist, reach * kBrick);
       ++st.depth_writes;
     }
     dm.finish();
@@ -632,9 +734,15 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
   };
   // The cone test at the fractions where the ray to the centre runs through the middle of the
   // blocker w: the middle of its stretch in w's box, and where it meets each of w's mid-planes.
-  const auto coneThrough = [&](const Eigen::Vector3d& c_vox, const long w[3], const Eigen::Vector3i& v) {
+  const auto coneThrough = [&](const Eigen::Vector3d& c_vox, const long w[3], const Eigen::Vector3i& v, double hint_m,
+                               double dist_c) {
     const double lam = midThrough(c_vox, w);
     if (lam > 0.0 && coneBlocked(c_vox, lam, v)) return true;
+    // Where another ray met the blocker's surface (the ray to the centre may pass through a
+    // neighbour of w in the same solid).
+    if (hint_m > 0.0)
+      for (const double k : {0.0, 0.4, -0.4})
+        if (coneBlocked(c_vox, (hint_m + k * r) / dist_c, v)) return true;
     for (int ax = 0; ax < 3; ++ax) {
       const double dd = c_vox[ax] - o_vox[ax];
       if (std::fabs(dd) < 1e-9) continue;
@@ -672,7 +780,7 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
     }
     const Eigen::Vector3d c_vox = (c - g.origin).cwiseProduct(inv_r);
     // The previous voxel's blocker, where the ray to this centre runs through it.
-    if (have_blocker && coneThrough(c_vox, prev_blocker, v)) {
+    if (have_blocker && prev_hint > 0.0 && coneThrough(c_vox, prev_blocker, v, prev_hint, dist)) {
       ++st.hidden_cone;
       continue;
     }
@@ -733,8 +841,8 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
       DdaRay ray;
       if (ddaSetup(frame, dir, ray)) {
         const double start = static_cast<double>(dm.query(ray.d));
-        hit_lin = ddaWalk(frame, ray, start > 0.0 ? start : 0.0, len + r, st.walk_steps);
-        if (hit_lin == kWalkResumeTie) hit_lin = ddaWalk(frame, ray, 0.0, len + r, st.walk_steps);
+        hit_lin = ddaWalk(frame, dist_.data(), ray, start > 0.0 ? start : 0.0, len + r, st.walk_steps);
+        if (hit_lin == kWalkResumeTie) hit_lin = ddaWalk(frame, dist_.data(), ray, 0.0, len + r, st.walk_steps);
       }
       long w[3];
       if (hit_lin >= 0) {
@@ -759,7 +867,7 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
       have_blocker = true;
       if (!cone_tried) {
         cone_tried = true;
-        if (coneThrough(c_vox, w, v)) hidden = true;
+        if (coneThrough(c_vox, w, v, hint, dist)) hidden = true;
       }
     }
     if (hidden) ++st.hidden_cone;

@@ -129,15 +129,17 @@ class ExactVisibility {
                      ExactVisibilityStats* stats = nullptr) const;
 
  private:
-  /// An occupied voxel with a free face neighbour in the grid (one that a traversal can enter).
+  /// The occupied voxels with a free face neighbour in the grid (those a traversal can enter) of
+  /// one brick of the grid: the voxel box around them and the union of their free faces.
   struct Boundary {
-    std::int32_t x, y, z;
-    std::uint8_t free_faces;  ///< bit 2a (-a face) and 2a+1 (+a face): the neighbour there is free
+    std::int32_t lo[3], hi[3];  ///< voxel indices, inclusive
+    std::uint8_t free_faces;    ///< bit 2a (-a face) and 2a+1 (+a face)
   };
   const raycast::StateGrid& grid_;
   const OccupiedIndex& index_;
   std::vector<std::uint8_t> free_faces_;  ///< per id: bit 2a (-a face) and 2a+1 (+a face) not occupied
   std::vector<Boundary> boundary_;        ///< every occupied voxel of the grid with a free face
+  std::vector<std::uint8_t> dist_;        ///< per voxel: 0 occupied, else chessboard distance to one (<= 255)
 };
 
 }  // namespace ess::pk
