@@ -373,19 +373,22 @@ TEST(Visibility3D, FastExactEqualsTheReferenceBitForBit) {
       total.casts += st.casts;
       total.in_range += st.in_range;
       total.hidden_cone += st.hidden_cone;
+      total.hidden_cover += st.hidden_cover;
       total.exact_casts += st.exact_casts;
       total.walk_steps += st.walk_steps;
       total.visible += st.visible;
     }
   }
-  std::printf("in_range %zu hidden_faces %zu hidden_cone %zu proven_blocked %zu casts %zu exact_casts %zu walk_steps %zu visible %zu\n",
-              total.in_range, total.hidden_faces, total.hidden_cone, total.proven_blocked, total.casts, total.exact_casts,
+  std::printf("in_range %zu hidden_faces %zu hidden_cover %zu hidden_cone %zu proven_blocked %zu casts %zu exact_casts %zu walk_steps %zu visible %zu\n",
+              total.in_range, total.hidden_faces, total.hidden_cover, total.hidden_cone, total.proven_blocked, total.casts, total.exact_casts,
               total.walk_steps, total.visible);
-  // ... and it does save work: hidden faces and shadowed voxels are found without casting, the
+  // ... and it does save work: hidden faces and shadowed voxels (by the cover bound, by the cone
+  // test) are found without casting, the
   // casts start where the depth bound puts them (a few voxels before their hit instead of at the
   // origin, in a room some 30 voxels across), and the traversal ties the origins on voxel faces,
   // edges and corners meet go to the dense caster, rarely.
   EXPECT_GT(total.hidden_faces, 0u);
+  EXPECT_GT(total.hidden_cover, 0u);
   EXPECT_GT(total.hidden_cone, 0u);
   EXPECT_GT(total.proven_blocked, 0u);
   EXPECT_LT(total.casts, 3 * total.in_range);

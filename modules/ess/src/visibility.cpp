@@ -235,6 +235,7 @@ struct DdaFrame {
 // One ray's setup, as ray_caster.cpp's setup() computes it from DenseRayFan::cast's direction.
 struct DdaRay {
   double d[3], t0[3], td[3];
+  double inv_td[3];  // 1 / td, to count crossings (the counts are checked against the crossings)
   int step[3];
 };
 
@@ -248,14 +249,19 @@ bool ddaSetup(const DdaFrame& f, const Eigen::Vector3d& dir, DdaRay& r) {
   r.d[1] = fy / fnorm;
   r.d[2] = fz / fnorm;
   for (int a = 0; a < 3; ++a) {
+    // castRay's tMax = (border - origin) / direction and tDelta = res / |direction|, here through
+    // one reciprocal: within 2 ulps of the caster's, far below kTieT.
     if (r.d[a] != 0.0) {
       const bool up = r.d[a] > 0.0;
+      const double inv = 1.0 / r.d[a];
       r.step[a] = up ? 1 : -1;
-      r.t0[a] = (f.border[a][up] - f.of[a]) / r.d[a];
-      r.td[a] = f.res / std::fabs(r.d[a]);
+      r.t0[a] = (f.border[a][up] - f.of[a]) * inv;
+      r.td[a] = f.res * std::fabs(inv);
+      r.inv_td[a] = std::fabs(r.d[a]) / f.res;
     } else {
       r.step[a] = 0;
       r.t0[a] = r.td[a] = std::numeric_limits<double>::max();
+      r.inv_td[a] = 0.0;
     }
   }
   return true;
@@ -283,7 +289,7 @@ long ddaWalk(const DdaFrame& f, const std::uint8_t* dist, const DdaRay& r, doubl
     v[a] = f.ov[a];
     tm[a] = r.t0[a];
     if (r.step[a] == 0 || !(x > r.t0[a])) continue;
-    const long k = static_cast<long>(std::floor((x - r.t0[a]) / r.td[a])) + 1;  // crossings below x
+    const long k = static_cast<long>(std::floor((x - r.t0[a]) * r.inv_td[a])) + 1;  // crossings below x
     const double prev = r.t0[a] + static_cast<double>(k - 1) * r.td[a];
     tm[a] = r.t0[a] + static_cast<double>(k) * r.td[a];
     if (!(prev < x - kTieT) || !(tm[a] > x + kTieT)) return kWalkResumeTie;
@@ -308,7 +314,7 @@ long ddaWalk(const DdaFrame& f, const std::uint8_t* dist, const DdaRay& r, doubl
             ok = r.step[a] == 0 || tm[a] > xe + kTieT;
             continue;
           }
-          m[a] = static_cast<long>(std::ceil((xe - tm[a]) / r.td[a]));  // crossings at or above tm below xe
+          m[a] = static_cast<long>(std::ceil((xe - tm[a]) * r.inv_td[a]));  // crossings at or above tm below xe
           const double last = tm[a] + static_cast<double>(m[a] - 1) * r.td[a];
           const double next = tm[a] + static_cast<double>(m[a]) * r.td[a];
           ok = last < xe - kTieT && next > xe + kTieT && m[a] < static_cast<long>(here);
@@ -466,14 +472,101 @@ class DepthMap {
     if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
     else if (ay >= az) k = 1, a = 0, b = 2;
     else k = 2, a = 0, b = 1;
-    const double z = std::fabs(d[k]);
+    const double inv = 1.0 / std::fabs(d[k]);
     const int face = 2 * k + (d[k] > 0 ? 1 : 0);
     return cells_[offset_[0] + static_cast<std::size_t>(face) * kN * kN +
-                  static_cast<std::size_t>(bin(d[b] / z)) * kN + static_cast<std::size_t>(bin(d[a] / z))];
+                  static_cast<std::size_t>(bin(d[b] * inv)) * kN + static_cast<std::size_t>(bin(d[a] * inv))];
   }
 
  private:
   std::size_t offset_[kLevels];
+  std::vector<float> cells_;
+};
+
+// ---- An upper bound of the distance by which a ray surely meets an occupied voxel --------------
+//
+// The same cube map (level 0 only): every box of occupied voxels (the grid's occupied voxels
+// merged greedily into boxes) writes, over the bins whose directions all meet its near face (the
+// face towards the origin on a cube face's axis), shrunk to 1 % of a voxel inside the box, the
+// largest distance at which they meet it. A ray whose direction lies in such a bin passes 1 % of
+// a voxel inside occupied voxels by that distance; the traversal, micrometres off the ray, is in
+// one of them there.
+class CoverMap {
+ public:
+  static constexpr int kN = DepthMap::kN;
+  CoverMap() : cells_(6 * static_cast<std::size_t>(kN) * kN) {}
+  void reset() { std::fill(cells_.begin(), cells_.end(), std::numeric_limits<float>::infinity()); }
+  // The box [lo, hi] (relative to the origin, m), shrunk by mu, on every cube face it lies in front
+  // of; `add` is added to each written distance.
+  void write(const double lo[3], const double hi[3], double mu, double add) {
+    for (int k = 0; k < 3; ++k) {
+      const int a = k == 0 ? 1 : 0, b = k == 2 ? 1 : 2;
+      for (int side = 0; side < 2; ++side) {
+        const double z = (side ? lo[k] : -hi[k]) + mu;  // the shrunk near face's distance along the axis
+        if (!(z > mu)) continue;
+        const double inv = 1.0 / z;
+        const double u0 = (lo[a] + mu) * inv, u1 = (hi[a] - mu) * inv;
+        const double v0 = (lo[b] + mu) * inv, v1 = (hi[b] - mu) * inv;
+        // Bins entirely inside [u0, u1] x [v0, v1].
+        const int i0 = std::max(0, static_cast<int>(std::ceil((u0 + 1.0) * (0.5 * kN) + 1e-7)));
+        const int i1 = std::min(kN, static_cast<int>(std::floor((u1 + 1.0) * (0.5 * kN) - 1e-7)));
+        const int j0 = std::max(0, static_cast<int>(std::ceil((v0 + 1.0) * (0.5 * kN) + 1e-7)));
+        const int j1 = std::min(kN, static_cast<int>(std::floor((v1 + 1.0) * (0.5 * kN) - 1e-7)));
+        if (i0 >= i1 || j0 >= j1) continue;
+        float* face = cells_.data() + static_cast<std::size_t>(2 * k + side) * kN * kN;
+        const double step = 2.0 / kN, z2 = z * z;
+        for (int j = j0; j < j1; ++j) {
+          const double ve = std::max(std::fabs(j * step - 1.0), std::fabs((j + 1) * step - 1.0));
+          const double base = 1.0 + ve * ve;
+          float* row = face + static_cast<std::size_t>(j) * kN;
+          for (int i = i0; i < i1; ++i) {
+            const double ue = std::max(std::fabs(i * step - 1.0), std::fabs((i + 1) * step - 1.0));
+            const float c = static_cast<float>(std::sqrt(z2 * (base + ue * ue)) * (1 + 1e-6) + add);
+            if (c < row[i]) row[i] = c;
+          }
+        }
+      }
+    }
+  }
+  // The largest bound over the bins the directions to the points within `half` of `dc` (per
+  // axis; relative to the origin) can lie in, when those are at most 3 x 3 bins of one face;
+  // else NaN.
+  float boxBound(const double dc[3], double half) const {
+    const double ax = std::fabs(dc[0]), ay = std::fabs(dc[1]), az = std::fabs(dc[2]);
+    int k, a, b;
+    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
+    else if (ay >= az) k = 1, a = 0, b = 2;
+    else k = 2, a = 0, b = 1;
+    const double z = std::fabs(dc[k]);
+    if (!(z > 2 * half)) return std::numeric_limits<float>::quiet_NaN();
+    const double i1 = 1.0 / (z - half), i2 = 1.0 / (z + half);
+    const double ua = dc[a] - half, ub = dc[a] + half, va = dc[b] - half, vb = dc[b] + half;
+    const double umin = std::min(ua * i1, ua * i2), umax = std::max(ub * i1, ub * i2);
+    const double vmin = std::min(va * i1, va * i2), vmax = std::max(vb * i1, vb * i2);
+    if (!(umin > -1 && umax < 1 && vmin > -1 && vmax < 1)) return std::numeric_limits<float>::quiet_NaN();
+    const int bi0 = DepthMap::bin(umin - 1e-9), bi1 = DepthMap::bin(umax + 1e-9);
+    const int bj0 = DepthMap::bin(vmin - 1e-9), bj1 = DepthMap::bin(vmax + 1e-9);
+    if (bi1 - bi0 > 2 || bj1 - bj0 > 2) return std::numeric_limits<float>::quiet_NaN();
+    const float* face = cells_.data() + static_cast<std::size_t>(2 * k + (dc[k] > 0 ? 1 : 0)) * kN * kN;
+    float m = 0;
+    for (int j = bj0; j <= bj1; ++j)
+      for (int i = bi0; i <= bi1; ++i) m = std::max(m, face[static_cast<std::size_t>(j) * kN + i]);
+    return m;
+  }
+  // The bound for the direction d (any length).
+  float query(const double d[3]) const {
+    const double ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
+    int k, a, b;
+    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
+    else if (ay >= az) k = 1, a = 0, b = 2;
+    else k = 2, a = 0, b = 1;
+    const double inv = 1.0 / std::fabs(d[k]);
+    const int face = 2 * k + (d[k] > 0 ? 1 : 0);
+    return cells_[static_cast<std::size_t>(face) * kN * kN + static_cast<std::size_t>(DepthMap::bin(d[b] * inv)) * kN +
+                  static_cast<std::size_t>(DepthMap::bin(d[a] * inv))];
+  }
+
+ private:
   std::vector<float> cells_;
 };
 
@@ -597,6 +690,38 @@ ExactVisibility::ExactVisibility(const raycast::StateGrid& grid, const OccupiedI
         }
         b.free_faces |= f;
       }
+  // Occupied boxes: from each occupied voxel not yet in a box, the longest free run along x, then
+  // as many such rows along y, then as many such layers along z.
+  std::vector<std::uint8_t> taken(data.size(), 0);
+  const long nx = g.size.x(), ny = g.size.y(), nz = g.size.z();
+  const auto solidAt = [&](long i, long j, long k) {
+    const std::size_t l = static_cast<std::size_t>((k * ny + j) * nx + i);
+    return (data[l] & kOcc) && !taken[l];
+  };
+  for (long k = 0; k < nz; ++k)
+    for (long j = 0; j < ny; ++j)
+      for (long i = 0; i < nx; ++i) {
+        if (!solidAt(i, j, k)) continue;
+        long i1 = i, j1 = j, k1 = k;
+        while (i1 + 1 < nx && solidAt(i1 + 1, j, k)) ++i1;
+        const auto rowFree = [&](long jj, long kk) {
+          for (long ii = i; ii <= i1; ++ii)
+            if (!solidAt(ii, jj, kk)) return false;
+          return true;
+        };
+        while (j1 + 1 < ny && rowFree(j1 + 1, k)) ++j1;
+        const auto layerFree = [&](long kk) {
+          for (long jj = j; jj <= j1; ++jj)
+            if (!rowFree(jj, kk)) return false;
+          return true;
+        };
+        while (k1 + 1 < nz && layerFree(k1 + 1)) ++k1;
+        for (long kk = k; kk <= k1; ++kk)
+          for (long jj = j; jj <= j1; ++jj)
+            for (long ii = i; ii <= i1; ++ii) taken[static_cast<std::size_t>((kk * ny + jj) * nx + ii)] = 1;
+        solids_.push_back({{static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), static_cast<std::int32_t>(k)},
+                           {static_cast<std::int32_t>(i1), static_cast<std::int32_t>(j1), static_cast<std::int32_t>(k1)}});
+      }
 }
 
 BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m, double max_range_m,
@@ -661,6 +786,22 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
       ++st.depth_writes;
     }
     dm.finish();
+  }
+  // The cover bound, from the exact origin (the sample rays' geometry): a sample ray counts as
+  // blocked when its bound plus a voxel diagonal (the blocking point is then outside v, which
+  // holds the sample point) is below its length.
+  thread_local CoverMap cm;
+  cm.reset();
+  {
+    const double mu = 0.01 * r, add = std::sqrt(3.0) * r * 1.01 + 1e-4;
+    for (const Solid& b : solids_) {
+      double lo[3], hi[3];
+      for (int ax = 0; ax < 3; ++ax) {
+        lo[ax] = g.origin[ax] + b.lo[ax] * r - o[ax];
+        hi[ax] = g.origin[ax] + (b.hi[ax] + 1) * r - o[ax];
+      }
+      cm.write(lo, hi, mu, add);
+    }
   }
 
   const Eigen::Vector3d o_vox = (o - g.origin).cwiseProduct(inv_r);  // the origin in voxel units
@@ -778,6 +919,28 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
       ++st.hidden_faces;
       continue;
     }
+    // Every sample ray surely blocked before its sample point (the centre first: it fails first
+    // for most visible voxels).
+    {
+      const double dc[3] = {c[0] - o[0], c[1] - o[1], c[2] - o[2]};
+      const float box = cm.boxBound(dc, a);
+      bool all = true;
+      if (box == box) {  // one bound for all 9 directions: against the nearest sample point
+        const double near = dist - std::sqrt(3.0) * a * (1 + 1e-9);
+        all = near > 0 && static_cast<double>(box) < near * (1 - 1e-9);
+      } else
+      for (int smp = 0; smp < 9 && all; ++smp) {
+        const double dd[3] = {smp == 0 ? c[0] - o[0] : c[0] + ((smp - 1) & 1 ? a : -a) - o[0],
+                              smp == 0 ? c[1] - o[1] : c[1] + ((smp - 1) & 2 ? a : -a) - o[1],
+                              smp == 0 ? c[2] - o[2] : c[2] + ((smp - 1) & 4 ? a : -a) - o[2]};
+        const double bound = cm.query(dd);
+        all = bound * bound < (dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]) * (1 - 1e-9);
+      }
+      if (all) {
+        ++st.hidden_cover;
+        continue;
+      }
+    }
     const Eigen::Vector3d c_vox = (c - g.origin).cwiseProduct(inv_r);
     // The previous voxel's blocker, where the ray to this centre runs through it.
     if (have_blocker && prev_hint > 0.0 && coneThrough(c_vox, prev_blocker, v, prev_hint, dist)) {
@@ -842,6 +1005,7 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
       if (ddaSetup(frame, dir, ray)) {
         const double start = static_cast<double>(dm.query(ray.d));
         hit_lin = ddaWalk(frame, dist_.data(), ray, start > 0.0 ? start : 0.0, len + r, st.walk_steps);
+
         if (hit_lin == kWalkResumeTie) hit_lin = ddaWalk(frame, dist_.data(), ray, 0.0, len + r, st.walk_steps);
       }
       long w[3];

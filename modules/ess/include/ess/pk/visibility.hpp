@@ -96,32 +96,39 @@ struct ExactVisibilityStats {
   std::size_t walk_steps = 0;     ///< voxel steps of the casts (from where the depth bound starts them)
   std::size_t exact_casts = 0;    ///< casts that met a possible tie and were cast by raycast::DenseRayFan
   std::size_t depth_writes = 0;   ///< boxes written into the depth bound
+  std::size_t hidden_cover = 0;   ///< hidden without a ray: each sample ray's direction meets an occupied box well before
 };
 
 /// The terrestrial scanner's exact voxel-to-SP visibility (Sec. 3.3.3) with the visible sets of
-/// visibility3DReverse on a DenseRayCaster over the same grid, bit for bit, but faster:
+/// visibility3DReverse on a DenseRayCaster over the same grid, bit for bit, but faster. Each proof
+/// of "blocked" below rests on one fact: a traversal follows its float ray to within micrometres
+/// and stops at the first occupied voxel, so where the ray passes 1 % of a voxel inside occupied
+/// voxels before its sample point (and a voxel diagonal before it, or in voxels other than the
+/// target) the traversal is in one of them there and never reaches the target.
 ///  - a voxel whose faces towards the origin (those a ray to one of its sample points can enter
-///    by) all touch occupied voxels is hidden without a ray: the traversal steps face by face and
-///    stops at the first occupied voxel, so it can never enter it;
-///  - a voxel in the shadow of an occupied voxel met by an earlier ray is hidden without a ray
-///    when its 9 sample points, scaled towards the origin to where the ray to its centre runs
-///    through the middle of that blocker, fit (1 % of a voxel inside) in occupied voxels other
-///    than itself: each sample ray passes inside them before its sample point, and the traversal,
-///    micrometres off the ray, is in one of them there;
-///  - a sample ray that passes through the inside (1 % of a voxel away from its faces) of an
-///    occupied voxel already hit by another ray is blocked without casting it (the same argument);
+///    by) all touch occupied voxels is hidden without a ray: the traversal steps face by face;
+///  - cover bound: a per-origin cube map (6 x 512 x 512 bins) holds per bin an upper bound of the
+///    distance by which every ray in it passes 1 % inside an occupied box (the grid's occupied
+///    voxels merged into boxes write their near faces, shrunk by 1 %); a voxel whose 9 sample
+///    directions all have a bound a voxel diagonal below their length is hidden without a ray;
+///  - shadow cone: when the 9 sample points, scaled towards the origin to where the ray to the
+///    centre runs through an occupied voxel met by an earlier ray (its middle, its mid-planes or
+///    that ray's hit distance), fit 1 % inside occupied voxels other than the target, the voxel
+///    is hidden; a single sample ray is blocked without casting by the same test at one point;
 ///  - the rays that remain are cast as visibility3DReverse casts them (same float origin,
 ///    direction, range and traversal: castRay's crossings and tie rule), but each starts where a
-///    per-origin depth bound puts it: a cube map (6 x 512 x 512 bins, with a mip pyramid) holding
-///    per direction a lower bound of the distance to the first occupied voxel a ray can enter
-///    (each occupied voxel with a free face towards the origin writes its distance over the bins
-///    its projection covers), so the traversal resumes from the crossings t0 + k tdelta there
-///    instead of walking from the origin. Where two crossings come within 1e-9 m (a tie whose
-///    outcome depends on the last bits of the caster's repeated additions: origins on voxel
-///    faces, edges, corners), the ray is cast by raycast::DenseRayFan itself.
+///    per-origin depth bound puts it: the same cube map with a mip pyramid holding per bin a lower
+///    bound of the distance to the first occupied voxel a ray can enter (each occupied voxel with a
+///    free face towards the origin writes its distance over the bins its projection covers); the
+///    traversal resumes from the crossings t0 + k tdelta there and jumps through the free cubes of
+///    a chessboard distance field (crossings recomputed the same way). Where two crossings come
+///    within 1e-9 m (a tie whose outcome depends on the last bits of the caster's repeated
+///    additions: origins on voxel faces, edges, corners), the ray is cast by
+///    raycast::DenseRayFan itself.
 /// Origins outside the grid box (or within a voxel of its border) or in an occupied voxel take
-/// visibility3DReverse. Precomputes each counted voxel's free faces and the grid's occupied voxels
-/// with a free face once; visibleFrom() is const and thread-safe (a per-thread depth map, 8 MB).
+/// visibility3DReverse. Precomputes once each counted voxel's free faces, the occupied voxels with
+/// a free face, the occupied boxes and the distance field (one byte per voxel); visibleFrom() is
+/// const and thread-safe (per-thread cube maps, 14 MB).
 class ExactVisibility {
  public:
   ExactVisibility(const raycast::StateGrid& grid, const OccupiedIndex& index);
@@ -140,6 +147,11 @@ class ExactVisibility {
   std::vector<std::uint8_t> free_faces_;  ///< per id: bit 2a (-a face) and 2a+1 (+a face) not occupied
   std::vector<Boundary> boundary_;        ///< every occupied voxel of the grid with a free face
   std::vector<std::uint8_t> dist_;        ///< per voxel: 0 occupied, else chessboard distance to one (<= 255)
+  /// The grid's occupied voxels merged greedily into boxes (x runs, then y, then z).
+  struct Solid {
+    std::int32_t lo[3], hi[3];  ///< voxel indices, inclusive
+  };
+  std::vector<Solid> solids_;
 };
 
 }  // namespace ess::pk
