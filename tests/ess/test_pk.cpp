@@ -383,16 +383,16 @@ TEST(Visibility3D, FastExactEqualsTheReferenceBitForBit) {
               total.in_range, total.hidden_faces, total.hidden_cover, total.hidden_cone, total.proven_blocked, total.casts, total.exact_casts,
               total.walk_steps, total.visible);
   // ... and it does save work: hidden faces and shadowed voxels (by the cover bound, by the cone
-  // test) are found without casting, the
-  // casts start where the depth bound puts them (a few voxels before their hit instead of at the
-  // origin, in a room some 30 voxels across), and the traversal ties the origins on voxel faces,
-  // edges and corners meet go to the dense caster, rarely.
+  // test) are found without casting; the casts start at the depth bound and jump through free
+  // space (a walk from the origin crosses tens of voxels in this room, 80 voxels long);
+  // the traversal ties that the origins on voxel faces, edges and corners meet go to the dense
+  // caster, rarely.
   EXPECT_GT(total.hidden_faces, 0u);
   EXPECT_GT(total.hidden_cover, 0u);
   EXPECT_GT(total.hidden_cone, 0u);
   EXPECT_GT(total.proven_blocked, 0u);
   EXPECT_LT(total.casts, 3 * total.in_range);
-  EXPECT_LT(total.walk_steps, 10 * total.casts);
+  EXPECT_LT(total.walk_steps, 15 * total.casts);
   EXPECT_GT(total.exact_casts, 0u);
   EXPECT_LT(100 * total.exact_casts, total.casts);
 }

@@ -185,7 +185,7 @@ BitSet visibility3DReverse(const raycast::RayCaster& caster, const OccupiedIndex
 namespace {
 
 constexpr auto kOcc = static_cast<std::uint8_t>(raycast::VoxelState::Occupied);
-constexpr int kBrick = 1;  // edge (voxels) of the bricks the depth bound is written by
+constexpr int kBrick = 2;  // edge (voxels) of the bricks the depth bound is written by
 
 // ---- The dense caster's traversal, replayed with a tie guard ----------------------------------
 //
@@ -410,17 +410,19 @@ std::vector<std::uint8_t> chessboardDistance(const raycast::StateGrid& grid) {
 
 // ---- A lower bound of the distance to the first occupied voxel, per direction -----------------
 //
-// A cube map around the origin (6 faces of N x N bins, u = a / |k|, v = b / |k| for the main
-// axis k) with a mip pyramid: every occupied voxel a ray from the origin can enter first (one with
-// a free face towards the origin) writes its distance from the origin into the bins its projection
-// (the projected corners of those faces, a convex polygon) can cover, at the pyramid level where
-// that is at most 4 x 4 cells; after a push-down, level 0 holds per bin the least such distance.
-// A ray whose direction lies in a bin enters no occupied voxel before that distance: at the
-// distance t where it enters one, its point lies on that voxel's face, so its direction is in the
-// face's projection and t is at least the voxel's distance.
+// A cube map around the origin (6 faces of N x N bins, N = 256, u = a / |k|, v = b / |k| for the
+// main axis k) with a mip pyramid: the occupied voxels a ray from the origin can enter first (with
+// a free face towards the origin), by bricks of kBrick^3 voxels (the box around a brick's such
+// voxels), write the box's distance from the origin into the bins its projection (the projected
+// corners, a convex polygon) can cover, at the pyramid level where that is at most 4 x 4 cells;
+// after a push-down, level 0 holds per bin the least such distance. A ray whose direction lies in
+// a bin enters no occupied voxel before that distance: at the distance t where it enters one, its
+// point lies on that voxel's face, so its direction is in the box's projection and t is at least
+// the box's distance. (Measured on the factory: bricks of 2 and N = 256 beat voxels, bricks of 3
+// and N = 128, 512 or 1024, the maps' memory traffic against the casts' walks.)
 class DepthMap {
  public:
-  static constexpr int kLog = 9, kN = 1 << kLog, kLevels = kLog + 1;
+  static constexpr int kLog = 8, kN = 1 << kLog, kLevels = kLog + 1;
 
   DepthMap() {
     std::size_t total = 0;

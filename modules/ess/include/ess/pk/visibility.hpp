@@ -107,7 +107,7 @@ struct ExactVisibilityStats {
 /// target) the traversal is in one of them there and never reaches the target.
 ///  - a voxel whose faces towards the origin (those a ray to one of its sample points can enter
 ///    by) all touch occupied voxels is hidden without a ray: the traversal steps face by face;
-///  - cover bound: a per-origin cube map (6 x 512 x 512 bins) holds per bin an upper bound of the
+///  - cover bound: a per-origin cube map (6 x 256 x 256 bins) holds per bin an upper bound of the
 ///    distance by which every ray in it passes 1 % inside an occupied box (the grid's occupied
 ///    voxels merged into boxes write their near faces, shrunk by 1 %); a voxel whose 9 sample
 ///    directions all have a bound a voxel diagonal below their length is hidden without a ray;
@@ -118,8 +118,9 @@ struct ExactVisibilityStats {
 ///  - the rays that remain are cast as visibility3DReverse casts them (same float origin,
 ///    direction, range and traversal: castRay's crossings and tie rule), but each starts where a
 ///    per-origin depth bound puts it: the same cube map with a mip pyramid holding per bin a lower
-///    bound of the distance to the first occupied voxel a ray can enter (each occupied voxel with a
-///    free face towards the origin writes its distance over the bins its projection covers); the
+///    bound of the distance to the first occupied voxel a ray can enter (each 2 x 2 x 2 brick of
+///    occupied voxels with a free face towards the origin writes its distance over the bins its
+///    projection covers); the
 ///    traversal resumes from the crossings t0 + k tdelta there and jumps through the free cubes of
 ///    a chessboard distance field (crossings recomputed the same way). Where two crossings come
 ///    within 1e-9 m (a tie whose outcome depends on the last bits of the caster's repeated
@@ -128,7 +129,7 @@ struct ExactVisibilityStats {
 /// Origins outside the grid box (or within a voxel of its border) or in an occupied voxel take
 /// visibility3DReverse. Precomputes once each counted voxel's free faces, the occupied voxels with
 /// a free face, the occupied boxes and the distance field (one byte per voxel); visibleFrom() is
-/// const and thread-safe (per-thread cube maps, 14 MB).
+/// const and thread-safe (per-thread cube maps, 4 MB).
 class ExactVisibility {
  public:
   ExactVisibility(const raycast::StateGrid& grid, const OccupiedIndex& index);
