@@ -253,3 +253,64 @@ TEST(NodeClockTest, WallClockTicksOnPollAndTheControllerAndTeleopTakeTheirTimeFr
   const auto& ch = bus.subscribedChannels();  // the nodes' and this test's: none is SIM_CLOCK
   EXPECT_EQ(std::count(ch.begin(), ch.end(), std::string(msgs::kSimClock)), 0);
 }
+
+TEST(NavNodeTest, AGoalBesideOrBehindTheRobotIsReachedWithoutCircling) {
+  // Goals close by at the side or behind are where arc-based reactive navigation circles the goal
+  // (the demo once orbited an SP for 300 s): the base turns toward such a goal first.
+  const auto scene = test::smallHall(false);
+  test::NavRig rig(scene, {0, 0, 0});
+  rig.step(50);
+  const std::vector<Eigen::Vector2d> goals = {{0.0, 1.0}, {-1.2, 1.0}, {-1.0, -1.5}, {0.5, -0.2}};
+  std::int64_t id = 1;
+  for (const auto& g : goals) {
+    const Eigen::Vector2d from = rig.husky->base().state().gt_pose.head<2>();
+    double path = 0;
+    Eigen::Vector2d prev = from;
+    rig.goal(id, g.x(), g.y());
+    const ess_msgs::nav_status_t* s = nullptr;
+    for (int k = 0; k < 60 * 100; ++k) {
+      rig.step();
+      const Eigen::Vector2d now = rig.husky->base().state().gt_pose.head<2>();
+      path += (now - prev).norm();
+      prev = now;
+      s = rig.last(id);
+      if (s && s->state != S::ACTIVE) break;
+    }
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->state, +S::REACHED) << "goal " << id << ": " << s->message;
+    EXPECT_LT(path, (g - from).norm() + 1.5) << "goal " << id << " (" << g.transpose() << ") from (" << from.transpose() << ")";
+    ++id;
+  }
+  EXPECT_EQ(rig.husky->collisions(), 0u);
+}
+
+TEST(NavNodeTest, ALateLocalizationPoseIsCarriedToTheScansTimeByTheOdometry) {
+  // The localization's pose of 0.1 s ago, the odometry since then: 0.5 m forward (in an odometry
+  // frame turned by 90 degrees). A scan of now sees a wall 1.5 m ahead: 2.0 m from the pose.
+  lcm::LCM lcm("memq://");
+  nodes::Bus bus(lcm, "test");
+  nodes::SimClock clock(bus, {});
+  nodes::NavNode nav(bus, test::navConfig(test::smallHall(false)));
+  for (int i = 0; i < 20; ++i) clock.publishTick();
+  bus.drain();
+  const std::int64_t t0 = clock.nowUs() - 100000, t1 = clock.nowUs();
+  auto odo = [&](std::int64_t u, double y) {
+    bridge::WheelOdometry o;
+    o.utime = u;
+    o.x_m = 5.0;
+    o.y_m = y;
+    o.yaw_rad = M_PI / 2;
+    bus.publish(msgs::kOdometry, bridge::toLcm(o));
+  };
+  odo(t0, 5.0);
+  odo(t1, 5.5);
+  bridge::PoseWithCov p;
+  p.utime = t0;
+  p.pose = bridge::fromPlanar(-2, 1, 0);
+  bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));
+  bus.publish(msgs::kLidarScan, bridge::toLcm(test::wallAheadScan(1.5f, t1)));
+  bus.drain();
+  ASSERT_EQ(nav.scansUsed(), 1u);
+  EXPECT_EQ(nav.grid().atPoint({0.0, 1.0}), navigation::Cell::Obstacle);   // -2 + 0.5 + 1.5
+  EXPECT_NE(nav.grid().atPoint({-0.5, 1.0}), navigation::Cell::Obstacle);  // where the late pose alone would put it
+}
