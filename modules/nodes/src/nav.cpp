@@ -8,9 +8,7 @@
 #include <ess_msgs/nav_command_t.hpp>
 #include <ess_msgs/nav_goal_t.hpp>
 #include <ess_msgs/pose_cov_t.hpp>
-#include <ess_msgs/wheel_odom_t.hpp>
 
-#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -55,15 +53,7 @@ NavNode::NavNode(Bus& bus, NavConfig cfg, WallTime::NowFn wall_now)
     const auto p = bridge::fromLcm(m);
     if (!p) return;
     pose_ = p->pose;
-    pose_utime_ = p->utime;
     pose_rx_us_ = time_->started() ? time_->nowUs() : 0;
-  });
-  bus_.subscribe<ess_msgs::wheel_odom_t>(msgs::kOdometry, [this](const ess_msgs::wheel_odom_t& m) {
-    const auto o = bridge::fromLcm(m);
-    if (!o || !std::isfinite(o->x_m) || !std::isfinite(o->y_m) || !std::isfinite(o->yaw_rad)) return;
-    if (!odo_.empty() && static_cast<double>(o->utime) <= odo_.back()[0]) return;
-    odo_.push_back({static_cast<double>(o->utime), o->x_m, o->y_m, o->yaw_rad});
-    while (odo_.size() > 2 && odo_.back()[0] - odo_.front()[0] > 2e6) odo_.pop_front();
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
     v_ = m.v_mps;
@@ -89,26 +79,6 @@ NavNode::~NavNode() = default;
 
 double NavNode::nowS() const { return static_cast<double>(time_->nowUs()) * 1e-6; }
 
-Eigen::Isometry3d NavNode::poseAt(std::int64_t utime) const {
-  if (!pose_) return Eigen::Isometry3d::Identity();
-  const double a = static_cast<double>(pose_utime_), b = static_cast<double>(utime);
-  if (odo_.size() < 2 || b <= a || a < odo_.front()[0] || b > odo_.back()[0] + 1e5) return *pose_;
-  auto at = [this](double t) {  // the odometry interpolated at t (the last sample beyond it)
-    std::size_t j = 1;
-    while (j + 1 < odo_.size() && odo_[j][0] < t) ++j;
-    const Eigen::Vector4d &p = odo_[j - 1], &q = odo_[j];
-    const double f = std::clamp((t - p[0]) / std::max(1.0, q[0] - p[0]), 0.0, 1.0);
-    const double dyaw = std::remainder(q[3] - p[3], 2 * M_PI);
-    return Eigen::Vector3d(p[1] + f * (q[1] - p[1]), p[2] + f * (q[2] - p[2]), p[3] + f * dyaw);
-  };
-  const Eigen::Vector3d oa = at(a), ob = at(b);
-  // The motion from a to b in the base frame at a, applied to the localization's pose.
-  const double c = std::cos(oa.z()), s = std::sin(oa.z());
-  const double dx = c * (ob.x() - oa.x()) + s * (ob.y() - oa.y()), dy = -s * (ob.x() - oa.x()) + c * (ob.y() - oa.y());
-  const double dyaw = std::remainder(ob.z() - oa.z(), 2 * M_PI);
-  return *pose_ * bridge::fromPlanar(dx, dy, dyaw);
-}
-
 bool NavNode::poseFresh() const { return pose_ && pose_rx_us_ >= 0 && time_->nowUs() - pose_rx_us_ <= cfg_.stale_pose_us; }
 
 void NavNode::onScan(const ess_msgs::lidar_scan_t& m) {
@@ -119,7 +89,7 @@ void NavNode::onScan(const ess_msgs::lidar_scan_t& m) {
   }
   const auto img = bridge::fromLcm(m);
   if (!img) return;
-  const Eigen::Isometry3d sensor = poseAt(img->utime) * Eigen::Translation3d(0, 0, cfg_.lidar_height_m);
+  const Eigen::Isometry3d sensor = *pose_ * Eigen::Translation3d(0, 0, cfg_.lidar_height_m);
   std::vector<Eigen::Vector3f> pts;
   pts.reserve(img->range_m.size());
   const Eigen::Matrix3f R = sensor.rotation().cast<float>();
@@ -247,7 +217,7 @@ void NavNode::onTick(std::int64_t utime) {
     holding_ = false;
     ess::log::info(bus_.process(), ": LOCALIZATION_POSE is back: goal ", goal_->id, " goes on");
   }
-  const Eigen::Vector3d p = bridge::toPlanar(poseAt(odo_.empty() ? pose_utime_ : static_cast<std::int64_t>(odo_.back()[0])));
+  const Eigen::Vector3d p = bridge::toPlanar(*pose_);
   const Eigen::Vector2d here = p.head<2>();
   const double dist = (goal_->xy - here).norm();
   if (dist <= goal_->tolerance_m) return finish(S::REACHED, S::REASON_NONE, "reached within " + fmt(dist) + " m");

@@ -19,7 +19,6 @@
 
 #include <Eigen/Geometry>
 
-#include <deque>
 #include <memory>
 #include <optional>
 
@@ -73,10 +72,6 @@ class NavNode {
   void onGoal(const ess_msgs::nav_goal_t& g);
   void onScan(const ess_msgs::lidar_scan_t& m);
   bool poseFresh() const;
-  /// The localization's pose (stamped pose_utime_) carried to `utime` by the wheel odometry's
-  /// motion between the two (the localization publishes at the LiDAR's rate, some 10-100 ms
-  /// late); the pose itself when the odometry does not cover both times.
-  Eigen::Isometry3d poseAt(std::int64_t utime) const;
   double nowS() const;
   void publishStatus(std::int64_t goal_id, std::int8_t state, std::int8_t reason, const std::string& msg, double dist,
                      const std::optional<Eigen::Vector2d>& checkpoint = std::nullopt);
@@ -92,8 +87,7 @@ class NavNode {
   navigation::ReactiveFollower follower_;
   navigation::ProgressMonitor progress_;
   std::optional<Eigen::Isometry3d> pose_;
-  std::int64_t pose_rx_us_ = -1, pose_utime_ = 0;
-  std::deque<Eigen::Vector4d> odo_;  ///< the last 2 s of ODOMETRY: utime (us), x, y, yaw
+  std::int64_t pose_rx_us_ = -1;
   double v_ = 0, w_ = 0;
   std::optional<Goal> goal_;
   std::vector<Eigen::Vector2d> path_;
