@@ -1,5 +1,6 @@
 #include "ess/pk/pk_phase.hpp"
 
+#include "ess/common/parallel.hpp"
 #include "ess/common/rng.hpp"
 
 #include <algorithm>
@@ -227,36 +228,21 @@ PkResult runPkPhase(const raycast::StateGrid& prior, const PkConfig& cfg, const 
     int threads = external ? 1 : cfg.threads;
     if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), n));
-    std::atomic<std::size_t> next{0};
     std::size_t done = 0;
     std::mutex progress_mutex;
-    std::exception_ptr error;
-    const auto work = [&] {
-      try {
-        for (std::size_t i; (i = next.fetch_add(1)) < n;) {
-          const Eigen::Vector3d o(r.candidates[i].xy.x(), r.candidates[i].xy.y(), sm.sensor_height_m);
-          if (cfg.visibility == VisibilityMode::ThreeDForward)
-            r.visibility[i] = visibility3DForward(caster, index, o, dirs, sm.min_range_m, sm.max_range_m);
-          else if (exact)
-            r.visibility[i] = exact->visibleFrom(o, sm.min_range_m, sm.max_range_m);
-          else
-            r.visibility[i] = visibility3DReverse(caster, index, o, sm.min_range_m, sm.max_range_m);
-          if (progress) {
-            std::lock_guard<std::mutex> lock(progress_mutex);
-            progress(++done, n);
-          }
-        }
-      } catch (...) {
+    ess::parallelFor(n, threads, [&](std::size_t i) {
+      const Eigen::Vector3d o(r.candidates[i].xy.x(), r.candidates[i].xy.y(), sm.sensor_height_m);
+      if (cfg.visibility == VisibilityMode::ThreeDForward)
+        r.visibility[i] = visibility3DForward(caster, index, o, dirs, sm.min_range_m, sm.max_range_m);
+      else if (exact)
+        r.visibility[i] = exact->visibleFrom(o, sm.min_range_m, sm.max_range_m);
+      else
+        r.visibility[i] = visibility3DReverse(caster, index, o, sm.min_range_m, sm.max_range_m);
+      if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
-        if (!error) error = std::current_exception();
-        next = n;
+        progress(++done, n);
       }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& t : pool) t.join();
-    if (error) std::rethrow_exception(error);
+    });
     if (nparts > 1)
       for (std::size_t id = 0; id < index.size(); ++id)
         element_part.push_back(partOf(proj, g3.center(index.voxel(id)).head<2>(), cfg.parts_x, cfg.parts_y));
