@@ -113,7 +113,7 @@ endif()
 
 # Navigation, the mission-state controller and teleop (issue #14).
 ess_add_gtest(test_navigation SOURCES navigation/test_navigation.cpp navigation/test_mission_fsm.cpp navigation/test_grid_clear.cpp DEPS ess::navigation LABELS unit)
-ess_add_gtest(test_nav_nodes SOURCES navigation/test_nav_nodes.cpp navigation/test_mission_run.cpp navigation/test_teleop.cpp DEPS ess::nodes ess::navigation LABELS integration)
+ess_add_gtest(test_nav_nodes SOURCES navigation/test_nav_nodes.cpp navigation/test_mission_run.cpp navigation/test_teleop.cpp navigation/test_nav_recovery.cpp DEPS ess::nodes ess::navigation LABELS integration)
 target_include_directories(test_nav_nodes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_nav_processes SOURCES navigation/test_nav_processes.cpp DEPS ess::nodes LABELS integration TIMEOUT 120)
 target_include_directories(test_nav_processes PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -20,9 +20,6 @@ namespace fs = std::filesystem;
 
 namespace ess::bench {
 namespace {
-using Clock = std::chrono::steady_clock;
-double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
-
 const char* kCheckKeys[] = {"check.accuracy@0.005", "check.accuracy@0.01", "check.accuracy@0.02", "check.accuracy@0.05",
                             "check.sensitivity@0.005", "check.sensitivity@0.01", "check.sensitivity@0.02",
                             "check.sensitivity@0.05", "check.median_xy_error_m", "check.p90_xy_error_m",

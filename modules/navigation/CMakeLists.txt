@@ -5,6 +5,6 @@
 # mapping (Sec. 3.5.2). Pure C++: no LCM, no files, no clock (the caller passes the time).
 find_package(mrpt-nav REQUIRED)
 ess_add_module(navigation
-  SOURCES src/grid.cpp src/planner.cpp src/reactive.cpp src/progress.cpp src/mission_fsm.cpp src/gamepad.cpp
+  SOURCES src/grid.cpp src/planner.cpp src/reactive.cpp src/progress.cpp src/assist.cpp src/mission_fsm.cpp src/gamepad.cpp
   PUBLIC_DEPS ess::common Eigen3::Eigen
   PRIVATE_DEPS mrpt::nav)

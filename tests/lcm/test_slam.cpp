@@ -362,7 +362,9 @@ TEST(TrialTest, RecordsATinyDriveAndReportsEveryLayout) {
   EXPECT_NE(md.find("| ahead | 1 |"), std::string::npos) << md;
   EXPECT_NE(io::readFile(dir / "trial/report.html").find("data:image/png;base64,"), std::string::npos);
   EXPECT_EQ(s["layouts"]["none"]["slam"]["markers_used"].get<long>(), 0);
-  if (have_camera) EXPECT_GT(s["layouts"]["ahead"]["slam"]["tag_detections"].get<long>(), 0);
+  if (have_camera) {
+    EXPECT_GT(s["layouts"]["ahead"]["slam"]["tag_detections"].get<long>(), 0);
+  }
   std::printf("trial: none ATE %.4f m, ahead ATE %.4f m, %ld detections, %ld markers used (camera %s)\n",
               s["layouts"]["none"]["ate_xy_rmse_m"].get<double>(), s["layouts"]["ahead"]["ate_xy_rmse_m"].get<double>(),
               s["layouts"]["ahead"]["slam"]["tag_detections"].get<long>(), s["layouts"]["ahead"]["slam"]["markers_used"].get<long>(),

@@ -136,11 +136,42 @@ TEST(NavNodeTest, PointsArePlacedWithTheLocalizationPoseNotTheScansTruthPose) {
   p.pose = bridge::fromPlanar(-2, 1, 0);
   bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));
   // A scan whose sensor_position (the simulator's truth) says (+3, -3): a wall 1.5 m ahead.
-  bus.publish(msgs::kLidarScan, bridge::toLcm(test::wallAheadScan(1.5f)));
+  bus.publish(msgs::kLidarScan, bridge::toLcm(test::wallAheadScan(1.5f, p.utime)));
   bus.drain();
   EXPECT_EQ(nav.scansUsed(), 1u);
   EXPECT_EQ(nav.grid().atPoint({-0.5, 1.0}), navigation::Cell::Obstacle);  // 1.5 m ahead of the localization pose
   EXPECT_NE(nav.grid().atPoint({4.5, -3.0}), navigation::Cell::Obstacle);  // not where the truth pose would put it
+}
+
+TEST(NavNodeTest, ASweepIsPlacedWithThePoseOfItsOwnTimeWhichComesAfterIt) {
+  // The localization publishes a sweep's pose after the sweep: placing it with the newest pose
+  // the node had would put the wall where the previous pose says (here 2 m off).
+  lcm::LCM lcm("memq://");
+  nodes::Bus bus(lcm, "test");
+  nodes::SimClock clock(bus, {});
+  nodes::NavNode nav(bus, test::navConfig(test::smallHall()));
+  clock.publishTick();
+  bus.drain();
+  auto pose = [&](std::int64_t utime, double x, double y) {
+    bridge::PoseWithCov p;
+    p.utime = utime;
+    p.pose = bridge::fromPlanar(x, y, 0);
+    bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));
+    bus.drain();
+  };
+  pose(100000, -2, -2);                                                       // the previous sweep's
+  bus.publish(msgs::kLidarScan, bridge::toLcm(test::wallAheadScan(1.5f, 200000)));
+  bus.drain();
+  EXPECT_EQ(nav.scansUsed(), 0u);  // it waits for its pose
+  pose(200000, -2, 0);
+  EXPECT_EQ(nav.scansUsed(), 1u);
+  EXPECT_EQ(nav.grid().atPoint({-0.5, 0.0}), navigation::Cell::Obstacle);   // 1.5 m ahead of its own pose
+  EXPECT_NE(nav.grid().atPoint({-0.5, -2.0}), navigation::Cell::Obstacle);  // not ahead of the previous one
+  // A sweep whose pose never comes (a newer one is there) is dropped, not placed with another.
+  bus.publish(msgs::kLidarScan, bridge::toLcm(test::wallAheadScan(1.5f, 150000)));
+  bus.drain();
+  EXPECT_EQ(nav.scansUsed(), 1u);
+  EXPECT_EQ(nav.scansDropped(), 1u);
 }
 
 TEST(NavNodeTest, AnInvisibleBarrierGivesStuckWithACheckpointBehind) {

@@ -1,6 +1,7 @@
 // The navigation module alone (no LCM): the traversability grid and its floor-reflection filter,
 // the global path and its obstacle cost, MRPT's reactive path following closed over a simple
 // kinematic robot, stuck detection and the checkpoints.
+#include "ess/navigation/assist.hpp"
 #include "ess/navigation/grid.hpp"
 #include "ess/navigation/planner.hpp"
 #include "ess/navigation/progress.hpp"
@@ -245,4 +246,65 @@ TEST(ReactiveTest, ObstaclePointsAreTheBoundaryWithinReachInTheRobotFrame) {
     EXPECT_GT(p.y(), -3.0f);
     EXPECT_LE(p.norm(), 4.0f);
   }
+}
+
+// The turn-and-back-up assist around MRPT (issue #15): its free-space checks and its modes.
+TEST(TurnAssistTest, TurnsTowardAWaypointBehindBacksUpWhenBoxedInAndOtherwisePassesMrptOn) {
+  AssistConfig c;  // the Husky's rectangle with its margin: 0.495 x 0.455 half sizes
+  TurnAssist a(c);
+  const std::vector<Eigen::Vector2f> open;
+  // Ahead of the robot: MRPT's command, unchanged.
+  auto s = a.step(0.0, {0, 0, 0}, {3, 0.5}, open, 0.8, 0.1);
+  EXPECT_EQ(s.mode, AssistMode::Mrpt);
+  EXPECT_DOUBLE_EQ(s.v_mps, 0.8);
+  EXPECT_DOUBLE_EQ(s.w_radps, 0.1);
+  // Behind and to the left: a turn on the spot to the left, until the heading is within 15 deg.
+  s = a.step(0.1, {0, 0, 0}, {-2, 0.5}, open, 0.8, 0.1);
+  EXPECT_EQ(s.mode, AssistMode::Turning);
+  EXPECT_EQ(s.v_mps, 0.0);
+  EXPECT_GT(s.w_radps, 0.5);
+  s = a.step(0.2, {0, 0, 2.0}, {-2, 0.5}, open, 0.8, 0.1);  // still 25 deg off
+  EXPECT_EQ(s.mode, AssistMode::Turning);
+  s = a.step(0.3, {0, 0, M_PI - 0.24}, {-2, 0.5}, open, 0.8, 0.1);  // within 1 deg
+  EXPECT_EQ(s.mode, AssistMode::Mrpt);
+  EXPECT_EQ(a.turns(), 1);
+
+  // A wall 0.6 m ahead: the turn is not free (it sweeps 0.67 m + 0.05), the rear is.
+  std::vector<Eigen::Vector2f> wall;
+  for (float y = -2; y <= 2; y += 0.1f) wall.emplace_back(0.6f, y);
+  EXPECT_FALSE(a.turnFree(wall));
+  EXPECT_TRUE(a.rearFree(wall, 0.6));
+  a.reset();
+  s = a.step(1.0, {0, 0, 0}, {-2, 0}, wall, 0, 0);
+  EXPECT_EQ(s.mode, AssistMode::BackingUp);
+  EXPECT_LT(s.v_mps, 0.0);
+  EXPECT_EQ(s.w_radps, 0.0);
+  // Backed 0.3 m: the wall is 0.9 m ahead, the turn is free: it turns.
+  for (auto& p : wall) p.x() += 0.3f;
+  s = a.step(2.2, {-0.3, 0, 0}, {-2, 0}, wall, 0, 0);
+  EXPECT_EQ(s.mode, AssistMode::Turning);
+  EXPECT_EQ(a.backups(), 1);
+
+  // A point beside the body does not block backing up; one behind the rear edge does.
+  EXPECT_TRUE(a.rearFree({{0.0f, -0.49f}}, 0.6));
+  EXPECT_FALSE(a.rearFree({{-0.8f, 0.2f}}, 0.6));
+  EXPECT_TRUE(a.rearFree({{-1.3f, 0.2f}}, 0.6));  // beyond the reversal
+  // Boxed in front and behind: MRPT's (zero) command; the stuck detection decides.
+  std::vector<Eigen::Vector2f> box = wall;
+  box.emplace_back(-0.7f, 0.0f);
+  a.reset();
+  for (auto& p : box) if (p.x() > 0) p.x() = 0.6f;
+  s = a.step(5.0, {0, 0, 0}, {-2, 0}, box, 0, 0);
+  EXPECT_EQ(s.mode, AssistMode::Mrpt);
+  EXPECT_EQ(s.v_mps, 0.0);
+  // At most max_backups per goal.
+  a.reset();
+  std::vector<Eigen::Vector2f> near_wall;
+  for (float y = -2; y <= 2; y += 0.1f) near_wall.emplace_back(0.6f, y);
+  for (int k = 0; k < 5; ++k) {
+    a.step(10.0 + 2 * k, {0, 0, 0}, {-2, 0}, near_wall, 0, 0);
+    a.step(10.0 + 2 * k + 0.1, {-0.7, 0, 0}, {-2, 0}, near_wall, 0, 0);  // backed its distance
+  }
+  EXPECT_EQ(a.backups(), c.max_backups);
+  EXPECT_THROW(TurnAssist(AssistConfig{.align_start_deg = 10, .align_stop_deg = 20}), std::invalid_argument);
 }

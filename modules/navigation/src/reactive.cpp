@@ -257,6 +257,11 @@ void ReactiveFollower::cancel() {
 
 ReactiveState ReactiveFollower::state() const { return impl_->last; }
 
+int ReactiveFollower::currentWaypoint() const {
+  if (!impl_->following) return -1;
+  return impl_->nav->getWaypointNavStatus().waypoint_index_current_goal;
+}
+
 ReactiveOutput ReactiveFollower::step(const ReactiveInput& in) {
   ReactiveOutput out;
   auto& r = impl_->robot;

@@ -47,47 +47,23 @@ NaexNode::NaexNode(Bus& bus, NaexConfig cfg, const Eigen::Vector2d& start_xy, Wa
       explorer_(cfg_.explorer, start_xy),
       map_(cfg_.map_voxel_m),
       grid_(cfg_.map_x_min_m, cfg_.map_x_max_m, cfg_.map_y_min_m, cfg_.map_y_max_m, cfg_.grid.resolution_m),
-      planner_(cfg_.planner) {
+      planner_(cfg_.planner),
+      match_(cfg_.match_tolerance_us) {
   planner_.setMap(grid_);
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) {
     const auto p = bridge::fromLcm(m);
     if (!p) return;
-    poses_.emplace_back(p->utime, p->pose);
-    if (poses_.size() > 50) poses_.pop_front();
+    match_.addPose(p->utime, p->pose);
     traj_.push_back({static_cast<double>(p->utime) * 1e-6, p->pose});
     explorer_.pose(static_cast<double>(p->utime) * 1e-6, p->pose.translation().head<2>());
-    tryPlace();
+    match_.drain([this](const ess_msgs::lidar_scan_t& s, const Eigen::Isometry3d& base) { place(s, base); });
   });
+  // Each scan with the pose of its own time (ScanPoseMatch).
   bus_.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [this](const ess_msgs::lidar_scan_t& m) {
-    scans_.push_back(m);
-    tryPlace();
+    match_.addScan(m);
+    match_.drain([this](const ess_msgs::lidar_scan_t& s, const Eigen::Isometry3d& base) { place(s, base); });
   });
   bus_.subscribe<S>(msgs::kNavStatus, [this](const S& s) { onStatus(s); });
-}
-
-void NaexNode::tryPlace() {
-  // Each scan with the pose of its own time; scans older than every pose kept wait at most until
-  // a newer pose shows that theirs will not come.
-  while (!scans_.empty()) {
-    const auto& s = scans_.front();
-    std::optional<Eigen::Isometry3d> hit;
-    bool newer = false;
-    for (const auto& [t, p] : poses_) {
-      if (std::llabs(t - s.utime) <= cfg_.match_tolerance_us) hit = p;
-      if (t > s.utime + cfg_.match_tolerance_us) newer = true;
-    }
-    if (hit) {
-      place(s, *hit);
-      scans_.pop_front();
-      continue;
-    }
-    if (newer || scans_.size() > 5) {
-      ++dropped_;
-      scans_.pop_front();
-      continue;
-    }
-    break;
-  }
 }
 
 void NaexNode::place(const ess_msgs::lidar_scan_t& m, const Eigen::Isometry3d& base) {

@@ -22,9 +22,11 @@ void NavConfig::checkValid() const {
   planner.checkValid();
   reactive.checkValid();
   progress.checkValid();
+  assist.checkValid();
   if (!(map_x_max_m > map_x_min_m) || !(map_y_max_m > map_y_min_m)) throw std::invalid_argument("nav: empty map extent");
   if (stale_pose_us <= 0 || control_period_us <= 0 || replan_period_us <= 0 || cmd_timeout_us <= 0)
     throw std::invalid_argument("nav: the periods and timeouts must be > 0");
+  if (!(approach_timeout_s > 0)) throw std::invalid_argument("nav: approach_timeout_s must be > 0");
   if (!(goal_timeout_s > 0) || !(default_tolerance_m > 0) || !(status_period_s > 0)) throw std::invalid_argument("nav: goal_timeout_s, default_tolerance_m, status_period_s must be > 0");
 }
 
@@ -32,6 +34,13 @@ namespace {
 NavConfig checked(NavConfig c) {
   c.checkValid();
   return c;
+}
+/// The assist's rectangle is the reactive navigation's (its margin included).
+navigation::AssistConfig assistOf(const NavConfig& c) {
+  auto a = c.assist;
+  a.half_length_m = c.reactive.footprint_length_m / 2;
+  a.half_width_m = c.reactive.footprint_width_m / 2 + c.reactive.footprint_margin_m;
+  return a;
 }
 std::string fmt(double v) {
   std::ostringstream o;
@@ -48,18 +57,24 @@ NavNode::NavNode(Bus& bus, NavConfig cfg, WallTime::NowFn wall_now)
       grid_(cfg_.map_x_min_m, cfg_.map_x_max_m, cfg_.map_y_min_m, cfg_.map_y_max_m, cfg_.grid.resolution_m),
       planner_(cfg_.planner),
       follower_(cfg_.reactive),
-      progress_(cfg_.progress) {
+      progress_(cfg_.progress),
+      assist_(assistOf(cfg_)) {
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) {
     const auto p = bridge::fromLcm(m);
     if (!p) return;
     pose_ = p->pose;
     pose_rx_us_ = time_->started() ? time_->nowUs() : 0;
+    match_.addPose(p->utime, p->pose);
+    match_.drain([this](const ess_msgs::lidar_scan_t& s, const Eigen::Isometry3d& base) { placeScan(s, base); });
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
     v_ = m.v_mps;
     w_ = m.w_radps;
   });
-  bus_.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [this](const ess_msgs::lidar_scan_t& m) { onScan(m); });
+  bus_.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [this](const ess_msgs::lidar_scan_t& m) {
+    match_.addScan(m);
+    match_.drain([this](const ess_msgs::lidar_scan_t& s, const Eigen::Isometry3d& base) { placeScan(s, base); });
+  });
   bus_.subscribe<ess_msgs::nav_goal_t>(msgs::kNavGoal, [this](const ess_msgs::nav_goal_t& g) { onGoal(g); });
   bus_.subscribe<ess_msgs::nav_command_t>(msgs::kNavCommand, [this](const ess_msgs::nav_command_t& c) {
     if (c.command == ess_msgs::nav_command_t::CLEAR_MAP) {
@@ -81,15 +96,12 @@ double NavNode::nowS() const { return static_cast<double>(time_->nowUs()) * 1e-6
 
 bool NavNode::poseFresh() const { return pose_ && pose_rx_us_ >= 0 && time_->nowUs() - pose_rx_us_ <= cfg_.stale_pose_us; }
 
-void NavNode::onScan(const ess_msgs::lidar_scan_t& m) {
-  // Points are placed with the localization's pose only, never with the scan's sensor_position.
-  if (!poseFresh()) {
-    ++scans_stale_;
-    return;
-  }
+void NavNode::placeScan(const ess_msgs::lidar_scan_t& m, const Eigen::Isometry3d& base) {
+  // Points are placed with the localization's pose of the sweep's time only, never with the
+  // scan's sensor_position.
   const auto img = bridge::fromLcm(m);
   if (!img) return;
-  const Eigen::Isometry3d sensor = *pose_ * Eigen::Translation3d(0, 0, cfg_.lidar_height_m);
+  const Eigen::Isometry3d sensor = base * Eigen::Translation3d(0, 0, cfg_.lidar_height_m);
   std::vector<Eigen::Vector3f> pts;
   pts.reserve(img->range_m.size());
   const Eigen::Matrix3f R = sensor.rotation().cast<float>();
@@ -170,8 +182,7 @@ void NavNode::onGoal(const ess_msgs::nav_goal_t& g) {
   goal.tolerance_m = g.tolerance_m > 0 ? g.tolerance_m : cfg_.default_tolerance_m;
   goal.start_s = nowS();
   goal_ = goal;
-  path_ = plan.path;
-  follower_.follow(path_, goal.tolerance_m);
+  setPath(plan.path, nowS());
   progress_.reset(nowS(), here, (xy - here).norm());
   next_control_us_ = time_->nowUs();
   next_replan_us_ = time_->nowUs() + cfg_.replan_period_us;
@@ -197,6 +208,39 @@ bool NavNode::pathBlocked() const {
   return false;
 }
 
+void NavNode::setPath(std::vector<Eigen::Vector2d> path, double t) {
+  path_ = std::move(path);
+  to_go_.assign(path_.size(), 0.0);
+  for (std::size_t k = path_.size(); k-- > 1;) to_go_[k - 1] = to_go_[k] + (path_[k] - path_[k - 1]).norm();
+  follower_.follow(path_, goal_->tolerance_m);
+  assist_.reset();
+  best_to_go_ = to_go_.empty() ? 0.0 : to_go_.front();
+  best_to_go_s_ = t;
+}
+
+double NavNode::distanceToGo(const Eigen::Vector2d& xy) const {
+  if (path_.empty()) return goal_ ? (goal_->xy - xy).norm() : 0.0;
+  std::size_t near = 0;
+  double d_near = 1e18;
+  for (std::size_t k = 0; k < path_.size(); ++k) {
+    const double d = (path_[k] - xy).squaredNorm();
+    if (d <= d_near) {  // ties: the point farther along
+      d_near = d;
+      near = k;
+    }
+  }
+  return std::sqrt(d_near) + to_go_[near];
+}
+
+Eigen::Vector2d NavNode::aim(const Eigen::Vector2d& here) const {
+  // MRPT's current waypoint, or the next one when it is about reached.
+  const auto& wps = follower_.waypoints();
+  const int k = follower_.currentWaypoint();
+  for (int i = std::max(k, 0); k >= 0 && i < static_cast<int>(wps.size()); ++i)
+    if ((wps[static_cast<std::size_t>(i)] - here).norm() > 0.5 || i + 1 == static_cast<int>(wps.size())) return wps[static_cast<std::size_t>(i)];
+  return goal_->xy;
+}
+
 void NavNode::onTick(std::int64_t utime) {
   bus_.work().handled++;
   if (!goal_ || utime < next_control_us_) return;
@@ -211,6 +255,7 @@ void NavNode::onTick(std::int64_t utime) {
       publishStatus(goal_->id, S::ACTIVE, S::REASON_STALE_POSE, "holding: stale pose (no LOCALIZATION_POSE for " + fmt(cfg_.stale_pose_us * 1e-6) + " s)", 0.0);
     }
     progress_.reset(t, pose_ ? Eigen::Vector2d(pose_->translation().head<2>()) : goal_->xy, 1e9);
+    best_to_go_s_ = t;
     return;
   }
   if (holding_) {
@@ -229,8 +274,7 @@ void NavNode::onTick(std::int64_t utime) {
       if (plan.status == navigation::PlanStatus::GoalBlocked)
         return finish(S::FAILED, S::REASON_BLOCKED, "blocked: the goal is inside an obstacle now");
       if (!plan.ok()) return finish(S::FAILED, S::REASON_BLOCKED, std::string("blocked: the path is blocked and ") + plan.reason);
-      path_ = plan.path;
-      follower_.follow(path_, goal_->tolerance_m);
+      setPath(plan.path, t);
       ess::log::info(bus_.process(), ": goal ", goal_->id, ": the path was blocked, replanned (", fmt(plan.length_m), " m)");
     }
   }
@@ -255,31 +299,24 @@ void NavNode::onTick(std::int64_t utime) {
   if (out.state == navigation::ReactiveState::Failed) {
     const auto plan = planner_.plan(grid_, here, goal_->xy);
     if (!plan.ok()) return finish(S::FAILED, S::REASON_BLOCKED, "blocked: " + out.error + "; " + plan.reason);
-    path_ = plan.path;
-    follower_.follow(path_, goal_->tolerance_m);
+    setPath(plan.path, t);
     out.v_mps = out.w_radps = 0;
   }
-  // MRPT finds no free trajectory toward its waypoint (typically one behind the robot in a narrow
-  // place): turn on the spot toward it when the swept circle is free.
-  if (out.state == navigation::ReactiveState::Navigating && out.v_mps == 0 && out.w_radps == 0) {
-    if (zero_since_s_ < 0) zero_since_s_ = t;
-    if (t - zero_since_s_ > 0.5) {
-      Eigen::Vector2d aim = goal_->xy;
-      for (const auto& wp : follower_.waypoints())
-        if ((wp - here).norm() > 0.5) { aim = wp; break; }
-      const double want = std::atan2(aim.y() - here.y(), aim.x() - here.x());
-      const double err = std::remainder(want - p.z(), 2 * M_PI);
-      const auto& rc = cfg_.reactive;
-      const double sweep = std::hypot(rc.footprint_length_m / 2, rc.footprint_width_m / 2 + rc.footprint_margin_m) + 0.05;
-      bool free = true;
-      for (const auto& o : in.obstacles) free = free && o.norm() > sweep;
-      if (free && std::abs(err) > 0.2) {
-        out.w_radps = std::copysign(std::min(1.0, 1.5 * std::abs(err)), err);
-        progress_.reset(t, here, dist);  // turning toward the way on is progress (it ends: |err| shrinks)
-      }
-    }
-  } else {
-    zero_since_s_ = -1;
+  // What MRPT's forward PTGs cannot do: turn on the spot toward a waypoint far off the heading,
+  // back up when boxed in (see navigation/assist.hpp).
+  const auto mode_before = assist_.mode();
+  const auto cmd = assist_.step(t, p, aim(here), in.obstacles, out.v_mps, out.w_radps);
+  if (cmd.mode != mode_before && cmd.mode == navigation::AssistMode::BackingUp)
+    ess::log::info(bus_.process(), ": goal ", goal_->id, ": no room to turn, backing up (", assist_.backups(), " of ", cfg_.assist.max_backups, ")");
+  if (cmd.mode != navigation::AssistMode::Mrpt) progress_.reset(t, here, dist);  // turning or backing up is progress (both end)
+  out.v_mps = cmd.v_mps;
+  out.w_radps = cmd.w_radps;
+  const double to_go = distanceToGo(here);
+  if (to_go < best_to_go_ - cfg_.progress.progress_m) {
+    best_to_go_ = to_go;
+    best_to_go_s_ = t;
+  } else if (t - best_to_go_s_ > cfg_.approach_timeout_s) {
+    return finish(S::FAILED, S::REASON_STUCK, "stuck: not closer along the path for " + fmt(cfg_.approach_timeout_s) + " s (" + fmt(to_go) + " m to go)");
   }
   sendCmd(out.v_mps, out.w_radps);
   // The goal wants motion: no progress counts whether MRPT commands motion or finds none.

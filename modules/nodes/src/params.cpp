@@ -135,6 +135,14 @@ void declareNav(params::Schema& s, NavConfig& c) {
   s.number("ptg_resolution_m", c.reactive.ptg_resolution_m, "m", {0.01, 0.5, false, false}, "the PTGs' collision-grid cell");
   s.integer("num_paths", c.reactive.num_paths, "count", 5, 1000, "trajectories per PTG");
   s.number("waypoint_spacing_m", c.reactive.waypoint_spacing_m, "m", positive(), "the global path is handed to MRPT sampled at this spacing");
+  s.number("align_start_deg", c.assist.align_start_deg, "deg", {1, 179, false, false},
+           "MRPT's waypoint this far off the heading: turn on the spot first (its forward arcs loop toward it)");
+  s.number("align_stop_deg", c.assist.align_stop_deg, "deg", {0.5, 90, false, false}, "the turn on the spot ends within this of the waypoint's bearing");
+  s.number("turn_rate_radps", c.assist.turn_rate_radps, "rad/s", positive(), "the turn on the spot's top rate");
+  s.number("backup_distance_m", c.assist.backup_distance_m, "m", positive(),
+           "no forward arc and no turn free: back up straight this far at most (while the rear is free)");
+  s.number("backup_speed_mps", c.assist.backup_speed_mps, "m/s", {0, 1, true, false}, "backing up's speed");
+  s.integer("max_backups", c.assist.max_backups, "count", 0, 100, "backing up at most this often per goal (then the stuck detection decides)");
   s.number("tolerance_m", c.default_tolerance_m, "m", positive(), "a goal without its own tolerance is reached within this");
   s.number("stuck_time_s", c.progress.stuck_time_s, "s (simulated)", positive(), "no progress for this long while driving: FAILED (stuck)");
   s.number("progress_m", c.progress.progress_m, "m", positive(), "what counts as progress (closer to the goal, or moved)");
@@ -142,6 +150,8 @@ void declareNav(params::Schema& s, NavConfig& c) {
   s.scaledInt("stale_pose_ms", c.stale_pose_us, 1e3, "ms (simulated)", {1, 10000, false, false}, "no LOCALIZATION_POSE for this long: stop and hold");
   s.scaledInt("control_period_ms", c.control_period_us, 1e3, "ms (simulated)", {1, 1000, false, false}, "reactive navigation step period");
   s.scaledInt("replan_period_ms", c.replan_period_us, 1e3, "ms (simulated)", {1, 60000, false, false}, "the path is checked against the map this often");
+  s.number("approach_timeout_s", c.approach_timeout_s, "s (simulated)", positive(),
+           "the distance to go along the path not shorter by progress_m in this long: FAILED (stuck; moving without coming closer)");
   s.number("goal_timeout_s", c.goal_timeout_s, "s (simulated)", positive(), "a goal not reached in this long: FAILED (timeout)");
   s.scaledInt("cmd_timeout_ms", c.cmd_timeout_us, 1e3, "ms (simulated)", {1, 1000, false, false}, "CMD_VEL's dead-man");
 }

@@ -72,6 +72,8 @@ class ReactiveFollower {
   const ReactiveConfig& config() const { return cfg_; }
   /// The waypoints handed to MRPT by the last follow().
   const std::vector<Eigen::Vector2d>& waypoints() const { return waypoints_; }
+  /// The index in waypoints() of the waypoint MRPT drives to now (-1: none).
+  int currentWaypoint() const;
 
  private:
   struct Impl;

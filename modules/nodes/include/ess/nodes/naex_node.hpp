@@ -15,6 +15,7 @@
 #include "ess/navigation/grid.hpp"
 #include "ess/navigation/planner.hpp"
 #include "ess/nodes/bus.hpp"
+#include "ess/nodes/scan_pose_match.hpp"
 
 #include <ess_msgs/lidar_scan_t.hpp>
 #include <ess_msgs/nav_status_t.hpp>
@@ -63,7 +64,7 @@ class NaexNode {
   const navigation::Grid& grid() const { return grid_; }
   bool done() const { return explorer_.phase() == naex::Phase::Done; }
   std::size_t scansPlaced() const { return placed_; }
-  std::size_t scansDropped() const { return dropped_; }
+  std::size_t scansDropped() const { return dropped_ + match_.dropped(); }
   /// The localization poses received (t_s, x, y, yaw): the trajectory the map was built from.
   struct Stamped {
     double t_s;
@@ -76,7 +77,6 @@ class NaexNode {
  private:
   void onTick(std::int64_t utime);
   void onStatus(const ess_msgs::nav_status_t& s);
-  void tryPlace();
   void place(const ess_msgs::lidar_scan_t& m, const Eigen::Isometry3d& base);
 
   Bus& bus_;
@@ -86,8 +86,7 @@ class NaexNode {
   naex::PointMap map_;
   navigation::Grid grid_;
   navigation::Planner planner_;  ///< its clearance field, kept where the grid changed
-  std::deque<ess_msgs::lidar_scan_t> scans_;
-  std::deque<std::pair<std::int64_t, Eigen::Isometry3d>> poses_;
+  ScanPoseMatch match_;
   std::vector<Stamped> traj_;
   std::int64_t next_step_us_ = -1, goal_id_ = 0;
   std::int64_t reverse_until_us_ = -1, next_cmd_us_ = 0;  ///< backing up in reverse until (CMD_VEL)
