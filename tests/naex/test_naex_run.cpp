@@ -131,10 +131,15 @@ TEST(NaexRunTest, ScansArePlacedAtTheLocalizationPoseOfTheirTimeNotAtTheirTruthP
     EXPECT_NEAR(p.x(), -0.5, 0.05);  // 1.5 m ahead of the localization pose (-2, 1)
     EXPECT_NEAR(p.y(), 1.0, 0.35);  // the wall seen over +-12 deg
   }
-  // A scan whose pose never comes (a newer pose arrived) is dropped, not placed at another pose.
+  // A scan between two poses is placed at the pose interpolated to its time (ScanPoseMatch:
+  // (-1, 0.5) at 150 ms); one with no pose near its time (poses 0.7 s apart) is dropped.
   bus.publish(msgs::kLidarScan, bridge::toLcm(scanAt(150000)));
   bus.drain();
-  EXPECT_EQ(node.scansPlaced(), 1u);
+  EXPECT_EQ(node.scansPlaced(), 2u);
+  poseAt(900000, 2, 2);
+  bus.publish(msgs::kLidarScan, bridge::toLcm(scanAt(550000)));
+  bus.drain();
+  EXPECT_EQ(node.scansPlaced(), 2u);
   EXPECT_EQ(node.scansDropped(), 1u);
   const auto& ch = bus.subscribedChannels();
   EXPECT_EQ(std::count(ch.begin(), ch.end(), std::string(msgs::kGroundTruthPose)), 0);

@@ -167,10 +167,16 @@ TEST(NavNodeTest, ASweepIsPlacedWithThePoseOfItsOwnTimeWhichComesAfterIt) {
   EXPECT_EQ(nav.scansUsed(), 1u);
   EXPECT_EQ(nav.grid().atPoint({-0.5, 0.0}), navigation::Cell::Obstacle);   // 1.5 m ahead of its own pose
   EXPECT_NE(nav.grid().atPoint({-0.5, -2.0}), navigation::Cell::Obstacle);  // not ahead of the previous one
-  // A sweep whose pose never comes (a newer one is there) is dropped, not placed with another.
+  // A sweep between two poses: at the pose interpolated to its time ((-2, -1) at 150 ms).
   bus.publish(msgs::kLidarScan, bridge::toLcm(test::wallAheadScan(1.5f, 150000)));
   bus.drain();
-  EXPECT_EQ(nav.scansUsed(), 1u);
+  EXPECT_EQ(nav.scansUsed(), 2u);
+  EXPECT_EQ(nav.grid().atPoint({-0.5, -1.0}), navigation::Cell::Obstacle);
+  // A sweep with no pose near its time (the poses around it 0.7 s apart) is dropped, not placed.
+  pose(900000, 2, 2);
+  bus.publish(msgs::kLidarScan, bridge::toLcm(test::wallAheadScan(1.5f, 550000)));
+  bus.drain();
+  EXPECT_EQ(nav.scansUsed(), 2u);
   EXPECT_EQ(nav.scansDropped(), 1u);
 }
 

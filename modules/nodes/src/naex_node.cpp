@@ -23,8 +23,8 @@ void NaexConfig::checkValid() const {
   if (!(map_x_max_m > map_x_min_m) || !(map_y_max_m > map_y_min_m)) throw std::invalid_argument("naex: empty map extent");
   if (!(map_voxel_m > 0) || !(map_min_range_m >= 0) || !(map_max_range_m > map_min_range_m))
     throw std::invalid_argument("naex: map_voxel_m > 0 and 0 <= map_min_range_m < map_max_range_m");
-  if (map_every_n < 1 || !(step_period_s > 0) || match_tolerance_us < 0)
-    throw std::invalid_argument("naex: map_every_n >= 1, step_period_s > 0, match_tolerance_us >= 0");
+  if (map_every_n < 1 || !(step_period_s > 0) || pose_max_gap_us <= 0)
+    throw std::invalid_argument("naex: map_every_n >= 1, step_period_s > 0, pose_max_gap_us > 0");
 }
 
 namespace {
@@ -48,7 +48,7 @@ NaexNode::NaexNode(Bus& bus, NaexConfig cfg, const Eigen::Vector2d& start_xy, Wa
       map_(cfg_.map_voxel_m),
       grid_(cfg_.map_x_min_m, cfg_.map_x_max_m, cfg_.map_y_min_m, cfg_.map_y_max_m, cfg_.grid.resolution_m),
       planner_(cfg_.planner),
-      match_(cfg_.match_tolerance_us) {
+      match_(cfg_.pose_max_gap_us) {
   planner_.setMap(grid_);
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) {
     const auto p = bridge::fromLcm(m);

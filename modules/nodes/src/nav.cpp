@@ -188,7 +188,7 @@ void NavNode::onGoal(const ess_msgs::nav_goal_t& g) {
   next_replan_us_ = time_->nowUs() + cfg_.replan_period_us;
   next_status_us_ = time_->nowUs() + static_cast<std::int64_t>(cfg_.status_period_s * 1e6);
   holding_ = false;
-  ess::log::info(bus_.process(), ": goal ", g.goal_id, " ACTIVE: (", fmt(g.x_m), ", ", fmt(g.y_m), "), path ", fmt(plan.length_m), " m");
+  ess::log::info(bus_.process(), ": goal ", g.goal_id, " ACTIVE: (", fmt(g.x_m), ", ", fmt(g.y_m), "), path ", fmt(plan.length_m), " m (map of ", scans_used_, " sweeps, ", match_.dropped(), " dropped)");
   publishStatus(g.goal_id, S::ACTIVE, S::REASON_NONE, "accepted: path " + fmt(plan.length_m) + " m", plan.length_m);
 }
 

@@ -58,14 +58,6 @@ std::string metres(double d) {
   return b;
 }
 
-// The pose between two stamped poses (translation linear, rotation slerp).
-Eigen::Isometry3d between(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double f) {
-  Eigen::Isometry3d p = Eigen::Isometry3d::Identity();
-  p.linear() = Eigen::Quaterniond(a.rotation()).slerp(f, Eigen::Quaterniond(b.rotation())).toRotationMatrix();
-  p.translation() = (1 - f) * a.translation() + f * b.translation();
-  return p;
-}
-
 }  // namespace
 
 PlannerNode::PlannerNode(Bus& bus, PlannerConfig cfg, const raycast::StateGrid& prior, const Eigen::Vector2d& start_xy,
@@ -77,6 +69,7 @@ PlannerNode::PlannerNode(Bus& bus, PlannerConfig cfg, const raycast::StateGrid& 
       core_(prior, start_xy, mission, stopwatch_),
       band_z_min_m_(mission.nbs.band_z_min_m),
       band_z_max_m_(mission.nbs.band_z_max_m),
+      sweeps_(cfg_.pose_max_gap_us, cfg_.max_pending_scans),
       time_(bus, {}) {
   if (!run_dir_.empty()) std::filesystem::create_directories(run_dir_);
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) { onPose(m); });
@@ -107,10 +100,9 @@ std::vector<std::string> PlannerNode::channels() {
 void PlannerNode::onPose(const ess_msgs::pose_cov_t& m) {
   const auto p = bridge::fromLcm(m);
   if (!p) return;
-  if (!poses_.empty() && p->utime <= poses_.back().first) return;  // repeated or older
+  if (!sweeps_.addPose(p->utime, p->pose)) return;  // repeated or older
   ++n_.poses;
-  poses_.emplace_back(p->utime, p->pose);
-  while (poses_.size() > 2 && poses_.front().first < p->utime - 10'000'000) poses_.pop_front();
+  latest_ = {p->utime, p->pose};
   const Eigen::Vector2d xy = p->pose.translation().head<2>();
   if (trail_.empty() || (xy - trail_.back()).norm() >= cfg_.trail_spacing_m) trail_.push_back(xy);
   placePending();
@@ -122,51 +114,22 @@ void PlannerNode::onScan(const ess_msgs::lidar_scan_t& m) {
   if (!img) return;
   sensors::RangeImage r = std::move(*img.value);
   r.sensor_pose_world = Eigen::Isometry3d::Identity();  // the simulator's truth: never used
-  pending_scans_.push_back(std::move(r));
-  while (static_cast<int>(pending_scans_.size()) > cfg_.max_pending_scans) {
-    pending_scans_.pop_front();
-    ++n_.lidar_no_pose;
-  }
+  sweeps_.addScan(std::move(r));
   placePending();
 }
 
-std::optional<Eigen::Isometry3d> PlannerNode::poseAt(std::int64_t t) const {
-  if (poses_.empty()) return std::nullopt;
-  const auto it = std::lower_bound(poses_.begin(), poses_.end(), t, [](const auto& p, std::int64_t u) { return p.first < u; });
-  if (it != poses_.end() && it->first == t) return it->second;
-  const bool after = it != poses_.end(), before = it != poses_.begin();
-  if (after && before) {
-    const auto& a = *(it - 1);
-    const auto& b = *it;
-    if (b.first - a.first <= cfg_.pose_max_gap_us)
-      return between(a.second, b.second, static_cast<double>(t - a.first) / static_cast<double>(b.first - a.first));
-  }
-  // The nearest pose, when near enough.
-  std::optional<Eigen::Isometry3d> best;
-  std::int64_t bd = cfg_.pose_max_gap_us + 1;
-  if (after && it->first - t < bd) { bd = it->first - t; best = it->second; }
-  if (before && t - (it - 1)->first < bd) best = (it - 1)->second;
-  return best;
-}
-
 // Sweeps are placed once a pose at or after their time has come (the localization publishes the
-// pose of a sweep after the sweep), in the order they arrived.
+// pose of a sweep after the sweep), in the order they arrived (ScanPoseMatch).
 void PlannerNode::placePending() {
-  while (!pending_scans_.empty() && !poses_.empty() && poses_.back().first >= pending_scans_.front().utime) {
-    sensors::RangeImage img = std::move(pending_scans_.front());
-    pending_scans_.pop_front();
-    const auto base = poseAt(img.utime);
-    if (!base) {
-      ++n_.lidar_no_pose;
-      continue;
-    }
+  sweeps_.drain([this](sensors::RangeImage& img, const Eigen::Isometry3d& base) {
     Placed p;
     p.utime = img.utime;
-    p.base = *base;
-    p.sensor = *base * cfg_.base_T_lidar;
+    p.base = base;
+    p.sensor = base * cfg_.base_T_lidar;
     p.image = std::move(img);
     placed(std::move(p));
-  }
+  });
+  n_.lidar_no_pose = static_cast<long>(sweeps_.dropped());
 }
 
 void PlannerNode::placed(Placed p) {
@@ -210,7 +173,7 @@ void PlannerNode::integrate(const Placed& p) {
 }
 
 Eigen::Vector2d PlannerNode::robotXy() const {
-  return poses_.empty() ? core_.position() : Eigen::Vector2d(poses_.back().second.translation().head<2>());
+  return !latest_ ? core_.position() : Eigen::Vector2d(latest_->second.translation().head<2>());
 }
 
 // ---- The mission ----

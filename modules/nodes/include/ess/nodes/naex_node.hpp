@@ -48,7 +48,7 @@ struct NaexConfig {
   /// return), within the grid's max_range_m (the floor between the rings, and under the robot).
   bool fill_free_columns = true;
   double step_period_s = 0.5;             ///< the explorer decides this often (simulated)
-  std::int64_t match_tolerance_us = 1000; ///< a scan and a pose this close in time belong together
+  std::int64_t pose_max_gap_us = 300000;  ///< a scan is placed between two poses at most this far apart (ScanPoseMatch)
   NodeClockConfig clock;
   void checkValid() const;
 };
@@ -86,7 +86,7 @@ class NaexNode {
   naex::PointMap map_;
   navigation::Grid grid_;
   navigation::Planner planner_;  ///< its clearance field, kept where the grid changed
-  ScanPoseMatch match_;
+  ScanPoseMatch<ess_msgs::lidar_scan_t> match_;
   std::vector<Stamped> traj_;
   std::int64_t next_step_us_ = -1, goal_id_ = 0;
   std::int64_t reverse_until_us_ = -1, next_cmd_us_ = 0;  ///< backing up in reverse until (CMD_VEL)

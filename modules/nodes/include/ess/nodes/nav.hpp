@@ -114,7 +114,7 @@ class NavNode {
   std::vector<Eigen::Vector2f> obstacles_;  ///< the reactive step's input, reused
   std::int64_t next_control_us_ = -1, next_replan_us_ = -1, next_status_us_ = -1;
   bool holding_ = false;
-  ScanPoseMatch match_;  ///< each sweep with the pose of its own time
+  ScanPoseMatch<ess_msgs::lidar_scan_t> match_;  ///< each sweep with the pose of its own time
   std::size_t scans_used_ = 0, commands_ = 0;
 };
 

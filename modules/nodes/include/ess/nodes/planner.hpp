@@ -25,6 +25,7 @@
 
 #include "ess/mission/mission_core.hpp"
 #include "ess/nodes/bus.hpp"
+#include "ess/nodes/scan_pose_match.hpp"
 #include "ess/sensors/images.hpp"
 
 #include <ess_msgs/next_sp_reply_t.hpp>
@@ -106,7 +107,7 @@ class PlannerNode {
   bool finished() const { return finished_; }
   const std::string& stopReason() const { return stop_reason_; }
   /// The time of the latest localization pose (0: none yet).
-  std::int64_t latestUtime() const { return poses_.empty() ? 0 : poses_.back().first; }
+  std::int64_t latestUtime() const { return latest_ ? latest_->first : 0; }
   /// sps.csv, planner.json, sps.png into the run directory (atomically); nothing without one.
   void writeOutputs() const;
 
@@ -124,7 +125,6 @@ class PlannerNode {
   void onRequest(const ess_msgs::next_sp_request_t& r);
   void scanEvent(std::int64_t utime, const std::string& cause);
   void placePending();
-  std::optional<Eigen::Isometry3d> poseAt(std::int64_t utime) const;
   void placed(Placed p);
   void integrate(const Placed& p);
   void scanStep(const Eigen::Vector2d& xy, const Placed* sp_scan);
@@ -145,8 +145,8 @@ class PlannerNode {
   double band_z_min_m_, band_z_max_m_;  ///< the picture's projection band ([nbs] footprint band)
   PlannerCounters n_;
 
-  std::deque<std::pair<std::int64_t, Eigen::Isometry3d>> poses_;
-  std::deque<sensors::RangeImage> pending_scans_;
+  ScanPoseMatch<sensors::RangeImage> sweeps_;  ///< each sweep with the pose of its own time
+  std::optional<std::pair<std::int64_t, Eigen::Isometry3d>> latest_;  ///< the newest LOCALIZATION_POSE
   std::optional<Placed> last_placed_;
   std::optional<Eigen::Vector2d> last_travel_xy_;
   double travel_since_ = 0, travel_trail_ = 0;
