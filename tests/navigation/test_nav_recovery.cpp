@@ -72,35 +72,3 @@ TEST(NavRecoveryTest, FacingAWallCloserThanItsTurningCircleItBacksUpTurnsAndGoes
   for (const auto& c : rig.cmds) reversed = reversed || c.v_mps < -0.05;
   EXPECT_TRUE(reversed);
 }
-
-TEST(NavRecoveryTest, DISABLED_Repro) {
-  auto scene = nodes::loadScene(std::getenv("REPRO_WORLD"));
-  const double x = std::atof(std::getenv("RX")), y = std::atof(std::getenv("RY")), th = std::atof(std::getenv("RT")) * M_PI / 180;
-  test::NavRig rig(scene, {x, y, th});
-  rig.step(100);
-  const Eigen::Vector2d g(std::atof(std::getenv("GX")), std::atof(std::getenv("GY")));
-  rig.goal(1, g.x(), g.y());
-  for (const auto& q : rig.nav->path()) std::printf("path %.2f %.2f\n", q.x(), q.y());
-  for (double yy = y + 2.5; yy >= y - 2.5; yy -= 0.1) {
-    std::string row;
-    for (double xx = x - 2.5; xx <= x + 2.5; xx += 0.1) {
-      const auto c = rig.nav->grid().atPoint({xx, yy});
-      bool onpath = false;
-      for (const auto& q : rig.nav->path()) onpath = onpath || (q - Eigen::Vector2d(xx, yy)).norm() < 0.1;
-      row += (Eigen::Vector2d(xx, yy) - Eigen::Vector2d(x, y)).norm() < 0.07 ? 'R' : onpath ? '*' : c == navigation::Cell::Obstacle ? '#' : c == navigation::Cell::Free ? '.' : ' ';
-    }
-    std::printf("%5.1f %s\n", yy, row.c_str());
-  }
-  Eigen::Vector2d last = rig.husky->base().state().gt_pose.head<2>();
-  double path = 0;
-  for (int k = 0; k < 12000; ++k) {
-    rig.step();
-    const auto& p = rig.husky->base().state().gt_pose;
-    path += (p.head<2>() - last).norm();
-    last = p.head<2>();
-    if (k % 10 == 0 && k < 500 && !rig.cmds.empty()) std::printf("c %.2f v %.2f w %.2f mode %d\n", k * 0.01, rig.cmds.back().v_mps, rig.cmds.back().w_radps, int(rig.nav->assist().mode()));
-    if (k % 100 == 0) std::printf("t %.1f %.2f %.2f %.0f d=%.2f path %.1f wp %d/%zu\n", k * 0.01, p.x(), p.y(), p.z() * 180 / M_PI, (p.head<2>() - g).norm(), path, rig.nav->follower().currentWaypoint(), rig.nav->follower().waypoints().size());
-    const auto* s = rig.last(1);
-    if (s && s->state != S::ACTIVE) { std::printf("END %s\n", s->message.c_str()); break; }
-  }
-}

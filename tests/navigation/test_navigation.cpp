@@ -192,7 +192,9 @@ TEST(PlannerTest, TwoPassClearanceEqualsTheDijkstraTransform) {
       capped += ref[c] >= cap;
     }
     EXPECT_EQ(differ, 0u) << "cap " << cap;
-    if (cap < 10) EXPECT_GT(capped, 0u);  // the cap was exercised
+    if (cap < 10) {
+      EXPECT_GT(capped, 0u);  // the cap was exercised
+    }
   }
 }
 
@@ -253,19 +255,20 @@ TEST(TurnAssistTest, TurnsTowardAWaypointBehindBacksUpWhenBoxedInAndOtherwisePas
   AssistConfig c;  // the Husky's rectangle with its margin: 0.495 x 0.455 half sizes
   TurnAssist a(c);
   const std::vector<Eigen::Vector2f> open;
+  const Eigen::Vector2d far(30, 30);  // the goal, beyond the final approach
   // Ahead of the robot: MRPT's command, unchanged.
-  auto s = a.step(0.0, {0, 0, 0}, {3, 0.5}, open, 0.8, 0.1);
+  auto s = a.step(0.0, {0, 0, 0}, {3, 0.5}, open, 0.8, 0.1, far);
   EXPECT_EQ(s.mode, AssistMode::Mrpt);
   EXPECT_DOUBLE_EQ(s.v_mps, 0.8);
   EXPECT_DOUBLE_EQ(s.w_radps, 0.1);
   // Behind and to the left: a turn on the spot to the left, until the heading is within 15 deg.
-  s = a.step(0.1, {0, 0, 0}, {-2, 0.5}, open, 0.8, 0.1);
+  s = a.step(0.1, {0, 0, 0}, {-2, 0.5}, open, 0.8, 0.1, far);
   EXPECT_EQ(s.mode, AssistMode::Turning);
   EXPECT_EQ(s.v_mps, 0.0);
   EXPECT_GT(s.w_radps, 0.5);
-  s = a.step(0.2, {0, 0, 2.0}, {-2, 0.5}, open, 0.8, 0.1);  // still 25 deg off
+  s = a.step(0.2, {0, 0, 2.0}, {-2, 0.5}, open, 0.8, 0.1, far);  // still 25 deg off
   EXPECT_EQ(s.mode, AssistMode::Turning);
-  s = a.step(0.3, {0, 0, M_PI - 0.24}, {-2, 0.5}, open, 0.8, 0.1);  // within 1 deg
+  s = a.step(0.3, {0, 0, M_PI - 0.24}, {-2, 0.5}, open, 0.8, 0.1, far);  // within 1 deg
   EXPECT_EQ(s.mode, AssistMode::Mrpt);
   EXPECT_EQ(a.turns(), 1);
 
@@ -275,13 +278,13 @@ TEST(TurnAssistTest, TurnsTowardAWaypointBehindBacksUpWhenBoxedInAndOtherwisePas
   EXPECT_FALSE(a.turnFree(wall));
   EXPECT_TRUE(a.rearFree(wall, 0.6));
   a.reset();
-  s = a.step(1.0, {0, 0, 0}, {-2, 0}, wall, 0, 0);
+  s = a.step(1.0, {0, 0, 0}, {-2, 0}, wall, 0, 0, far);
   EXPECT_EQ(s.mode, AssistMode::BackingUp);
   EXPECT_LT(s.v_mps, 0.0);
   EXPECT_EQ(s.w_radps, 0.0);
   // Backed 0.3 m: the wall is 0.9 m ahead, the turn is free: it turns.
   for (auto& p : wall) p.x() += 0.3f;
-  s = a.step(2.2, {-0.3, 0, 0}, {-2, 0}, wall, 0, 0);
+  s = a.step(2.2, {-0.3, 0, 0}, {-2, 0}, wall, 0, 0, far);
   EXPECT_EQ(s.mode, AssistMode::Turning);
   EXPECT_EQ(a.backups(), 1);
 
@@ -294,7 +297,7 @@ TEST(TurnAssistTest, TurnsTowardAWaypointBehindBacksUpWhenBoxedInAndOtherwisePas
   box.emplace_back(-0.7f, 0.0f);
   a.reset();
   for (auto& p : box) if (p.x() > 0) p.x() = 0.6f;
-  s = a.step(5.0, {0, 0, 0}, {-2, 0}, box, 0, 0);
+  s = a.step(5.0, {0, 0, 0}, {-2, 0}, box, 0, 0, far);
   EXPECT_EQ(s.mode, AssistMode::Mrpt);
   EXPECT_EQ(s.v_mps, 0.0);
   // At most max_backups per goal.
@@ -302,9 +305,28 @@ TEST(TurnAssistTest, TurnsTowardAWaypointBehindBacksUpWhenBoxedInAndOtherwisePas
   std::vector<Eigen::Vector2f> near_wall;
   for (float y = -2; y <= 2; y += 0.1f) near_wall.emplace_back(0.6f, y);
   for (int k = 0; k < 5; ++k) {
-    a.step(10.0 + 2 * k, {0, 0, 0}, {-2, 0}, near_wall, 0, 0);
-    a.step(10.0 + 2 * k + 0.1, {-0.7, 0, 0}, {-2, 0}, near_wall, 0, 0);  // backed its distance
+    a.step(10.0 + 2 * k, {0, 0, 0}, {-2, 0}, near_wall, 0, 0, far);
+    a.step(10.0 + 2 * k + 0.1, {-0.7, 0, 0}, {-2, 0}, near_wall, 0, 0, far);  // backed its distance
   }
   EXPECT_EQ(a.backups(), c.max_backups);
-  EXPECT_THROW(TurnAssist(AssistConfig{.align_start_deg = 10, .align_stop_deg = 20}), std::invalid_argument);
+  // The last metre: straight to the goal when the way is free, after a turn toward it; MRPT's
+  // (dithering) command is not used. An obstacle on the way: MRPT's.
+  a.reset();
+  s = a.step(20.0, {0, 0, 0}, {0.3, -0.2}, open, 0.0, 0.45, {0.3, -0.2});  // 34 deg to the right
+  EXPECT_EQ(s.mode, AssistMode::Final);
+  EXPECT_EQ(s.v_mps, 0.0);
+  EXPECT_LT(s.w_radps, -0.5);
+  s = a.step(20.1, {0, 0, -0.55}, {0.3, -0.2}, open, 0.0, 0.45, {0.3, -0.2});
+  EXPECT_EQ(s.mode, AssistMode::Final);
+  EXPECT_GT(s.v_mps, 0.05);
+  EXPECT_NEAR(s.w_radps, 0.0, 0.1);
+  EXPECT_FALSE(a.wayFree({{0.2f, 0.0f}}, {0.8, 0.0}));
+  EXPECT_TRUE(a.wayFree({{0.2f, 0.8f}}, {0.8, 0.0}));
+  s = a.step(20.2, {0, 0, 0}, {0.8, 0.0}, {{0.2f, 0.0f}}, 0.3, 0.1, {0.8, 0.0});
+  EXPECT_EQ(s.mode, AssistMode::Mrpt);
+  EXPECT_DOUBLE_EQ(s.v_mps, 0.3);
+  AssistConfig bad;
+  bad.align_start_deg = 10;
+  bad.align_stop_deg = 20;
+  EXPECT_THROW(TurnAssist{bad}, std::invalid_argument);
 }

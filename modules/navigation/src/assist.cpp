@@ -10,7 +10,7 @@ void AssistConfig::checkValid() const {
   if (!(align_start_deg > align_stop_deg && align_stop_deg > 0 && align_start_deg < 180))
     throw std::invalid_argument("assist: need 0 < align_stop_deg < align_start_deg < 180");
   if (!(turn_rate_radps > 0) || !(backup_speed_mps > 0) || !(backup_distance_m > 0) || !(zero_wait_s >= 0) || !(clearance_m >= 0) ||
-      !(half_length_m > 0) || !(half_width_m > 0) || max_backups < 0)
+      !(half_length_m > 0) || !(half_width_m > 0) || max_backups < 0 || !(final_approach_m >= 0) || !(final_speed_mps > 0))
     throw std::invalid_argument("assist: turn_rate_radps, backup_speed_mps, backup_distance_m, half_length_m, half_width_m must be > 0");
 }
 
@@ -35,9 +35,41 @@ bool TurnAssist::rearFree(const std::vector<Eigen::Vector2f>& obstacles, double 
                       [&](const Eigen::Vector2f& o) { return o.x() < x_max && o.x() >= x_min && std::abs(o.y()) <= w; });
 }
 
+bool TurnAssist::wayFree(const std::vector<Eigen::Vector2f>& obstacles, const Eigen::Vector2d& target) const {
+  const double d = target.norm();
+  if (!(d > 0)) return true;
+  const Eigen::Vector2d u = target / d;
+  const double w = cfg_.half_width_m + cfg_.clearance_m, x_max = d + cfg_.half_length_m + cfg_.clearance_m;
+  return std::none_of(obstacles.begin(), obstacles.end(), [&](const Eigen::Vector2f& o) {
+    const double along = u.x() * o.x() + u.y() * o.y(), across = -u.y() * o.x() + u.x() * o.y();
+    return along > 0 && along <= x_max && std::abs(across) <= w;
+  });
+}
+
 AssistStep TurnAssist::step(double time_s, const Eigen::Vector3d& pose, const Eigen::Vector2d& aim, const std::vector<Eigen::Vector2f>& obstacles,
-                            double mrpt_v, double mrpt_w) {
+                            double mrpt_v, double mrpt_w, const Eigen::Vector2d& goal) {
   const Eigen::Vector2d here = pose.head<2>();
+  // The last metre: straight to the goal when the way is free (turning first where needed).
+  const Eigen::Vector2d to_goal = goal - here;
+  const double goal_dist = to_goal.norm();
+  if (goal_dist <= cfg_.final_approach_m && mode_ != AssistMode::BackingUp) {
+    const double c = std::cos(pose.z()), s = std::sin(pose.z());
+    const Eigen::Vector2d rel(c * to_goal.x() + s * to_goal.y(), -s * to_goal.x() + c * to_goal.y());
+    const double gerr = std::atan2(rel.y(), rel.x());
+    const bool turn_needed = std::abs(gerr) > cfg_.align_stop_deg * M_PI / 180;
+    if (wayFree(obstacles, rel) && (!turn_needed || turnFree(obstacles))) {
+      mode_ = AssistMode::Final;
+      zero_since_s_ = -1;
+      AssistStep out;
+      out.mode = mode_;
+      out.w_radps = std::copysign(std::min(cfg_.turn_rate_radps, 1.5 * std::abs(gerr)), gerr);
+      if (!turn_needed) out.v_mps = std::min(cfg_.final_speed_mps, std::max(0.1, 0.8 * goal_dist));
+      return out;
+    }
+    if (mode_ == AssistMode::Final) mode_ = AssistMode::Mrpt;
+  } else if (mode_ == AssistMode::Final) {
+    mode_ = AssistMode::Mrpt;
+  }
   const double err = std::remainder(std::atan2(aim.y() - here.y(), aim.x() - here.x()) - pose.z(), 2 * M_PI);
   const double start = cfg_.align_start_deg * M_PI / 180, stop = cfg_.align_stop_deg * M_PI / 180;
   const bool mrpt_idle = mrpt_v == 0 && mrpt_w == 0;
@@ -86,6 +118,7 @@ AssistStep TurnAssist::step(double time_s, const Eigen::Vector3d& pose, const Ei
     case AssistMode::BackingUp:
       out.v_mps = -cfg_.backup_speed_mps;
       break;
+    case AssistMode::Final: break;  // returned above
   }
   if (mode_ != AssistMode::Mrpt) zero_since_s_ = -1;
   return out;

@@ -305,7 +305,7 @@ void NavNode::onTick(std::int64_t utime) {
   // What MRPT's forward PTGs cannot do: turn on the spot toward a waypoint far off the heading,
   // back up when boxed in (see navigation/assist.hpp).
   const auto mode_before = assist_.mode();
-  const auto cmd = assist_.step(t, p, aim(here), in.obstacles, out.v_mps, out.w_radps);
+  const auto cmd = assist_.step(t, p, aim(here), in.obstacles, out.v_mps, out.w_radps, goal_->xy);
   if (cmd.mode != mode_before && cmd.mode == navigation::AssistMode::BackingUp)
     ess::log::info(bus_.process(), ": goal ", goal_->id, ": no room to turn, backing up (", assist_.backups(), " of ", cfg_.assist.max_backups, ")");
   if (cmd.mode != navigation::AssistMode::Mrpt) progress_.reset(t, here, dist);  // turning or backing up is progress (both end)

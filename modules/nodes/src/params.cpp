@@ -142,6 +142,9 @@ void declareNav(params::Schema& s, NavConfig& c) {
   s.number("backup_distance_m", c.assist.backup_distance_m, "m", positive(),
            "no forward arc and no turn free: back up straight this far at most (while the rear is free)");
   s.number("backup_speed_mps", c.assist.backup_speed_mps, "m/s", {0, 1, true, false}, "backing up's speed");
+  s.number("final_approach_m", c.assist.final_approach_m, "m", nonNegative(),
+           "this near the goal, with the straight way free: turn toward it, then drive straight (0: MRPT to the end)");
+  s.number("final_speed_mps", c.assist.final_speed_mps, "m/s", {0, 1, true, false}, "the final approach's top speed (slower nearer)");
   s.integer("max_backups", c.assist.max_backups, "count", 0, 100, "backing up at most this often per goal (then the stuck detection decides)");
   s.number("tolerance_m", c.default_tolerance_m, "m", positive(), "a goal without its own tolerance is reached within this");
   s.number("stuck_time_s", c.progress.stuck_time_s, "s (simulated)", positive(), "no progress for this long while driving: FAILED (stuck)");

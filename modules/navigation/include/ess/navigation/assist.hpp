@@ -5,7 +5,10 @@
 // waypoint and, in an aisle narrower than the loop, find it blocked and wander off); and a robot
 // standing so close to an obstacle that neither a forward arc nor a turn on the spot is free backs
 // up straight until it can turn (MRPT has no backward PTG here: with them the Husky drove long
-// stretches backwards). Every other step is MRPT's command, unchanged.
+// stretches backwards); and the last metre to the goal, when the straight way there is free, is
+// driven straight after a turn toward it (MRPT's alpha PTG dithered on the spot 0.32 m from a goal
+// of 0.3 m tolerance until the stuck detection gave up). Every other step is MRPT's command,
+// unchanged.
 //
 // Obstacles are points in the robot frame, as the reactive step gets them. A turn on the spot is
 // free when no point lies within the rectangle's swept circle (plus `clearance_m`); backing up
@@ -26,13 +29,15 @@ struct AssistConfig {
   double backup_distance_m = 0.6;  ///< at most this far per backing up
   int max_backups = 3;             ///< per goal: then it is left to the stuck detection
   double zero_wait_s = 0.5;        ///< MRPT commanding nothing for this long: turn or back up
+  double final_approach_m = 1.0;   ///< this near the goal, with the straight way free: turn, then drive straight
+  double final_speed_mps = 0.4;    ///< the final approach's top speed (slower nearer)
   double clearance_m = 0.05;       ///< beyond the rectangle, for the turn's and the reversal's checks
   double half_length_m = 0.495;    ///< the robot's rectangle (the PTGs' one, margin included)
   double half_width_m = 0.455;
   void checkValid() const;
 };
 
-enum class AssistMode { Mrpt, Turning, BackingUp };
+enum class AssistMode { Mrpt, Turning, BackingUp, Final };
 
 struct AssistStep {
   double v_mps = 0.0, w_radps = 0.0;
@@ -45,10 +50,10 @@ class TurnAssist {
   /// A new goal or path: back to MRPT's commands, the backing-up budget restored.
   void reset();
   /// One control step at `time_s`: the pose (x, y, yaw), the point to drive toward next (world
-  /// frame), the obstacles (robot frame) and MRPT's command for this step. Returns the command
-  /// to send.
+  /// frame), the obstacles (robot frame), MRPT's command for this step and the goal (world
+  /// frame). Returns the command to send.
   AssistStep step(double time_s, const Eigen::Vector3d& pose, const Eigen::Vector2d& aim, const std::vector<Eigen::Vector2f>& obstacles,
-                  double mrpt_v, double mrpt_w);
+                  double mrpt_v, double mrpt_w, const Eigen::Vector2d& goal);
   AssistMode mode() const { return mode_; }
   int turns() const { return turns_; }
   int backups() const { return backups_; }
@@ -57,6 +62,9 @@ class TurnAssist {
   bool turnFree(const std::vector<Eigen::Vector2f>& obstacles) const;
   /// True when no obstacle is in the strip behind the robot that backing up `distance_m` sweeps.
   bool rearFree(const std::vector<Eigen::Vector2f>& obstacles, double distance_m) const;
+  /// True when no obstacle is in the strip the rectangle sweeps driving straight to `target`
+  /// (robot frame) and its half length beyond.
+  bool wayFree(const std::vector<Eigen::Vector2f>& obstacles, const Eigen::Vector2d& target) const;
 
  private:
   AssistConfig cfg_;
