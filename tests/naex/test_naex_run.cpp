@@ -111,13 +111,7 @@ TEST(NaexRunTest, ScansArePlacedAtTheLocalizationPoseOfTheirTimeNotAtTheirTruthP
   bus.drain();
   // A scan whose sensor_position (the simulator's truth) says (+3, -3): a wall 1.5 m ahead.
   auto scanAt = [](std::int64_t utime) { return test::wallAheadScan(1.5f, utime); };
-  auto poseAt = [&](std::int64_t utime, double x, double y) {
-    bridge::PoseWithCov p;
-    p.utime = utime;
-    p.pose = bridge::fromPlanar(x, y, 0);
-    bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));
-    bus.drain();
-  };
+  auto poseAt = [&](std::int64_t utime, double x, double y) { test::publishLocalizationPose(bus, utime, x, y); };
   // The scan first, then the localization's answer for its time (SlamNode's order), then a pose
   // of a later time that must not be used for it.
   bus.publish(msgs::kLidarScan, bridge::toLcm(scanAt(100000)));

@@ -42,6 +42,15 @@ inline sensors::RangeImage wallAheadScan(float range_m, std::int64_t utime = 0) 
   return r;
 }
 
+/// Publishes a LOCALIZATION_POSE at (x, y), heading 0, stamped `utime`, and handles it.
+inline void publishLocalizationPose(nodes::Bus& bus, std::int64_t utime, double x, double y) {
+  bridge::PoseWithCov p;
+  p.utime = utime;
+  p.pose = bridge::fromPlanar(x, y, 0);
+  bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));
+  bus.drain();
+}
+
 /// TEST FIXTURE standing in for the localization (issue #12): GROUND_TRUTH_POSE + N(0, 1 cm) in
 /// x, y and N(0, 0.2 deg) in yaw, published as LOCALIZATION_POSE. `paused`: nothing is published
 /// (a localization that stopped: the pose goes stale).

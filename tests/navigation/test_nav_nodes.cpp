@@ -152,13 +152,7 @@ TEST(NavNodeTest, ASweepIsPlacedWithThePoseOfItsOwnTimeWhichComesAfterIt) {
   nodes::NavNode nav(bus, test::navConfig(test::smallHall()));
   clock.publishTick();
   bus.drain();
-  auto pose = [&](std::int64_t utime, double x, double y) {
-    bridge::PoseWithCov p;
-    p.utime = utime;
-    p.pose = bridge::fromPlanar(x, y, 0);
-    bus.publish(msgs::kLocalizationPose, bridge::toLcm(p));
-    bus.drain();
-  };
+  auto pose = [&](std::int64_t utime, double x, double y) { test::publishLocalizationPose(bus, utime, x, y); };
   pose(100000, -2, -2);                                                       // the previous sweep's
   bus.publish(msgs::kLidarScan, bridge::toLcm(test::wallAheadScan(1.5f, 200000)));
   bus.drain();
