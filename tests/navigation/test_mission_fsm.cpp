@@ -109,6 +109,10 @@ TEST(MissionFsmTest, EveryTransitionFromRecordedInputs) {
   h.handle(ev(K::Tick, 51));
   EXPECT_EQ(h.state(), M::EndOfExperiment);
   EXPECT_EQ(h.snapshot().target, Eigen::Vector2d(1, 1));
+  // The way back fails: IDLE, and the cause says the robot is not at the start.
+  h.handle(ev(K::NavFailed, 60, "stuck"));
+  EXPECT_EQ(h.state(), M::Idle);
+  EXPECT_NE(h.transitions().back().cause.find("not at the start"), std::string::npos) << h.transitions().back().cause;
   // Every pair of the transitions was taken (TELEOP from SCANNING above; below from the others).
   for (auto p : {std::pair{0, 1}, {1, 2}, {2, 3}, {3, 1}, {3, 4}, {4, 5}, {5, 6}, {6, 1}, {1, 7}, {7, 1}, {2, 8}, {8, 0}})
     EXPECT_TRUE(seen.count(p)) << p.first << " -> " << p.second;

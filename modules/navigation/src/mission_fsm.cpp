@@ -252,7 +252,11 @@ std::vector<Action> MissionFsm::handle(const Event& e) {
       return {};
     case MissionState::EndOfExperiment:
       if (e.kind == EventKind::NavReached || e.kind == EventKind::NavFailed) {
-        go(MissionState::Idle, t, why + (s_.paused ? " (paused: B resumes)" : " (at the start)"));
+        // A failed way back is said as it is: the robot is not at the start.
+        const std::string where = e.kind == EventKind::NavFailed
+                                      ? " (not at the start: " + std::to_string(static_cast<int>(std::lround((s_.robot - s_.start).norm() * 100))) + " cm from it)"
+                                      : " (at the start)";
+        go(MissionState::Idle, t, why + (s_.paused ? " (paused: B resumes)" : where));
         s_.has_target = false;
         return {};
       }
