@@ -420,6 +420,17 @@ std::vector<std::uint8_t> chessboardDistance(const raycast::StateGrid& grid) {
 // point lies on that voxel's face, so its direction is in the box's projection and t is at least
 // the box's distance. (Measured on the factory: bricks of 2 and N = 256 beat voxels, bricks of 3
 // and N = 128, 512 or 1024, the maps' memory traffic against the casts' walks.)
+/// The cube map's face axes for a direction of absolute components (ax, ay, az): the main axis k
+/// (the largest, ties to the lower axis) and the face's (u, v) axes a < b, the other two.
+struct CubeAxes {
+  int k, a, b;
+};
+inline CubeAxes cubeAxes(double ax, double ay, double az) {
+  if (ax >= ay && ax >= az) return {0, 1, 2};
+  if (ay >= az) return {1, 0, 2};
+  return {2, 0, 1};
+}
+
 class DepthMap {
  public:
   static constexpr int kLog = 8, kN = 1 << kLog, kLevels = kLog + 1;
@@ -468,16 +479,13 @@ class DepthMap {
     }
   }
   // Face of main axis k and sign s: 2k + (s > 0); its (u, v) axes are the other two, ascending.
-  float query(const double d[3]) const {
-    const double ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
-    int k, a, b;
-    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
-    else if (ay >= az) k = 1, a = 0, b = 2;
-    else k = 2, a = 0, b = 1;
+  float query(const double d[3]) const { return cells_[offset_[0] + cell(d)]; }
+  // The finest level's cell of direction d (any length): face 2k + (d_k > 0), then its bins.
+  static std::size_t cell(const double d[3]) {
+    const auto [k, a, b] = cubeAxes(std::fabs(d[0]), std::fabs(d[1]), std::fabs(d[2]));
     const double inv = 1.0 / std::fabs(d[k]);
     const int face = 2 * k + (d[k] > 0 ? 1 : 0);
-    return cells_[offset_[0] + static_cast<std::size_t>(face) * kN * kN +
-                  static_cast<std::size_t>(bin(d[b] * inv)) * kN + static_cast<std::size_t>(bin(d[a] * inv))];
+    return static_cast<std::size_t>(face) * kN * kN + static_cast<std::size_t>(bin(d[b] * inv)) * kN + static_cast<std::size_t>(bin(d[a] * inv));
   }
 
  private:
@@ -535,10 +543,7 @@ class CoverMap {
   // else NaN.
   float boxBound(const double dc[3], double half) const {
     const double ax = std::fabs(dc[0]), ay = std::fabs(dc[1]), az = std::fabs(dc[2]);
-    int k, a, b;
-    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
-    else if (ay >= az) k = 1, a = 0, b = 2;
-    else k = 2, a = 0, b = 1;
+    const auto [k, a, b] = cubeAxes(ax, ay, az);
     const double z = std::fabs(dc[k]);
     if (!(z > 2 * half)) return std::numeric_limits<float>::quiet_NaN();
     const double i1 = 1.0 / (z - half), i2 = 1.0 / (z + half);
@@ -556,17 +561,7 @@ class CoverMap {
     return m;
   }
   // The bound for the direction d (any length).
-  float query(const double d[3]) const {
-    const double ax = std::fabs(d[0]), ay = std::fabs(d[1]), az = std::fabs(d[2]);
-    int k, a, b;
-    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
-    else if (ay >= az) k = 1, a = 0, b = 2;
-    else k = 2, a = 0, b = 1;
-    const double inv = 1.0 / std::fabs(d[k]);
-    const int face = 2 * k + (d[k] > 0 ? 1 : 0);
-    return cells_[static_cast<std::size_t>(face) * kN * kN + static_cast<std::size_t>(DepthMap::bin(d[b] * inv)) * kN +
-                  static_cast<std::size_t>(DepthMap::bin(d[a] * inv))];
-  }
+  float query(const double d[3]) const { return cells_[DepthMap::cell(d)]; }
 
  private:
   std::vector<float> cells_;
@@ -592,10 +587,7 @@ void rasterize(DepthMap& dm, const double lo[3], const double hi[3], std::uint8_
   {
     const double cx = lo[0] + hi[0], cy = lo[1] + hi[1], cz = lo[2] + hi[2];
     const double ax = std::fabs(cx), ay = std::fabs(cy), az = std::fabs(cz);
-    int k, a, b;
-    if (ax >= ay && ax >= az) k = 0, a = 1, b = 2;
-    else if (ay >= az) k = 1, a = 0, b = 2;
-    else k = 2, a = 0, b = 1;
+    const auto [k, a, b] = cubeAxes(ax, ay, az);
     const bool up = (k == 0 ? cx : k == 1 ? cy : cz) > 0;
     const double zlo = up ? lo[k] : -hi[k], zhi = up ? hi[k] : -lo[k];
     if (zlo > 0) {

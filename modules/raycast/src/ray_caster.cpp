@@ -577,10 +577,11 @@ bool needsGuard(const Trav& s, int M) {
   return s.t_delta[A] - s.t_delta[M] <= slack || s.t_delta[B] - s.t_delta[M] <= slack;
 }
 
-void castManyPaired(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayHit* out) {
-  LanePair<0> p0;
-  LanePair<1> p1;
-  LanePair<2> p2;
+// Each ray into the lane set of its main axis M (q0, q1, q2: add(q, s, i)); a ray that needs the
+// guard is cast alone; then every set is drained (drain(q)). The pair and the wide lanes share it.
+template <class Q0, class Q1, class Q2, class Add, class Drain>
+inline void sortIntoLanes(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayHit* out, Q0& q0, Q1& q1, Q2& q2, Add add,
+                          Drain drain) {
   for (std::size_t i = 0; i < dirs.size(); ++i) {
     Trav s;
     if (!setup(r, dirs[i].x(), dirs[i].y(), dirs[i].z(), s, out[i])) continue;
@@ -590,13 +591,21 @@ void castManyPaired(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayH
       out[i] = traverse(r, s);
       continue;
     }
-    if (M == 0) addRay(r, p0, s, i, out);
-    else if (M == 1) addRay(r, p1, s, i, out);
-    else addRay(r, p2, s, i, out);
+    if (M == 0) add(q0, s, i);
+    else if (M == 1) add(q1, s, i);
+    else add(q2, s, i);
   }
-  drain(r, p0, out);
-  drain(r, p1, out);
-  drain(r, p2, out);
+  drain(q0);
+  drain(q1);
+  drain(q2);
+}
+
+void castManyPaired(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayHit* out) {
+  LanePair<0> p0;
+  LanePair<1> p1;
+  LanePair<2> p2;
+  sortIntoLanes(r, dirs, out, p0, p1, p2, [&](auto& q, const Trav& s, std::size_t i) { addRay(r, q, s, i, out); },
+                [&](auto& q) { drain(r, q, out); });
 }
 #endif
 
@@ -827,22 +836,8 @@ void castManyLanes(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayHi
   Lanes<0, L> q0;
   Lanes<1, L> q1;
   Lanes<2, L> q2;
-  for (std::size_t i = 0; i < dirs.size(); ++i) {
-    Trav s;
-    if (!setup(r, dirs[i].x(), dirs[i].y(), dirs[i].z(), s, out[i])) continue;
-    const double* d = s.t_delta;
-    const int M = (d[0] <= d[1] && d[0] <= d[2]) ? 0 : d[1] <= d[2] ? 1 : 2;
-    if (needsGuard(s, M)) {
-      out[i] = traverse(r, s);
-      continue;
-    }
-    if (M == 0) lanesAdd(r, q0, s, i, out);
-    else if (M == 1) lanesAdd(r, q1, s, i, out);
-    else lanesAdd(r, q2, s, i, out);
-  }
-  lanesDrain(r, q0, out);
-  lanesDrain(r, q1, out);
-  lanesDrain(r, q2, out);
+  sortIntoLanes(r, dirs, out, q0, q1, q2, [&](auto& q, const Trav& s, std::size_t i) { lanesAdd(r, q, s, i, out); },
+                [&](auto& q) { lanesDrain(r, q, out); });
 }
 
 // The widest lanes this CPU runs (8: AVX-512F, 4: AVX2, else 2).
