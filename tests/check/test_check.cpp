@@ -42,16 +42,18 @@ world::LayoutObject obj(const std::string& name, const std::string& tmpl, double
   return o;
 }
 
-// The measured cloud of `truth`'s objects: their surfaces sampled at 1 / cm^2 plus isotropic noise;
+// The measured cloud of `truth`'s objects: their outer surfaces sampled at 1 / cm^2 plus isotropic noise;
 // `keep(p)` selects the points a scanner would see.
 template <class Keep>
 check::MeasuredCloud measure(const world::Scene& prior, const world::Scene& truth, double sigma_m, Keep keep,
-                             const check::CheckConfig& cfg) {
+                             const check::CheckConfig& cfg, bool outer_only = true) {
   std::mt19937_64 rng(7);
   std::normal_distribution<float> n(0.f, static_cast<float>(sigma_m));
   std::vector<Eigen::Vector3f> pts;
   for (const auto& o : truth.objects) {
-    const auto s = check::sampleWithNormals(o.mesh, 10000, 11 + static_cast<std::uint64_t>(o.id));
+    // The outer surface only: a scanner never sees the faces inside the solid (a body behind its door).
+    auto s = check::sampleWithNormals(o.mesh, 10000, 11 + static_cast<std::uint64_t>(o.id));
+    if (outer_only) s = check::exteriorSamples(o.mesh, s);
     for (const auto& p : s.points)
       if (keep(p)) pts.push_back(p + Eigen::Vector3f(n(rng), n(rng), n(rng)));
   }
@@ -91,7 +93,7 @@ TEST(CheckPose, RecoversRigidShiftAndRotationToOneMillimetre) {
   EXPECT_NEAR(r[0].dyaw_rad, 2.0 * M_PI / 180, 0.1 * M_PI / 180);
   EXPECT_NEAR(r[0].droll_rad, 0.3 * M_PI / 180, 0.1 * M_PI / 180);
   EXPECT_GT(r[0].fitness, 0.9);
-  EXPECT_GT(r[0].seen_fraction, 0.8);
+  EXPECT_GT(r[0].seen_fraction, 0.7);  // of the outer surface; the base's underside stands on the floor
 }
 
 TEST(CheckPose, LargeShiftNeedsAndGetsTheCoarseSearch) {
@@ -177,7 +179,8 @@ TEST(CheckPose, EmptyCloudGivesNotEnoughDataForEveryObject) {
 TEST(CheckDensity, DistancesOfAFullySampledObjectAreSmall) {
   const auto prior = sceneOf({obj("c", "closet_small", 0, 0)});
   const auto cfg = config();
-  const auto d = check::computeDensity(prior, measure(prior, prior, 0.0, cfg), cfg);
+  // Every face sampled, as the density step's reference cloud is (App. A.3: the whole template).
+  const auto d = check::computeDensity(prior, measure(prior, prior, 0.0, [](const Eigen::Vector3f&) { return true; }, cfg, false), cfg);
   ASSERT_EQ(d.per_object.size(), 1u);
   EXPECT_LT(d.per_object[0].median_m, 0.006);
   EXPECT_GT(d.overall.points, 1000u);
@@ -256,4 +259,83 @@ TEST(CheckConfig, RejectsBadValues) {
   c = {};
   c.icp_min_correspondence_m = 1;
   EXPECT_THROW(c.checkValid(), std::invalid_argument);
+}
+
+// A closet's door (2 cm thick) is mounted on its body: the body's front face behind the door and
+// the door's back face are inside the solid. Sampled, they are a plane 2 cm behind the door's face
+// onto which ICP can slide the door (a false 2 cm "shift" along the door's normal).
+TEST(CheckModel, ExteriorSamplesOfAClosetLeaveOutTheFacesBehindItsDoorAndKeepTheOuterSurface) {
+  const auto& mesh = library().at("closet_small").mesh;
+  const auto b = mesh.bounds();
+  const double y_door = b.min.y() + 0.04, y_body = b.min.y() + 0.06;  // 4 cm handle, 2 cm door
+  const auto all = check::sampleWithNormals(mesh, 2500, 5);
+  const auto ext = check::exteriorSamples(mesh, all);
+  auto count = [&](const check::SurfaceSamples& s, auto pred) {
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < s.points.size(); ++k) n += pred(s.points[k].cast<double>()) ? 1 : 0;
+    return n;
+  };
+  const double xd = 0.5 * b.size().x() - 0.03;  // inside the door's outline (2 cm rim), 1 cm margin
+  auto behind_door = [&](const Eigen::Vector3d& p) {
+    return std::abs(p.y() - y_body) < 1e-4 && std::abs(p.x() - b.center().x()) < xd && p.z() > 0.16 && p.z() < 1.64;
+  };
+  auto door_face = [&](const Eigen::Vector3d& p) {  // less the handle's footprint (inside the solid too)
+    const bool handle = std::abs(p.x() - b.center().x() - 0.28) < 0.025 && p.z() > 0.85 && p.z() < 1.05;
+    return std::abs(p.y() - y_door) < 1e-4 && !handle;
+  };
+  auto outer_box = [&](const Eigen::Vector3d& p) {  // sides, back and top of the body
+    return std::abs(std::abs(p.x() - b.center().x()) - 0.5 * b.size().x()) < 1e-4 || std::abs(p.y() - b.max.y()) < 1e-4 ||
+           std::abs(p.z() - b.max.z()) < 1e-4;
+  };
+  ASSERT_GT(count(all, behind_door), 3000u);  // both coplanar faces, 2 x 0.74 m x 1.48 m at 2500 / m^2
+  EXPECT_EQ(count(ext, behind_door), 0u);
+  EXPECT_EQ(count(ext, door_face), count(all, door_face));
+  EXPECT_GT(count(all, door_face), 2000u);
+  EXPECT_EQ(count(ext, outer_box), count(all, outer_box));
+  // Winding does not matter: the same samples with flipped normals.
+  auto flipped = all;
+  for (auto& n : flipped.normals) n = -n;
+  EXPECT_EQ(check::exteriorSamples(mesh, flipped).points.size(), ext.points.size());
+  // A box (convex) loses nothing.
+  world::Mesh box;
+  for (int k = 0; k < 8; ++k) box.vertices.emplace_back(k & 1 ? 0.6 : -0.6, k & 2 ? 0.4 : -0.4, k & 4 ? 1.5 : 0.0);
+  for (const auto& q : std::vector<Eigen::Vector4i>{{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}}) {
+    box.faces.emplace_back(q[0], q[1], q[2]);
+    box.faces.emplace_back(q[0], q[2], q[3]);
+  }
+  const auto cs = check::sampleWithNormals(box, 2500, 5);
+  ASSERT_GT(cs.points.size(), 15000u);
+  EXPECT_EQ(check::exteriorSamples(box, cs).points.size(), cs.points.size());
+}
+
+TEST(CheckModel, AClosetFitStartedTwoCentimetresOffAlongItsDoorReturnsWithTheOuterSurfaceModel) {
+  // The closet as an aisle sees it: its front (door, rim, handle) and one side, 1 mm noise.
+  const auto& mesh = library().at("closet_small").mesh;
+  const auto b = mesh.bounds();
+  const auto seen_all = check::exteriorSamples(mesh, check::sampleWithNormals(mesh, 10000, 21));
+  std::mt19937_64 rng(3);
+  std::normal_distribution<float> noise(0.f, 0.001f);
+  std::vector<Eigen::Vector3f> pts;
+  for (std::size_t k = 0; k < seen_all.points.size(); ++k) {
+    const Eigen::Vector3f& p = seen_all.points[k];
+    const bool front = seen_all.normals[k].y() < -0.5f, west = seen_all.normals[k].x() < -0.5f && p.x() < b.min.x() + 1e-3;
+    if ((front || west) && p.z() > 0.02) pts.push_back(p + Eigen::Vector3f(noise(rng), noise(rng), noise(rng)));
+  }
+  ASSERT_GT(pts.size(), 5000u);
+  check::CheckConfig cfg = config();
+  const check::SurfaceModel full(check::sampleWithNormals(mesh, cfg.icp_reference_density_per_m2, 1));
+  const check::SurfaceModel outer(check::exteriorSamples(mesh, full.samples()));
+  Eigen::Isometry3d slid = Eigen::Isometry3d::Identity();
+  slid.translation() = Eigen::Vector3d(0, 0.02, 0);  // measured -> model: the door's face on the plane behind it
+  // The model with the hidden faces holds the slid fit (a local minimum with a fitness close to the truth's).
+  const auto f_slid = full.icp(pts, slid, cfg), f_true = full.evaluate(pts, Eigen::Isometry3d::Identity(), cfg);
+  EXPECT_GT(std::abs(f_slid.measured_to_model.translation().y()), 0.015);
+  EXPECT_GT(f_slid.fitness, f_true.fitness - 0.25);
+  // The outer-surface model: the slid pose fits poorly and ICP from it comes back to the pose.
+  const auto o_slid = outer.evaluate(pts, slid, cfg), o_true = outer.evaluate(pts, Eigen::Isometry3d::Identity(), cfg);
+  EXPECT_GT(o_true.fitness, 0.9);
+  EXPECT_LT(o_slid.fitness, o_true.fitness - 0.4);
+  const auto o_fit = outer.icp(pts, slid, cfg);
+  // x-y (what the check judges; these faces do not constrain z)
+  EXPECT_LT(o_fit.measured_to_model.translation().head<2>().norm(), 0.002) << o_fit.measured_to_model.translation().transpose();
 }

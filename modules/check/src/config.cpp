@@ -51,6 +51,10 @@ void declare(params::Schema& s, CheckConfig& c) {
            "(yaw steps doubled); 0 = off");
   s.number("wide_below_fitness", c.wide_below_fitness, "unitless", fraction(), "run the wide search when the best fitness so far is below");
   s.number("wide_step_m", c.wide_step_m, "m", positive(), "grid step of the wide search (hypotheses scored within half of it)");
+  s.boolean("icp_model_exterior_only", c.icp_model_exterior_only,
+            "ICP models hold only the template's outer surface: a sample from which no ray escapes the object on either "
+            "side of its face (a face part inside the solid, such as a closet's body face behind its door, 2 cm behind "
+            "the door's face) is dropped, since no scanner sees it and ICP could slide the door onto it");
   // neighbours
   s.boolean("exclude_neighbour_points", c.exclude_neighbour_points, "drop crop points that a neighbouring object explains better");
   s.number("neighbour_claim_m", c.neighbour_claim_m, "m", nonNegative(),

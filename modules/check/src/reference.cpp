@@ -1,12 +1,14 @@
 // Model surfaces: samples with normals, nearest-neighbour index, point-to-plane ICP.
 #include "ess/check/check.hpp"
 #include "ess/common/kdtree.hpp"
+#include "ess/sim/mesh_scene.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace ess::check {
@@ -36,6 +38,40 @@ SurfaceSamples sampleWithNormals(const world::Mesh& mesh, double density_per_m2,
     }
   }
   return s;
+}
+
+SurfaceSamples exteriorSamples(const world::Mesh& mesh, const SurfaceSamples& samples) {
+  SurfaceSamples out;
+  if (samples.points.empty() || mesh.empty()) return samples;
+  const sim::MeshScene scene(mesh, std::vector<std::int32_t>(mesh.faces.size(), 0));
+  // 64 directions spread over the sphere (a Fibonacci lattice); each side uses the ones in its half.
+  constexpr int kDirs = 64;
+  constexpr double kOffset = 0.002;  // m off the face: inside a 2 cm door, clear of float noise
+  std::vector<Eigen::Vector3d> dirs;
+  dirs.reserve(kDirs);
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < kDirs; ++k) {
+    const double z = 1.0 - (2.0 * k + 1.0) / kDirs, r = std::sqrt(1.0 - z * z), a = golden * k;
+    dirs.emplace_back(r * std::cos(a), r * std::sin(a), z);
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  auto escapes = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& n) {
+    const Eigen::Vector3d o = p + kOffset * n;
+    if (!scene.intersect(o, n, 0.0, inf).hit) return true;
+    for (const auto& d : dirs)
+      if (d.dot(n) > 0.05 && !scene.intersect(o, d, 0.0, inf).hit) return true;
+    return false;
+  };
+  out.points.reserve(samples.points.size());
+  out.normals.reserve(samples.normals.size());
+  for (std::size_t k = 0; k < samples.points.size(); ++k) {
+    const Eigen::Vector3d p = samples.points[k].cast<double>(), n = samples.normals[k].cast<double>();
+    if (escapes(p, n) || escapes(p, -n)) {
+      out.points.push_back(samples.points[k]);
+      out.normals.push_back(samples.normals[k]);
+    }
+  }
+  return out;
 }
 
 struct SurfaceModel::Impl {

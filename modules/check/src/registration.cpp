@@ -5,6 +5,8 @@
 
 #include <algorithm>
 #include <functional>
+#include <map>
+#include <tuple>
 #include <cmath>
 #include <mutex>
 #include <random>
@@ -67,10 +69,40 @@ class Registrar {
  public:
   Registrar(const world::Scene& s, const MeasuredCloud& m, const CheckConfig& c) : scene_(s), measured_(m), cfg_(c) {
     const std::size_t n = s.objects.size();
+    // One sampling per template (in its own frame), placed at every object's pose: the outer
+    // surface's ray tests run once per template, not per object.
+    std::vector<std::size_t> group(n);
+    std::vector<std::size_t> firsts;
+    {
+      std::map<std::tuple<std::string, std::size_t, std::size_t>, std::size_t> first_of;
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto& o = s.objects[i];
+        const auto key = std::make_tuple(o.template_name, o.mesh.vertices.size(), o.mesh.faces.size());
+        const auto it = first_of.emplace(key, firsts.size());
+        if (it.second) firsts.push_back(i);
+        group[i] = it.first->second;
+      }
+    }
+    std::vector<SurfaceSamples> local(firsts.size());
+    ess::parallelFor(firsts.size(), c.num_threads, [&](std::size_t g) {
+      const auto& o = s.objects[firsts[g]];
+      const world::Mesh m = o.mesh.transformed(o.pose.inverse());
+      local[g] = sampleWithNormals(m, c.icp_reference_density_per_m2, c.seed * 1000003ULL + firsts[g]);
+      if (c.icp_model_exterior_only) local[g] = exteriorSamples(m, local[g]);
+    });
     models_.resize(n);
     ess::parallelFor(n, c.num_threads, [&](std::size_t i) {
-      models_[i] = std::make_unique<SurfaceModel>(
-          sampleWithNormals(s.objects[i].mesh, c.icp_reference_density_per_m2, c.seed * 1000003ULL + i));
+      const Eigen::Isometry3d& T = s.objects[i].pose;
+      const Eigen::Matrix3d R = T.linear();
+      const SurfaceSamples& l = local[group[i]];
+      SurfaceSamples smp;
+      smp.points.reserve(l.points.size());
+      smp.normals.reserve(l.normals.size());
+      for (std::size_t k = 0; k < l.points.size(); ++k) {
+        smp.points.push_back((T * l.points[k].cast<double>()).cast<float>());
+        smp.normals.push_back((R * l.normals[k].cast<double>()).cast<float>());
+      }
+      models_[i] = std::make_unique<SurfaceModel>(std::move(smp));
     });
     crop_.resize(n);
     claim_.resize(n);

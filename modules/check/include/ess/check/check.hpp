@@ -148,6 +148,12 @@ struct SurfaceSamples {
   std::vector<Eigen::Vector3f> points, normals;
 };
 SurfaceSamples sampleWithNormals(const world::Mesh& mesh, double density_per_m2, std::uint64_t seed);
+/// The samples of `mesh`'s outer surface: a sample is kept when, from a point 2 mm off its face on
+/// either side, at least one of 33 rays (the normal and a fixed hemisphere set) leaves the mesh
+/// without hitting it. Face parts inside the solid (two touching parts' shared faces, a body's
+/// face behind a door mounted on it) fail on both sides and are dropped. Independent of the
+/// faces' winding. Order kept; deterministic.
+SurfaceSamples exteriorSamples(const world::Mesh& mesh, const SurfaceSamples& samples);
 
 /// Result of one rigid registration of `measured` points onto a model surface.
 struct IcpResult {

@@ -45,6 +45,9 @@ struct CheckConfig {
   double wide_below_fitness = 0.6;             ///< run the wide search below this fitness (default 0.6)
   double wide_step_m = 0.08;                   ///< grid step of the wide search (default 0.08)
 
+  bool icp_model_exterior_only = true;         ///< ICP models hold only the outer surface: a face part hidden inside
+                                               ///< the solid (a closet's body behind its door) is dropped (default true)
+
   // --- neighbours --------------------------------------------------------------------------
   bool exclude_neighbour_points = true;        ///< drop points explained by a neighbour (default true)
   double neighbour_claim_m = 0.03;             ///< a point this close to a neighbour's surface and closer to it
