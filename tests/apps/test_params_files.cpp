@@ -180,3 +180,28 @@ TEST(ParamsFiles, RobotSectionChangedOnceReachesEveryReader) {
     EXPECT_NE(r.out.find("\nfootprint_radius_m = 0.55\n"), std::string::npos) << exe;
   }
 }
+
+// The demo's and the field's mission (params/deploy/mission_ess.ini, issue #18) is params/ess.ini
+// with the exact PK visibility, and nothing else changed.
+TEST(ParamsFiles, TheDeployedMissionIsEssIniWithTheExactPkVisibility) {
+  TempDir t;
+  const auto a = runTool("ess-offline", "--print-params --params " + src("params/ess.ini"), t);
+  const auto b = runTool("ess-offline", "--print-params --params " + src("params/deploy/mission_ess.ini"), t);
+  ASSERT_EQ(a.status, 0) << a.err;
+  ASSERT_EQ(b.status, 0) << b.err;
+  std::istringstream sa(a.out), sb(b.out);
+  std::string la, lb, section;
+  std::vector<std::string> diffs;
+  while (std::getline(sa, la) && std::getline(sb, lb)) {
+    if (!la.empty() && la[0] == '[') section = la;
+    if (la != lb) diffs.push_back(section + " " + la + " -> " + lb);
+  }
+  EXPECT_FALSE(std::getline(sa, la) || std::getline(sb, lb)) << "different lengths";
+  ASSERT_EQ(diffs.size(), 1u) << (diffs.empty() ? std::string() : diffs[0]);
+  EXPECT_EQ(diffs[0], "[pk] visibility = 3d_forward -> visibility = 3d_exact");
+  for (const char* deploy : {"params/deploy/sim.ini", "params/deploy/field.ini"}) {
+    const auto l = runTool("ess-launch", src(deploy) + " --dry-run --run-dir " + (t / "run"), t);
+    ASSERT_EQ(l.status, 0) << l.err;
+    EXPECT_NE(l.out.find("--mission-params " + src("params/deploy/mission_ess.ini")), std::string::npos) << deploy << "\n" << l.out;
+  }
+}
