@@ -41,7 +41,6 @@ SurfaceSamples sampleWithNormals(const world::Mesh& mesh, double density_per_m2,
 }
 
 SurfaceSamples exteriorSamples(const world::Mesh& mesh, const SurfaceSamples& samples) {
-  SurfaceSamples out;
   if (samples.points.empty() || mesh.empty()) return samples;
   const sim::MeshScene scene(mesh, std::vector<std::int32_t>(mesh.faces.size(), 0));
   // 64 directions spread over the sphere (a Fibonacci lattice); each side uses the ones in its half.
@@ -62,6 +61,7 @@ SurfaceSamples exteriorSamples(const world::Mesh& mesh, const SurfaceSamples& sa
       if (d.dot(n) > 0.05 && !scene.intersect(o, d, 0.0, inf).hit) return true;
     return false;
   };
+  SurfaceSamples out;
   out.points.reserve(samples.points.size());
   out.normals.reserve(samples.normals.size());
   for (std::size_t k = 0; k < samples.points.size(); ++k) {

@@ -149,8 +149,8 @@ struct SurfaceSamples {
 };
 SurfaceSamples sampleWithNormals(const world::Mesh& mesh, double density_per_m2, std::uint64_t seed);
 /// The samples of `mesh`'s outer surface: a sample is kept when, from a point 2 mm off its face on
-/// either side, at least one of 33 rays (the normal and a fixed hemisphere set) leaves the mesh
-/// without hitting it. Face parts inside the solid (two touching parts' shared faces, a body's
+/// either side, one ray leaves the mesh without hitting it: the normal first, then the directions
+/// of a fixed 64-direction set that lie in that side's half-space. Face parts inside the solid (two touching parts' shared faces, a body's
 /// face behind a door mounted on it) fail on both sides and are dropped. Independent of the
 /// faces' winding. Order kept; deterministic.
 SurfaceSamples exteriorSamples(const world::Mesh& mesh, const SurfaceSamples& samples);
