@@ -117,6 +117,31 @@ TEST(ParamsTest, SyntaxErrorsAndDuplicates) {
   EXPECT_EQ(errorOf("\xEF\xBB\xBF[demo]\nradius_m = 2\n"), "");  // a UTF-8 BOM is not part of the text
 }
 
+// Found by fuzzing (tests/fuzz/regressions/params): "words =#x" read as the value "#x", which
+// --print-params writes as "words = #x", a comment when read back.
+TEST(ParamsTest, AValueStartingWithACommentMarkIsAnErrorNamingTheLine) {
+  EXPECT_EQ(errorOf("[demo]\nradius_m =#2\n"),
+            "demo.ini:2: the value of 'radius_m' starts with '#': after a space it starts a comment, so no value may begin with # or ;");
+  EXPECT_EQ(errorOf("[demo]\nradius_m=;2\n").rfind("demo.ini:2: the value of 'radius_m' starts with ';'", 0), 0u);
+  EXPECT_EQ(errorOf("[demo]\nradius_m = 2 # a comment\n"), "");
+}
+
+// Found by fuzzing: "words = a,# b" split into the words "a", "#", "b", printed as "a # b".
+TEST(ParamsTest, AListWordStartingWithACommentMarkIsAnError) {
+  std::vector<std::string> w;
+  params::Schema s;
+  s.section("demo").words("names", w, "some names");
+  EXPECT_NO_THROW(s.apply(params::Document::parse("[demo]\nnames = a, b\tc\n", "demo.ini")));
+  EXPECT_EQ(w, (std::vector<std::string>{"a", "b", "c"}));
+  try {
+    s.apply(params::Document::parse("[demo]\nnames = a,# b\n", "demo.ini"));
+    FAIL() << "accepted";
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("demo.ini:2:"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("has a word starting with '#'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ParamsTest, PrintsEffectiveValuesWithUnitDefaultRangeMeaning) {
   Demo d;
   const auto s = schemaOf(d);

@@ -70,7 +70,12 @@ std::vector<std::string> splitWords(const std::string& v) {
   std::vector<std::string> out;
   std::istringstream in(s);
   std::string w;
-  while (in >> w) out.push_back(w);
+  while (in >> w) {
+    // Written back after a space, such a word would start a comment (found by fuzzing).
+    if (w[0] == '#' || w[0] == ';')
+      throw std::invalid_argument("has a word starting with '" + w.substr(0, 1) + "' ('" + w + "'), which would start a comment");
+    out.push_back(w);
+  }
   return out;
 }
 
@@ -151,6 +156,11 @@ Document Document::parse(const std::string& text, const std::string& file,
       if (c != std::string::npos) value.erase(c);
     }
     e.value = trim(value);
+    // "key =#x" would be the value "#x" but print it as "key = #x" and it reads back as a
+    // comment (found by fuzzing): a value may not start with a comment mark.
+    if (!e.value.empty() && (e.value[0] == '#' || e.value[0] == ';'))
+      throw ParseError(file, line, "the value of '" + trim(s.substr(0, eq)) + "' starts with '" + e.value.substr(0, 1) +
+                                       "': after a space it starts a comment, so no value may begin with # or ;");
     e.file = file;
     e.line = line;
     if (e.key.empty()) throw ParseError(file, line, "an empty key");

@@ -57,7 +57,8 @@ struct Entry {
 /// An INI file (MRPT's convention: `[section]`, `key = value`, `#` or `;` comments, also after a
 /// value when preceded by a space) parsed with the place of every entry. `@include FILE` lines
 /// are resolved by the reader in ess::io; this class only holds the entries. A duplicate key in
-/// one section, a line that is neither, or a key before any section is a ParseError.
+/// one section, a line that is neither, a key before any section, or a value that starts with
+/// `#` or `;` (ambiguous with a comment) is a ParseError.
 class Document {
  public:
   Document() = default;
