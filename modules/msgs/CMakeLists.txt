@@ -16,7 +16,8 @@ add_custom_command(
   OUTPUT ${_headers}
   COMMAND ${CMAKE_COMMAND} -E make_directory ${_gen_dir}
   COMMAND ${LCM_GEN} --cpp --cpp-hpath ${_gen_dir} ${_lcm_files}
-  DEPENDS ${_lcm_files}
+  COMMAND ${CMAKE_COMMAND} "-DHEADERS=${_headers}" -P ${CMAKE_CURRENT_SOURCE_DIR}/harden_decoders.cmake
+  DEPENDS ${_lcm_files} ${CMAKE_CURRENT_SOURCE_DIR}/harden_decoders.cmake
   COMMENT "lcm-gen: ess_msgs C++ headers"
   VERBATIM)
 add_custom_target(ess_msgs_gen DEPENDS ${_headers})

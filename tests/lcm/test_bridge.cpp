@@ -3,7 +3,10 @@
 #include "ess/bridge/convert.hpp"
 
 #include <gtest/gtest.h>
+#include <ess_msgs/mission_state_t.hpp>
+#include <ess_msgs/scan_done_t.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -155,6 +158,49 @@ TEST(BridgeMalformedTest, WrongArrayLengthRejected) {
   t.axes = {0.5f};
   t.num_buttons = 0;
   EXPECT_FALSE(bridge::validate(t).empty());
+}
+
+// Found by fuzzing (tests/fuzz/regressions/lcm): LCM's decoder keeps a NUL inside a string, so
+// "/runs/a.pcd\0/etc" passed a check of the path that the file system would see as "/runs/a.pcd".
+TEST(BridgeMalformedTest, AStringWithANulByteInsideIsMalformed) {
+  ess_msgs::scan_done_t m{};
+  m.version = ess_msgs::scan_done_t::kVersion;
+  m.request_id = 3;
+  m.path = "/runs/r/scans/sp01.pcd";
+  m.checksum = "fnv1a64:0123456789abcdef";
+  m.sensor_orientation[0] = 1;
+  m.duration_us = 1000000;
+  auto buf = bridge::encode(m);
+  ess_msgs::scan_done_t out;
+  std::string err;
+  ASSERT_EQ(bridge::decodeAs(buf.data(), buf.size(), out, err), bridge::Decoded::Ok) << err;
+  const std::string needle = "/scans/";
+  const auto at = std::search(buf.begin(), buf.end(), needle.begin(), needle.end());
+  ASSERT_NE(at, buf.end());
+  *at = 0;  // "/runs/r\0scans/sp01.pcd": the same length field
+  EXPECT_EQ(bridge::decodeAs(buf.data(), buf.size(), out, err), bridge::Decoded::Malformed);
+  EXPECT_NE(err.find("a string holds a NUL byte"), std::string::npos) << err;
+}
+
+// Found by fuzzing (tests/fuzz/regressions/lcm): a string length of -2^31 made lcm-gen's decoder
+// copy 2^31 - 1 bytes from past the message's end (modules/msgs/harden_decoders.cmake).
+TEST(BridgeMalformedTest, AStringLengthBelowOneIsMalformedNotARead) {
+  ess_msgs::mission_state_t m{};
+  m.version = ess_msgs::mission_state_t::kVersion;
+  m.cause = "arrived";
+  auto buf = bridge::encode(m);
+  ess_msgs::mission_state_t out;
+  std::string err;
+  ASSERT_EQ(bridge::decodeAs(buf.data(), buf.size(), out, err), bridge::Decoded::Ok) << err;
+  // hash 8, version 2, utime 8, state 1, previous 1: then the cause's length (int32, big-endian).
+  const std::size_t at = 8 + 2 + 8 + 1 + 1;
+  ASSERT_EQ(buf[at + 3], 8);  // "arrived" and its NUL
+  for (const std::uint32_t len : {0x80000000u, 0xffffffffu, 0u}) {
+    auto bad = buf;
+    for (int k = 0; k < 4; ++k) bad[at + k] = static_cast<std::uint8_t>(len >> (24 - 8 * k));
+    EXPECT_EQ(bridge::decodeAs(bad.data(), bad.size(), out, err), bridge::Decoded::Malformed) << len;
+    EXPECT_NE(err.find("cannot decode"), std::string::npos) << err;
+  }
 }
 
 TEST(BridgeMalformedTest, GarbageAndTruncatedBuffersRejected) {

@@ -96,7 +96,7 @@ MissionLog readMissionLog(const std::vector<std::string>& files) {
         seen(m.utime);
         L.scan_failures.push_back(m.reason);
       } else if (ch == msgs::kSimClock) {
-        ess_msgs::sim_clock_t m;
+        ess_msgs::sim_clock_t m{};
         if (!decode(e, m)) { ++L.malformed; continue; }
         seen(m.utime);
       }

@@ -1,10 +1,12 @@
 #pragma once
 // Safe encoding and decoding of any ess_msgs type: decode() never throws (a truncated buffer, a
-// negative or absurd array length, a failed validation all give a reason); encode() validates
+// negative or absurd array length, a string with a NUL byte, a failed validation all give a
+// reason); encode() validates
 // first, so that a vector shorter than its length field is never read past its end.
 
 #include "ess/bridge/validate.hpp"
 
+#include <algorithm>
 #include <cstdint>
 #include <new>
 #include <stdexcept>
@@ -12,6 +14,15 @@
 #include <vector>
 
 namespace ess::bridge {
+
+/// Whether `msg` encodes to exactly `n` bytes equal to `data` (a decoded message that does not
+/// holds a string with a NUL byte inside it).
+template <typename T>
+bool encodesBackTo(const T& msg, const std::uint8_t* data, std::size_t n) {
+  if (static_cast<std::size_t>(msg.getEncodedSize()) != n) return false;
+  std::vector<std::uint8_t> buf(n);
+  return msg.encode(buf.data(), 0, static_cast<int>(n)) == static_cast<int>(n) && std::equal(buf.begin(), buf.end(), data);
+}
 
 /// How a buffer decoded. Invalid: LCM decoded it but validate() rejected it; `out` holds the
 /// message then (a reply can name the request it refuses).
@@ -26,6 +37,13 @@ Decoded decodeAs(const void* data, std::size_t size, T& out, std::string& error)
   try {
     const int n = out.decode(data, 0, static_cast<int>(size));
     if (n < 0) { error = std::string(T::getTypeName()) + ": cannot decode (truncated or a wrong type hash)"; return Decoded::Malformed; }
+    // The message must be what encoding it gives back: LCM's decoder keeps a NUL byte inside a
+    // string ("a\0b"), which its encoder and every C API cut at the NUL, so a name or path checked
+    // here would not be the one used (found by fuzzing).
+    if (!encodesBackTo(out, static_cast<const std::uint8_t*>(data), static_cast<std::size_t>(n))) {
+      error = std::string(T::getTypeName()) + ": a string holds a NUL byte";
+      return Decoded::Malformed;
+    }
   } catch (const std::bad_alloc&) {
     error = std::string(T::getTypeName()) + ": an array length beyond memory";
     return Decoded::Malformed;
