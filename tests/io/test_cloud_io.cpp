@@ -50,6 +50,28 @@ TEST(CloudIo, RejectsBadClouds) {
   EXPECT_THROW(io::readCloud(dir / "junk.pcd"), ParseError);
 }
 
+// Found by fuzzing (tests/fuzz/regressions/cloud): an ASCII label of 4.4e45 was cast to int32
+// (undefined behaviour); a fractional label was silently truncated.
+TEST(CloudIo, ALabelThatIsNotA32BitIntegerIsAParseError) {
+  test::TempDir dir;
+  const std::string head = "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F I\nCOUNT 1 1 1 1\nWIDTH 2\n"
+                           "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n1 2 3 7\n";
+  for (const char* label : {"4444444444444444444444444444444444444444444441", "2.5", "-2147483649"}) {
+    test::writeText(dir / "l.pcd", head + "4 5 6 " + label + "\n");
+    try {
+      io::readCloud(dir / "l.pcd");
+      ADD_FAILURE() << label << " accepted";
+    } catch (const ParseError& e) {
+      EXPECT_NE(std::string(e.what()).find("label of point 1 is not a 32-bit integer"), std::string::npos) << e.what();
+    }
+  }
+  test::writeText(dir / "ok.pcd", head + "4 5 6 -2147483648\n");
+  EXPECT_EQ(io::readCloud(dir / "ok.pcd").labels[1], -2147483648);
+  test::writeText(dir / "l.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                                 "property float z\nproperty float object_id\nend_header\n0 0 0 1e20\n");
+  EXPECT_THROW(io::readCloud(dir / "l.ply"), ParseError);
+}
+
 namespace {
 
 // 200000 points: more than one decoding chunk (65536 records of 16 bytes) and more than the first

@@ -57,6 +57,20 @@ TEST(MeshIo, ReadsAsciiPly) {
   EXPECT_NEAR(io::readMesh(dir / "t.ply").area(), 0.5, 1e-12);
 }
 
+// Found by fuzzing (tests/fuzz/regressions/mesh): a binary PLY whose list length was a float NaN,
+// cast to an integer (undefined behaviour); a fractional length was silently truncated.
+TEST(MeshIo, APlyListLengthMustBeAnIntegerTypeAndAWholeNumber) {
+  test::TempDir dir;
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
+                           "property double z\nelement face 1\n";
+  test::writeText(dir / "float.ply", head + "property list float int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  expectParseError(dir / "float.ply", 8, "length type must be an integer type, not 'float'");
+  test::writeText(dir / "half.ply", head + "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n2.5 0 1 2\n");
+  expectParseError(dir / "half.ply", 13, "bad list length");
+  test::writeText(dir / "index.ply", head + "property list uchar float vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 1e20\n");
+  expectParseError(dir / "index.ply", 0, "face 0: a vertex index that is not a 32-bit integer");
+}
+
 TEST(MeshIo, DropsDegenerateFacesWithCount) {
   test::TempDir dir;
   test::writeText(dir / "d.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 2 4\nf 1 1 2\n");

@@ -227,6 +227,73 @@ TEST(ScanFormat, TruthFileRoundTripAndPath) {
   EXPECT_THROW(io::writeScanTruth(dir / "x.truth", t), std::invalid_argument);
 }
 
+// Found by fuzzing (tests/fuzz/regressions/scan): a truth file of a few dozen bytes whose header
+// claimed 60 000 x 70 000 cells made the reader reserve 17 GB before it read the label runs.
+TEST(ScanFormat, ATruthFileClaimingAGridBeyondTheLargestScanIsRefusedAndRunsMustCoverItFirst) {
+  test::TempDir dir;
+  io::ScanTruth t;
+  t.rows = 2;
+  t.cols = 3;
+  t.pose = somePose();
+  t.labels = {1, 1, 1, 2, 2, io::kNoReturnLabel};
+  io::writeScanTruth(dir / "s.truth", t);
+  const std::string bytes = fileText(dir / "s.truth");
+  auto withGrid = [&](std::uint32_t rows, std::uint32_t cols) {
+    std::string b = bytes;
+    std::memcpy(&b[12], &rows, 4);  // after the magic (8) and the version (4)
+    std::memcpy(&b[16], &cols, 4);
+    return b;
+  };
+  test::writeText(dir / "huge.truth", withGrid(60000, 70000));
+  expectParseErrorNaming(dir / "huge.truth", [&] { io::readScanTruth(dir / "huge.truth"); }, "beyond the largest scan");
+  // At the limit the grid is allowed, but 3 runs of 6 cells do not cover it: refused.
+  test::writeText(dir / "big.truth", withGrid(1u << 14, 1u << 14));
+  expectParseErrorNaming(dir / "big.truth", [&] { io::readScanTruth(dir / "big.truth"); }, "cover 6 of 268435456 cells");
+  EXPECT_EQ(io::readScanTruth(dir / "s.truth").labels, t.labels);
+}
+
+// Found by fuzzing (tests/fuzz/regressions/scan): readScan took a meta key with a control byte
+// that writeScan then refused, so a scan read could not be written again.
+TEST(ScanFormat, AMetaEntryThatWriteScanRefusesIsAParseError) {
+  test::TempDir dir;
+  io::Scan scan = someScan();
+  scan.meta["sensor"] = "blk360";
+  io::writeScan(dir / "good.pcd", scan);
+  std::string text = fileText(dir / "good.pcd");
+  const auto at = text.find("# meta sensor blk360\n");
+  ASSERT_NE(at, std::string::npos);
+  std::string control = text, cr = text;
+  control[at + 10] = '\x01';                         // "sen\x01or"
+  cr.replace(at, 21, "# meta sensor blk\r360\n");   // a carriage return in the value
+  test::writeText(dir / "control.pcd", control);
+  test::writeText(dir / "cr.pcd", cr);
+  expectParseErrorNaming(dir / "control.pcd", [&] { io::readScan(dir / "control.pcd"); }, "bad meta entry");
+  expectParseErrorNaming(dir / "cr.pcd", [&] { io::readScan(dir / "cr.pcd"); }, "bad meta entry");
+  EXPECT_EQ(io::readScan(dir / "good.pcd").meta.at("sensor"), "blk360");
+}
+
+// Found by fuzzing (tests/fuzz/regressions/scan): a PCD header's WIDTH x HEIGHT beyond any scan,
+// and one beyond 64 bits, which the reader of world-frame scans multiplied (signed overflow).
+TEST(ScanFormat, AScanHeaderWithAGridBeyondTheLargestScanOrBeyond64BitsIsRefused) {
+  test::TempDir dir;
+  io::writeScan(dir / "good.pcd", someScan());
+  const std::string good = fileText(dir / "good.pcd");
+  auto withGrid = [&](const std::string& w, const std::string& h) {
+    std::string text = good;
+    for (const auto& [key, value] : {std::pair<std::string, std::string>{"POINTS ", "0"}, {"HEIGHT ", h}, {"WIDTH ", w}}) {
+      const auto at = text.find(key);
+      EXPECT_NE(at, std::string::npos) << key;
+      text.replace(at, text.find('\n', at) - at, key + value);
+    }
+    return text;
+  };
+  test::writeText(dir / "huge.pcd", withGrid("100000", "100000"));
+  expectParseErrorNaming(dir / "huge.pcd", [&] { io::readScan(dir / "huge.pcd"); }, "beyond the largest scan");
+  test::writeText(dir / "overflow.pcd", withGrid("438132476", "943813247359924"));
+  expectParseErrorNaming(dir / "overflow.pcd", [&] { io::readScan(dir / "overflow.pcd"); }, "beyond 64 bits");
+  expectParseErrorNaming(dir / "overflow.pcd", [&] { io::legacy::readScan(dir / "overflow.pcd"); }, "beyond 64 bits");
+}
+
 TEST(ScanFormat, BadFilesAreErrorsNamingTheFile) {
   test::TempDir dir;
   io::writeScan(dir / "good.pcd", someScan());

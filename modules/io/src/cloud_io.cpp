@@ -46,7 +46,10 @@ world::LabeledCloud readPcd(const std::string& path) {
     const Eigen::Vector3f p(static_cast<float>(v[vx]), static_cast<float>(v[vy]), static_cast<float>(v[vz]));
     if (!p.allFinite()) throw ParseError(path, 0, "PCD has a non-finite point");
     c.points.push_back(p);
-    c.labels.push_back(has_label ? static_cast<std::int32_t>(v[vl]) : -1);
+    std::int32_t label = -1;
+    if (has_label && !detail::wholeInt32(v[vl], label))  // a cast of 4e45 was undefined (found by fuzzing)
+      throw ParseError(path, 0, "PCD label of point " + std::to_string(c.labels.size()) + " is not a 32-bit integer");
+    c.labels.push_back(label);
   });
   return c;
 }
@@ -73,7 +76,10 @@ world::LabeledCloud readCloudPly(const std::string& path) {
     const Eigen::Vector3f p(static_cast<float>(vals[vx]), static_cast<float>(vals[vy]), static_cast<float>(vals[vz]));
     if (!p.allFinite()) throw ParseError(path, 0, "PLY has a non-finite point");
     c.points.push_back(p);
-    c.labels.push_back(vl >= 0 ? static_cast<std::int32_t>(vals[vl]) : -1);
+    std::int32_t label = -1;
+    if (vl >= 0 && !detail::wholeInt32(vals[vl], label))
+      throw ParseError(path, 0, "PLY label of vertex " + std::to_string(c.labels.size()) + " is not a 32-bit integer");
+    c.labels.push_back(label);
   });
   return c;
 }

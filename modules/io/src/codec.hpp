@@ -41,6 +41,14 @@ inline double decode(const char* p, Ty t) {
 /// A non-negative decimal count (at most 15 digits); ParseError "bad <what> '<tok>'" otherwise.
 std::size_t parseCount(const std::string& tok, const std::string& path, int line, const char* what);
 
+/// A value read as a double (ASCII, or a typed field of any type) as a 32-bit integer: false when
+/// it is not a whole number in range (NaN, 1e45, 2.5), whose cast would be undefined or lossy.
+inline bool wholeInt32(double v, std::int32_t& out) {
+  if (!(v >= -2147483648.0 && v <= 2147483647.0) || v != static_cast<double>(static_cast<std::int64_t>(v))) return false;
+  out = static_cast<std::int32_t>(v);
+  return true;
+}
+
 /// Line by line over a header held in memory (CR before LF dropped); `pos` is where the next line starts.
 struct HeaderLines {
   const std::string& buf;

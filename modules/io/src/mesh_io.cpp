@@ -102,11 +102,13 @@ world::Mesh readPlyMesh(const std::string& path) {
       m.vertices.push_back(v);
     } else if (e == face_el) {
       const std::size_t off = offsetOf(e, fi);
-      const auto n = static_cast<std::size_t>(vals[off]);
+      const auto n = static_cast<std::size_t>(vals[off]);  // a whole number in [0, 1000]: readPlyItems checked it
       if (n < 3) throw ParseError(path, 0, "face with fewer than 3 vertices");
-      for (std::size_t k = 1; k + 1 < n; ++k)
-        m.faces.emplace_back(static_cast<int>(vals[off + 1]), static_cast<int>(vals[off + 1 + k]),
-                             static_cast<int>(vals[off + 2 + k]));
+      std::vector<std::int32_t> idx(n);
+      for (std::size_t k = 0; k < n; ++k)  // a float index of 1e20 was cast to int (undefined)
+        if (!detail::wholeInt32(vals[off + 1 + k], idx[k]))
+          throw ParseError(path, 0, "face " + std::to_string(m.faces.size()) + ": a vertex index that is not a 32-bit integer");
+      for (std::size_t k = 1; k + 1 < n; ++k) m.faces.emplace_back(idx[0], idx[k], idx[k + 1]);
     }
   });
   return m;

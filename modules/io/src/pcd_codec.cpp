@@ -55,6 +55,9 @@ PcdHeader readPcdHeader(DataFile& file) {
     }
   }
   if (!have_data) throw ParseError(path, h.line_no, "PCD header has no DATA line");
+  long long cells = 0;  // every reader compares WIDTH x HEIGHT with POINTS (found by fuzzing)
+  if (out.width >= 0 && out.height >= 0 && __builtin_mul_overflow(out.width, out.height, &cells))
+    throw ParseError(path, out.data_line, "PCD WIDTH x HEIGHT is beyond 64 bits");
   if (out.counts.empty()) out.counts.assign(out.fields.size(), 1);
   if (out.fields.empty() || out.fields.size() != out.sizes.size() || out.fields.size() != out.types.size() ||
       out.fields.size() != out.counts.size())

@@ -1,5 +1,6 @@
 #include "ply_codec.hpp"
 
+#include <cmath>
 #include <sstream>
 
 namespace ess::io::detail {
@@ -52,6 +53,8 @@ PlyHeader readPlyHeader(DataFile& file) {
         p.count_type = plyTy(ct);
         p.type = plyTy(it);
         if (p.count_type == Ty::Bad || p.type == Ty::Bad) throw ParseError(path, h.line_no, "unknown PLY list type");
+        if (p.count_type == Ty::F32 || p.count_type == Ty::F64)  // a NaN count was cast to an integer (found by fuzzing)
+          throw ParseError(path, h.line_no, "a PLY list's length type must be an integer type, not '" + ct + "'");
       } else {
         s >> p.name;
         p.type = plyTy(t);
@@ -76,6 +79,12 @@ namespace {
 
 constexpr long long kMaxListLength = 1000;
 
+// A list's length as read (a double): an integer in [0, kMaxListLength], else -1. Tested before
+// the cast, which is undefined for NaN or out-of-range values.
+long long listLength(double v) {
+  return v >= 0 && v <= static_cast<double>(kMaxListLength) && v == std::floor(v) ? static_cast<long long>(v) : -1;
+}
+
 void readAscii(const std::string& path, const std::string& data, int first_line, const PlyHeader& h,
                const std::function<void(std::size_t, std::size_t, const std::vector<double>&)>& on_item) {
   HeaderLines lines{data};
@@ -93,8 +102,8 @@ void readAscii(const std::string& path, const std::string& data, int first_line,
         if (!(s >> v)) throw ParseError(path, lines.line_no, "bad or missing value for '" + p.name + "'");
         vals.push_back(v);
         if (p.isList()) {
-          const long long n = static_cast<long long>(v);
-          if (n < 0 || n > kMaxListLength) throw ParseError(path, lines.line_no, "bad list length");
+          const long long n = listLength(v);
+          if (n < 0) throw ParseError(path, lines.line_no, "bad list length");
           for (long long k = 0; k < n; ++k) {
             if (!(s >> v)) throw ParseError(path, lines.line_no, "list shorter than its length");
             vals.push_back(v);
@@ -123,8 +132,8 @@ void readBinary(const std::string& path, const std::string& data, const PlyHeade
         pos += sz;
         vals.push_back(v);
         if (p.isList()) {
-          const long long n = static_cast<long long>(v);
-          if (n < 0 || n > kMaxListLength) throw ParseError(path, 0, "bad list length in element '" + e.name + "'");
+          const long long n = listLength(v);
+          if (n < 0) throw ParseError(path, 0, "bad list length in element '" + e.name + "'");
           const std::size_t isz = static_cast<std::size_t>(tySize(p.type));
           if (data.size() - pos < isz * static_cast<std::size_t>(n)) throw ParseError(path, 0, "binary PLY ends early in a list");
           for (long long k = 0; k < n; ++k, pos += isz) vals.push_back(decode(data.data() + pos, p.type));

@@ -201,7 +201,12 @@ Parsed parseHeader(const std::string& path, detail::DataFile& file) {
       const std::size_t a = rest.find_first_not_of(' ');
       if (a == std::string::npos) continue;
       const std::size_t b = rest.find(' ', a);
-      H.meta[rest.substr(a, b == std::string::npos ? std::string::npos : b - a)] = b == std::string::npos ? "" : rest.substr(b + 1);
+      const std::string key = rest.substr(a, b == std::string::npos ? std::string::npos : b - a);
+      const std::string value = b == std::string::npos ? "" : rest.substr(b + 1);
+      // What writeScan refuses, readScan refuses: a scan read is written again (found by fuzzing).
+      if (!isWord(key) || value.find_first_of("\r\n") != std::string::npos)
+        throw ParseError(path, 0, "bad meta entry '" + key + "' (key a printable word, value one line)");
+      H.meta[key] = value;
     }
   }
   const bool labelled = std::find(h.fields.begin(), h.fields.end(), "label") != h.fields.end() ||
@@ -209,6 +214,10 @@ Parsed parseHeader(const std::string& path, detail::DataFile& file) {
   if (!have_format && !have_kind && (labelled || h.height == 1)) refuseLegacy(path, h.data_line);
   if (h.data == "ascii") throw ParseError(path, h.data_line, "scan PCD must be DATA binary_compressed or binary (found 'ascii')");
   if (h.width < 0 || h.height < 0 || h.points < 0) throw ParseError(path, h.data_line, "scan PCD needs WIDTH, HEIGHT and POINTS");
+  if (static_cast<std::uint64_t>(h.width) > kMaxScanCells || static_cast<std::uint64_t>(h.height) > kMaxScanCells ||
+      static_cast<std::uint64_t>(h.width) * static_cast<std::uint64_t>(h.height) > kMaxScanCells)
+    throw ParseError(path, h.data_line, "a grid of " + std::to_string(h.height) + " x " + std::to_string(h.width) +
+                                            " cells is beyond the largest scan (" + std::to_string(kMaxScanCells) + " cells)");
   if (h.width * h.height != h.points) throw ParseError(path, h.data_line, "PCD WIDTH x HEIGHT disagrees with POINTS (not a grid)");
   if (h.points == 0) throw ParseError(path, h.data_line, "empty scan: the grid has no cell");
   if (!have_kind) throw ParseError(path, h.data_line, "no '# ess pose_kind estimated|ground_truth|registered' comment");
@@ -1044,18 +1053,33 @@ ScanTruth readScanTruth(const std::string& path) {
   t.pose.translation() = Eigen::Vector3d(v[0], v[1], v[2]);
   std::uint64_t nruns = 0;
   get(nruns);
-  const std::size_t n = t.rows * t.cols;
+  const std::uint64_t n = static_cast<std::uint64_t>(rows) * cols;
+  if (n > kMaxScanCells)
+    throw ParseError(path, 0, "a grid of " + std::to_string(rows) + " x " + std::to_string(cols) + " cells is beyond the largest scan (" +
+                                  std::to_string(kMaxScanCells) + " cells)");
   if (nruns > n || (s.size() - at) / 8 < nruns) throw ParseError(path, 0, "truncated truth file (label runs)");
+  // The runs must cover the grid exactly before the labels are allocated: a few bytes must not
+  // make the reader allocate a grid the runs do not describe (found by fuzzing).
+  const std::size_t runs_at = at;
+  std::uint64_t covered = 0;
+  for (std::uint64_t r = 0; r < nruns; ++r) {
+    std::int32_t label;
+    std::uint32_t len;
+    get(label);
+    get(len);
+    if (len == 0 || len > n - covered) throw ParseError(path, 0, "label runs exceed the grid");
+    covered += len;
+  }
+  if (covered != n) throw ParseError(path, 0, "label runs cover " + std::to_string(covered) + " of " + std::to_string(n) + " cells");
+  at = runs_at;
   t.labels.reserve(n);
   for (std::uint64_t r = 0; r < nruns; ++r) {
     std::int32_t label;
     std::uint32_t len;
     get(label);
     get(len);
-    if (len == 0 || len > n - t.labels.size()) throw ParseError(path, 0, "label runs exceed the grid");
     t.labels.insert(t.labels.end(), len, label);
   }
-  if (t.labels.size() != n) throw ParseError(path, 0, "label runs cover " + std::to_string(t.labels.size()) + " of " + std::to_string(n) + " cells");
   return t;
 }
 

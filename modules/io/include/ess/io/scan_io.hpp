@@ -90,6 +90,10 @@ struct Scan {
   std::size_t returns() const;
 };
 
+/// The most cells a scan's grid may have: 2^28, five times the finest BLK360 grid (about 10 600 x
+/// 5 300 at 0.034 degrees). The readers refuse a larger grid before allocating it.
+inline constexpr std::uint64_t kMaxScanCells = std::uint64_t{1} << 28;
+
 /// The simulator's truth about one scan (evaluation only: no estimate, decision or pose may read it).
 struct ScanTruth {
   std::size_t rows = 0, cols = 0;
@@ -172,7 +176,8 @@ std::size_t exportScanPly(const std::string& scan_path, const std::string& ply_p
 /// qy qz, float64) and the labels run-length encoded (int32 label, uint32 run), little-endian.
 /// Throws std::invalid_argument (sizes disagree, a non-rigid pose), ess::IoError.
 void writeScanTruth(const std::string& path, const ScanTruth& truth);
-/// Reads a truth file; ess::ParseError naming the file when it is malformed.
+/// Reads a truth file; ess::ParseError naming the file when it is malformed (a grid beyond
+/// kMaxScanCells, label runs that do not cover it exactly, ...).
 ScanTruth readScanTruth(const std::string& path);
 
 /// Checks that `pose` is finite and a rotation (R^T R = I within 1e-6, det +1): the message
