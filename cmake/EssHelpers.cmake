@@ -12,6 +12,12 @@ function(ess_target_defaults target)
     target_compile_options(${target} PRIVATE -fsanitize=undefined)
     target_link_options(${target} PRIVATE -fsanitize=undefined)
   endif()
+  if(ESS_FUZZ)
+    # libFuzzer's coverage in every module; undefined behaviour aborts (a crash libFuzzer keeps).
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link,address,undefined
+      -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
 endfunction()
 
 # ess_add_module(NAME SOURCES ... PUBLIC_DEPS ... PRIVATE_DEPS ...): library ess_<name>, alias ess::<name>.

@@ -134,3 +134,5 @@ target_include_directories(test_planner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 ess_add_gtest(test_naex SOURCES naex/test_naex.cpp DEPS ess::naex LABELS unit)
 ess_add_gtest(test_naex_run SOURCES naex/test_naex_run.cpp DEPS ess::naex_job ess::nodes LABELS integration TIMEOUT 300)
 target_include_directories(test_naex_run PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# The fuzz targets (issue #16 item 4): here each runs its seed corpus and regression inputs once.
+add_subdirectory(fuzz)
