@@ -70,6 +70,18 @@ TEST(CloudIo, ALabelThatIsNotA32BitIntegerIsAParseError) {
   test::writeText(dir / "l.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                                  "property float z\nproperty float object_id\nend_header\n0 0 0 1e20\n");
   EXPECT_THROW(io::readCloud(dir / "l.ply"), ParseError);
+  // Binary records whose label field is a float (the record decoder of the scans, too).
+  std::string bin = "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                    "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA binary\n";
+  const float rec[4] = {1, 2, 3, 5.76461e17f};
+  bin.append(reinterpret_cast<const char*>(rec), sizeof rec);
+  test::writeText(dir / "b.pcd", bin);
+  try {
+    io::readCloud(dir / "b.pcd");
+    ADD_FAILURE() << "a float label of 5.8e17 accepted";
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("the label of point 0 is not a 32-bit integer"), std::string::npos) << e.what();
+  }
 }
 
 namespace {

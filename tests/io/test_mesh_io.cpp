@@ -71,6 +71,20 @@ TEST(MeshIo, APlyListLengthMustBeAnIntegerTypeAndAWholeNumber) {
   expectParseError(dir / "index.ply", 0, "face 0: a vertex index that is not a 32-bit integer");
 }
 
+// Found by fuzzing (tests/fuzz/regressions/mesh): an element of 233 333 333 333 items without a
+// property kept the binary reader looping (no byte to read, no end) for hours.
+TEST(MeshIo, APlyElementWithItemsButNoPropertyIsAParseError) {
+  test::TempDir dir;
+  test::writeText(dir / "empty_element.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+                                             "property float y\nproperty float z\nelement fAce 233333333333\nend_header\n");
+  expectParseError(dir / "empty_element.ply", 7, "PLY element 'fAce' has 233333333333 items but no property");
+  // Found by fuzzing: a scalar vertex_indices was read as the count of indices (a 7 GB vector).
+  test::writeText(dir / "scalar.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                      "property float z\nelement face 1\nproperty int vertex_indices\nend_header\n"
+                                      "0 0 0\n1 0 0\n0 1 0\n1819307891\n");
+  expectParseError(dir / "scalar.ply", 8, "PLY face's vertex indices must be a list");
+}
+
 TEST(MeshIo, DropsDegenerateFacesWithCount) {
   test::TempDir dir;
   test::writeText(dir / "d.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 2 4\nf 1 1 2\n");

@@ -137,7 +137,8 @@ void decodeRecords(DataFile& file, const RecordLayout& l, bool with_labels, Sink
         p = Eigen::Vector3f(static_cast<float>(decode(r + fx.offset, fx.type)),
                             static_cast<float>(decode(r + fy.offset, fy.type)),
                             static_cast<float>(decode(r + fz.offset, fz.type)));
-        if (labels) label = static_cast<std::int32_t>(decode(r + fl.offset, fl.type));
+        if (labels && !wholeInt32(decode(r + fl.offset, fl.type), label))  // a float label of 6e17 (found by fuzzing)
+          throw ParseError(path, 0, "the label of point " + std::to_string(first + i) + " is not a 32-bit integer");
       }
       if (!p.allFinite()) throw ParseError(path, 0, "point " + std::to_string(first + i) + " is not finite");
       sink(first + i, p, label);

@@ -84,6 +84,9 @@ world::Mesh readPlyMesh(const std::string& path) {
       fi = els[i].find("vertex_indices");
       if (fi < 0) fi = els[i].find("vertex_index");
       if (fi < 0) throw ParseError(path, els[i].line, "PLY face lacks vertex_indices");
+      // A scalar there was read as the index count: 1.8e9 indices (found by fuzzing).
+      if (!els[i].props[static_cast<std::size_t>(fi)].isList())
+        throw ParseError(path, els[i].props[static_cast<std::size_t>(fi)].line, "PLY face's vertex indices must be a list");
     }
   }
   detail::readPlyItems(file, h, [&](std::size_t e, std::size_t, const std::vector<double>& vals) {
@@ -102,8 +105,9 @@ world::Mesh readPlyMesh(const std::string& path) {
       m.vertices.push_back(v);
     } else if (e == face_el) {
       const std::size_t off = offsetOf(e, fi);
-      const auto n = static_cast<std::size_t>(vals[off]);  // a whole number in [0, 1000]: readPlyItems checked it
+      const auto n = static_cast<std::size_t>(vals[off]);  // a list's length: a whole number in [0, 1000], readPlyItems checked it
       if (n < 3) throw ParseError(path, 0, "face with fewer than 3 vertices");
+      if (off + 1 + n > vals.size()) throw ParseError(path, 0, "face " + std::to_string(m.faces.size()) + " is shorter than its length");
       std::vector<std::int32_t> idx(n);
       for (std::size_t k = 0; k < n; ++k)  // a float index of 1e20 was cast to int (undefined)
         if (!detail::wholeInt32(vals[off + 1 + k], idx[k]))

@@ -70,6 +70,9 @@ PlyHeader readPlyHeader(DataFile& file) {
     }
   }
   if (!ended) throw ParseError(path, h.line_no, "PLY header has no end_header");
+  for (const auto& e : out.elements)  // 2e11 items of nothing kept the reader busy for hours (found by fuzzing)
+    if (e.props.empty() && e.count > 0)
+      throw ParseError(path, e.line, "PLY element '" + e.name + "' has " + std::to_string(e.count) + " items but no property");
   if (out.format.empty()) throw ParseError(path, h.line_no, "PLY header has no format line");
   out.data_offset = h.pos;
   return out;
