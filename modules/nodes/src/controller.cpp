@@ -6,6 +6,7 @@
 #include "ess/io/fs.hpp"
 #include "ess/msgs/channels.hpp"
 
+#include <algorithm>
 #include <ess_msgs/controller_state_t.hpp>
 #include <ess_msgs/mission_state_t.hpp>
 #include <ess_msgs/nav_command_t.hpp>
@@ -141,6 +142,7 @@ ControllerNode::ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vect
   });
   bus_.subscribe<ess_msgs::nav_status_t>(msgs::kNavStatus, [this](const ess_msgs::nav_status_t& m) {
     if (m.goal_id != goal_id_) return;
+    goal_heard_s_ = nowS();
     using S = ess_msgs::nav_status_t;
     if (m.state == S::ACTIVE) return handle(event(EventKind::NavActive, ess::log::sanitize(m.message, 120)));
     if (m.state == S::REACHED) {
@@ -285,6 +287,8 @@ void ControllerNode::apply(const std::vector<Action>& actions) {
         g.use_yaw = false;
         g.tolerance_m = cfg_.goal_tolerance_m;
         bus_.publish(msgs::kNavGoal, g);
+        goal_ = g;
+        goal_heard_s_ = nowS();
         break;
       }
       case ActionKind::CancelGoal:
@@ -325,7 +329,19 @@ void ControllerNode::onTick(std::int64_t utime) {
   if (resumed_ && !resume_done_) {
     // The first tick after a restart: continue what the journal says was under way.
     resume_done_ = true;
-    apply(fsm_.resumeActions());
+    const auto actions = fsm_.resumeActions();
+    // The navigation may still drive the goal of the controller before the restart, under an id
+    // this one no longer knows, and would refuse the new one as busy: cancel it first.
+    if (std::any_of(actions.begin(), actions.end(), [](const auto& a) { return a.kind == ActionKind::SendGoal; })) {
+      ess_msgs::nav_command_t c;
+      c.version = c.kVersion;
+      c.utime = time_->nowUs();
+      c.command = c.CANCEL;
+      c.goal_id = -1;
+      c.requester = bus_.process() + " (restarted)";
+      bus_.publish(msgs::kNavCommand, c);
+    }
+    apply(actions);
     publishState();
   }
   // Requests without an answer are sent again (a lost message, a process that restarted).
@@ -337,6 +353,14 @@ void ControllerNode::onTick(std::int64_t utime) {
     const int tries = scan_tries_ + 1;
     apply({{ActionKind::RequestScan, {}, "again"}});
     scan_tries_ = tries;
+  }
+  if (goal_id_ >= 0 && goal_.goal_id == goal_id_ && t - goal_heard_s_ > cfg_.retry_s) {
+    ess::log::warn(bus_.process(), ": no NAV_STATUS of goal ", goal_id_, " for ", t - goal_heard_s_,
+                   " s (did the navigation restart?): sending it again");
+    goal_.utime = time_->nowUs();
+    bus_.publish(msgs::kNavGoal, goal_);
+    goal_heard_s_ = t;
+    ++goal_resends_;
   }
   handle(event(EventKind::Tick));
   if (t - last_state_pub_s_ >= cfg_.state_period_s) publishState();

@@ -199,7 +199,7 @@ void declareController(params::Schema& s, ControllerConfig& c) {
   s.integer("max_sps", c.mission.max_sps, "count", 1, 10000, "scans in all, then back to the start");
   s.boolean("autostart", c.autostart, "start once a LOCALIZATION_POSE arrived (else --start or button B)");
   s.number("goal_tolerance_m", c.goal_tolerance_m, "m", positive(), "the SPs' tolerance in NAV_GOAL");
-  s.number("retry_s", c.retry_s, "s (simulated)", positive(), "an unanswered next-SP or scan request is sent again after this");
+  s.number("retry_s", c.retry_s, "s (simulated)", positive(), "an unanswered next-SP or scan request, and a goal NAV_STATUS stays silent about (a restarted ess-nav), is sent again after this");
   s.number("stopped_v_mps", c.stopped_v_mps, "m/s", positive(), "the base stands still at or below this speed (keep <= [leica] moving_v_mps)");
   s.number("stopped_w_radps", c.stopped_w_radps, "rad/s", positive(), "and at or below this turn rate (keep <= [leica] moving_w_radps)");
   s.number("stop_wait_s", c.stop_wait_s, "s (simulated)", nonNegative(), "a scan is asked once the base stands still, or after this long anyway (0: at once)");

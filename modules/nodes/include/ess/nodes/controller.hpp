@@ -9,6 +9,7 @@
 // transition with its cause, and writes its journal (atomically) after each: a controller
 // started on an existing journal continues from it.
 
+#include <ess_msgs/nav_goal_t.hpp>
 #include "ess/navigation/gamepad.hpp"
 #include "ess/navigation/mission_fsm.hpp"
 #include "ess/nodes/bus.hpp"
@@ -30,7 +31,7 @@ struct ControllerConfig {
   double stopped_w_radps = 0.01;   ///< and at or below this turn rate (the Leica's moving_w_radps)
   double stop_wait_s = 3.0;        ///< a scan is asked once the base stands still, or after this long anyway
   double state_period_s = 1.0;     ///< MISSION_STATE period
-  double retry_s = 3.0;            ///< a request (next SP, scan) not answered in this long is sent again
+  double retry_s = 3.0;            ///< a request (next SP, scan) not answered in this long is sent again; so is a goal NAV_STATUS is silent about
   int scan_retries = 3;            ///< a refused scan is asked again this often, then counted as done (noted)
   /// Where the time comes from ([clock] source): SIM_CLOCK or the steady clock (the field).
   NodeClockConfig clock;
@@ -81,6 +82,11 @@ class ControllerNode {
   bool resume_done_ = false, have_pose_ = false, started_ = false, base_moving_ = true;
   std::int64_t goal_id_ = -1, scan_id_ = -1, sp_request_id_ = -1;
   double scan_sent_s_ = -1, sp_sent_s_ = -1, last_state_pub_s_ = -1e9;
+  // The goal under way and when NAV_STATUS last spoke of it: silent for retry_s (a navigation that
+  // restarted knows no goal), it is sent again.
+  ess_msgs::nav_goal_t goal_{};
+  double goal_heard_s_ = -1;
+  int goal_resends_ = 0;
   int scan_tries_ = 0;
   bool scan_waiting_ = false;  // the scan is asked for once the base stands still (or after stop_wait_s)
   double scan_wait_since_s_ = -1;
