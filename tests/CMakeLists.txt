@@ -126,6 +126,11 @@ ess_add_gtest(test_mission_netns SOURCES lcm/test_mission_netns.cpp DEPS ess::mi
   LABELS integration TIMEOUT 500)
 target_include_directories(test_mission_netns PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/lcm)
 add_dependencies(test_mission_netns ess-launch ess-husky ess-leica ess-renderer ess-slam ess-nav ess-controller ess-planner)
+# The same mission with each process killed once (issue #16 item 2).
+ess_add_gtest(test_mission_kill_netns SOURCES lcm/test_mission_kill_netns.cpp DEPS ess::mission_report ess::bridge ess::io
+  LABELS integration TIMEOUT 500)
+target_include_directories(test_mission_kill_netns PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/lcm)
+add_dependencies(test_mission_kill_netns ess-launch ess-husky ess-leica ess-renderer ess-slam ess-nav ess-controller ess-planner)
 # The online ESS planner (issue #15): its protocol, and a mission in the cell world in-process.
 ess_add_gtest(test_planner SOURCES navigation/test_planner.cpp DEPS ess::nodes ess::navigation ess::pipeline ess::io LABELS integration)
 target_include_directories(test_planner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -43,7 +43,7 @@ int main(int argc, char** argv) {
     if (!lcm.good()) throw ess::IoError("LCM " + url + ": cannot start");
     const std::string name = ess::nodes::processName("ess-husky");
     ess::nodes::Bus bus(lcm, name);
-    cfg.state_file = ess::nodes::huskyStateFile(name);  // under ess-launch: a respawn resumes from it
+    cfg.state_file = ess::nodes::processStateFile(name);  // under ess-launch: a respawn resumes from it
     ess::nodes::HuskySim husky(bus, cfg, ess::nodes::CollisionMap::fromScene(scene));
     ess::nodes::Heartbeat hb(bus, name);
     ess::nodes::installStopSignals();

@@ -97,7 +97,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (!pos.empty()) throw ess::UsageError("unexpected argument '" + pos[0] + "'");
-    const std::string world = a.get("world", "");
+    const std::string world = a.get("world", ""), name = ess::nodes::processName("ess-slam");
     auto cfg = P.localization;
     std::vector<ess::io::RawlogRecord> rawlog;
     ess::io::RawlogReport rawrep;
@@ -110,7 +110,8 @@ int main(int argc, char** argv) {
     const char* env_run = std::getenv("ESS_RUN_DIR");
     const std::string run_dir = a.get("run-dir", env_run && *env_run && !offline ? std::string(env_run) + "/slam" : "");
     if (run_dir.empty()) throw ess::UsageError("--run-dir DIR is required");
-    ess::nodes::SlamCore core(cfg, markerMap(a, world), startPose(a, P, world), P.slam, detect, run_dir);
+    ess::nodes::SlamStateFile state(offline ? "" : ess::nodes::processStateFile(name), name, P.slam.state_period_s);
+    ess::nodes::SlamCore core(cfg, markerMap(a, world), state.startPose(startPose(a, P, world)), P.slam, detect, run_dir);
     ess::Json extra;
     if (a.has("lcm-log")) {
       const auto r = ess::nodes::replayLcmLog(a.get("lcm-log", ""), core);
@@ -127,9 +128,8 @@ int main(int argc, char** argv) {
       const std::string url = a.get("url", ess::msgs::lcmUrl());
       lcm::LCM lcm(url);
       if (!lcm.good()) throw ess::IoError("LCM " + url + ": cannot start");
-      const std::string name = ess::nodes::processName("ess-slam");
       ess::nodes::Bus bus(lcm, name);
-      ess::nodes::SlamNode node(bus, core);
+      ess::nodes::SlamNode node(bus, core, &state);  // under ess-launch a respawn resumes from the state file
       ess::nodes::Heartbeat hb(bus, name);
       ess::nodes::installStopSignals();
       ess::log::info(name, ": localizing, LCM ", url, ", outputs in ", run_dir);

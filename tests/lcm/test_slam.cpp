@@ -25,6 +25,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <regex>
 #include <cstdio>
 #include <filesystem>
 
@@ -369,4 +370,51 @@ TEST(TrialTest, RecordsATinyDriveAndReportsEveryLayout) {
               s["layouts"]["none"]["ate_xy_rmse_m"].get<double>(), s["layouts"]["ahead"]["ate_xy_rmse_m"].get<double>(),
               s["layouts"]["ahead"]["slam"]["tag_detections"].get<long>(), s["layouts"]["ahead"]["slam"]["markers_used"].get<long>(),
               have_camera ? "yes" : "no EGL");
+}
+
+// Issue #16 item 2: the state file a respawned ess-slam resumes from (the kill test of
+// test_mission_kill_netns flies it). Its pose and odometry are written, read back under the same
+// parent, refused under another or when damaged; the saved odometry primes the localizer, so the
+// first odometry after the respawn moves the pose by the motion since the write.
+TEST(SlamNodeTest, AStateFileResumesAtTheSavedPoseAndOdometryPredictsTheMotionSinceIt) {
+  test::TempDir dir;
+  const std::string path = dir / "slam.state";
+  nodes::SlamStateFile none(path, "slam", 0.2);
+  EXPECT_FALSE(none.resumed());
+  EXPECT_TRUE(none.startPose(start()).isApprox(start()));
+  localization::Estimate e;
+  e.utime = 1'000'000;
+  e.x_m = 4.5;
+  e.y_m = 0.1;
+  e.yaw_rad = 0.5;
+  localization::OdometrySample o;
+  o.utime = 990'000;
+  o.x_m = 10;
+  o.y_m = 20;
+  o.yaw_rad = 0.25;
+  none.update(e, o);
+  e.utime += 100'000;  // 0.1 s later: within state_period_s, not written
+  e.x_m = 99;
+  none.update(e, o);
+  EXPECT_EQ(none.writes(), 1);
+  nodes::SlamStateFile back(path, "slam", 0.2);
+  ASSERT_TRUE(back.resumed());
+  EXPECT_TRUE(back.startPose(start()).isApprox(bridge::fromPlanar(4.5, 0.1, 0.5), 1e-12));
+  // Primed with the saved odometry, the core moves by the odometry since: 1 m ahead along the
+  // odometry's heading 0.25 rad, i.e. along 0.5 rad in the hall.
+  nodes::SlamCore core(locConfig(), {}, back.startPose(start()), {});
+  back.prime(core);
+  o.utime = 2'000'000;
+  o.x_m += std::cos(0.25);
+  o.y_m += std::sin(0.25);
+  core.addOdometry(o);
+  EXPECT_NEAR(core.estimate().x_m, 4.5 + std::cos(0.5), 1e-6);
+  EXPECT_NEAR(core.estimate().y_m, 0.1 + std::sin(0.5), 1e-6);
+  // Another launcher's file (parent pid), a damaged one: not resumed.
+  std::string text = test::slurp(path);
+  test::writeText(path, std::regex_replace(text, std::regex("parent [0-9]+"), "parent 1"));
+  EXPECT_FALSE(nodes::SlamStateFile(path, "slam", 0.2).resumed());
+  test::writeText(path, text.substr(0, text.size() / 2));
+  EXPECT_FALSE(nodes::SlamStateFile(path, "slam", 0.2).resumed());
+  EXPECT_FALSE(nodes::SlamStateFile("", "slam", 0.2).resumed());
 }

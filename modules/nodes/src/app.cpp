@@ -40,6 +40,11 @@ NodesParams readNodesParams(const std::string& path) {
   return p;
 }
 
+std::string processStateFile(const std::string& name) {
+  const char* d = std::getenv("ESS_RUN_DIR");
+  return (d && *d) ? std::string(d) + "/" + name + ".state" : std::string();
+}
+
 std::string processName(const std::string& fallback) {
   const char* n = std::getenv("ESS_PROCESS_NAME");
   return (n && *n) ? std::string(n) : fallback;

@@ -64,11 +64,6 @@ std::string parse(const std::string& text, SavedState& s) {
 }
 }  // namespace
 
-std::string huskyStateFile(const std::string& name) {
-  const char* d = std::getenv("ESS_RUN_DIR");
-  return (d && *d) ? std::string(d) + "/" + name + ".state" : std::string();
-}
-
 HuskySim::HuskySim(Bus& bus, const HuskyConfig& cfg, CollisionMap map)
     : bus_(bus), cfg_(cfg), time_(bus, [this](std::int64_t u, std::int64_t s) { onTick(u, s); }), arbiter_(cfg.teleop_priority_us) {
   resume(map);

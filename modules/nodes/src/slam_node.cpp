@@ -25,6 +25,8 @@
 #include <sstream>
 #include <unordered_map>
 
+#include <unistd.h>
+
 namespace ess::nodes {
 
 namespace {
@@ -42,6 +44,9 @@ void declare(params::Schema& s, SlamConfig& c) {
   s.number("flush_every_s", c.flush_every_s, "s", nonNegative(),
            "sensor time (the scans' stamps) between atomic rewrites of trajectory.tum while running, so a crash loses "
            "little (0: written only at the end)");
+  s.number("state_period_s", c.state_period_s, "s", nonNegative(),
+           "sensor time between atomic rewrites of RUN_DIR/<name>.state under ess-launch (the last pose and its "
+           "odometry, from which a respawned ess-slam resumes; 0: after every pose)");
   s.number("start_x_m", c.start_x_m, "m", any(), "initial pose x of the base in the hall (--start overrides)");
   s.number("start_y_m", c.start_y_m, "m", any(), "initial pose y");
   s.scaled("start_yaw_deg", c.start_yaw_rad, kDeg, "deg", any(), "initial heading");
@@ -93,7 +98,71 @@ void SlamCore::addOdometry(const localization::OdometrySample& odo) {
     return;
   }
   last_odo_ = odo.utime;
+  last_odometry_ = odo;
   loc_.addOdometry(odo);
+}
+
+namespace {
+constexpr const char* kSlamStateHeader = "ess-slam-state 1";
+}  // namespace
+
+SlamStateFile::SlamStateFile(std::string path, std::string process, double period_s)
+    : path_(std::move(path)), process_(std::move(process)), period_s_(period_s) {
+  if (path_.empty() || !std::filesystem::exists(path_)) return;
+  std::string why;
+  localization::OdometrySample o;
+  try {
+    std::istringstream in(io::readFile(path_));
+    std::string line, key;
+    long parent = 0;
+    int seen = 0;
+    if (!std::getline(in, line) || line != kSlamStateHeader) why = "not an ess-slam state file";
+    while (why.empty() && in >> key) {
+      if (key == "parent") in >> parent;
+      else if (key == "pose") in >> x_ >> y_ >> yaw_;
+      else if (key == "odometry") in >> o.utime >> o.x_m >> o.y_m >> o.yaw_rad >> o.v_mps >> o.w_radps;
+      else why = "unknown key " + key;
+      if (why.empty() && !in) why = "bad value of " + key;
+      ++seen;
+    }
+    const double v[] = {x_, y_, yaw_, o.x_m, o.y_m, o.yaw_rad, o.v_mps, o.w_radps};
+    if (why.empty() && seen != 3) why = "incomplete";
+    if (why.empty() && !std::all_of(std::begin(v), std::end(v), [](double d) { return std::isfinite(d); })) why = "a value is not finite";
+    if (why.empty() && parent != static_cast<long>(::getppid())) why = "written under another parent process (another run)";
+  } catch (const std::exception& e) {
+    why = e.what();
+  }
+  if (!why.empty()) {
+    ess::log::warn(process_, ": not resuming from ", path_, ": ", why, "; starting at the start pose");
+    return;
+  }
+  resumed_ = true;
+  odometry_ = o;
+  ess::log::info(process_, ": resumed from ", path_, " at (", x_, ", ", y_, ", ", yaw_ * 180 / M_PI, " deg)");
+}
+
+Eigen::Isometry3d SlamStateFile::startPose(const Eigen::Isometry3d& otherwise) const {
+  return resumed_ ? bridge::fromPlanar(x_, y_, yaw_) : otherwise;
+}
+
+void SlamStateFile::prime(SlamCore& core) const {
+  if (resumed_ && odometry_) core.addOdometry(*odometry_);
+}
+
+void SlamStateFile::update(const localization::Estimate& e, const std::optional<localization::OdometrySample>& odometry) {
+  if (path_.empty() || !odometry) return;
+  if (last_write_ && static_cast<double>(e.utime - *last_write_) * 1e-6 < period_s_) return;
+  std::ostringstream o;
+  o << std::setprecision(17) << kSlamStateHeader << "\nparent " << ::getppid() << "\npose " << e.x_m << " " << e.y_m << " "
+    << e.yaw_rad << "\nodometry " << odometry->utime << " " << odometry->x_m << " " << odometry->y_m << " " << odometry->yaw_rad << " "
+    << odometry->v_mps << " " << odometry->w_radps << "\n";
+  try {
+    io::writeFileAtomic(path_, o.str());
+    last_write_ = e.utime;
+    ++writes_;
+  } catch (const std::exception& ex) {
+    ess::log::warn(process_, ": the state file was not written: ", ex.what());
+  }
 }
 
 void SlamCore::addImage(const sensors::CameraImage& im) {
@@ -274,7 +343,8 @@ void SlamCore::writeOutputs(const std::string& dir, const Json& extra) const {
   io::writeFileAtomic(dir + "/summary.json", s.dump(2) + "\n");
 }
 
-SlamNode::SlamNode(Bus& bus, SlamCore& core) : bus_(bus), core_(core), time_(bus, {}) {
+SlamNode::SlamNode(Bus& bus, SlamCore& core, SlamStateFile* state) : bus_(bus), core_(core), time_(bus, {}), state_(state) {
+  if (state_) state_->prime(core_);
   bus_.subscribe<ess_msgs::lidar_scan_t>(msgs::kLidarScan, [this](const ess_msgs::lidar_scan_t& m) {
     auto r = bridge::fromLcm(m);
     if (!r) return;
@@ -287,6 +357,7 @@ SlamNode::SlamNode(Bus& bus, SlamCore& core) : bus_(bus), core_(core), time_(bus
     p.pose = e->pose;
     p.covariance = e->covariance;
     if (bus_.publish(msgs::kLocalizationPose, bridge::toLcm(p))) ++core_.slamCounters().published;
+    if (state_) state_->update(*e, core_.lastOdometry());
   });
   bus_.subscribe<ess_msgs::wheel_odom_t>(msgs::kOdometry, [this](const ess_msgs::wheel_odom_t& m) {
     auto r = bridge::fromLcm(m);

@@ -31,6 +31,9 @@ NodesParams readNodesParams(const std::string& path);
 
 /// The process name: ESS_PROCESS_NAME (set by ess-launch) or `fallback`.
 std::string processName(const std::string& fallback);
+/// The state file of the process `name` under ess-launch: ESS_RUN_DIR/<name>.state ("" without
+/// ESS_RUN_DIR), from which a respawned ess-husky or ess-slam resumes.
+std::string processStateFile(const std::string& name);
 
 /// Handles messages and polls the heartbeat until a stop signal; `idle` is called every loop.
 void runLoop(Bus& bus, Heartbeat& hb, const std::function<std::int64_t()>& sim_now,

@@ -25,10 +25,6 @@ struct HuskyConfig {
   double state_period_s = 0.5;  ///< wall seconds between writes of state_file
 };
 
-/// The state file of the process `name` under ess-launch: ESS_RUN_DIR/<name>.state ("" without
-/// ESS_RUN_DIR).
-std::string huskyStateFile(const std::string& name);
-
 class HuskySim {
  public:
   HuskySim(Bus& bus, const HuskyConfig& cfg, CollisionMap map);

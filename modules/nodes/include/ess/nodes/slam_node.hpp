@@ -31,6 +31,7 @@ struct SlamConfig {
   bool use_camera = true;                ///< detect tags on CAMERA_IMAGE
   double flush_every_s = 10.0;           ///< s of sensor time between atomic rewrites of trajectory.tum (0: only at the end)
   double start_x_m = 0, start_y_m = 0, start_yaw_rad = 0;  ///< initial pose (options override)
+  double state_period_s = 0.2;           ///< s of sensor time between rewrites of the state file under ess-launch (0: every pose)
 };
 void declare(params::Schema& s, SlamConfig& c);
 
@@ -72,6 +73,8 @@ class SlamCore {
   const std::vector<localization::StampedPose>& trajectory() const { return trajectory_; }
   const std::vector<localization::Estimate>& estimates() const { return estimates_; }
   const localization::Counters& counters() const { return loc_.counters(); }
+  /// The last odometry sample the localizer took (none yet: nullopt).
+  const std::optional<localization::OdometrySample>& lastOdometry() const { return last_odometry_; }
   const SlamCounters& slamCounters() const { return counters_; }
   SlamCounters& slamCounters() { return counters_; }
   /// How many periodic rewrites of trajectory.tum (flush_dir) were written.
@@ -94,6 +97,7 @@ class SlamCore {
   std::vector<localization::Estimate> estimates_;
   SlamCounters counters_;
   std::optional<std::int64_t> last_odo_, last_scan_, last_image_;
+  std::optional<localization::OdometrySample> last_odometry_;
   long markers_seen_ = 0;
   std::string flush_dir_;
   std::optional<std::int64_t> last_flush_;
@@ -108,9 +112,41 @@ std::vector<localization::StampedPose> parseTum(const std::string& text, const s
 /// SlamCore on the bus. In a lockstep simulation it acknowledges each SIM_CLOCK tick once the
 /// messages before it (the previous tick's LiDAR scan) are handled, so the clock never runs ahead
 /// of the localization; without SIM_CLOCK (the field, a log) the clock plays no part.
+/// ess-slam's state under ess-launch (ESS_RUN_DIR/<name>.state, as ess-husky's): the last pose
+/// it published with the odometry sample it had then, rewritten atomically every [slam]
+/// state_period_s of sensor time. A respawned ess-slam starts at that pose, and is fed that
+/// odometry sample first so that its odometry predicts the motion since the write (in lockstep
+/// the clock waits for it: there is none). A file of another launcher (its parent pid differs), or
+/// one that does not parse, is ignored (logged). Without it a respawned ess-slam started again at
+/// the start pose, metres from the robot.
+class SlamStateFile {
+ public:
+  SlamStateFile() = default;  ///< no file: never resumes, never writes
+  /// Reads `path` when it exists (a resume).
+  SlamStateFile(std::string path, std::string process, double period_s);
+  bool resumed() const { return resumed_; }
+  /// The saved pose after a resume, else `otherwise`.
+  Eigen::Isometry3d startPose(const Eigen::Isometry3d& otherwise) const;
+  /// After a resume: feeds the saved odometry sample to `core`.
+  void prime(SlamCore& core) const;
+  /// After each published estimate: rewrites the file once period_s of sensor time has passed.
+  void update(const localization::Estimate& e, const std::optional<localization::OdometrySample>& odometry);
+  long writes() const { return writes_; }
+
+ private:
+  std::string path_, process_;
+  double period_s_ = 0.2;
+  bool resumed_ = false;
+  double x_ = 0, y_ = 0, yaw_ = 0;
+  std::optional<localization::OdometrySample> odometry_;
+  std::optional<std::int64_t> last_write_;
+  long writes_ = 0;
+};
+
 class SlamNode {
  public:
-  SlamNode(Bus& bus, SlamCore& core);
+  /// With a `state`, a resumed one primes `core` and every published pose updates it.
+  SlamNode(Bus& bus, SlamCore& core, SlamStateFile* state = nullptr);
   /// The channels it subscribes to (never GROUND_TRUTH_POSE).
   static std::vector<std::string> channels();
   std::size_t published() const { return static_cast<std::size_t>(core_.slamCounters().published); }
@@ -119,6 +155,7 @@ class SlamNode {
   Bus& bus_;
   SlamCore& core_;
   SimTime time_;
+  SlamStateFile* state_ = nullptr;
 };
 
 /// An LCM log fed to `core` in log order through a memq:// bus and a SlamNode (no network):
