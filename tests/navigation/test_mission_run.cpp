@@ -144,3 +144,19 @@ TEST(MissionRunTest, BlockedCorridorGivesStuckStoppedGoingBackAndTheRunEndsAtThe
   ctl.writeTimeline(png);
   EXPECT_GT(std::filesystem::file_size(png), 1000u);
 }
+
+// Found by a resume test (issue #16): killed while SCANNING, the journal lost why the robot
+// scanned there (the note comes at SCANNING, the scan's position at its end); a restarted
+// controller then recorded the scan with an empty note.
+TEST(ControllerJournal, TheNoteOfTheScanUnderWaySurvivesARestart) {
+  navigation::MissionSnapshot s;
+  s.state = navigation::MissionState::Scanning;
+  s.sps_done = 2;
+  s.scans = {{0, 0}, {4, 1}};
+  s.scan_notes = {"start", "reached", "reached"};  // the third: the scan under way
+  std::int64_t next_id = 0;
+  const auto back = nodes::parseJournal(nodes::formatJournal(s, 9), "j.json", next_id);
+  EXPECT_EQ(back.scan_notes, s.scan_notes);
+  EXPECT_EQ(back.scans.size(), 2u);
+  EXPECT_EQ(next_id, 9);
+}

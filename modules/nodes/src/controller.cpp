@@ -62,6 +62,10 @@ std::string formatJournal(const navigation::MissionSnapshot& s, std::int64_t nex
   for (std::size_t k = 0; k < s.scans.size(); ++k)
     scans.push_back({{"x", s.scans[k].x()}, {"y", s.scans[k].y()}, {"note", k < s.scan_notes.size() ? s.scan_notes[k] : ""}});
   j["scans"] = scans;
+  // The note of the scan under way (SCANNING: why it scans here; its position comes at its end).
+  Json pending = Json::array();
+  for (std::size_t k = s.scans.size(); k < s.scan_notes.size(); ++k) pending.push_back(s.scan_notes[k]);
+  j["pending_notes"] = pending;
   j["next_id"] = next_id;
   return j.dump(1) + "\n";
 }
@@ -97,6 +101,8 @@ navigation::MissionSnapshot parseJournal(const std::string& text, const std::str
       s.scans.emplace_back(e.at("x").get<double>(), e.at("y").get<double>());
       s.scan_notes.push_back(e.at("note").get<std::string>());
     }
+    if (j.contains("pending_notes"))  // journals before it had none
+      for (const auto& n : j.at("pending_notes")) s.scan_notes.push_back(n.get<std::string>());
     next_id = j.at("next_id").get<std::int64_t>();
   } catch (const std::exception& e) {
     throw ParseError(path, 0, std::string("bad controller journal: ") + e.what());
