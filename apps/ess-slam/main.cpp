@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
     const char* env_run = std::getenv("ESS_RUN_DIR");
     const std::string run_dir = a.get("run-dir", env_run && *env_run && !offline ? std::string(env_run) + "/slam" : "");
     if (run_dir.empty()) throw ess::UsageError("--run-dir DIR is required");
-    ess::nodes::SlamStateFile state(offline ? "" : ess::nodes::processStateFile(name), name, P.slam.state_period_s);
+    ess::nodes::SlamStateFile state(offline ? "" : ess::nodes::processStateFile(name), name, P.slam.state_period_s, P.slam.map_state_period_s);
     ess::nodes::SlamCore core(cfg, markerMap(a, world), state.startPose(startPose(a, P, world)), P.slam, detect, run_dir);
     ess::Json extra;
     if (a.has("lcm-log")) {

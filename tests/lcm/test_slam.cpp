@@ -28,6 +28,7 @@
 #include <regex>
 #include <cstdio>
 #include <filesystem>
+#include <unistd.h>
 
 using namespace ess;
 
@@ -417,4 +418,69 @@ TEST(SlamNodeTest, AStateFileResumesAtTheSavedPoseAndOdometryPredictsTheMotionSi
   test::writeText(path, text.substr(0, text.size() / 2));
   EXPECT_FALSE(nodes::SlamStateFile(path, "slam", 0.2).resumed());
   EXPECT_FALSE(nodes::SlamStateFile("", "slam", 0.2).resumed());
+}
+
+// Issue #16 item 3 (random kills): an ess-slam killed while driving resumed at its saved pose but
+// built a new map there, so whatever that pose lacked stayed in every later pose (0.14-0.44 m
+// off at the next SPs in the mission with random kills). The state's map file seeds the respawn
+// with the map built so far: a respawn that starts 0.3 m and 3 deg off aligns back to it, one
+// without it keeps the offset.
+TEST(SlamNodeTest, ARespawnSeededWithTheMapSoFarAlignsToItAndLosesAResumeError) {
+  const auto& d = drive();
+  test::TempDir dir;
+  const std::string path = dir / "slam.state";
+  std::size_t half = d.events.size() / 2;
+  auto life = [&](nodes::SlamCore& core, nodes::SlamStateFile* st, std::size_t from, std::size_t to) {
+    lcm::LCM lcm("memq://");
+    nodes::Bus bus(lcm, "slam");
+    nodes::SlamNode node(bus, core, st);
+    std::vector<localization::StampedPose> out;
+    bus.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [&](const ess_msgs::pose_cov_t& m) {
+      localization::StampedPose p;
+      p.t_s = static_cast<double>(m.utime) * 1e-6;
+      p.pose = *bridge::poseFromArrays(m.position, m.orientation);
+      out.push_back(p);
+    });
+    for (std::size_t i = from; i < to; ++i) {
+      lcm.publish(d.events[i].channel, d.events[i].data.data(), static_cast<unsigned>(d.events[i].data.size()));
+      bus.drain();
+    }
+    return out;
+  };
+  {
+    nodes::SlamStateFile first(path, "slam", 0.0, 0.0);  // every pose, every map change
+    nodes::SlamCore core(locConfig(), {}, start(), {});
+    life(core, &first, 0, half);
+    ASSERT_GT(first.mapWrites(), 0);
+  }
+  const std::string saved_state = test::slurp(path);  // as the kill left them (each life rewrites them)
+  const std::string saved_map = test::slurp(path + ".map");
+  const Eigen::Isometry3d off = bridge::fromPlanar(0.3, 0.0, 3.0 * M_PI / 180);
+  auto resumedError = [&](bool with_map) {
+    test::writeText(path, saved_state);
+    test::writeText(path + ".map", saved_map);
+    if (!with_map) std::filesystem::remove(path + ".map");
+    nodes::SlamStateFile back(path, "slam", 0.0, 0.0);
+    EXPECT_TRUE(back.resumed());
+    EXPECT_EQ(back.resumedMapPoints() > 100, with_map) << back.resumedMapPoints();
+    nodes::SlamCore core(locConfig(), {}, back.startPose(start()) * off, {});
+    const auto poses = life(core, &back, half, d.events.size());
+    const auto err = localization::compareTrajectories(poses, d.truth, 0.011);
+    EXPECT_GT(err.matched, 20);
+    std::printf("respawn 0.3 m / 3 deg off, %s the map so far: ATE x-y of the second life max %.3f m, rmse %.3f m\n",
+                with_map ? "with" : "without", err.ate_xy_max_m, err.ate_xy_rmse_m);
+    // The last second of the drive: settled.
+    std::vector<localization::StampedPose> tail(poses.end() - std::min<std::size_t>(poses.size(), 10), poses.end());
+    return localization::compareTrajectories(tail, d.truth, 0.011).ate_xy_max_m;
+  };
+  const double with_map = resumedError(true);
+  const double without = resumedError(false);
+  EXPECT_LT(with_map, 0.05);
+  EXPECT_GT(without, 0.2);
+  // A damaged map file, or one of another run, is not used.
+  test::writeText(path, saved_state);
+  test::writeText(path + ".map", "ess-slam-map 1 1 10\n");
+  EXPECT_EQ(nodes::SlamStateFile(path, "slam", 0.0, 0.0).resumedMapPoints(), 0u);
+  test::writeText(path + ".map", "ess-slam-map 1 " + std::to_string(::getppid()) + " 10\nshort");
+  EXPECT_EQ(nodes::SlamStateFile(path, "slam", 0.0, 0.0).resumedMapPoints(), 0u);
 }

@@ -454,6 +454,26 @@ struct Localizer::Impl {
     return added;
   }
 
+  /// World-frame planar points into the map's cells and tiles (one per cell).
+  void addWorldPlanar(const std::vector<Eigen::Vector2f>& pts) {
+    const double inv = 1.0 / cfg.map_voxel_m;
+    for (const auto& p : pts) {
+      if (!p.allFinite()) continue;
+      const auto key = cellKey(static_cast<std::int64_t>(std::floor(p.x() * inv)), static_cast<std::int64_t>(std::floor(p.y() * inv)));
+      if (map_cells.emplace(key, p).second) tiles[tileOf(p.x(), p.y())].push_back(p);
+    }
+  }
+  std::vector<Eigen::Vector2f> seeded;  ///< the seeded map (kept through loop closures)
+
+  void seedPlanar(const std::vector<Eigen::Vector2f>& pts) {
+    seeded.insert(seeded.end(), pts.begin(), pts.end());
+    addWorldPlanar(pts);
+    if (map_cells.empty()) return;
+    have_keyframe = true;
+    last_keyframe = x;
+    rebuildSubmap(x);
+  }
+
   void insertKeyframe(const PreparedScan& ps, const sensors::RangeImage& scan, const Vec3& pose) {
     auto added = addToMap(ps.band, cloudOf(scan), pose);
     if (cfg.loop_closure) {
@@ -567,6 +587,7 @@ struct Localizer::Impl {
     map_cells.clear();
     tiles.clear();
     cloud.clear();
+    addWorldPlanar(seeded);
     for (auto& kf : kfs) {
       auto pts = std::move(kf.cloud);
       kf.cloud = addToMap(kf.band, pts, kf.pose);
@@ -890,6 +911,15 @@ void Localizer::addMarkers(std::int64_t utime, const std::vector<MarkerObservati
 }
 Estimate Localizer::estimate() const { return impl_->estimate(); }
 const Counters& Localizer::counters() const { return impl_->counters; }
+std::vector<Eigen::Vector2f> Localizer::planarMap() const {
+  std::vector<std::pair<std::uint64_t, Eigen::Vector2f>> v(impl_->map_cells.begin(), impl_->map_cells.end());
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Eigen::Vector2f> out;
+  out.reserve(v.size());
+  for (const auto& p : v) out.push_back(p.second);
+  return out;
+}
+void Localizer::seedPlanarMap(const std::vector<Eigen::Vector2f>& points) { impl_->seedPlanar(points); }
 std::vector<Eigen::Vector3f> Localizer::mapPoints() const {
   std::vector<std::pair<std::uint64_t, Eigen::Vector3f>> v(impl_->cloud.begin(), impl_->cloud.end());
   std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });

@@ -19,6 +19,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
@@ -47,6 +48,9 @@ void declare(params::Schema& s, SlamConfig& c) {
   s.number("state_period_s", c.state_period_s, "s", nonNegative(),
            "sensor time between atomic rewrites of RUN_DIR/<name>.state under ess-launch (the last pose and its "
            "odometry, from which a respawned ess-slam resumes; 0: after every pose)");
+  s.number("map_state_period_s", c.map_state_period_s, "s", nonNegative(),
+           "sensor time between atomic rewrites of RUN_DIR/<name>.state.map, the planar ICP map a respawned ess-slam "
+           "aligns to (written only when it grew; 0: after every pose)");
   s.number("start_x_m", c.start_x_m, "m", any(), "initial pose x of the base in the hall (--start overrides)");
   s.number("start_y_m", c.start_y_m, "m", any(), "initial pose y");
   s.scaled("start_yaw_deg", c.start_yaw_rad, kDeg, "deg", any(), "initial heading");
@@ -106,8 +110,53 @@ namespace {
 constexpr const char* kSlamStateHeader = "ess-slam-state 1";
 }  // namespace
 
-SlamStateFile::SlamStateFile(std::string path, std::string process, double period_s)
-    : path_(std::move(path)), process_(std::move(process)), period_s_(period_s) {
+namespace {
+constexpr const char* kSlamMapHeader = "ess-slam-map 1";
+// <path>.map: a header line "ess-slam-map 1 PARENT COUNT", then COUNT float32 (x, y) pairs.
+std::string formatMap(const std::vector<Eigen::Vector2f>& pts) {
+  std::string out = std::string(kSlamMapHeader) + " " + std::to_string(::getppid()) + " " + std::to_string(pts.size()) + "\n";
+  const std::size_t head = out.size();
+  out.resize(head + pts.size() * 8);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const float v[2] = {pts[i].x(), pts[i].y()};
+    std::memcpy(&out[head + 8 * i], v, 8);
+  }
+  return out;
+}
+std::vector<Eigen::Vector2f> parseMap(const std::string& bytes, std::string& why) {
+  const auto nl = bytes.find('\n');
+  std::istringstream h(bytes.substr(0, nl == std::string::npos ? 0 : nl));
+  std::string a, b;
+  long parent = 0;
+  std::size_t n = 0;
+  if (!(h >> a >> b >> parent >> n) || a + " " + b != kSlamMapHeader) {
+    why = "not an ess-slam map file";
+    return {};
+  }
+  if (parent != static_cast<long>(::getppid())) {
+    why = "written under another parent process (another run)";
+    return {};
+  }
+  if (bytes.size() - nl - 1 != n * 8) {
+    why = "cut short (" + std::to_string(bytes.size() - nl - 1) + " bytes for " + std::to_string(n) + " points)";
+    return {};
+  }
+  std::vector<Eigen::Vector2f> pts(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    float v[2];
+    std::memcpy(v, &bytes[nl + 1 + 8 * i], 8);
+    pts[i] = Eigen::Vector2f(v[0], v[1]);
+    if (!pts[i].allFinite()) {
+      why = "a point is not finite";
+      return {};
+    }
+  }
+  return pts;
+}
+}  // namespace
+
+SlamStateFile::SlamStateFile(std::string path, std::string process, double period_s, double map_period_s)
+    : path_(std::move(path)), process_(std::move(process)), period_s_(period_s), map_period_s_(map_period_s) {
   if (path_.empty() || !std::filesystem::exists(path_)) return;
   std::string why;
   localization::OdometrySample o;
@@ -139,6 +188,20 @@ SlamStateFile::SlamStateFile(std::string path, std::string process, double perio
   resumed_ = true;
   odometry_ = o;
   ess::log::info(process_, ": resumed from ", path_, " at (", x_, ", ", y_, ", ", yaw_ * 180 / M_PI, " deg)");
+  const std::string map_path = path_ + ".map";
+  if (std::filesystem::exists(map_path)) {
+    std::string why;
+    try {
+      map_ = parseMap(io::readFile(map_path), why);
+    } catch (const std::exception& e) {
+      why = e.what();
+    }
+    if (why.empty())
+      ess::log::info(process_, ": the map so far from ", map_path, ": ", map_.size(), " points");
+    else
+      ess::log::warn(process_, ": not using the map of ", map_path, ": ", why, "; a new map starts at the resumed pose");
+    map_written_size_ = map_.size();
+  }
 }
 
 Eigen::Isometry3d SlamStateFile::startPose(const Eigen::Isometry3d& otherwise) const {
@@ -147,10 +210,26 @@ Eigen::Isometry3d SlamStateFile::startPose(const Eigen::Isometry3d& otherwise) c
 
 void SlamStateFile::prime(SlamCore& core) const {
   if (resumed_ && odometry_) core.addOdometry(*odometry_);
+  if (resumed_ && !map_.empty()) core.seedPlanarMap(map_);
 }
 
-void SlamStateFile::update(const localization::Estimate& e, const std::optional<localization::OdometrySample>& odometry) {
+void SlamStateFile::update(const localization::Estimate& e, const std::optional<localization::OdometrySample>& odometry,
+                           const SlamCore* core) {
   if (path_.empty() || !odometry) return;
+  // The map first: a state never points at a map older than the one it was written with.
+  if (core && (!last_map_write_ || static_cast<double>(e.utime - *last_map_write_) * 1e-6 >= map_period_s_)) {
+    auto pts = core->planarMap();
+    if (pts.size() != map_written_size_) {
+      try {
+        io::writeFileAtomic(path_ + ".map", formatMap(pts));
+        map_written_size_ = pts.size();
+        ++map_writes_;
+      } catch (const std::exception& ex) {
+        ess::log::warn(process_, ": the map state file was not written: ", ex.what());
+      }
+    }
+    last_map_write_ = e.utime;
+  }
   if (last_write_ && static_cast<double>(e.utime - *last_write_) * 1e-6 < period_s_) return;
   std::ostringstream o;
   o << std::setprecision(17) << kSlamStateHeader << "\nparent " << ::getppid() << "\npose " << e.x_m << " " << e.y_m << " "
@@ -357,7 +436,7 @@ SlamNode::SlamNode(Bus& bus, SlamCore& core, SlamStateFile* state) : bus_(bus), 
     p.pose = e->pose;
     p.covariance = e->covariance;
     if (bus_.publish(msgs::kLocalizationPose, bridge::toLcm(p))) ++core_.slamCounters().published;
-    if (state_) state_->update(*e, core_.lastOdometry());
+    if (state_) state_->update(*e, core_.lastOdometry(), &core_);
   });
   bus_.subscribe<ess_msgs::wheel_odom_t>(msgs::kOdometry, [this](const ess_msgs::wheel_odom_t& m) {
     auto r = bridge::fromLcm(m);

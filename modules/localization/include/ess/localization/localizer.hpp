@@ -191,6 +191,14 @@ class Localizer {
   const Counters& counters() const;
   /// The point map (world frame) built so far.
   std::vector<Eigen::Vector3f> mapPoints() const;
+  /// The planar ICP map (world frame, one point per map_voxel_m cell, in a stable order): what a
+  /// restarted localizer is seeded with.
+  std::vector<Eigen::Vector2f> planarMap() const;
+  /// Seeds the planar map with `points` (world frame: an earlier planarMap() of this run), so
+  /// that the next scans align to the map already built instead of starting a new one at the
+  /// initial pose (whose error they would then keep). The seeded points stay through loop
+  /// closures (a fixed layer); the 3D cloud (map.ply) holds only what is seen from now on.
+  void seedPlanarMap(const std::vector<Eigen::Vector2f>& points);
 
  private:
   struct Impl;

@@ -32,6 +32,7 @@ struct SlamConfig {
   double flush_every_s = 10.0;           ///< s of sensor time between atomic rewrites of trajectory.tum (0: only at the end)
   double start_x_m = 0, start_y_m = 0, start_yaw_rad = 0;  ///< initial pose (options override)
   double state_period_s = 0.2;           ///< s of sensor time between rewrites of the state file under ess-launch (0: every pose)
+  double map_state_period_s = 2.0;       ///< s of sensor time between rewrites of the state's planar map (when it grew)
 };
 void declare(params::Schema& s, SlamConfig& c);
 
@@ -81,6 +82,8 @@ class SlamCore {
   long flushes() const { return flushes_; }
   localization::Estimate estimate() const { return loc_.estimate(); }
   std::vector<Eigen::Vector3f> mapPoints() const { return loc_.mapPoints(); }
+  std::vector<Eigen::Vector2f> planarMap() const { return loc_.planarMap(); }
+  void seedPlanarMap(const std::vector<Eigen::Vector2f>& points) { loc_.seedPlanarMap(points); }
   /// Counters and what was used, for summary.json ("slam": {...}).
   Json summary() const;
   /// trajectory.tum, map.ply, map.png (+ map.yaml: its scale and origin), summary.json (with
@@ -119,19 +122,28 @@ std::vector<localization::StampedPose> parseTum(const std::string& text, const s
 /// the clock waits for it: there is none). A file of another launcher (its parent pid differs), or
 /// one that does not parse, is ignored (logged). Without it a respawned ess-slam started again at
 /// the start pose, metres from the robot.
+/// Beside it, <path>.map holds the planar ICP map (binary float32 x y, under the same parent
+/// check), rewritten every `map_period_s` of sensor time when it grew: a respawn seeds its
+/// localizer with it, so the scans after a kill while driving align to the map built so far
+/// instead of starting a new one (0.14-0.44 m off at the next SPs without it, with random kills).
 class SlamStateFile {
  public:
   SlamStateFile() = default;  ///< no file: never resumes, never writes
   /// Reads `path` when it exists (a resume).
-  SlamStateFile(std::string path, std::string process, double period_s);
+  SlamStateFile(std::string path, std::string process, double period_s, double map_period_s = 2.0);
   bool resumed() const { return resumed_; }
   /// The saved pose after a resume, else `otherwise`.
   Eigen::Isometry3d startPose(const Eigen::Isometry3d& otherwise) const;
-  /// After a resume: feeds the saved odometry sample to `core`.
+  /// After a resume: feeds the saved odometry sample to `core`, and seeds it with the saved map.
   void prime(SlamCore& core) const;
-  /// After each published estimate: rewrites the file once period_s of sensor time has passed.
-  void update(const localization::Estimate& e, const std::optional<localization::OdometrySample>& odometry);
+  /// After each published estimate: rewrites the file once period_s of sensor time has passed
+  /// (and the map file once map_period_s has, when `core` is given and its map grew).
+  void update(const localization::Estimate& e, const std::optional<localization::OdometrySample>& odometry,
+              const SlamCore* core = nullptr);
   long writes() const { return writes_; }
+  long mapWrites() const { return map_writes_; }
+  /// The map points read back on a resume.
+  std::size_t resumedMapPoints() const { return map_.size(); }
 
  private:
   std::string path_, process_;
@@ -139,8 +151,11 @@ class SlamStateFile {
   bool resumed_ = false;
   double x_ = 0, y_ = 0, yaw_ = 0;
   std::optional<localization::OdometrySample> odometry_;
-  std::optional<std::int64_t> last_write_;
-  long writes_ = 0;
+  std::optional<std::int64_t> last_write_, last_map_write_;
+  long writes_ = 0, map_writes_ = 0;
+  double map_period_s_ = 2.0;
+  std::vector<Eigen::Vector2f> map_;
+  std::size_t map_written_size_ = 0;
 };
 
 class SlamNode {
