@@ -53,6 +53,9 @@ if(TARGET ess::render)
   target_include_directories(test_markers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 ess_add_gtest(test_launch SOURCES launch/test_launch.cpp DEPS ess::launch ess::common LABELS unit)
+# Fault injection's grammar, draws, bus and schedule (issue #16 item 3).
+ess_add_gtest(test_faults SOURCES lcm/test_faults.cpp DEPS ess::launch ess::nodes ess::common LABELS unit)
+target_include_directories(test_faults PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(test_launch PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # The supervisor as a process in a private netns (issue #11: the logger's restarts, their decay)
 # (and the heartbeats it accepts, issue #11 items 1 and 16: ess-test-heartbeat is a child sending
@@ -131,6 +134,11 @@ ess_add_gtest(test_mission_kill_netns SOURCES lcm/test_mission_kill_netns.cpp DE
   LABELS integration TIMEOUT 500)
 target_include_directories(test_mission_kill_netns PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/lcm)
 add_dependencies(test_mission_kill_netns ess-launch ess-husky ess-leica ess-renderer ess-slam ess-nav ess-controller ess-planner)
+# The same mission under injected faults (issue #16 item 3).
+ess_add_gtest(test_mission_faults_netns SOURCES lcm/test_mission_faults_netns.cpp DEPS ess::mission_report ess::bridge ess::io
+  LABELS integration TIMEOUT 500)
+target_include_directories(test_mission_faults_netns PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/lcm)
+add_dependencies(test_mission_faults_netns ess-launch ess-husky ess-leica ess-renderer ess-slam ess-nav ess-controller ess-planner)
 # The online ESS planner (issue #15): its protocol, and a mission in the cell world in-process.
 ess_add_gtest(test_planner SOURCES navigation/test_planner.cpp DEPS ess::nodes ess::navigation ess::pipeline ess::io LABELS integration)
 target_include_directories(test_planner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
       ess::nodes::SimClock clock(bus, clock_cfg);
       const double until = a.number("until-s", -1.0);
       clock.run([] { return !ess::nodes::stopRequested(); }, until < 0 ? -1 : static_cast<std::int64_t>(until * 1e6),
-                [&] { hb.poll(clock.nowUs(), status()); });
+                [&] { hb.poll(clock.nowUs(), status()); ess::nodes::writeFaultStats(bus); });
     } else {
       ess::nodes::runLoop(bus, hb, [&] { return husky.time().nowUs(); }, status);
     }

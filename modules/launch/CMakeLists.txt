@@ -3,5 +3,5 @@
 # respawn with back-off, heartbeat watch, lcm-logger, ordered stop). apps/ess-launch wires it.
 ess_add_module(launch
   SOURCES src/deployment.cpp src/deploy_file.cpp src/process.cpp src/supervisor.cpp
-  PUBLIC_DEPS ess::common
-  PRIVATE_DEPS ess::nodes ess::msgs ess::io)
+  PUBLIC_DEPS ess::nodes ess::common
+  PRIVATE_DEPS ess::msgs ess::io)

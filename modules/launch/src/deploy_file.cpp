@@ -76,7 +76,7 @@ params::Schema processSchema(const std::string& name, ProcessSection& f, Process
 }  // namespace
 
 Deployment readDeployment(const std::string& path, const std::map<std::string, std::string>& overrides,
-                          const std::string& run_dir_override) {
+                          const std::string& run_dir_override, const std::string& fault_overrides) {
   const params::Document doc = io::readParamsFile(path);
   auto known = std::map<std::string, std::vector<std::string>>{};
   DeploySection ds;
@@ -136,6 +136,20 @@ Deployment readDeployment(const std::string& path, const std::map<std::string, s
     }
     specs.push_back(p);
   }
+  // [faults], then --fault over it (its own "file" in errors).
+  {
+    params::Schema fs_;
+    nodes::declare(fs_, d.faults);
+    fs_.apply(doc);
+    known["faults"] = fs_.known()["faults"];
+    if (!fault_overrides.empty()) {
+      std::string text = "[faults]\n";
+      for (const auto& [k, v] : parseVarOverrides(fault_overrides)) text += k + " = " + v + "\n";
+      const auto odoc = params::Document::parse(text, "--fault");
+      fs_.apply(odoc);
+      odoc.rejectUnused(fs_.known());
+    }
+  }
   doc.rejectUnused(known);
   // Dependencies first (stable topological order by the listed order); a cycle or an unknown
   // name is an error.
@@ -161,6 +175,8 @@ std::string printDeployFile(const std::string& path) {
     ps.push_back(std::make_unique<ProcessSpec>());
     all.add(processSchema(n, *fs.back(), *ps.back()));
   }
+  nodes::FaultConfig faults;
+  nodes::declare(all, faults);
   all.apply(doc);
   const std::string text = all.print();
   const auto split = text.find("\n[", text.find("[deploy]") + 1);

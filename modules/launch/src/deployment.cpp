@@ -112,6 +112,7 @@ void describe(const Deployment& d, std::ostream& out) {
     }
     out << "\n";
   }
+  if (d.faults.any()) out << "fault injection on:\n" << nodes::formatFaults(d.faults);
 }
 
 }  // namespace ess::launch

@@ -3,6 +3,7 @@
 #include "process.hpp"
 
 #include "ess/common/error.hpp"
+#include "ess/common/json.hpp"
 #include "ess/common/log.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/msgs/channels.hpp"
@@ -10,12 +11,14 @@
 #include "ess/nodes/bus.hpp"
 
 #include <ess_msgs/heartbeat_t.hpp>
+#include <ess_msgs/sim_clock_t.hpp>
 
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <fstream>
 #include <poll.h>
 #include <sstream>
@@ -73,6 +76,14 @@ class Sheriff {
       procs_.back().spec = p;
     }
     if (!lcm_.good()) throw IoError("LCM " + d_.lcm_url + ": cannot start (heartbeats)");
+    if (d_.faults.kill_period_s > 0) {
+      kills_.emplace(d_.faults.kill_period_s, nodes::deriveSeed(d_.faults.seed, "ess-launch", 0));
+      // The kills' time: the simulation clock when there is one (a heartbeat's time is a second
+      // of wall time old), else the heartbeats'.
+      bus_.subscribe<ess_msgs::sim_clock_t>(msgs::kSimClock, [this](const ess_msgs::sim_clock_t& m) {
+        sim_s_ = std::max(sim_s_, static_cast<double>(m.utime) * 1e-6);
+      });
+    }
     bus_.subscribe<ess_msgs::heartbeat_t>(msgs::kHeartbeat, [this](const ess_msgs::heartbeat_t& h) {
       for (auto& p : procs_)
         if (p.spec.name == h.process && p.state == State::Running && h.pid == p.pid) onHeartbeat(p, h);
@@ -89,6 +100,7 @@ class Sheriff {
     if (nodes::stopRequested()) say("", std::string("signal ") + strsignal(nodes::stopSignal()) + ": stopping everything");
     stopAll();
     writeStatus();
+    if (d_.faults.any()) writeFaultsReport();
     for (const auto& p : procs_)
       if (p.restarts > 0) say(p.spec.name, "restarted " + std::to_string(p.restarts) + " times during the run");
     say("", "stopped");
@@ -121,6 +133,7 @@ class Sheriff {
     p.last_seq = h.seq;
     p.token = h.token;
     p.last_beat = Clock::now();
+    sim_s_ = std::max(sim_s_, static_cast<double>(h.utime) * 1e-6);
     const bool failing = h.health == h.FAILED;
     if (failing && !p.failing) p.failing_since = p.last_beat;
     p.failing = failing;
@@ -134,8 +147,84 @@ class Sheriff {
   }
 
   bool isLogger(const Proc& p) const { return d_.logger && &p == &procs_.front(); }
+  // [faults]: each child gets the messages' faults under its own seed (per start).
+  void giveFaults(Proc& p) {
+    nodes::FaultConfig f = d_.faults;
+    f.kill_period_s = 0;
+    f.kill_processes.clear();
+    p.spec.env.erase("ESS_FAULTS");
+    if (!f.any()) return;
+    f.seed = nodes::deriveSeed(d_.faults.seed, p.spec.name, p.restarts);
+    p.spec.env["ESS_FAULTS"] = nodes::formatFaults(f);
+  }
+  // [faults] kill_period_s: at the schedule's simulated time (the newest heartbeat's), SIGKILL to
+  // one running process, drawn among those it may kill; it is respawned as any crash.
+  void maybeKill() {
+    if (!kills_ || sim_s_ < kills_->next()) return;
+    std::vector<Proc*> candidates;
+    for (auto& p : procs_) {
+      if (isLogger(p) || !p.spec.heartbeat || p.state != State::Running || !p.beat_seen) continue;
+      const auto& only = d_.faults.kill_processes;
+      if (!only.empty() && std::find(only.begin(), only.end(), p.spec.name) == only.end()) continue;
+      candidates.push_back(&p);
+    }
+    const double at = kills_->next();
+    const std::size_t pick = kills_->fire(candidates.size());
+    Json k = {{"sim_s", sim_s_}, {"scheduled_sim_s", at}};
+    if (candidates.empty()) {
+      say("", "fault injection: no process to kill at simulated " + std::to_string(sim_s_) + " s");
+      k["process"] = nullptr;
+    } else {
+      Proc& p = *candidates[pick];
+      say(p.spec.name, "fault injection: SIGKILL to pid " + std::to_string(p.pid) + " at simulated " + std::to_string(sim_s_) + " s");
+      k["process"] = p.spec.name;
+      k["pid"] = p.pid;
+      signalGroup(p, SIGKILL);
+    }
+    kill_log_.push_back(k);
+  }
+  // RUN_DIR/faults.json: what was asked, the kills, and each process start's counts (from
+  // RUN_DIR/faults/*.json: a killed one's as of its last second).
+  void writeFaultsReport() {
+    Json r;
+    Json cfg = Json::object();  // the effective [faults] keys (no comments)
+    std::istringstream lines(nodes::formatFaults(d_.faults));
+    for (std::string l; std::getline(lines, l);)
+      if (const auto eq = l.find(" = "); !l.empty() && l[0] != '#' && l[0] != '[' && eq != std::string::npos) cfg[l.substr(0, eq)] = l.substr(eq + 3);
+    r["config"] = cfg;
+    r["kills"] = kill_log_;
+    Json procs = Json::array();
+    Json total = {{"received", 0}, {"dropped", 0}, {"delayed", 0}, {"blacked_out", 0}, {"scans_failed", 0}};
+    std::vector<fs::path> files;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(d_.run_dir + "/faults", ec))
+      if (e.path().extension() == ".json") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      try {
+        Json j = Json::parse(io::readFile(f.string()));
+        for (auto& [k, v] : total.items()) v = v.get<std::uint64_t>() + j.at("total").at(k).get<std::uint64_t>();
+        j["file"] = f.filename().string();
+        procs.push_back(j);
+      } catch (const std::exception& e) {
+        say("", "faults report: skipping " + f.string() + ": " + e.what());
+      }
+    }
+    r["total"] = total;
+    r["processes"] = procs;
+    auto n = [&](const char* k) { return std::to_string(total[k].get<std::uint64_t>()); };
+    try {
+      io::writeFileAtomic(d_.run_dir + "/faults.json", r.dump(2) + "\n");
+      say("", "faults injected: " + std::to_string(kill_log_.size()) + " kills; messages dropped " + n("dropped") + ", delayed " +
+                  n("delayed") + ", blacked out " + n("blacked_out") + " of " + n("received") + " received; scans failed " +
+                  n("scans_failed") + " (RUN_DIR/faults.json)");
+    } catch (const std::exception& e) {
+      say("", std::string("cannot write faults.json: ") + e.what());
+    }
+  }
 
   void start(Proc& p) {
+    if (!isLogger(p)) giveFaults(p);
     if (isLogger(p)) {
       p.spec.args.back() = recording_ = nextRecording(d_.run_dir);
       if (p.restarts > 0) say(p.spec.name, "recording to " + recording_ + " (the earlier recordings are kept)");
@@ -262,6 +351,7 @@ class Sheriff {
           break;
       }
     }
+    maybeKill();
   }
 
   void pump(int timeout_ms) {
@@ -274,7 +364,8 @@ class Sheriff {
     }
     const int n = poll(fds.data(), fds.size(), timeout_ms);
     if (n <= 0) return;
-    if (fds[0].revents & POLLIN) lcm_.handleTimeout(0);
+    if (fds[0].revents & POLLIN)
+      for (int k = 0; k < 1000 && lcm_.handleTimeout(0) > 0; ++k) {}  // what is waiting (SIM_CLOCK can be many)
     for (auto& p : procs_) drainPipes(p, false);
   }
 
@@ -318,6 +409,9 @@ class Sheriff {
   std::ofstream log_;
   std::string recording_;  ///< the logger's current file
   bool stopping_all_ = false, gave_up_ = false, status_failed_ = false, ended_ = false;
+  std::optional<nodes::KillSchedule> kills_;
+  double sim_s_ = -1;  ///< the newest simulated time a heartbeat gave
+  Json kill_log_ = Json::array();
 };
 
 }  // namespace

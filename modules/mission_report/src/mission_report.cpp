@@ -168,7 +168,9 @@ double yawOf(const Eigen::Isometry3d& p) {
 }
 double wrapDeg(double a) { return std::atan2(std::sin(a), std::cos(a)) * 180.0 / M_PI; }
 
-std::vector<std::string> logFiles(const std::string& run_dir) {
+}  // namespace
+
+std::vector<std::string> missionLogFiles(const std::string& run_dir) {
   std::vector<std::string> f;
   if (fs::exists(run_dir + "/lcm.log")) f.push_back(run_dir + "/lcm.log");
   for (int k = 1; fs::exists(run_dir + "/lcm." + std::to_string(k) + ".log"); ++k) f.push_back(run_dir + "/lcm." + std::to_string(k) + ".log");
@@ -176,11 +178,9 @@ std::vector<std::string> logFiles(const std::string& run_dir) {
   return f;
 }
 
-}  // namespace
-
 Json writeMissionReport(const MissionReportOptions& opt) {
   const std::string& run = opt.run_dir;
-  const MissionLog L = readMissionLog(logFiles(run));
+  const MissionLog L = readMissionLog(missionLogFiles(run));
   const LocalizationError E = localizationError(L.truth, L.estimate);
   const auto worlds = pipeline::loadOfflineWorlds(opt.prior_dir, opt.truth_dir, opt.resolution_m);
 

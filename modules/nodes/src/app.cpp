@@ -1,6 +1,7 @@
 #include "ess/nodes/app.hpp"
 
 #include "ess/common/cli.hpp"
+#include "ess/io/fs.hpp"
 #include "ess/io/params_file.hpp"
 #include "ess/io/world_io.hpp"
 
@@ -9,6 +10,8 @@
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
+#include <filesystem>
+#include <unistd.h>
 
 namespace ess::nodes {
 namespace {
@@ -50,14 +53,44 @@ std::string processName(const std::string& fallback) {
   return (n && *n) ? std::string(n) : fallback;
 }
 
+namespace {
+int waitMs(const Bus& bus, int wait_ms) {
+  const int due = bus.msUntilDue();
+  return due < 0 ? wait_ms : std::min(wait_ms, due);
+}
+}  // namespace
+
+void writeFaultStats(const Bus& bus, bool force) {
+  static std::int64_t last_us = 0;
+  if (!bus.faults()) return;
+  const char* d = std::getenv("ESS_RUN_DIR");
+  if (!d || !*d) return;
+  const std::int64_t now = steadyMicros();
+  if (!force && now - last_us < 1000000) return;
+  last_us = now;
+  try {
+    const std::string dir = std::string(d) + "/faults";
+    std::filesystem::create_directories(dir);
+    io::writeFileAtomic(dir + "/" + bus.process() + "-" + std::to_string(::getpid()) + ".json", bus.faults()->json(bus.process()));
+  } catch (const std::exception& e) {
+    static bool warned = false;
+    if (!warned) ess::log::warn(bus.process(), ": cannot write the fault counts: ", e.what());
+    warned = true;
+  }
+}
+
 void runLoop(Bus& bus, Heartbeat& hb, const std::function<std::int64_t()>& sim_now, const std::function<std::string()>& status,
              const std::function<void()>& idle) {
   hb.poll(sim_now(), status(), true);
   while (!stopRequested()) {
-    bus.lcm().handleTimeout(100);
+    bus.lcm().handleTimeout(waitMs(bus, 100));
+    bus.deliverDue();
     hb.poll(sim_now(), status());
+    writeFaultStats(bus);
     if (idle) idle();
   }
+  writeFaultStats(bus, true);
+  if (bus.faults()) ess::log::info(bus.process(), ": faults injected: ", bus.faults()->summary());
 }
 
 void runLoop(Bus& bus, Heartbeat& hb, NodeTime& time, const std::function<std::string()>& status, const std::function<void()>& idle) {
@@ -65,11 +98,15 @@ void runLoop(Bus& bus, Heartbeat& hb, NodeTime& time, const std::function<std::s
   const int wait_ms = wall ? static_cast<int>(std::clamp<std::int64_t>(wall->tickUs() / 1000, 1, 100)) : 100;
   hb.poll(time.nowUs(), status(), true);
   while (!stopRequested()) {
-    bus.lcm().handleTimeout(wait_ms);
+    bus.lcm().handleTimeout(waitMs(bus, wait_ms));
+    bus.deliverDue();
     time.poll();
     hb.poll(time.nowUs(), status());
+    writeFaultStats(bus);
     if (idle) idle();
   }
+  writeFaultStats(bus, true);
+  if (bus.faults()) ess::log::info(bus.process(), ": faults injected: ", bus.faults()->summary());
 }
 
 NodeClockConfig clockOption(const NodesParams& p, const std::string& word) {

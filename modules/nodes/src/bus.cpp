@@ -131,6 +131,29 @@ void Heartbeat::poll(std::int64_t sim_utime, const std::string& status, bool for
   bus_.publish(msgs::kHeartbeat, m);
 }
 
+bool Bus::inject(const lcm::ReceiveBuffer* rb, const std::string& ch, Handler* h) {
+  deliverDue();
+  // Mission time: the simulation clock's when there is one, else the steady time since the bus
+  // started (the field).
+  if (ch == msgs::kSimClock) {
+    ess_msgs::sim_clock_t m;
+    if (m.decode(rb->data, 0, static_cast<int>(rb->data_size)) > 0) mission_us_ = m.utime;
+  }
+  const double mission_s = static_cast<double>(mission_us_ >= 0 ? mission_us_ : steadyMicros() - bus_start_us_) * 1e-6;
+  switch (faults_->decide(ch, mission_s)) {
+    case FaultInjector::Verdict::Deliver:
+      return true;
+    case FaultInjector::Verdict::Drop:
+      return false;
+    case FaultInjector::Verdict::Delay: {
+      const auto* p = static_cast<const std::uint8_t*>(rb->data);
+      held_.push_back(Held{h, ch, std::vector<std::uint8_t>(p, p + rb->data_size), rb->recv_utime, steadyMicros() + faults_->delayUs()});
+      return false;
+    }
+  }
+  return true;
+}
+
 const char* toString(ClockSource s) { return s == ClockSource::Wall ? "wall" : "sim"; }
 
 ClockSource parseClockSource(const std::string& word) {

@@ -138,11 +138,12 @@ ControllerNode::ControllerNode(Bus& bus, ControllerConfig cfg, const Eigen::Vect
   }
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) {
     const auto p = bridge::fromLcm(m);
-    if (!p) return;
+    if (!p || !pose_order_.accept(p->utime)) return;
     fsm_.setRobot(p->pose.translation().head<2>());
     have_pose_ = true;
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
+    if (!base_order_.accept(m.utime)) return;  // a late one would say the base moves again
     base_moving_ = std::abs(m.v_mps) > cfg_.stopped_v_mps || std::abs(m.w_radps) > cfg_.stopped_w_radps;
     if (!base_moving_ && fsm_.state() == MissionState::Stuck) handle(event(EventKind::BaseStopped, "v = " + std::to_string(m.v_mps)));
   });

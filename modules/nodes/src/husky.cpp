@@ -70,6 +70,7 @@ HuskySim::HuskySim(Bus& bus, const HuskyConfig& cfg, CollisionMap map)
   if (!base_) base_ = std::make_unique<DiffDriveBase>(cfg.base, std::move(map), cfg.start_pose);
   bus_.subscribe<ess_msgs::velocity_cmd_t>(msgs::kCmdVel, [this](const ess_msgs::velocity_cmd_t& m) {
     const auto c = bridge::fromLcm(m);
+    if (!cmd_order_[c->source].accept(m.utime)) return;  // a late command is an old decision
     if (!arbiter_.accept(c->source, time_.started() ? time_.nowUs() : 0)) return;  // the operator has priority
     base_->command(c->v_mps, c->w_radps);
     last_cmd_us_ = time_.started() ? time_.nowUs() : 0;

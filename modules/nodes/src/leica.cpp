@@ -87,9 +87,11 @@ LeicaNode::LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend)
   const char* pose_channel = cfg_.pose_source == LeicaPoseSource::Localization ? msgs::kLocalizationPose : msgs::kGroundTruthPose;
   bus_.subscribe<ess_msgs::pose_cov_t>(pose_channel, [this, pose_channel](const ess_msgs::pose_cov_t& m) {
     const auto pose = bridge::fromLcm(m)->pose;
-    if (pose_gate_.accept(bus_.process(), pose_channel, pose)) base_pose_ = pose;
+    if (!pose_gate_.accept(bus_.process(), pose_channel, pose)) return;  // outside the hall: forged
+    if (pose_order_.accept(m.utime)) base_pose_ = pose;                // a late pose is where the robot was
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
+    if (!base_order_.accept(m.utime)) return;  // a late one would fail a scan for an old motion
     base_state_ = m;
     if (job_ && moving()) {
       const auto id = job_->request_id;
@@ -169,6 +171,10 @@ void LeicaNode::finish(std::int64_t utime) {
   Job j = *job_;
   j.sectors_done = cfg_.sectors;
   progress(j, ess_msgs::scan_progress_t::STATE_WRITING, utime);
+  if (auto* f = bus_.faults(); f && f->scanFails()) {  // [faults] scan_fail: the scanner gives up
+    job_.reset();
+    return fail(j.request_id, ess_msgs::scan_failed_t::SIM_FAILED, "the scan failed (fault injection)");
+  }
   AcquiredScan d;
   try {
     d = backend_.acquire(j.sensor_pose, cfg_.seed + static_cast<std::uint64_t>(j.request_id));

@@ -61,13 +61,14 @@ NavNode::NavNode(Bus& bus, NavConfig cfg, WallTime::NowFn wall_now)
       assist_(assistOf(cfg_)) {
   bus_.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [this](const ess_msgs::pose_cov_t& m) {
     const auto p = bridge::fromLcm(m);
-    if (!p) return;
+    if (!p || !pose_order_.accept(p->utime)) return;  // a late pose would steer by the past
     pose_ = p->pose;
     pose_rx_us_ = time_->started() ? time_->nowUs() : 0;
     match_.addPose(p->utime, p->pose);
     match_.drain([this](const ess_msgs::lidar_scan_t& s, const Eigen::Isometry3d& base) { placeScan(s, base); });
   });
   bus_.subscribe<ess_msgs::controller_state_t>(msgs::kBaseState, [this](const ess_msgs::controller_state_t& m) {
+    if (!base_order_.accept(m.utime)) return;
     v_ = m.v_mps;
     w_ = m.w_radps;
   });

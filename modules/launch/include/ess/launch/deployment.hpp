@@ -2,6 +2,8 @@
 // The deployment model of ess-launch: the processes a deployment file (params/deploy/*.ini,
 // docs/deploy.md) names, resolved ($(vars) expanded, paths made absolute) and in start order.
 
+#include "ess/nodes/faults.hpp"
+
 #include <cstdint>
 #include <map>
 #include <ostream>
@@ -41,6 +43,7 @@ struct Deployment {
   bool logger = true;
   std::string logger_channels = ".*";
   std::vector<ProcessSpec> processes;        ///< in start order (dependencies first)
+  nodes::FaultConfig faults;                 ///< [faults] (and --fault): none unless asked
 };
 
 /// The deployment file's effective values (every key with its unit, default, meaning): what
@@ -49,8 +52,9 @@ std::string printDeployFile(const std::string& path);
 
 /// Reads a deployment file; `vars` adds or overrides [vars] ($(name) in command/args/env).
 /// Throws ess::ParseError naming the file, section and key.
+/// `faults` ("KEY=VALUE,...", ess-launch --fault) overrides the file's [faults] keys.
 Deployment readDeployment(const std::string& path, const std::map<std::string, std::string>& vars,
-                          const std::string& run_dir_override);
+                          const std::string& run_dir_override, const std::string& faults = "");
 
 /// "A=1,B=2" (the --set option) as variables. Throws ess::UsageError on a word without NAME=.
 std::map<std::string, std::string> parseVarOverrides(const std::string& sets);

@@ -54,6 +54,31 @@ struct MissionLog {
 /// Reads RUN_DIR/lcm.log (and lcm.1.log, ... of a restarted logger, in order). ess::IoError on a
 /// missing or corrupt log.
 MissionLog readMissionLog(const std::vector<std::string>& log_files);
+/// A run directory's recordings in order: lcm.log, lcm.1.log, ... (a restarted logger's);
+/// throws IoError naming the directory when there is none.
+std::vector<std::string> missionLogFiles(const std::string& run_dir);
+
+/// What a finished simulated mission's run directory shows, checked as every robustness test and
+/// the `faults` benchmark require: the controller ended the deployment (ess-launch.log) after END
+/// OF EXPERIMENT, no contact, every scan announced once (SCAN_DONE), present once with a valid
+/// checksum and the localization's pose within `max_pose_error_m` of the simulator's truth
+/// (evaluation only), no partial file, and every scan of the controller's journal at the start or
+/// at its SP reached (never where a timeout left the robot).
+struct MissionAudit {
+  bool ended_deployment = false, reached_end = false;
+  int contacts = 0;
+  std::size_t journal_scans = 0;     ///< the scans the controller's journal counts as done
+  std::size_t announced = 0;         ///< SCAN_DONE (once per request id)
+  std::size_t valid = 0;             ///< present, checksum valid, the localization's pose, unique
+  std::size_t duplicated = 0, missing = 0, bad_checksum = 0, partial_files = 0, off_sp = 0, pose_off = 0;
+  double max_pose_error_m = 0;       ///< of the scans present
+  double sim_s = 0;                  ///< the mission's simulated time
+  std::vector<std::string> problems; ///< each failed check, readable; empty: the mission completed
+  bool completed() const { return problems.empty(); }
+  /// Scans the journal counts that are not there valid and once.
+  std::size_t lost() const { return journal_scans > valid ? journal_scans - valid : 0; }
+};
+MissionAudit auditMissionRun(const std::string& run_dir, std::size_t min_scans, double max_pose_error_m = 0.1);
 /// "IDLE", "SCANNING", ..., "END_OF_EXPERIMENT"; "?" otherwise.
 std::string missionStateName(int state);
 

@@ -35,6 +35,11 @@ std::string processName(const std::string& fallback);
 /// ESS_RUN_DIR), from which a respawned ess-husky or ess-slam resumes.
 std::string processStateFile(const std::string& name);
 
+/// With faults injected and under ess-launch: the bus's fault counts to
+/// ESS_RUN_DIR/faults/<process>-<pid>.json (atomically), at most once a second unless `force`
+/// (the loops call it; ess-launch merges the files into RUN_DIR/faults.json).
+void writeFaultStats(const Bus& bus, bool force = false);
+
 /// Handles messages and polls the heartbeat until a stop signal; `idle` is called every loop.
 void runLoop(Bus& bus, Heartbeat& hb, const std::function<std::int64_t()>& sim_now,
              const std::function<std::string()>& status, const std::function<void()>& idle = {});

@@ -5,6 +5,7 @@
 
 #include "ess/bridge/codec.hpp"
 #include "ess/common/log.hpp"
+#include "ess/nodes/faults.hpp"
 
 #include <ess_msgs/heartbeat_t.hpp>
 #include <ess_msgs/sim_clock_t.hpp>
@@ -13,6 +14,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -36,9 +38,39 @@ class Burst {
   std::size_t total_ = 0, burst_ = 0;
 };
 
+/// The steady clock in microseconds (std::chrono::steady_clock: never jumps, not the epoch).
+std::int64_t steadyMicros();
+
+/// The newest-wins rule of a state stream (poses, base states, velocity commands): a message
+/// older than the newest one accepted is stale (a late or reordered delivery: UDP, or [faults]
+/// delay) and is ignored, counted; one of the same time (a repeat) is harmless and accepted. One
+/// far older (by more than `reset_us`) is a stream that started again (a respawned process, a new
+/// timeline): accepted.
+class NewestOnly {
+ public:
+  explicit NewestOnly(std::int64_t reset_us = 5'000'000) : reset_us_(reset_us) {}
+  bool accept(std::int64_t utime) {
+    if (have_ && utime < last_ && last_ - utime < reset_us_) {
+      ++stale_;
+      return false;
+    }
+    have_ = true;
+    last_ = utime;
+    return true;
+  }
+  std::size_t stale() const { return stale_; }
+
+ private:
+  std::int64_t reset_us_, last_ = 0;
+  bool have_ = false;
+  std::size_t stale_ = 0;
+};
+
 class Bus {
  public:
-  Bus(lcm::LCM& lcm, std::string process) : lcm_(lcm), process_(std::move(process)) {}
+  /// With ESS_FAULTS in the environment (ess-launch's [faults]), the bus injects its faults into
+  /// every message it receives (a malformed ESS_FAULTS throws ParseError).
+  Bus(lcm::LCM& lcm, std::string process) : lcm_(lcm), process_(std::move(process)) { setFaults(faultsFromEnv()); }
   ~Bus() {
     for (auto* s : subs_) lcm_.unsubscribe(s);
   }
@@ -86,7 +118,35 @@ class Bus {
   int drain() {
     int n = 0;
     while (lcm_.handleTimeout(0) > 0) ++n;
+    deliverDue();
     return n;
+  }
+
+  /// Injects `f` from now on (none when it injects nothing); tests set it directly.
+  void setFaults(const FaultConfig& f) {
+    faults_.reset();
+    held_.clear();
+    if (f.any()) {
+      faults_ = std::make_unique<FaultInjector>(f);
+      ess::log::warn(process_, ": fault injection on (seed ", f.seed, ")");
+    }
+  }
+  /// The injector, when faults are injected (else nullptr).
+  FaultInjector* faults() { return faults_.get(); }
+  const FaultInjector* faults() const { return faults_.get(); }
+  /// Delivers the held messages whose time has come (the loops call it; so does every receive).
+  void deliverDue() {
+    while (!held_.empty() && held_.front().due_us <= steadyMicros()) {
+      Held m = std::move(held_.front());
+      held_.pop_front();
+      lcm::ReceiveBuffer rb{m.data.data(), static_cast<std::uint32_t>(m.data.size()), m.recv_utime};
+      guarded(m.channel, [&] { m.handler->fn(&rb, m.channel); });
+    }
+  }
+  /// Milliseconds until the next held message is due (-1: none held): a loop's longest wait.
+  int msUntilDue() const {
+    if (held_.empty()) return -1;
+    return static_cast<int>(std::max<std::int64_t>(0, (held_.front().due_us - steadyMicros() + 999) / 1000));
   }
 
   std::size_t rejected() const { return rejected_; }
@@ -127,8 +187,18 @@ class Bus {
     std::function<void(const lcm::ReceiveBuffer*, const std::string&)> fn;
   };
   static void dispatch(const lcm::ReceiveBuffer* rb, const std::string& ch, Handler* h) {
-    h->bus->guarded(ch, [&] { h->fn(rb, ch); });
+    Bus& b = *h->bus;
+    if (b.faults_ && !b.inject(rb, ch, h)) return;
+    b.guarded(ch, [&] { h->fn(rb, ch); });
   }
+  /// The faults' verdict on one received message: true to deliver it now (else dropped or held).
+  bool inject(const lcm::ReceiveBuffer* rb, const std::string& ch, Handler* h);
+  struct Held {
+    Handler* handler = nullptr;
+    std::string channel;
+    std::vector<std::uint8_t> data;
+    std::int64_t recv_utime = 0, due_us = 0;
+  };
   void failed(const std::string& channel, const std::string& what) {
     ++handler_errors_;
     failing_[channel].hit(process_, "the handler of " + channel + " failed (going on): " + what);
@@ -142,6 +212,10 @@ class Bus {
   std::size_t rejected_ = 0, handler_errors_ = 0;
   std::map<std::string, Burst> failing_;
   Work work_;
+  std::unique_ptr<FaultInjector> faults_;
+  std::deque<Held> held_;          ///< delayed messages, in due order (one delay for all)
+  std::int64_t mission_us_ = -1;   ///< the simulated time of the last SIM_CLOCK seen (-1: none)
+  std::int64_t bus_start_us_ = steadyMicros();
 };
 
 /// The wall clock in microseconds since the epoch.
@@ -203,9 +277,6 @@ class NodeTime {
   /// clock ticks on SIM_CLOCK messages: nothing to do).
   virtual void poll() {}
 };
-
-/// The steady clock in microseconds (std::chrono::steady_clock: never jumps, not the epoch).
-std::int64_t steadyMicros();
 
 /// The system's steady clock as a node's time (field deployment): poll() calls on_tick once
 /// tick_us has passed since the last tick (once however many were missed: step_us says how long it

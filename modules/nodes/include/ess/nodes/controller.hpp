@@ -88,6 +88,7 @@ class ControllerNode {
   double goal_heard_s_ = -1;
   int goal_resends_ = 0;
   int scan_tries_ = 0;
+  NewestOnly pose_order_, base_order_;  // late LOCALIZATION_POSE / BASE_STATE are stale
   bool scan_waiting_ = false;  // the scan is asked for once the base stands still (or after stop_wait_s)
   double scan_wait_since_s_ = -1;
   void sendScanRequest();

@@ -9,6 +9,7 @@
 #include "ess/nodes/command_arbiter.hpp"
 #include "ess/nodes/diff_drive.hpp"
 
+#include <map>
 #include <memory>
 
 namespace ess::nodes {
@@ -55,6 +56,7 @@ class HuskySim {
   std::int64_t last_cmd_us_ = -1, cmd_timeout_us_ = 0, last_pub_us_ = -1, seq_ = 0;
   std::string cmd_source_;
   CommandArbiter arbiter_;
+  std::map<std::string, NewestOnly> cmd_order_;  ///< per CMD_VEL source: a late command is stale
   bool was_collided_ = false, resumed_ = false;
   std::size_t collisions_ = 0;
   std::int64_t resume_utime_ = 0, state_utime_ = 0, last_save_wall_us_ = 0;

@@ -132,6 +132,7 @@ class LeicaNode {
   PoseGate pose_gate_;
   std::optional<Eigen::Isometry3d> base_pose_;
   std::optional<ess_msgs::controller_state_t> base_state_;
+  NewestOnly pose_order_, base_order_;  // late poses / BASE_STATE are stale
   std::optional<Job> job_;
   std::size_t done_ = 0, refused_ = 0;
 };

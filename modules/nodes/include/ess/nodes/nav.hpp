@@ -107,6 +107,7 @@ class NavNode {
   std::optional<Eigen::Isometry3d> pose_;
   std::int64_t pose_rx_us_ = -1;
   double v_ = 0, w_ = 0;
+  NewestOnly pose_order_, base_order_;  ///< late LOCALIZATION_POSE / BASE_STATE are stale
   std::optional<Goal> goal_;
   std::vector<Eigen::Vector2d> path_;
   std::vector<double> to_go_;  ///< path_[k]'s distance to the path's end along it

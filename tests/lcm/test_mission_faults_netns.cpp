@@ -1,0 +1,77 @@
+// Issue #16 item 3: the short simulated mission of test_mission_netns under injected faults
+// (ess-launch --fault): lost and delayed messages on every channel, a lost pose, failed scans,
+// random kills. The mission must still end in END OF EXPERIMENT with every scan once, checksum
+// valid, at the start or at its SP reached (test::checkFinishedMission), and RUN_DIR/faults.json
+// must say what was injected: a fault that never happened proves nothing.
+#include "ess/common/json.hpp"
+#include "mission_netns.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+using namespace ess;
+namespace fs = std::filesystem;
+
+namespace {
+struct FaultCase {
+  std::string name, faults;
+  std::string expect;  ///< the faults.json total that must be > 0 ("kills": the kills list)
+};
+std::string caseName(const testing::TestParamInfo<FaultCase>& i) { return i.param.name; }
+void PrintTo(const FaultCase& c, std::ostream* os) { *os << c.faults; }
+class MissionFaultsNetnsTest : public testing::TestWithParam<FaultCase> {};
+}  // namespace
+
+TEST_P(MissionFaultsNetnsTest, TheMissionEndsInEndOfExperimentWithEveryScanOnceAndReportsTheFaults) {
+  const FaultCase c = GetParam();
+  ESS_IN_NETNS([c](test::Report& r) {
+    test::ShortMission m;
+    test::startShortMission(m, 400, c.faults);
+    const int rc = test::waitTool(m.launcher, 450);
+    m.launcher = -1;
+    const std::string launch_log = test::slurp(m.run + "/logs/ess-launch.log");
+    r.check(rc == 0, "ess-launch exit status " + std::to_string(rc));
+    test::checkFinishedMission(r, m.run, 2);
+    r.check(fs::exists(m.run + "/faults.json"), "no faults.json");
+    if (fs::exists(m.run + "/faults.json")) {
+      const auto j = Json::parse(io::readFile(m.run + "/faults.json"));
+      if (c.expect == "kills") {
+        std::size_t kills = 0;
+        for (const auto& k : j.at("kills")) kills += !k.at("process").is_null();
+        r.check(kills >= 1, "no process was killed: " + j.at("kills").dump());
+      } else {
+        r.check(j.at("total").at(c.expect).get<std::uint64_t>() > 0, "nothing " + c.expect + ": " + j.at("total").dump());
+      }
+      if (c.expect == "dropped") {  // about the fraction asked, over every channel that is not exempt
+        std::uint64_t received = 0, dropped = 0;
+        for (const auto& p : j.at("processes"))
+          for (const auto& [ch, n] : p.at("channels").items())
+            if (ch != "SIM_CLOCK" && ch != "SIM_ACK") {
+              received += n.at("received").get<std::uint64_t>();
+              dropped += n.at("dropped").get<std::uint64_t>();
+            }
+        const double f = received ? static_cast<double>(dropped) / static_cast<double>(received) : 0;
+        r.check(received > 1000 && f > 0.08 && f < 0.12, "dropped " + std::to_string(dropped) + " of " + std::to_string(received));
+      }
+    }
+    if (r.failed()) r.check(false, "ess-launch.log:\n" + launch_log);
+    if (const char* keep = std::getenv("ESS_TEST_KEEP_RUNS")) {
+      std::error_code ec;
+      fs::copy(m.run, fs::path(keep) / c.name, fs::copy_options::recursive | fs::copy_options::overwrite_existing, ec);
+    }
+  });
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Faults, MissionFaultsNetnsTest,
+    testing::Values(FaultCase{"drop_10_percent", "drop=0.1,seed=3", "dropped"},
+                    FaultCase{"delay_20_percent", "delay=0.2,delay_ms=300,seed=4", "delayed"},
+                    FaultCase{"pose_lost_for_8_s", "blackout=LOCALIZATION_POSE:12:8", "blacked_out"},
+                    FaultCase{"scans_fail", "scan_fail=0.5,seed=5", "scans_failed"},
+                    FaultCase{"random_kills", "kill_period_s=15,seed=6", "kills"},
+                    // Four or five kills of ess-slam, some while driving: before the state's map
+                    // file these two seeds put scans 0.14-0.44 m off.
+                    FaultCase{"slam_killed_while_driving_seed_1", "kill_period_s=12,kill_processes=slam,seed=1", "kills"},
+                    FaultCase{"slam_killed_while_driving_seed_4", "kill_period_s=12,kill_processes=slam,seed=4", "kills"}),
+    caseName);
