@@ -368,6 +368,13 @@ TEST(HardeningHuskyTest, ARespawnedHuskyResumesFromItsLastState) {
     before = a.base().state();
     utime = a.time().nowUs();
     EXPECT_GT(before.gt_pose.x(), 1.0);
+    // Killed now (no chance to write at the end): the file on disk is at most a tick of
+    // state_sim_period_s behind, however little wall time passed (these 2 s took milliseconds;
+    // written only every state_period_s of wall time, it said 0.01 s).
+    std::smatch m;
+    const std::string text = test::slurp(cfg.state_file);
+    ASSERT_TRUE(std::regex_search(text, m, std::regex("utime ([0-9]+)")));
+    EXPECT_GE(std::stoll(m[1]), utime - static_cast<std::int64_t>(cfg.state_sim_period_s * 1e6)) << text;
   }  // the process ends (or is killed after its last periodic write)
   Rig rig;
   nodes::HuskySim b(rig.bus, cfg, map);

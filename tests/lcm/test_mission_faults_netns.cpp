@@ -32,7 +32,10 @@ TEST_P(MissionFaultsNetnsTest, TheMissionEndsInEndOfExperimentWithEveryScanOnceA
     m.launcher = -1;
     const std::string launch_log = test::slurp(m.run + "/logs/ess-launch.log");
     r.check(rc == 0, "ess-launch exit status " + std::to_string(rc));
-    test::checkFinishedMission(r, m.run, 2);
+    // A scan at the safe checkpoint the controller went back to when stuck is the FSM's
+    // recovery (Fig. 3.8): counted, not a failure, under faults.
+    const auto a = report::auditMissionRun(m.run, 2, 0.1, true);
+    for (const auto& p : a.problems) r.check(false, p);
     r.check(fs::exists(m.run + "/faults.json"), "no faults.json");
     if (fs::exists(m.run + "/faults.json")) {
       const auto j = Json::parse(io::readFile(m.run + "/faults.json"));

@@ -229,9 +229,22 @@ TEST(LeicaTest, RefusesWhileScanningMovingOrWithoutPose) {
     EXPECT_EQ(rig.failed[2].request_id, 4);
     EXPECT_EQ(rig.failed[2].code, +ess_msgs::scan_failed_t::BAD_REQUEST);
   }
-  rig.request(2, "scan_2");  // exists already
+  // Asked again for a scan on disk (its SCAN_DONE was lost, or the node restarted): announced
+  // again under the new request, the same file and checksum, never scanned twice.
+  rig.request(6, "scan_2");
+  ASSERT_EQ(rig.done.size(), 2u);
+  EXPECT_EQ(rig.done[1].request_id, 6);
+  EXPECT_EQ(rig.done[1].path, rig.done[0].path);
+  EXPECT_EQ(rig.done[1].checksum, rig.done[0].checksum);
+  EXPECT_EQ(rig.done[1].num_points, rig.done[0].num_points);
+  EXPECT_EQ(rig.leica.reannounced(), 1u);
+  EXPECT_EQ(rig.failed.size(), 3u);
+  // A file there that is not a scan: refused.
+  test::writeText(rig.dir / "scans/other.pcd", "not a scan");
+  rig.request(7, "other");
   ASSERT_EQ(rig.failed.size(), 4u);
   EXPECT_EQ(rig.failed[3].code, +ess_msgs::scan_failed_t::BAD_REQUEST);
+  EXPECT_NE(rig.failed[3].reason.find("exists already and is not a scan"), std::string::npos) << rig.failed[3].reason;
   // Moving.
   rig.cmd(0.5, 0.0);
   rig.tick(30);

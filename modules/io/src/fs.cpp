@@ -245,7 +245,7 @@ void refuseOutputOverInputs(const std::string& out, const std::vector<std::strin
   }
 }
 
-void writeFileAtomic(const std::string& path, const std::string& content) {
+void writeFileAtomic(const std::string& path, const std::string& content, bool sync) {
   const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
   auto fail = [&](int fd, const char* what) {
     const int e = errno;
@@ -262,7 +262,7 @@ void writeFileAtomic(const std::string& path, const std::string& content) {
     if (w <= 0) fail(fd, "write failed");
     done += static_cast<std::size_t>(w);
   }
-  if (::fsync(fd) != 0) fail(fd, "fsync failed");
+  if (sync && ::fsync(fd) != 0) fail(fd, "fsync failed");
   if (::close(fd) != 0) fail(-1, "close failed");
   if (::rename(tmp.c_str(), path.c_str()) != 0) fail(-1, "rename failed");
 }

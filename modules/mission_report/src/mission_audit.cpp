@@ -12,7 +12,7 @@
 namespace ess::report {
 namespace fs = std::filesystem;
 
-MissionAudit auditMissionRun(const std::string& run, std::size_t min_scans, double max_pose_error_m) {
+MissionAudit auditMissionRun(const std::string& run, std::size_t min_scans, double max_pose_error_m, bool checkpoint_scans_ok) {
   MissionAudit a;
   auto problem = [&](const std::string& p) { a.problems.push_back(p); };
   const std::string launch_log = fs::exists(run + "/logs/ess-launch.log") ? io::readFile(run + "/logs/ess-launch.log") : "";
@@ -31,12 +31,13 @@ MissionAudit auditMissionRun(const std::string& run, std::size_t min_scans, doub
   a.announced = L.scans.size();
   if (!L.reached_end) problem("no END_OF_EXPERIMENT in the log; last state " + L.final_state);
   if (L.contacts) problem(std::to_string(L.contacts) + " contacts with the hall");
-  if (L.scans.size() < min_scans) problem(std::to_string(L.scans.size()) + " scans, fewer than " + std::to_string(min_scans));
+  std::set<std::string> distinct;
+  for (const auto& s : L.scans) distinct.insert(s.path);
+  if (distinct.size() < min_scans) problem(std::to_string(distinct.size()) + " scans, fewer than " + std::to_string(min_scans));
   std::set<std::string> paths;
   for (const auto& s : L.scans) {
-    if (!paths.insert(s.path).second) {
-      ++a.duplicated;
-      problem("scan announced twice: " + s.path);
+    if (!paths.insert(s.path).second) {  // the same file again: its first SCAN_DONE was lost
+      ++a.reannounced;
       continue;
     }
     if (!fs::exists(s.path)) {
@@ -85,10 +86,17 @@ MissionAudit auditMissionRun(const std::string& run, std::size_t min_scans, doub
   for (const auto& s : j.at("scans")) {
     ++a.journal_scans;
     const std::string note = s.at("note").get<std::string>();
-    if (note != "start" && note != "reached") {
+    if (note == "checkpoint" && checkpoint_scans_ok) {
+      ++a.checkpoint_scans;
+    } else if (note != "start" && note != "reached") {
       ++a.off_sp;
       problem("a scan where the robot stood: " + note);
     }
+  }
+  if (a.valid > a.journal_scans) {  // a scan taken twice (the journal counts each SP's once)
+    a.duplicated = a.valid - a.journal_scans;
+    problem(std::to_string(a.valid) + " valid scans for " + std::to_string(a.journal_scans) + " in the journal: " +
+            std::to_string(a.duplicated) + " taken twice");
   }
   if (a.journal_scans > a.valid) problem(std::to_string(a.journal_scans) + " scans in the journal, " + std::to_string(a.valid) + " valid");
   return a;

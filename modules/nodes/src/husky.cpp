@@ -110,16 +110,16 @@ void HuskySim::resume(const CollisionMap& map) {
                  "), simulated time ", static_cast<double>(s.utime) * 1e-6, " s");
 }
 
-bool HuskySim::saveState() {
+bool HuskySim::saveState(bool durable) {
   if (cfg_.state_file.empty()) return true;
-  last_save_wall_us_ = wallMicros();
+  if (durable) last_save_wall_us_ = wallMicros();
   SavedState s;
   s.parent = static_cast<long>(::getppid());
   s.utime = state_utime_;
   s.seq = seq_;
   s.base = base_->state();
   try {
-    io::writeFileAtomic(cfg_.state_file, format(s));
+    io::writeFileAtomic(cfg_.state_file, format(s), durable);
     return true;
   } catch (const std::exception& e) {
     ess::log::warn(bus_.process(), ": the state file was not written: ", e.what());
@@ -143,7 +143,13 @@ void HuskySim::onTick(std::int64_t utime, std::int64_t step_us) {
   if (last_pub_us_ < 0 || utime - last_pub_us_ >= cfg_.publish_period_us || hit != was_collided_) publishState(utime);
   was_collided_ = hit;
   state_utime_ = utime;
-  if (!cfg_.state_file.empty() && wallMicros() - last_save_wall_us_ >= static_cast<std::int64_t>(cfg_.state_period_s * 1e6)) saveState();
+  if (!cfg_.state_file.empty()) {
+    const bool durable = wallMicros() - last_save_wall_us_ >= static_cast<std::int64_t>(cfg_.state_period_s * 1e6);
+    if (durable || utime - last_save_utime_ >= static_cast<std::int64_t>(cfg_.state_sim_period_s * 1e6)) {
+      saveState(durable);
+      last_save_utime_ = utime;
+    }
+  }
 }
 
 void HuskySim::publishState(std::int64_t utime) {

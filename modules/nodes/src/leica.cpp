@@ -142,7 +142,33 @@ void LeicaNode::onRequest(const ess_msgs::scan_request_t& r) {
   if (moving()) return fail(r.request_id, F::MOVING, "the robot is moving");
   const std::string stem = r.name.empty() ? "scan_" + std::to_string(r.request_id) : r.name;
   const std::string path = cfg_.out_dir + "/" + stem + "." + cfg_.format;
-  if (std::filesystem::exists(path)) return fail(r.request_id, F::BAD_REQUEST, path + " exists already");
+  if (std::filesystem::exists(path)) {
+    // A scan of that name was finished: its SCAN_DONE was lost (UDP, [faults]) or this node
+    // restarted since, and the request came again. The file is whole (written atomically): it
+    // is announced again under the new request, never scanned twice.
+    try {
+      const auto h = io::readScanHeader(path);
+      if (h.meta.count("checksum") && h.meta.count("request_id")) {
+        ess_msgs::scan_done_t m;
+        m.version = m.kVersion;
+        m.utime = time_.nowUs();
+        m.request_id = r.request_id;
+        m.path = path;
+        m.num_points = h.meta.count("returns") ? std::stoll(h.meta.at("returns")) : 0;
+        m.checksum = h.meta.at("checksum");
+        bridge::poseToArrays(h.pose, m.sensor_position, m.sensor_orientation);
+        m.duration_us = 0;
+        ess::log::info(bus_.process(), ": scan ", r.request_id, ": ", path, " was done already (request ", h.meta.at("request_id"),
+                       "): announcing it again");
+        ++reannounced_;
+        bus_.publish(msgs::kScanDone, m);
+        return;
+      }
+    } catch (const std::exception& e) {
+      return fail(r.request_id, F::BAD_REQUEST, path + " exists already and is not a scan: " + e.what());
+    }
+    return fail(r.request_id, F::BAD_REQUEST, path + " exists already");
+  }
   Job j;
   j.request_id = r.request_id;
   j.path = path;
@@ -194,6 +220,7 @@ void LeicaNode::finish(std::int64_t utime) {
   const std::string sum = bridge::scanChecksum(d.scan);
   d.scan.meta["checksum"] = sum;
   d.scan.meta["request_id"] = std::to_string(j.request_id);
+  d.scan.meta["returns"] = std::to_string(returns);
   d.scan.meta["utime"] = std::to_string(utime);
   d.scan.meta["backend"] = backend_.name();
   try {

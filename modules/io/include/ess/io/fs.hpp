@@ -57,7 +57,9 @@ void refuseOutputOverInputs(const std::string& out, const std::vector<std::strin
 
 /// Writes `content` to `path` atomically (temporary file, fsync, rename). Throws ess::IoError
 /// naming `path` and the reason (e.g. "No space left on device"); the temporary is removed.
-void writeFileAtomic(const std::string& path, const std::string& content);
+/// `sync` false: no fsync (a process that dies leaves the old or the new file whole; a power loss
+/// may lose the newest): for state rewritten many times a second.
+void writeFileAtomic(const std::string& path, const std::string& content, bool sync = true);
 /// Reads a whole file; throws ess::IoError.
 std::string readFile(const std::string& path);
 

@@ -63,7 +63,10 @@ std::vector<std::string> missionLogFiles(const std::string& run_dir);
 /// OF EXPERIMENT, no contact, every scan announced once (SCAN_DONE), present once with a valid
 /// checksum and the localization's pose within `max_pose_error_m` of the simulator's truth
 /// (evaluation only), no partial file, and every scan of the controller's journal at the start or
-/// at its SP reached (never where a timeout left the robot).
+/// at its SP reached (never where a timeout left the robot). A scan announced again under a new
+/// request (its SCAN_DONE was lost and the trigger re-announced the file) is one scan. With
+/// `checkpoint_scans_ok`, a scan at the safe checkpoint the controller went back to when stuck
+/// (Fig. 3.8: the thesis's recovery) is counted, not a problem: under injected faults.
 struct MissionAudit {
   bool ended_deployment = false, reached_end = false;
   int contacts = 0;
@@ -71,6 +74,8 @@ struct MissionAudit {
   std::size_t announced = 0;         ///< SCAN_DONE (once per request id)
   std::size_t valid = 0;             ///< present, checksum valid, the localization's pose, unique
   std::size_t duplicated = 0, missing = 0, bad_checksum = 0, partial_files = 0, off_sp = 0, pose_off = 0;
+  std::size_t reannounced = 0;       ///< SCAN_DONE again for a file already announced (one scan)
+  std::size_t checkpoint_scans = 0;  ///< scans at the safe checkpoint after STUCK
   double max_pose_error_m = 0;       ///< of the scans present
   double sim_s = 0;                  ///< the mission's simulated time
   std::vector<std::string> problems; ///< each failed check, readable; empty: the mission completed
@@ -78,7 +83,8 @@ struct MissionAudit {
   /// Scans the journal counts that are not there valid and once.
   std::size_t lost() const { return journal_scans > valid ? journal_scans - valid : 0; }
 };
-MissionAudit auditMissionRun(const std::string& run_dir, std::size_t min_scans, double max_pose_error_m = 0.1);
+MissionAudit auditMissionRun(const std::string& run_dir, std::size_t min_scans, double max_pose_error_m = 0.1,
+                             bool checkpoint_scans_ok = false);
 /// "IDLE", "SCANNING", ..., "END_OF_EXPERIMENT"; "?" otherwise.
 std::string missionStateName(int state);
 

@@ -2,7 +2,8 @@
 // ess-husky's node: the simulated base on the bus. Follows SIM_CLOCK, obeys CMD_VEL (stops when
 // commands stop for cmd_timeout_us), publishes GROUND_TRUTH_POSE (simulation only), ODOMETRY
 // (with drift) and BASE_STATE (moving, collided and with what) every tick. With a state file it
-// keeps its state there (every state_period_s of wall time and at the end), and a respawned base
+// keeps its state there (every state_sim_period_s of simulated time, fsync'd every state_period_s
+// of wall time and at the end), and a respawned base
 // resumes from it: the pose, the odometry and the simulated time of its run, not the start at 0.
 
 #include "ess/nodes/bus.hpp"
@@ -23,7 +24,11 @@ struct HuskyConfig {
   /// Where the state is kept for a respawn ("": nowhere). A file written under another parent
   /// process (another ess-launch run reusing the directory) is not resumed from.
   std::string state_file;
-  double state_period_s = 0.5;  ///< wall seconds between writes of state_file
+  double state_period_s = 0.5;  ///< wall seconds between durable (fsync'd) writes of state_file
+  /// simulated seconds between writes too (atomic, not fsync'd): a fast simulation covers metres
+  /// in 0.5 s of wall time, and a base killed then resumed 5 simulated s behind the others (its
+  /// clock went back, the localization refused the scans, the navigation saw the robot jump)
+  double state_sim_period_s = 0.05;
 };
 
 class HuskySim {
@@ -38,7 +43,8 @@ class HuskySim {
   std::int64_t resumeUtime() const { return resume_utime_; }
   bool resumed() const { return resumed_; }
   /// Writes the state file now (atomically); false (logged) when it cannot.
-  bool saveState();
+  /// `durable`: fsync'd (every state_period_s of wall time and at the end), else only atomic.
+  bool saveState(bool durable = true);
   const SimTime& time() const { return time_; }
   std::size_t collisions() const { return collisions_; }
   /// Commands ignored because the operator's had priority.
@@ -59,7 +65,7 @@ class HuskySim {
   std::map<std::string, NewestOnly> cmd_order_;  ///< per CMD_VEL source: a late command is stale
   bool was_collided_ = false, resumed_ = false;
   std::size_t collisions_ = 0;
-  std::int64_t resume_utime_ = 0, state_utime_ = 0, last_save_wall_us_ = 0;
+  std::int64_t resume_utime_ = 0, state_utime_ = 0, last_save_wall_us_ = 0, last_save_utime_ = 0;
 };
 
 }  // namespace ess::nodes

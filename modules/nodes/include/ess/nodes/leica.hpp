@@ -106,6 +106,8 @@ class LeicaNode {
   LeicaNode(Bus& bus, LeicaConfig cfg, ScanBackend& backend);
   bool busy() const { return job_.has_value(); }
   std::size_t done() const { return done_; }
+  /// Requests for a scan already on disk, answered with its SCAN_DONE again.
+  std::size_t reannounced() const { return reannounced_; }
   std::size_t refused() const { return refused_; }
   /// Poses from the bus not used (outside the workspace).
   std::size_t posesRejected() const { return pose_gate_.rejected(); }
@@ -134,7 +136,7 @@ class LeicaNode {
   std::optional<ess_msgs::controller_state_t> base_state_;
   NewestOnly pose_order_, base_order_;  // late poses / BASE_STATE are stale
   std::optional<Job> job_;
-  std::size_t done_ = 0, refused_ = 0;
+  std::size_t done_ = 0, refused_ = 0, reannounced_ = 0;
 };
 
 }  // namespace ess::nodes
