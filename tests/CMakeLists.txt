@@ -134,6 +134,16 @@ ess_add_gtest(test_mission_kill_netns SOURCES lcm/test_mission_kill_netns.cpp DE
   LABELS integration TIMEOUT 500)
 target_include_directories(test_mission_kill_netns PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/lcm)
 add_dependencies(test_mission_kill_netns ess-launch ess-husky ess-leica ess-renderer ess-slam ess-nav ess-controller ess-planner)
+# The replay datasets against their golden outputs (issue #16 item 1).
+ess_add_gtest(test_replay SOURCES replay/test_replay.cpp DEPS ess::replay ess::io ess::msgs ess::common LABELS integration TIMEOUT 300)
+target_include_directories(test_replay PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# ...and through the command line, as docs/replay.md shows it.
+add_test(NAME replay.cli_check_cell COMMAND ess-replay check ${PROJECT_SOURCE_DIR}/datasets/replay/cell)
+set_tests_properties(replay.cli_check_cell PROPERTIES LABELS integration PASS_REGULAR_EXPRESSION "cell: the same as ")
+add_test(NAME replay.cli_print_params COMMAND ess-replay --print-params ${PROJECT_SOURCE_DIR}/datasets/replay/cell)
+set_tests_properties(replay.cli_print_params PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "count_fraction = 0.02")
+add_test(NAME replay.cli_help COMMAND ess-replay --help)
+set_tests_properties(replay.cli_help PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "usage: ess-replay check")
 # The same mission under injected faults (issue #16 item 3).
 ess_add_gtest(test_mission_faults_netns SOURCES lcm/test_mission_faults_netns.cpp DEPS ess::mission_report ess::bridge ess::io
   LABELS integration TIMEOUT 500)
