@@ -10,6 +10,7 @@
 #include "ess/pipeline/world_generate.hpp"
 #include "bench_offline.hpp"
 #include "bench_check.hpp"
+#include "bench_faults.hpp"
 #include "bench_lcm.hpp"
 #include "bench_nav.hpp"
 #include "bench_naex.hpp"
@@ -73,6 +74,9 @@ Benchmarks:
                       exploration (params/experiments/naex_nine.ini), its 2 cm map checked; the offline ESS mission,
                       registered and checked: naex.* and ess_nine.* (accuracy, sensitivity, median error; slow)
   slam_mrpt_factory   MRPT's icp-slam on the slam benchmark's factory drive as 2D scans (run with slam): slam.mrpt_icp_slam.*
+  faults              the cell-world mission through ess-launch with 10 % of the messages lost and one random kill
+                      per 600 (faults.*) and per 60 (faults_stress.*) simulated s, beside it without faults:
+                      missions completed, scans lost (ESS_BENCH_FAULT_TRIES tries each, default 5; private netns)
 )";
 
 struct Context {
@@ -138,6 +142,7 @@ const std::map<std::string, Bench>& registry() {
       {"slam_mrpt", [](const Context& c) { return ess::bench::benchSlamMrpt(c.source_dir, c.scratch_dir); }},
       {"offline_mission", [](const Context& c) { return ess::bench::benchOfflineMission(c.source_dir, c.scratch_dir); }},
       {"slam_mrpt_factory", [](const Context& c) { return ess::bench::benchSlamMrptFactory(c.source_dir, c.scratch_dir); }},
+      {"faults", [](const Context& c) { return ess::bench::benchFaults(c.source_dir, c.scratch_dir); }},
   };
   return r;
 }

@@ -132,7 +132,9 @@ TEST(EssOffline, PoseErrorModelDisturbsOnlyTheWrittenPose) {
     const auto truth = ess::io::readScanTruth(t / "d" + n + ".truth");
     EXPECT_EQ(d.points.size(), z.points.size());
     for (std::size_t i = 0; i < d.points.size(); i += 97)
-      if (d.hasReturn(i)) EXPECT_EQ(d.points[i], z.points[i]) << i;
+      if (d.hasReturn(i)) {
+        EXPECT_EQ(d.points[i], z.points[i]) << i;
+      }
     EXPECT_TRUE(z.pose.isApprox(truth.pose, 1e-9)) << n;
     EXPECT_FALSE(d.pose.isApprox(truth.pose, 1e-6)) << n;
     const double yaw_err = std::abs(Eigen::AngleAxisd(d.pose.linear() * truth.pose.linear().transpose()).angle());

@@ -32,8 +32,8 @@ TEST_P(MissionFaultsNetnsTest, TheMissionEndsInEndOfExperimentWithEveryScanOnceA
     m.launcher = -1;
     const std::string launch_log = test::slurp(m.run + "/logs/ess-launch.log");
     r.check(rc == 0, "ess-launch exit status " + std::to_string(rc));
-    // A scan at the safe checkpoint the controller went back to when stuck is the FSM's
-    // recovery (Fig. 3.8): counted, not a failure, under faults.
+    // A scan of the controller's recovery when stuck (Fig. 3.8: at the safe checkpoint, or where
+    // it stands) is counted, not a failure, under faults.
     const auto a = report::auditMissionRun(m.run, 2, 0.1, true);
     for (const auto& p : a.problems) r.check(false, p);
     r.check(fs::exists(m.run + "/faults.json"), "no faults.json");

@@ -12,7 +12,7 @@
 namespace ess::report {
 namespace fs = std::filesystem;
 
-MissionAudit auditMissionRun(const std::string& run, std::size_t min_scans, double max_pose_error_m, bool checkpoint_scans_ok) {
+MissionAudit auditMissionRun(const std::string& run, std::size_t min_scans, double max_pose_error_m, bool recovery_scans_ok) {
   MissionAudit a;
   auto problem = [&](const std::string& p) { a.problems.push_back(p); };
   const std::string launch_log = fs::exists(run + "/logs/ess-launch.log") ? io::readFile(run + "/logs/ess-launch.log") : "";
@@ -86,8 +86,8 @@ MissionAudit auditMissionRun(const std::string& run, std::size_t min_scans, doub
   for (const auto& s : j.at("scans")) {
     ++a.journal_scans;
     const std::string note = s.at("note").get<std::string>();
-    if (note == "checkpoint" && checkpoint_scans_ok) {
-      ++a.checkpoint_scans;
+    if ((note == "checkpoint" || note == "cannot go back") && recovery_scans_ok) {
+      ++a.recovery_scans;
     } else if (note != "start" && note != "reached") {
       ++a.off_sp;
       problem("a scan where the robot stood: " + note);

@@ -65,8 +65,9 @@ std::vector<std::string> missionLogFiles(const std::string& run_dir);
 /// (evaluation only), no partial file, and every scan of the controller's journal at the start or
 /// at its SP reached (never where a timeout left the robot). A scan announced again under a new
 /// request (its SCAN_DONE was lost and the trigger re-announced the file) is one scan. With
-/// `checkpoint_scans_ok`, a scan at the safe checkpoint the controller went back to when stuck
-/// (Fig. 3.8: the thesis's recovery) is counted, not a problem: under injected faults.
+/// `recovery_scans_ok`, a scan of the controller's recovery when stuck (Fig. 3.8: at the safe
+/// checkpoint it went back to, or where it stands when it cannot go back) is counted, not a
+/// problem: under injected faults.
 struct MissionAudit {
   bool ended_deployment = false, reached_end = false;
   int contacts = 0;
@@ -75,7 +76,7 @@ struct MissionAudit {
   std::size_t valid = 0;             ///< present, checksum valid, the localization's pose, unique
   std::size_t duplicated = 0, missing = 0, bad_checksum = 0, partial_files = 0, off_sp = 0, pose_off = 0;
   std::size_t reannounced = 0;       ///< SCAN_DONE again for a file already announced (one scan)
-  std::size_t checkpoint_scans = 0;  ///< scans at the safe checkpoint after STUCK
+  std::size_t recovery_scans = 0;    ///< scans of the recovery after STUCK (checkpoint, cannot go back)
   double max_pose_error_m = 0;       ///< of the scans present
   double sim_s = 0;                  ///< the mission's simulated time
   std::vector<std::string> problems; ///< each failed check, readable; empty: the mission completed
@@ -84,7 +85,7 @@ struct MissionAudit {
   std::size_t lost() const { return journal_scans > valid ? journal_scans - valid : 0; }
 };
 MissionAudit auditMissionRun(const std::string& run_dir, std::size_t min_scans, double max_pose_error_m = 0.1,
-                             bool checkpoint_scans_ok = false);
+                             bool recovery_scans_ok = false);
 /// "IDLE", "SCANNING", ..., "END_OF_EXPERIMENT"; "?" otherwise.
 std::string missionStateName(int state);
 
