@@ -110,11 +110,14 @@ localization::LocalizerConfig locConfig() {
 
 Eigen::Isometry3d start() { return bridge::fromPlanar(-2.0, -1.0, 0.0); }
 
-/// Replays `events` over a fresh memq bus into a SlamNode; returns the LOCALIZATION_POSE messages.
-std::vector<localization::StampedPose> replay(const std::vector<Event>& events, nodes::SlamCore& core) {
+/// Replays `events` [from, to) over a fresh memq bus into a SlamNode (with `state`: its state
+/// file); returns the LOCALIZATION_POSE messages.
+std::vector<localization::StampedPose> replay(const std::vector<Event>& events, nodes::SlamCore& core,
+                                              nodes::SlamStateFile* state = nullptr, std::size_t from = 0,
+                                              std::size_t to = static_cast<std::size_t>(-1)) {
   lcm::LCM lcm("memq://");
   nodes::Bus bus(lcm, "slam");
-  nodes::SlamNode node(bus, core);
+  nodes::SlamNode node(bus, core, state);
   std::vector<localization::StampedPose> out;
   bus.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [&](const ess_msgs::pose_cov_t& m) {
     localization::StampedPose p;
@@ -124,7 +127,8 @@ std::vector<localization::StampedPose> replay(const std::vector<Event>& events, 
     EXPECT_GT(m.covariance[0], 0.0);  // x variance
     EXPECT_GT(m.covariance[35], 0.0);  // yaw variance
   });
-  for (const auto& e : events) {
+  for (std::size_t i = from; i < std::min(to, events.size()); ++i) {
+    const auto& e = events[i];
     lcm.publish(e.channel, e.data.data(), static_cast<unsigned>(e.data.size()));
     bus.drain();
   }
@@ -431,21 +435,7 @@ TEST(SlamNodeTest, ARespawnSeededWithTheMapSoFarAlignsToItAndLosesAResumeError) 
   const std::string path = dir / "slam.state";
   std::size_t half = d.events.size() / 2;
   auto life = [&](nodes::SlamCore& core, nodes::SlamStateFile* st, std::size_t from, std::size_t to) {
-    lcm::LCM lcm("memq://");
-    nodes::Bus bus(lcm, "slam");
-    nodes::SlamNode node(bus, core, st);
-    std::vector<localization::StampedPose> out;
-    bus.subscribe<ess_msgs::pose_cov_t>(msgs::kLocalizationPose, [&](const ess_msgs::pose_cov_t& m) {
-      localization::StampedPose p;
-      p.t_s = static_cast<double>(m.utime) * 1e-6;
-      p.pose = *bridge::poseFromArrays(m.position, m.orientation);
-      out.push_back(p);
-    });
-    for (std::size_t i = from; i < to; ++i) {
-      lcm.publish(d.events[i].channel, d.events[i].data.data(), static_cast<unsigned>(d.events[i].data.size()));
-      bus.drain();
-    }
-    return out;
+    return replay(d.events, core, st, from, to);
   };
   {
     nodes::SlamStateFile first(path, "slam", 0.0, 0.0);  // every pose, every map change
