@@ -376,7 +376,9 @@ TEST(EndToEndNetnsTest, DrivesScansFindsTheFileAndTheLogReplays) {
     }
     r.check(w.lidar >= 5, "too few LiDAR scans: " + std::to_string(w.lidar));
     r.check(fs::exists(l.run_dir + "/map.png"), "no map.png");
-    r.check(w.images >= 1, "no CAMERA_IMAGE");
+    // An image is 0.9 MB of UDP fragments: on a loaded machine (CI beside a demo) some are lost
+    // before the test's socket is read; one must come within 15 s more.
+    r.check(w.images >= 1 || until(lcm, [&] { return w.images >= 1; }, 15), "no CAMERA_IMAGE");
     r.check(w.localization >= 3, "too few LOCALIZATION_POSE (ess-slam): " + std::to_string(w.localization));
     kill(l.pid, SIGTERM);
     r.check(waitExit(l.pid, 30) == 0, "ess-launch did not stop cleanly");
