@@ -7,7 +7,7 @@
 #include <iostream>
 
 namespace {
-const char* kUsage = R"(usage: ess-launch DEPLOY.ini [--run-dir DIR] [--set NAME=VALUE ...] [--fault KEY=VALUE ...] [--for-s T] [--dry-run]
+const char* kUsage = R"(usage: ess-launch DEPLOY.ini [--run-dir DIR [--resume]] [--set NAME=VALUE ...] [--fault KEY=VALUE ...] [--for-s T] [--dry-run]
 
 Starts the processes DEPLOY.ini names, and only those (params/deploy/sim.ini: the simulated
 platform; field.ini: the robot), in the order of their dependencies, each with its arguments and
@@ -22,6 +22,9 @@ LCM can make ess-launch run a command. docs/deploy.md describes the file.
 Options:
   --run-dir DIR      the run directory (default $(root)/runs/<name>-<date-time>)
   --set NAME=VALUE   set $(NAME) (overrides [vars]); repeatable as --set=A=1,B=2
+  --resume           go on with the run in --run-dir DIR after the launcher itself died (a power
+                     loss): its launch id (DIR/launch.id) again, so ess-husky and ess-slam resume
+                     from their state files and ess-controller from its journal
   --for-s T          stop everything after T wall seconds (default: until SIGINT/SIGTERM)
   --fault KEY=VALUE  a [faults] key over the file's (fault injection: drop, delay, blackout,
                      scan_fail, kill_period_s, ...; see --print-params); as --fault=A=1,B=2;
@@ -35,12 +38,13 @@ Exit status: 0 clean stop, 3 a process was given up (max_restarts reached), 1 er
 
 int main(int argc, char** argv) {
   try {
-    ess::Args a(argc, argv, 1, {"help", "dry-run", "print-params"}, {"run-dir", "set", "for-s", "fault"});
+    ess::Args a(argc, argv, 1, {"help", "dry-run", "print-params", "resume"}, {"run-dir", "set", "for-s", "fault"});
     if (a.flag("help")) { std::cout << kUsage; return 0; }
     if (a.positional().size() != 1) throw ess::UsageError("expected one DEPLOY.ini");
     if (a.flag("print-params")) { std::cout << ess::launch::printDeployFile(a.positional()[0]); return 0; }
     const auto vars = ess::launch::parseVarOverrides(a.get("set", ""));
-    const auto d = ess::launch::readDeployment(a.positional()[0], vars, a.get("run-dir", ""), a.get("fault", ""));
+    auto d = ess::launch::readDeployment(a.positional()[0], vars, a.get("run-dir", ""), a.get("fault", ""));
+    if (a.flag("resume")) d.launch_id = ess::launch::resumeLaunchId(a.has("run-dir") ? d.run_dir : "");
     if (a.flag("dry-run")) {
       ess::launch::describe(d, std::cout);
       return 0;

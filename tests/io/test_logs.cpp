@@ -229,3 +229,39 @@ TEST(LcmLogTest, TruncatedOrNotALogIsAnErrorNamingTheFile) {
   EXPECT_NE(errorOf([&] { io::readLcmLog(dir / "n.lcm"); }).find("n.lcm: not an LCM log"), std::string::npos);
   EXPECT_NE(errorOf([&] { io::readLcmLog(dir / "none.lcm"); }).find("none.lcm"), std::string::npos);
 }
+
+// Issue #16: a logger killed while it wrote (a power loss, then `ess-launch --resume`) leaves its
+// last event cut short. A reader told to accept that reads the events before it and reports the
+// cut; corruption before the end is still an error.
+TEST(LcmLogTest, ALastEventCutShortIsAcceptedOnRequestAndCorruptionBeforeItIsNot) {
+  test::TempDir dir;
+  const std::string f = dir / "a.lcm";
+  {
+    io::LcmLogWriter w(f);
+    std::vector<char> big(1000, 'x');
+    for (int i = 0; i < 5; ++i) w.write(i, "CH", big.data(), big.size());
+    w.close();
+  }
+  const std::string bytes = test::slurp(f);
+  auto readAll = [](const std::string& path, io::LcmLogReport& rep) {
+    io::LcmLogReader r(path, true);
+    io::LcmLogEvent e;
+    long n = 0;
+    while (r.next(e)) ++n;
+    rep = r.report();
+    return n;
+  };
+  io::LcmLogReport rep;
+  for (const std::size_t cut : {300ul, 1010ul, 1020ul}) {  // inside the data, inside the header, after the sync word
+    test::writeText(dir / "t.lcm", bytes.substr(0, bytes.size() - cut));
+    EXPECT_EQ(readAll(dir / "t.lcm", rep), 4) << cut;
+    EXPECT_EQ(rep.truncated_tail_bytes, 1030 - cut) << cut;  // an event: 28 header bytes, "CH", 1000 data bytes
+    EXPECT_THROW(io::readLcmLog(dir / "t.lcm"), IoError);    // the default reader still refuses it
+  }
+  EXPECT_EQ(readAll(f, rep), 5);
+  EXPECT_EQ(rep.truncated_tail_bytes, 0u);
+  std::string bad = bytes;
+  bad[1030 * 2] = 0;  // the third event's sync word, with complete events after it
+  test::writeText(dir / "c.lcm", bad);
+  EXPECT_THROW(readAll(dir / "c.lcm", rep), IoError);
+}

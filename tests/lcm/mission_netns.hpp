@@ -26,8 +26,9 @@ struct ShortMission {
 };
 
 /// Starts the short cell-world mission (3 SPs, 2 of them PK; light sensors, 2 s scans) under
-/// ess-launch with `for_s` wall seconds at most; `faults` ("KEY=VALUE,...") goes to --fault.
-inline void startShortMission(ShortMission& m, int for_s = 400, const std::string& faults = "") {
+/// ess-launch with `for_s` wall seconds at most; `faults` ("KEY=VALUE,...") goes to --fault;
+/// `resume`: `--resume` in the same run directory.
+inline void startShortMission(ShortMission& m, int for_s = 400, const std::string& faults = "", bool resume = false) {
   const std::string src = ESS_SOURCE_DIR, bin = ESS_BIN_DIR;
   const std::string nodes = paramsOverriding(src + "/params/deploy/mission.ini", m.dir.str(), "mission.ini",
                                              {{"controller", "max_sps", "3"},
@@ -49,7 +50,8 @@ inline void startShortMission(ShortMission& m, int for_s = 400, const std::strin
                                    "bin=" + bin + ",params=" + nodes + ",ess_params=" + ess_ini + ",world=" + cell +
                                        ",prior=" + cell + ",markers=" + src + "/params/markers/cell.ini"};
   if (!faults.empty()) args.push_back("--fault=" + faults);
-  m.launcher = startTool("ess-launch", args, m.dir / "launch.out");
+  if (resume) args.push_back("--resume");
+  m.launcher = startTool("ess-launch", args, m.dir / (resume ? "launch-resume.out" : "launch.out"));
 }
 
 /// The checks every finished mission must pass (into `r`); `min_scans` scans at least

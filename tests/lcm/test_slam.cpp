@@ -469,8 +469,8 @@ TEST(SlamNodeTest, ARespawnSeededWithTheMapSoFarAlignsToItAndLosesAResumeError) 
   EXPECT_GT(without, 0.2);
   // A damaged map file, or one of another run, is not used.
   test::writeText(path, saved_state);
-  test::writeText(path + ".map", "ess-slam-map 1 1 10\n");
+  test::writeText(path + ".map", "ess-slam-map 1 1 - 10\n");
   EXPECT_EQ(nodes::SlamStateFile(path, "slam", 0.0, 0.0).resumedMapPoints(), 0u);
-  test::writeText(path + ".map", "ess-slam-map 1 " + std::to_string(::getppid()) + " 10\nshort");
+  test::writeText(path + ".map", "ess-slam-map 1 " + std::to_string(::getppid()) + " - 10\nshort");
   EXPECT_EQ(nodes::SlamStateFile(path, "slam", 0.0, 0.0).resumedMapPoints(), 0u);
 }

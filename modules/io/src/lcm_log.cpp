@@ -17,9 +17,11 @@ struct LcmLogReader::Impl {
   std::unique_ptr<lcm::LogFile> log;
   std::uint64_t size = 0, good_end = 0;  ///< file size; end of the last complete event
   std::optional<std::int64_t> last_ts;
+  bool accept_cut_tail = false;
 };
 
-LcmLogReader::LcmLogReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
+LcmLogReader::LcmLogReader(const std::string& path, bool accept_cut_tail) : impl_(std::make_unique<Impl>()) {
+  impl_->accept_cut_tail = accept_cut_tail;
   namespace fs = std::filesystem;
   impl_->path = path;
   report_.file = path;
@@ -42,9 +44,30 @@ LcmLogReader::LcmLogReader(const std::string& path) : impl_(std::make_unique<Imp
 
 LcmLogReader::~LcmLogReader() = default;
 
+// Whether the bytes after the last complete event are an event the end of the file cut short:
+// its 28-byte header (sync word, event number, timestamp, channel and data lengths) or the
+// lengths it states reach past the end.
+bool LcmLogReader::cutTail() const {
+  const std::uint64_t left = impl_->size - impl_->good_end;
+  std::FILE* f = std::fopen(impl_->path.c_str(), "rb");
+  if (!f) return false;
+  unsigned char h[28];
+  const bool seek = std::fseek(f, static_cast<long>(impl_->good_end), SEEK_SET) == 0;
+  const std::size_t n = seek ? std::fread(h, 1, sizeof h, f) : 0;
+  std::fclose(f);
+  if (!seek || n < 4 || h[0] != 0xED || h[1] != 0xA1 || h[2] != 0xDA || h[3] != 0x01) return false;  // not an event's start
+  if (n < sizeof h) return left < sizeof h;
+  auto be32 = [&](int at) { return (std::uint32_t{h[at]} << 24) | (std::uint32_t{h[at + 1]} << 16) | (std::uint32_t{h[at + 2]} << 8) | h[at + 3]; };
+  return sizeof h + std::uint64_t{be32(20)} + be32(24) > left;
+}
+
 bool LcmLogReader::next(LcmLogEvent& ev) {
   const lcm::LogEvent* e = impl_->log->readNextEvent();
   if (!e) {
+    if (impl_->good_end != impl_->size && impl_->accept_cut_tail && cutTail()) {
+      report_.truncated_tail_bytes = impl_->size - impl_->good_end;
+      return false;
+    }
     if (impl_->good_end != impl_->size)
       throw IoError(impl_->path + ": truncated or corrupt after event " + std::to_string(report_.events) + " (byte " +
                     std::to_string(impl_->good_end) + " of " + std::to_string(impl_->size) + ")");

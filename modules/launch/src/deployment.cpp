@@ -3,7 +3,13 @@
 #include "ess/common/cli.hpp"
 #include "ess/common/error.hpp"
 
+#include "ess/io/fs.hpp"
 #include <algorithm>
+#include <cctype>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <random>
 #include <set>
 
 namespace ess::launch {
@@ -113,6 +119,25 @@ void describe(const Deployment& d, std::ostream& out) {
     out << "\n";
   }
   if (d.faults.any()) out << "fault injection on:\n" << nodes::formatFaults(d.faults);
+}
+
+std::string newLaunchId() {
+  std::random_device rd;
+  const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(v));
+  return b;
+}
+
+std::string resumeLaunchId(const std::string& run_dir) {
+  const std::string f = run_dir + "/launch.id";
+  if (run_dir.empty() || !std::filesystem::exists(f))
+    throw UsageError("--resume needs --run-dir DIR of an earlier ess-launch (" + (run_dir.empty() ? std::string("none given") : f + " does not exist") + ")");
+  std::string id = io::readFile(f);
+  while (!id.empty() && std::isspace(static_cast<unsigned char>(id.back()))) id.pop_back();
+  if (id.size() != 16 || id.find_first_not_of("0123456789abcdef") != std::string::npos)
+    throw UsageError(f + ": not a launch id ('" + id.substr(0, 40) + "')");
+  return id;
 }
 
 }  // namespace ess::launch

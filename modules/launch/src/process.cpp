@@ -31,7 +31,7 @@ std::string stamp() {
   return b;
 }
 
-void spawn(Proc& p, const std::string& lcm_url, const std::string& run_dir) {
+void spawn(Proc& p, const std::string& lcm_url, const std::string& run_dir, const std::string& launch_id) {
   int out[2], err[2];
   if (pipe2(out, O_CLOEXEC) != 0 || pipe2(err, O_CLOEXEC) != 0) throw IoError("pipe failed");
   std::vector<std::string> envs;
@@ -44,6 +44,7 @@ void spawn(Proc& p, const std::string& lcm_url, const std::string& run_dir) {
   env["LCM_DEFAULT_URL"] = lcm_url;
   env["ESS_PROCESS_NAME"] = p.spec.name;
   env["ESS_RUN_DIR"] = run_dir;
+  env["ESS_LAUNCH_ID"] = launch_id;
   for (const auto& [k, v] : p.spec.env) env[k] = v;
   // The heartbeats' key of this start, after spec.env: no deploy file chooses it.
   std::random_device rd;

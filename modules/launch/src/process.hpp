@@ -51,7 +51,7 @@ struct Proc {
 /// /dev/null, stdout/stderr to pipes), with the launcher's environment plus LCM_DEFAULT_URL,
 /// ESS_PROCESS_NAME, ESS_RUN_DIR, p.spec.env and ESS_HEARTBEAT_KEY (a new random p.hb_key for
 /// every start); opens run_dir/logs/<name>.log. Sets p Running.
-void spawn(Proc& p, const std::string& lcm_url, const std::string& run_dir);
+void spawn(Proc& p, const std::string& lcm_url, const std::string& run_dir, const std::string& launch_id);
 
 /// `sig` to p's process group (or p alone when the group is gone).
 void signalGroup(const Proc& p, int sig);

@@ -55,9 +55,11 @@ const char* stateName(State s) {
 
 class Sheriff {
  public:
-  Sheriff(const Deployment& d) : d_(d), lcm_(d.lcm_url), bus_(lcm_, "ess-launch") {
+  Sheriff(const Deployment& d) : d_(d), resumed_(!d.launch_id.empty()), lcm_(d.lcm_url), bus_(lcm_, "ess-launch") {
     fs::create_directories(d_.run_dir + "/logs");
     log_.open(d_.run_dir + "/logs/ess-launch.log", std::ios::app);
+    if (d_.launch_id.empty()) d_.launch_id = newLaunchId();
+    io::writeFileAtomic(d_.run_dir + "/launch.id", d_.launch_id + "\n");
     if (d_.logger) {
       ProcessSpec l;
       l.name = kLogger;
@@ -92,7 +94,8 @@ class Sheriff {
 
   int run(double for_s) {
     const auto t0 = Clock::now();
-    say("", "deployment " + d_.name + " (" + d_.source + "), run directory " + d_.run_dir + ", LCM " + d_.lcm_url);
+    say("", "deployment " + d_.name + " (" + d_.source + "), run directory " + d_.run_dir + ", LCM " + d_.lcm_url + ", launch " +
+                d_.launch_id + (resumed_ ? " (resumed)" : ""));
     while (!nodes::stopRequested() && !ended_ && (for_s <= 0 || since(t0) < for_s)) {
       step();
       pump(100);
@@ -229,7 +232,7 @@ class Sheriff {
       p.spec.args.back() = recording_ = nextRecording(d_.run_dir);
       if (p.restarts > 0) say(p.spec.name, "recording to " + recording_ + " (the earlier recordings are kept)");
     }
-    spawn(p, d_.lcm_url, d_.run_dir);
+    spawn(p, d_.lcm_url, d_.run_dir, d_.launch_id);
     std::string cmd = p.spec.command;
     for (const auto& a : p.spec.args) cmd += " " + a;
     say(p.spec.name, "started pid " + std::to_string(p.pid) + ": " + cmd);
@@ -402,7 +405,8 @@ class Sheriff {
     while (waitpid(-1, nullptr, WNOHANG) > 0) {}
   }
 
-  const Deployment& d_;
+  Deployment d_;
+  bool resumed_ = false;  // a --resume launch: the run's launch id
   lcm::LCM lcm_;
   nodes::Bus bus_;
   std::vector<Proc> procs_;

@@ -51,7 +51,7 @@ MissionLog readMissionLog(const std::vector<std::string>& files) {
   int last_state = -1;
   auto seen = [&L](std::int64_t utime) { L.sim_s = std::max(L.sim_s, static_cast<double>(utime) * 1e-6); };
   for (const auto& f : files) {
-    io::LcmLogReader r(f);
+    io::LcmLogReader r(f, true);
     io::LcmLogEvent e;
     while (r.next(e)) {
       ++L.events;
@@ -101,6 +101,7 @@ MissionLog readMissionLog(const std::vector<std::string>& files) {
         seen(m.utime);
       }
     }
+    if (r.report().truncated_tail_bytes > 0) L.cut_tails.push_back(f + ": " + std::to_string(r.report().truncated_tail_bytes) + " bytes");
   }
   return L;
 }

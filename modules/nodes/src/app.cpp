@@ -48,6 +48,16 @@ std::string processStateFile(const std::string& name) {
   return (d && *d) ? std::string(d) + "/" + name + ".state" : std::string();
 }
 
+std::string launchId() {
+  const char* d = std::getenv("ESS_LAUNCH_ID");
+  return d ? std::string(d) : std::string();
+}
+
+bool sameLaunch(const std::string& saved_launch, long saved_parent) {
+  const std::string id = launchId();
+  return !id.empty() ? saved_launch == id : saved_launch.empty() && saved_parent == static_cast<long>(::getppid());
+}
+
 std::string processName(const std::string& fallback) {
   const char* n = std::getenv("ESS_PROCESS_NAME");
   return (n && *n) ? std::string(n) : fallback;

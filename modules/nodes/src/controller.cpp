@@ -333,8 +333,10 @@ void ControllerNode::onTick(std::int64_t utime) {
   bus_.work().handled++;
   const double t = nowS();
   if (!started_ && cfg_.autostart && have_pose_) start();
-  if (resumed_ && !resume_done_) {
-    // The first tick after a restart: continue what the journal says was under way.
+  if (resumed_ && !resume_done_ && have_pose_) {
+    // The first tick after a restart with a pose of the robot (the navigation refuses a goal
+    // before it has one: a resumed launch starts every process at once): continue what the
+    // journal says was under way.
     resume_done_ = true;
     const auto actions = fsm_.resumeActions();
     // The navigation may still drive the goal of the controller before the restart, under an id

@@ -1,4 +1,5 @@
 #include "ess/nodes/husky.hpp"
+#include "ess/nodes/app.hpp"
 
 #include "ess/bridge/convert.hpp"
 #include "ess/msgs/channels.hpp"
@@ -22,13 +23,14 @@ constexpr const char* kStateHeader = "ess-husky-state 1";
 /// The state file's content: the header, then one "key values" line each.
 struct SavedState {
   long parent = 0;
+  std::string launch;  // ESS_LAUNCH_ID of the writer ("" without ess-launch)
   std::int64_t utime = 0, seq = 0;
   BaseState base;
 };
 
 std::string format(const SavedState& s) {
   std::ostringstream o;
-  o << std::setprecision(17) << kStateHeader << "\nparent " << s.parent << "\nutime " << s.utime << "\nseq " << s.seq
+  o << std::setprecision(17) << kStateHeader << "\nparent " << s.parent << "\nlaunch " << (s.launch.empty() ? "-" : s.launch) << "\nutime " << s.utime << "\nseq " << s.seq
     << "\ngt " << s.base.gt_pose.x() << " " << s.base.gt_pose.y() << " " << s.base.gt_pose.z() << "\nodo " << s.base.odo_pose.x()
     << " " << s.base.odo_pose.y() << " " << s.base.odo_pose.z() << "\nwheels " << s.base.left_m << " " << s.base.right_m
     << "\ntime_s " << s.base.time_s << "\n";
@@ -44,6 +46,11 @@ std::string parse(const std::string& text, SavedState& s) {
   int seen = 0;
   while (in >> key) {
     if (key == "parent") in >> s.parent;
+    else if (key == "launch") {
+      in >> s.launch;
+      if (s.launch == "-") s.launch.clear();
+      continue;  // not counted: files of before the launch ids have none
+    }
     else if (key == "utime") in >> s.utime;
     else if (key == "seq") in >> s.seq;
     else if (key == "gt") in >> s.base.gt_pose.x() >> s.base.gt_pose.y() >> s.base.gt_pose.z();
@@ -90,7 +97,7 @@ void HuskySim::resume(const CollisionMap& map) {
   std::string why;
   try {
     why = parse(io::readFile(cfg_.state_file), s);
-    if (why.empty() && s.parent != static_cast<long>(::getppid())) why = "written under another parent process (another run)";
+    if (why.empty() && !sameLaunch(s.launch, s.parent)) why = "written under another launch (another run)";
     if (why.empty()) {
       base_ = std::make_unique<DiffDriveBase>(cfg_.base, map, s.base.gt_pose);  // throws when the pose collides
       base_->restore(s.base);
@@ -115,6 +122,7 @@ bool HuskySim::saveState(bool durable) {
   if (durable) last_save_wall_us_ = wallMicros();
   SavedState s;
   s.parent = static_cast<long>(::getppid());
+  s.launch = launchId();
   s.utime = state_utime_;
   s.seq = seq_;
   s.base = base_->state();

@@ -172,6 +172,11 @@ void NavNode::onGoal(const ess_msgs::nav_goal_t& g) {
   const Eigen::Vector2d xy(g.x_m, g.y_m);
   if (!grid_.inside(xy)) return refuse(S::REASON_OUTSIDE_MAP, "(" + fmt(g.x_m) + ", " + fmt(g.y_m) + ") is outside the map");
   if (!poseFresh()) return refuse(S::REASON_STALE_POSE, "no fresh LOCALIZATION_POSE: not moving on stale data");
+  if (scans_used_ < static_cast<std::size_t>(cfg_.min_map_sweeps)) {
+    ess::log::info(bus_.process(), ": goal ", g.goal_id, ": the map holds ", scans_used_, " sweeps (", cfg_.min_map_sweeps,
+                   " needed to judge a goal): not judged yet, it comes again");
+    return;
+  }
   const Eigen::Vector2d here = pose_->translation().head<2>();
   const auto plan = planner_.plan(grid_, here, xy);
   if (plan.status == navigation::PlanStatus::GoalBlocked) return refuse(S::REASON_IN_OBSTACLE, "(" + fmt(g.x_m) + ", " + fmt(g.y_m) + ") is inside an obstacle");

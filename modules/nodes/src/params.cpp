@@ -147,6 +147,9 @@ void declareNav(params::Schema& s, NavConfig& c) {
   s.number("final_speed_mps", c.assist.final_speed_mps, "m/s", {0, 1, true, false}, "the final approach's top speed (slower nearer)");
   s.integer("max_backups", c.assist.max_backups, "count", 0, 100, "backing up at most this often per goal (then the stuck detection decides)");
   s.number("tolerance_m", c.default_tolerance_m, "m", positive(), "a goal without its own tolerance is reached within this");
+  s.integer("min_map_sweeps", c.min_map_sweeps, "count", 0, 100000,
+            "a goal that comes before the map holds this many LiDAR sweeps (just started: a respawn, --resume) is not "
+            "judged yet: no status, the controller sends it again");
   s.number("stuck_time_s", c.progress.stuck_time_s, "s (simulated)", positive(), "no progress for this long while driving: FAILED (stuck)");
   s.number("progress_m", c.progress.progress_m, "m", positive(), "what counts as progress (closer to the goal, or moved)");
   s.number("checkpoint_spacing_m", c.progress.checkpoint_spacing_m, "m", positive(), "a safe checkpoint every this much driven path");

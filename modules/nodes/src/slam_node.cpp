@@ -1,6 +1,7 @@
 #include "ess/nodes/slam_node.hpp"
 
 #include "ess/nodes/rawlog_export.hpp"
+#include "ess/nodes/app.hpp"
 
 #include "ess/bridge/convert.hpp"
 #include "ess/common/error.hpp"
@@ -112,9 +113,12 @@ constexpr const char* kSlamStateHeader = "ess-slam-state 1";
 
 namespace {
 constexpr const char* kSlamMapHeader = "ess-slam-map 1";
-// <path>.map: a header line "ess-slam-map 1 PARENT COUNT", then COUNT float32 (x, y) pairs.
+// <path>.map: a header line "ess-slam-map 1 PARENT LAUNCH COUNT" (LAUNCH "-" without an id), then
+// COUNT float32 (x, y) pairs.
 std::string formatMap(const std::vector<Eigen::Vector2f>& pts) {
-  std::string out = std::string(kSlamMapHeader) + " " + std::to_string(::getppid()) + " " + std::to_string(pts.size()) + "\n";
+  const std::string launch = launchId();
+  std::string out = std::string(kSlamMapHeader) + " " + std::to_string(::getppid()) + " " + (launch.empty() ? "-" : launch) + " " +
+                    std::to_string(pts.size()) + "\n";
   const std::size_t head = out.size();
   out.resize(head + pts.size() * 8);
   for (std::size_t i = 0; i < pts.size(); ++i) {
@@ -126,14 +130,14 @@ std::string formatMap(const std::vector<Eigen::Vector2f>& pts) {
 std::vector<Eigen::Vector2f> parseMap(const std::string& bytes, std::string& why) {
   const auto nl = bytes.find('\n');
   std::istringstream h(bytes.substr(0, nl == std::string::npos ? 0 : nl));
-  std::string a, b;
+  std::string a, b, launch;
   long parent = 0;
   std::size_t n = 0;
-  if (!(h >> a >> b >> parent >> n) || a + " " + b != kSlamMapHeader) {
+  if (!(h >> a >> b >> parent >> launch >> n) || a + " " + b != kSlamMapHeader) {
     why = "not an ess-slam map file";
     return {};
   }
-  if (parent != static_cast<long>(::getppid())) {
+  if (!sameLaunch(launch == "-" ? "" : launch, parent)) {
     why = "written under another parent process (another run)";
     return {};
   }
@@ -164,10 +168,16 @@ SlamStateFile::SlamStateFile(std::string path, std::string process, double perio
     std::istringstream in(io::readFile(path_));
     std::string line, key;
     long parent = 0;
+    std::string launch;
     int seen = 0;
     if (!std::getline(in, line) || line != kSlamStateHeader) why = "not an ess-slam state file";
     while (why.empty() && in >> key) {
       if (key == "parent") in >> parent;
+      else if (key == "launch") {
+        in >> launch;
+        if (launch == "-") launch.clear();
+        --seen;  // counted below: seen counts parent, pose, odometry
+      }
       else if (key == "pose") in >> x_ >> y_ >> yaw_;
       else if (key == "odometry") in >> o.utime >> o.x_m >> o.y_m >> o.yaw_rad >> o.v_mps >> o.w_radps;
       else why = "unknown key " + key;
@@ -177,7 +187,7 @@ SlamStateFile::SlamStateFile(std::string path, std::string process, double perio
     const double v[] = {x_, y_, yaw_, o.x_m, o.y_m, o.yaw_rad, o.v_mps, o.w_radps};
     if (why.empty() && seen != 3) why = "incomplete";
     if (why.empty() && !std::all_of(std::begin(v), std::end(v), [](double d) { return std::isfinite(d); })) why = "a value is not finite";
-    if (why.empty() && parent != static_cast<long>(::getppid())) why = "written under another parent process (another run)";
+    if (why.empty() && !sameLaunch(launch, parent)) why = "written under another launch (another run)";
   } catch (const std::exception& e) {
     why = e.what();
   }
@@ -232,7 +242,8 @@ void SlamStateFile::update(const localization::Estimate& e, const std::optional<
   }
   if (last_write_ && static_cast<double>(e.utime - *last_write_) * 1e-6 < period_s_) return;
   std::ostringstream o;
-  o << std::setprecision(17) << kSlamStateHeader << "\nparent " << ::getppid() << "\npose " << e.x_m << " " << e.y_m << " "
+  const std::string launch = launchId();
+  o << std::setprecision(17) << kSlamStateHeader << "\nparent " << ::getppid() << "\nlaunch " << (launch.empty() ? "-" : launch) << "\npose " << e.x_m << " " << e.y_m << " "
     << e.yaw_rad << "\nodometry " << odometry->utime << " " << odometry->x_m << " " << odometry->y_m << " " << odometry->yaw_rad << " "
     << odometry->v_mps << " " << odometry->w_radps << "\n";
   try {

@@ -23,12 +23,18 @@ struct LcmLogReport {
   std::string file;
   long events = 0;
   long timestamps_back = 0, timestamps_repeated = 0;  ///< of the logger's timestamps
+  /// Bytes of a last event cut short by the end of the file (a logger killed while it wrote: a
+  /// power loss), when the reader was told to accept that; 0 otherwise.
+  std::uint64_t truncated_tail_bytes = 0;
 };
 
 class LcmLogReader {
  public:
   /// Throws ess::IoError naming `path` when it cannot be opened or does not start as an LCM log.
-  explicit LcmLogReader(const std::string& path);
+  /// With `accept_cut_tail`, a last event that the end of the file cuts short (its header or its
+  /// lengths reach past the end) ends the log cleanly (report().truncated_tail_bytes); corruption
+  /// elsewhere is still an error.
+  explicit LcmLogReader(const std::string& path, bool accept_cut_tail = false);
   ~LcmLogReader();
   LcmLogReader(const LcmLogReader&) = delete;
   LcmLogReader& operator=(const LcmLogReader&) = delete;
@@ -38,6 +44,7 @@ class LcmLogReader {
   const LcmLogReport& report() const { return report_; }
 
  private:
+  bool cutTail() const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
   LcmLogReport report_;

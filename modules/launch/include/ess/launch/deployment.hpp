@@ -44,7 +44,16 @@ struct Deployment {
   std::string logger_channels = ".*";
   std::vector<ProcessSpec> processes;        ///< in start order (dependencies first)
   nodes::FaultConfig faults;                 ///< [faults] (and --fault): none unless asked
+  /// The launch's id (ESS_LAUNCH_ID of every child, RUN_DIR/launch.id): ess-husky's and
+  /// ess-slam's state files resume only under it. A `--resume` launch reuses the run's id.
+  std::string launch_id;
 };
+
+/// A new random launch id (16 hex digits).
+std::string newLaunchId();
+/// The launch id of the run directory `run_dir` to resume (its launch.id). ess::UsageError when
+/// it has none (not a run of ess-launch).
+std::string resumeLaunchId(const std::string& run_dir);
 
 /// The deployment file's effective values (every key with its unit, default, meaning): what
 /// `ess-launch --print-params` writes.

@@ -50,9 +50,12 @@ struct MissionLog {
   long events = 0, malformed = 0;
   std::string final_state;             ///< the last MISSION_STATE's state name ("" none)
   bool reached_end = false;            ///< END_OF_EXPERIMENT was entered
+  /// Recordings whose last event the end of the file cut short (a logger killed while writing:
+  /// a power loss before `ess-launch --resume`): "FILE: N bytes"; the events before it are read.
+  std::vector<std::string> cut_tails;
 };
 /// Reads RUN_DIR/lcm.log (and lcm.1.log, ... of a restarted logger, in order). ess::IoError on a
-/// missing or corrupt log.
+/// missing or corrupt log; a last event cut short by the end of a file is not an error (cut_tails).
 MissionLog readMissionLog(const std::vector<std::string>& log_files);
 /// A run directory's recordings in order: lcm.log, lcm.1.log, ... (a restarted logger's);
 /// throws IoError naming the directory when there is none.

@@ -34,6 +34,12 @@ std::string processName(const std::string& fallback);
 /// The state file of the process `name` under ess-launch: ESS_RUN_DIR/<name>.state ("" without
 /// ESS_RUN_DIR), from which a respawned ess-husky or ess-slam resumes.
 std::string processStateFile(const std::string& name);
+/// The launch a process runs under (ESS_LAUNCH_ID, set by ess-launch; "" without).
+std::string launchId();
+/// Whether a state file written by a process of launch `saved_launch` under parent
+/// `saved_parent` is one to resume from: the same launch id (ess-launch, also after `--resume`),
+/// or without ids the same parent process.
+bool sameLaunch(const std::string& saved_launch, long saved_parent);
 
 /// With faults injected and under ess-launch: the bus's fault counts to
 /// ESS_RUN_DIR/faults/<process>-<pid>.json (atomically), at most once a second unless `force`

@@ -47,6 +47,11 @@ struct NavConfig {
   double approach_timeout_s = 60;
   std::int64_t cmd_timeout_us = 300000;        ///< CMD_VEL's dead-man
   double default_tolerance_m = 0.3;            ///< when the goal's tolerance_m is 0
+  /// A goal that comes before the map holds this many LiDAR sweeps (a navigation that just
+  /// started: after a respawn or a --resume) is not judged yet, neither accepted nor refused: no
+  /// status, so the controller sends it again after its retry_s. A map of one sweep had called a
+  /// resumed goal "inside an obstacle" that 295 sweeps had cleared.
+  int min_map_sweeps = 0;
   double status_period_s = 0.5;                ///< NAV_STATUS while active
   /// Where the time comes from ([clock] source): SIM_CLOCK or the steady clock (the field).
   NodeClockConfig clock;
