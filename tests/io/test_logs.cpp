@@ -212,15 +212,20 @@ TEST(LcmLogTest, ReadsBackWhatWasWrittenAndCountsTimestampsGoingBack) {
   EXPECT_EQ(rep.timestamps_back, 1);
 }
 
+namespace {
+// An LCM log of five events of 1000 bytes on channel CH.
+void writeFiveEvents(const std::string& f) {
+  io::LcmLogWriter w(f);
+  std::vector<char> big(1000, 'x');
+  for (int i = 0; i < 5; ++i) w.write(i, "CH", big.data(), big.size());
+  w.close();
+}
+}  // namespace
+
 TEST(LcmLogTest, TruncatedOrNotALogIsAnErrorNamingTheFile) {
   test::TempDir dir;
   const std::string f = dir / "a.lcm";
-  {
-    io::LcmLogWriter w(f);
-    std::vector<char> big(1000, 'x');
-    for (int i = 0; i < 5; ++i) w.write(i, "CH", big.data(), big.size());
-    w.close();
-  }
+  writeFiveEvents(f);
   const std::string bytes = test::slurp(f);
   test::writeText(dir / "t.lcm", bytes.substr(0, bytes.size() - 300));
   const std::string e = errorOf([&] { io::readLcmLog(dir / "t.lcm"); });
@@ -236,12 +241,7 @@ TEST(LcmLogTest, TruncatedOrNotALogIsAnErrorNamingTheFile) {
 TEST(LcmLogTest, ALastEventCutShortIsAcceptedOnRequestAndCorruptionBeforeItIsNot) {
   test::TempDir dir;
   const std::string f = dir / "a.lcm";
-  {
-    io::LcmLogWriter w(f);
-    std::vector<char> big(1000, 'x');
-    for (int i = 0; i < 5; ++i) w.write(i, "CH", big.data(), big.size());
-    w.close();
-  }
+  writeFiveEvents(f);
   const std::string bytes = test::slurp(f);
   auto readAll = [](const std::string& path, io::LcmLogReport& rep) {
     io::LcmLogReader r(path, true);
