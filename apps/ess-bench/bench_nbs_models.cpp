@@ -1,6 +1,8 @@
 #include "bench_nbs_models.hpp"
 
+#include "ess/io/fs.hpp"
 #include "ess/io/world_io.hpp"
+#include "ess/mission/mission_core.hpp"
 #include "ess/nbs/coverage.hpp"
 #include "ess/nbs/dynamic_model.hpp"
 #include "ess/nbs/static_model.hpp"
@@ -16,6 +18,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -264,6 +267,56 @@ Json benchStaticEstimate(const std::string& source_dir) {
   j["static_estimate.known_free_only.static_S_M"] = nbs::similaritySM(cov_known);
   j["static_estimate.known_free_only.static_M_o"] = static_cast<unsigned long>(cov_known.M_o);
   j["static_estimate.dynamic_S"] = nbs::similarityS(nbs::compareModels(*s.truth, model.grid()));
+  return j;
+}
+
+Json benchPlannerState(const std::string& source_dir, const std::string& scratch_dir) {
+  const Setup s = makeSetup(source_dir);
+  mission::MissionConfig mc;
+  mc.strategy = mission::Strategy::EssWithoutPk;  // no PK planning: the models are what is measured
+  mc.lidar.max_range_m = kLidarMaxRange;
+  mission::MissionCore core(*s.truth, s.origins[0].head<2>(), mc);
+  std::vector<double> integrate_ms;
+  for (int i = 0; i < kScans; ++i) {
+    const auto t0 = Clock::now();
+    core.onLidarScan(poseAt(s.origins[i]), s.scans[i]);
+    integrate_ms.push_back(1e3 * seconds(t0, Clock::now()));
+  }
+  const auto a = core.next();  // the start scan: the static model estimated from it
+  if (a.kind != mission::Action::Kind::ScanHere) throw std::logic_error("bench planner_state: no start scan");
+  core.onTerrestrialScanDone();
+  std::vector<double> save_ms, write_ms, restore_ms;
+  std::string bytes;
+  const std::string path = scratch_dir + "/planner_state.bin";
+  for (int r = 0; r < 5; ++r) {
+    auto t0 = Clock::now();
+    bytes = core.saveState();
+    save_ms.push_back(1e3 * seconds(t0, Clock::now()));
+    t0 = Clock::now();
+    io::writeFileAtomic(path, bytes);  // fsync'd, as the planner writes it
+    write_ms.push_back(1e3 * seconds(t0, Clock::now()));
+  }
+  mission::MissionCore again(*s.truth, s.origins[0].head<2>(), mc);
+  for (int r = 0; r < 5; ++r) {
+    const auto t0 = Clock::now();
+    again.restoreState(io::readFile(path));
+    restore_ms.push_back(1e3 * seconds(t0, Clock::now()));
+  }
+  const std::size_t raw = core.dynamicModel().data().size() + core.staticModel().data().size();
+  Json j = Json::object();
+  j["planner_state.voxels"] = static_cast<unsigned long>(core.dynamicModel().data().size());
+  j["planner_state.bytes"] = static_cast<unsigned long>(bytes.size());
+  j["planner_state.raw_model_bytes"] = static_cast<unsigned long>(raw);
+  j["planner_state.compression_ratio"] = static_cast<double>(raw) / static_cast<double>(bytes.size());
+  j["planner_state.save_ms"] = median(save_ms);
+  j["planner_state.write_ms"] = median(write_ms);
+  j["planner_state.restore_ms"] = median(restore_ms);
+  j["planner_state.restored_identical"] = again.saveState() == bytes;
+  j["planner_state.integrate_ms_per_scan"] = median(integrate_ms);
+  // What one state written every [planner] state_every_sweeps = 10 integrated sweeps adds to them.
+  j["planner_state.overhead_per_10_sweeps"] = (median(save_ms) + median(write_ms)) / (10 * median(integrate_ms));
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
   return j;
 }
 

@@ -15,4 +15,10 @@ Json benchLidarIntegrate(const std::string& source_dir);
 /// 10 scans are integrated (0.6-60 m). Keys static_estimate.*: seconds per SP, the
 /// visibility3DReverse time for one SP on the same model (the test alone, no model writes).
 Json benchStaticEstimate(const std::string& source_dir);
+/// The planner's state file (issue #16): a MissionCore over the factory grid at 0.1 m after the 10
+/// scans and the start scan's static estimate; saveState (zlib), the fsync'd atomic write and
+/// restoreState into a new core, medians of 5. Keys planner_state.*: bytes against the raw
+/// models, ms, restored_identical, and beside them the integration of one sweep (ms, the baseline
+/// a state write every state_every_sweeps sweeps is amortised against).
+Json benchPlannerState(const std::string& source_dir, const std::string& scratch_dir);
 }  // namespace ess::bench

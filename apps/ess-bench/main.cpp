@@ -59,6 +59,7 @@ Benchmarks:
   pk_factory_octomap  the same PK run with OctoMap castRay as the ray caster (slow)
   lidar_integrate     OS0-128 scans into the NBS dynamic model vs OctoMap insertPointCloud: ms/scan
   static_estimate     approximated static model update for 3 SPs on the factory: seconds per SP
+  planner_state       the planner's state file on the factory grid (issue #16): bytes, save/write/restore ms, vs a sweep's integration
   terrestrial_scan    one 0.1-deg terrestrial scan on the factory mesh (Embree, 1 core) vs OctoMap castRay
   lidar_render        OS0-128 scans (2048 x 128) per second on the factory mesh (Embree, 1 core)
   lcm_throughput      OS0-128 LiDAR-scan messages/s through LCM udpm on loopback without loss (private netns)
@@ -128,6 +129,7 @@ const std::map<std::string, Bench>& registry() {
       {"pk_factory_octomap", [](const Context& c) { return ess::bench::benchPkFactoryOctomap(c.source_dir); }},
       {"lidar_integrate", [](const Context& c) { return ess::bench::benchLidarIntegrate(c.source_dir); }},
       {"static_estimate", [](const Context& c) { return ess::bench::benchStaticEstimate(c.source_dir); }},
+      {"planner_state", [](const Context& c) { return ess::bench::benchPlannerState(c.source_dir, c.scratch_dir); }},
       {"terrestrial_scan", [](const Context& c) { return ess::bench::benchTerrestrialScan(c.source_dir); }},
       {"lidar_render", [](const Context& c) { return ess::bench::benchLidarScan(c.source_dir); }},
       {"check_factory", [](const Context& c) { return ess::bench::benchCheckFactory(c.source_dir, c.scratch_dir); }},

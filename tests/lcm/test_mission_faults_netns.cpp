@@ -46,6 +46,21 @@ TEST_P(MissionFaultsNetnsTest, TheMissionEndsInEndOfExperimentWithEveryScanOnceA
       } else {
         r.check(j.at("total").at(c.expect).get<std::uint64_t>() > 0, "nothing " + c.expect + ": " + j.at("total").dump());
       }
+      // A killed planner goes on from planner.state (issue #16): each respawn says so, and the
+      // planner's own count of the scans is the journal's (a planner starting over would count
+      // only those after its last start).
+      std::size_t planner_kills = 0;
+      for (const auto& k : j.at("kills")) planner_kills += k.at("process").is_string() && k.at("process").get<std::string>() == "planner";
+      if (planner_kills > 0) {
+        const std::string plog = test::slurp(m.run + "/logs/planner.log");
+        std::size_t resumed = 0;
+        for (auto at = plog.find("resumed from"); at != std::string::npos; at = plog.find("resumed from", at + 1)) ++resumed;
+        r.check(resumed >= 1, std::to_string(planner_kills) + " planner kills, " + std::to_string(resumed) + " resumed");
+        const auto pj = Json::parse(io::readFile(m.run + "/planner/planner.json"));
+        r.check(pj.at("scans").get<std::size_t>() == a.journal_scans,
+                "planner.json counts " + pj.at("scans").dump() + " scans, the journal " + std::to_string(a.journal_scans));
+      }
+      r.check(c.name.find("planner") == std::string::npos || planner_kills > 0, "the planner was never killed");
       if (c.expect == "dropped") {  // about the fraction asked, over every channel that is not exempt
         std::uint64_t received = 0, dropped = 0;
         for (const auto& p : j.at("processes"))
@@ -76,5 +91,7 @@ INSTANTIATE_TEST_SUITE_P(
                     // Four or five kills of ess-slam, some while driving: before the state's map
                     // file these two seeds put scans 0.14-0.44 m off.
                     FaultCase{"slam_killed_while_driving_seed_1", "kill_period_s=12,kill_processes=slam,seed=1", "kills"},
-                    FaultCase{"slam_killed_while_driving_seed_4", "kill_period_s=12,kill_processes=slam,seed=4", "kills"}),
+                    FaultCase{"slam_killed_while_driving_seed_4", "kill_period_s=12,kill_processes=slam,seed=4", "kills"},
+                    // The planner killed again and again: it goes on from its planner.state.
+                    FaultCase{"planner_killed", "kill_period_s=20,kill_processes=planner,seed=2", "kills"}),
     caseName);

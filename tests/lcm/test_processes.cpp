@@ -247,6 +247,25 @@ TEST(LaunchNetnsTest, RestartsAKilledProcessAndStopsAllOnSigterm) {
   });
 }
 
+// A required process given up (a lockstep participant: the clock would wait for it forever) ends
+// the deployment: everything is stopped and ess-launch exits 3, saying why.
+TEST(LaunchNetnsTest, ARequiredProcessGivenUpEndsTheDeployment) {
+  ESS_IN_NETNS([](test::Report& r) {
+    test::TempDir dir;
+    test::writeText(dir / "d.ini",
+                    "[deploy]\nname = t\nprocesses = sleeper crasher\nlogger = false\n"
+                    "[sleeper]\ncommand = sleep\nargs = 300\nheartbeat = false\n"
+                    "[crasher]\ncommand = sh\nargs = -c 'exit 3'\nheartbeat = false\nrequired = true\n"
+                    "respawn_delay_s = 0.1\nrespawn_delay_max_s = 0.2\nmax_restarts = 2\n");
+    const pid_t l = spawn({kBin + "/ess-launch", dir / "d.ini", "--run-dir", dir / "run"}, dir / "launch.out");
+    const int rc = waitExit(l, 30);
+    const std::string log = test::slurp(dir / "run/logs/ess-launch.log");
+    r.check(rc == 3, "ess-launch exit status " + std::to_string(rc) + " (3 expected):\n" + log);
+    r.check(log.find("a required process is given up") != std::string::npos, "no reason in the log:\n" + log);
+    for (pid_t p : startedPids(dir / "run/logs/ess-launch.log")) r.check(!alive(p), "process " + std::to_string(p) + " still runs");
+  });
+}
+
 TEST(LaunchNetnsTest, BacksOffGivesUpAndItsChildrenDieWithIt) {
   ESS_IN_NETNS([](test::Report& r) {
     test::TempDir dir;

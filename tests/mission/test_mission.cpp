@@ -10,7 +10,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <functional>
+#include <memory>
 #include <ostream>
 
 namespace ess::mission {
@@ -203,4 +205,84 @@ TEST(OfflineRobotFiles, NoFilesSameReturnsModelsAndScores) {
     EXPECT_TRUE(with_files.terrestrialModel().data() == without.terrestrialModel().data());
   }
   EXPECT_EQ(scans, 3u);
+}
+
+// Issue #16 (the planner's state on disk): a mission whose core is saved and restored into a new
+// core over and over (every few steps: with a goal outstanding, a scan outstanding, nothing
+// outstanding, in the PK and the NBS phase, after a failed goal) flies exactly the mission of a
+// core never interrupted: the same actions, scans, skipped SPs, path and models.
+TEST(MissionCoreState, ACoreRestoredMidMissionFliesTheSameMission) {
+  TempDir t;
+  const std::string truth = disturbedCell(t);
+  const OfflineParams P = quickParams(ess::mission::Strategy::EssWithPk, 6, 3);
+  const auto w = ess::pipeline::loadOfflineWorlds(kCell, truth, P.resolution_m);
+  const auto comb = ess::pipeline::offlineScanners(P);
+  const auto cfg = ess::pipeline::missionConfigOf(P, comb);
+  const auto fail = [](int goal) { return goal == 4; };
+
+  MissionCore whole(w.prior, w.start_xy, cfg);
+  OfflineRobot robot_a(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m);
+  const auto a = stepMission(whole, robot_a, fail);
+
+  auto core = std::make_unique<MissionCore>(w.prior, w.start_xy, cfg);
+  OfflineRobot robot_b(w.truth_mesh, w.truth, comb, P.mission.seed, P.lidar_spacing_m);
+  std::vector<Action> actions;
+  int goals = 0, restores = 0;
+  std::size_t max_bytes = 0;
+  for (int step = 0; step < 1000; ++step) {
+    if (step % 2 == 1) {
+      // A respawn: a new core from the prior, then the state saved by the old one.
+      const std::string bytes = core->saveState();
+      max_bytes = std::max(max_bytes, bytes.size());
+      core = std::make_unique<MissionCore>(w.prior, w.start_xy, cfg);
+      core->restoreState(bytes);
+      ++restores;
+    }
+    const Action act = core->next();
+    actions.push_back(act);
+    if (act.kind == Action::Kind::Done) break;
+    if (act.kind == Action::Kind::ScanHere) {
+      if (step % 4 == 0) {  // the scan outstanding when it is saved
+        const std::string bytes = core->saveState();
+        core = std::make_unique<MissionCore>(w.prior, w.start_xy, cfg);
+        core->restoreState(bytes);
+        ++restores;
+      }
+      robot_b.scan(act, *core);
+      continue;
+    }
+    if (fail(++goals)) {
+      const Eigen::Vector2d stuck = act.path.xy[act.path.xy.size() / 2];
+      const std::string bytes = core->saveState();  // the goal outstanding
+      core = std::make_unique<MissionCore>(w.prior, w.start_xy, cfg);
+      core->restoreState(bytes);
+      ++restores;
+      core->onGoalFailed("blocked by a pallet", stuck);
+      continue;
+    }
+    robot_b.drive(act, *core);
+  }
+  EXPECT_GT(restores, 8);
+  ASSERT_EQ(actions.size(), a.actions.size());
+  for (std::size_t k = 0; k < actions.size(); ++k) {
+    SCOPED_TRACE("action " + std::to_string(k));
+    EXPECT_EQ(actions[k].kind, a.actions[k].kind);
+    EXPECT_EQ(actions[k].xy, a.actions[k].xy);
+    EXPECT_EQ(actions[k].gain, a.actions[k].gain);
+    EXPECT_EQ(actions[k].reason, a.actions[k].reason);
+  }
+  ASSERT_EQ(core->scans().size(), whole.scans().size());
+  for (std::size_t k = 0; k < whole.scans().size(); ++k) EXPECT_EQ(core->scans()[k].xy, whole.scans()[k].xy);
+  ASSERT_EQ(core->skipped().size(), 1u);
+  EXPECT_EQ(core->skipped()[0].reason, whole.skipped()[0].reason);
+  EXPECT_EQ(core->pathLength(), whole.pathLength());
+  EXPECT_EQ(core->stopReason(), whole.stopReason());
+  EXPECT_EQ(core->dynamicModel().data(), whole.dynamicModel().data());
+  EXPECT_EQ(core->staticModel().data(), whole.staticModel().data());
+  EXPECT_TRUE(core->done());
+  // A core that only replans from the prior (no state) starts over with the first PK SP.
+  MissionCore fresh(w.prior, w.start_xy, cfg);
+  EXPECT_EQ(fresh.next().xy, a.actions.front().xy);
+  std::printf("[ mission state ] %d restores, the largest state %zu bytes (grid %zu voxels)\n", restores, max_bytes,
+              whole.dynamicModel().data().size());
 }

@@ -133,3 +133,41 @@ TEST(MissionProtocol, InvalidConfigsAndNames) {
   EXPECT_STREQ(ess::mission::toString(ess::mission::SpPhase::Revisit), "revisit");
   EXPECT_STREQ(ess::mission::toString(Action::Kind::ReturnToStart), "return_to_start");
 }
+
+// Issue #16: a saved state that is cut short, damaged or another mission's is refused with the
+// reason, and the core that refused it is unchanged.
+TEST(MissionProtocol, ABadStateIsRefusedAndTheCoreUnchanged) {
+  const auto prior = emptyPrior();
+  MissionCore a(prior, {0.5, 0.5}, config(Strategy::EssWithoutPk, 3));
+  scanAtStart(a);
+  const std::string good = a.saveState();
+  MissionCore b(prior, {0.5, 0.5}, config(Strategy::EssWithoutPk, 3));
+  const auto expectRefused = [&](const std::string& bytes, const std::string& why) {
+    try {
+      b.restoreState(bytes);
+      ADD_FAILURE() << "accepted; expected: " << why;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(b.scans().empty());
+    EXPECT_EQ(b.phase(), MissionPhase::Start);
+  };
+  expectRefused("", "not an ess-mission-state");
+  expectRefused("hello", "not an ess-mission-state");
+  expectRefused(good.substr(0, good.size() / 2), "checksum");
+  std::string flipped = good;
+  flipped[flipped.size() / 3] ^= 0x20;
+  expectRefused(flipped, "checksum");
+  MissionCore other(prior, {-0.5, 0.5}, config(Strategy::EssWithoutPk, 3));
+  expectRefused(other.saveState(), "the start differs");
+  MissionCore budget(prior, {0.5, 0.5}, config(Strategy::EssWithoutPk, 4));
+  expectRefused(budget.saveState(), "total_scans differs");
+  // The good one restores: the scan, its phase, and the next answers of the original.
+  b.restoreState(good);
+  ASSERT_EQ(b.scans().size(), 1u);
+  EXPECT_EQ(b.phase(), a.phase());
+  const Action na = a.next(), nb = b.next();
+  EXPECT_EQ(na.kind, nb.kind);
+  EXPECT_EQ(na.reason, nb.reason);
+  EXPECT_EQ(b.saveState(), a.saveState());
+}

@@ -31,6 +31,8 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <numeric>
 
 using namespace ess;
@@ -234,6 +236,158 @@ TEST(PlannerNodeTest, RepliesRetriesSkipsAnUnreachableSpAndEndsWithDone) {
   EXPECT_GT(std::filesystem::file_size(dir / "run/sps.png"), 1000u);
   // A request after the end: DONE.
   EXPECT_EQ(b.request(id, "scanned", start, sps_done).status, +Reply::DONE);
+}
+
+namespace {
+
+// A short mission flown by hand on the Bench: the start scan, then every GO driven to and scanned
+// until DONE. `respawn(step)` is asked at every step (after each sweep at an SP, after each reply,
+// halfway along each leg); when it says so, the planner is destroyed (a SIGKILL has no goodbye)
+// and a new one started on the same run directory.
+struct QuickFlight {
+  std::vector<Reply> replies;
+  std::vector<Eigen::Vector2d> scans;
+  std::string stop_reason;
+  int respawns = 0, resumed = 0;
+};
+QuickFlight flyQuick(const std::string& run_dir, const std::function<bool(int)>& respawn = {}, bool drop_state = false) {
+  Bench b;
+  const auto prior = voxelPrior(b.scene);
+  const Eigen::Vector2d start(-3.5, -2.5);
+  auto cfg = plannerConfig();
+  cfg.state_every_sweeps = 1;  // nothing integrated is lost: the respawned mission is the same
+  const auto mission = quickMission(4, 2);
+  // The planner's process has its own bus (destroyed with it), on the bench's memq:// LCM.
+  auto pbus = std::make_unique<nodes::Bus>(b.lcm, "ess-planner");
+  auto planner = std::make_unique<nodes::PlannerNode>(*pbus, cfg, prior, start, mission, run_dir);
+  QuickFlight f;
+  int step = 0;
+  const auto maybeRespawn = [&] {
+    if (!respawn || !respawn(step++)) return;
+    planner.reset();
+    pbus.reset();
+    if (drop_state) std::filesystem::remove(run_dir + "/planner.state");
+    pbus = std::make_unique<nodes::Bus>(b.lcm, "ess-planner");
+    planner = std::make_unique<nodes::PlannerNode>(*pbus, cfg, prior, start, mission, run_dir);
+    ++f.respawns;
+    f.resumed += planner->resumed();
+  };
+  b.at(start);
+  b.state(MS::SCANNING, 0, "start (the start is an SP)");
+  b.at(start);
+  maybeRespawn();
+  Eigen::Vector2d here = start;
+  std::int64_t id = 5;
+  int sps_done = 1;
+  Reply r = b.request(id++, "scanned", here, sps_done);
+  f.replies.push_back(r);
+  for (int leg = 0; leg < 8 && r.status == Reply::GO; ++leg) {
+    maybeRespawn();
+    const Eigen::Vector2d go(r.x_m, r.y_m);
+    b.navGoal(r);
+    b.state(MS::MOVING, sps_done);
+    const Eigen::Vector2d mid = 0.5 * (here + go);
+    b.drive(here, mid);
+    maybeRespawn();
+    b.drive(mid, go);
+    here = go;
+    b.state(MS::SCANNING, sps_done, "reached");
+    b.at(here);
+    maybeRespawn();
+    ++sps_done;
+    r = b.request(id++, "scanned", here, sps_done);
+    f.replies.push_back(r);
+  }
+  b.state(MS::END_OF_EXPERIMENT, sps_done, "planner done: " + r.reason + ": target = start");
+  b.drive(here, start);
+  b.state(MS::IDLE, sps_done, "reached (at the start)");
+  EXPECT_TRUE(planner->finished());
+  for (const auto& s : planner->core().scans()) f.scans.push_back(s.xy);
+  f.stop_reason = planner->stopReason();
+  return f;
+}
+
+}  // namespace
+
+// Issue #16 (the planner's state on disk): a planner killed and respawned at every step of a
+// mission (with a reply ready, right after a reply, halfway along a leg) goes on from its
+// planner.state and flies the mission of a planner never killed; respawned without its state it
+// starts over from the prior and the mission differs.
+TEST(PlannerNodeTest, ARespawnGoesOnFromPlannerStateAndFliesTheSameMission) {
+  test::TempDir dir;
+  const QuickFlight whole = flyQuick(dir / "whole");
+  ASSERT_GE(whole.scans.size(), 4u);
+  const QuickFlight killed = flyQuick(dir / "killed", [](int) { return true; });
+  EXPECT_GT(killed.respawns, 8);
+  EXPECT_EQ(killed.resumed, killed.respawns);
+  ASSERT_EQ(killed.replies.size(), whole.replies.size());
+  for (std::size_t k = 0; k < whole.replies.size(); ++k) {
+    SCOPED_TRACE("reply " + std::to_string(k));
+    EXPECT_EQ(killed.replies[k].status, whole.replies[k].status);
+    EXPECT_EQ(killed.replies[k].x_m, whole.replies[k].x_m);
+    EXPECT_EQ(killed.replies[k].y_m, whole.replies[k].y_m);
+    EXPECT_EQ(killed.replies[k].reason, whole.replies[k].reason);
+  }
+  EXPECT_EQ(killed.scans, whole.scans);
+  EXPECT_EQ(killed.stop_reason, whole.stop_reason);
+  const auto rows_k = io::readSpsCsv(dir / "killed/sps.csv"), rows_w = io::readSpsCsv(dir / "whole/sps.csv");
+  ASSERT_EQ(rows_k.size(), rows_w.size());
+  for (std::size_t k = 0; k < rows_w.size(); ++k) {  // all but the decision times (the steady clock)
+    EXPECT_EQ(rows_k[k].phase, rows_w[k].phase);
+    EXPECT_EQ(rows_k[k].xy, rows_w[k].xy);
+    EXPECT_EQ(rows_k[k].path_m, rows_w[k].path_m);
+    EXPECT_EQ(rows_k[k].gain, rows_w[k].gain);
+    EXPECT_EQ(rows_k[k].status, rows_w[k].status);
+  }
+  // Without its state, a respawn after the first SP plans from the prior again: another mission.
+  const QuickFlight lost = flyQuick(dir / "lost", [](int step) { return step == 1; }, true);
+  EXPECT_EQ(lost.respawns, 1);
+  EXPECT_EQ(lost.resumed, 0);
+  bool differs = lost.replies.size() != whole.replies.size();
+  for (std::size_t k = 0; !differs && k < whole.replies.size(); ++k)
+    differs = lost.replies[k].x_m != whole.replies[k].x_m || lost.replies[k].y_m != whole.replies[k].y_m;
+  EXPECT_TRUE(differs);
+}
+
+// A planner.state of another launch, or a damaged one, is not used: the mission starts from the
+// prior (logged), and the file is replaced by this run's.
+TEST(PlannerNodeTest, AStateOfAnotherRunOrDamagedIsNotUsed) {
+  test::TempDir dir;
+  const std::string run = dir / "run";
+  {
+    const QuickFlight f = flyQuick(run);
+    ASSERT_GE(f.scans.size(), 4u);
+  }
+  const std::string good = io::readFile(run + "/planner.state");
+  Bench b;
+  const auto prior = voxelPrior(b.scene);
+  const auto mission = quickMission(4, 2);
+  {
+    nodes::PlannerNode p(b.bus, plannerConfig(), prior, {-3.5, -2.5}, mission, run);
+    EXPECT_TRUE(p.resumed());
+    EXPECT_TRUE(p.finished());
+  }
+  std::string damaged = good;
+  damaged[damaged.size() / 2] ^= 1;
+  io::writeFileAtomic(run + "/planner.state", damaged);
+  {
+    nodes::PlannerNode p(b.bus, plannerConfig(), prior, {-3.5, -2.5}, mission, run);
+    EXPECT_FALSE(p.resumed());
+    EXPECT_TRUE(p.core().scans().empty());
+  }
+  io::writeFileAtomic(run + "/planner.state", good);
+  setenv("ESS_LAUNCH_ID", "another-launch", 1);
+  {
+    nodes::PlannerNode p(b.bus, plannerConfig(), prior, {-3.5, -2.5}, mission, run);
+    EXPECT_FALSE(p.resumed());
+  }
+  unsetenv("ESS_LAUNCH_ID");
+  // Another start: another mission's state.
+  io::writeFileAtomic(run + "/planner.state", good);
+  {
+    nodes::PlannerNode p(b.bus, plannerConfig(), prior, {-3.0, -2.5}, mission, run);
+    EXPECT_FALSE(p.resumed());
+  }
 }
 
 TEST(PlannerNodeTest, ASweepIsPlacedAtTheInterpolatedLocalizationPoseNotAtItsSensorPosition) {

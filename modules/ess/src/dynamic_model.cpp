@@ -75,6 +75,17 @@ void carveSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const 
 
 DynamicModel::DynamicModel(const world::GridGeometry& geometry) : grid_(geometry, raycast::VoxelState::Unknown) {}
 
+void DynamicModel::restore(std::vector<std::uint8_t> states, std::size_t scan_count) {
+  if (states.size() != grid_.data().size())
+    throw std::invalid_argument("DynamicModel::restore: " + std::to_string(states.size()) + " states for a grid of " +
+                                std::to_string(grid_.data().size()) + " voxels");
+  for (const std::uint8_t v : states)
+    if (v > static_cast<std::uint8_t>(raycast::VoxelState::Unknown))
+      throw std::invalid_argument("DynamicModel::restore: a voxel state " + std::to_string(v) + " is not free, occupied or unknown");
+  grid_.data() = std::move(states);
+  scans_ = scan_count;
+}
+
 std::unique_ptr<octomap::OcTree> DynamicModel::exportOctree() const { return raycast::toOctree(grid_); }
 
 IntegrateStats DynamicModel::integrateScan(const Eigen::Isometry3d& pose, const std::vector<Eigen::Vector3f>& points,

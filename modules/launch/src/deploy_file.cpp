@@ -56,6 +56,8 @@ params::Schema processSchema(const std::string& name, ProcessSection& f, Process
   s.number("respawn_delay_max_s", p.respawn_delay_max_s, "s", params::nonNegative(), "back-off cap");
   s.integer("max_restarts", p.max_restarts, "count", 0, 1000000,
             "restarts within restart_window_s; then it stays down (the deployment goes on)");
+  s.boolean("required", p.required,
+            "given up, it ends the deployment: everything is stopped and ess-launch exits 3 (the mission cannot go on without it)");
   s.number("restart_window_s", p.restart_window_s, "s", params::positive(),
            "a restart older than this no longer counts towards max_restarts");
   s.number("stable_s", p.stable_s, "s", params::nonNegative(), "running this long resets the back-off");

@@ -303,6 +303,10 @@ class Sheriff {
       std::snprintf(b, sizeof b, "; restarted %zu times in the last %g s already: giving up", p.recent.size(),
                     p.spec.restart_window_s);
       say(p.spec.name, how + b);
+      if (p.spec.required) {
+        say(p.spec.name, "a required process is given up: the deployment cannot go on; stopping everything");
+        ended_ = true;
+      }
       writeStatus();
       return;
     }

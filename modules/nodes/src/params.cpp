@@ -232,6 +232,9 @@ void declarePlanner(params::Schema& s, PlannerConfig& c) {
   s.number("sp_tolerance_m", c.sp_tolerance_m, "m", positive(),
            "a scan farther than this from its SP is noted (stuck, timeout); the start scan is the first SP's within it");
   s.number("trail_spacing_m", c.trail_spacing_m, "m", positive(), "the driven path in sps.png: one point per this much travel");
+  s.integer("state_every_sweeps", c.state_every_sweeps, "count", 0, 100000,
+            "planner.state (what a respawned planner goes on from) is also written after this many integrated sweeps (0: only at "
+            "SPs and replies)");
 }
 
 }  // namespace

@@ -1,10 +1,12 @@
 #include "ess/nodes/planner.hpp"
 
 #include "ess/bridge/convert.hpp"
+#include "ess/common/bytes.hpp"
 #include "ess/common/json.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/io/sps_csv.hpp"
 #include "ess/msgs/channels.hpp"
+#include "ess/nodes/app.hpp"
 #include "ess/pipeline/pictures.hpp"
 #include "ess/world/projection.hpp"
 
@@ -19,9 +21,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
+#include <unistd.h>
 
 namespace ess::nodes {
 
@@ -33,6 +38,7 @@ using MS = ess_msgs::mission_state_t;
 void PlannerConfig::checkValid() const {
   if (point_stride < 1) throw std::invalid_argument("planner: point_stride must be >= 1");
   if (pose_max_gap_us <= 0 || max_pending_scans < 1) throw std::invalid_argument("planner: pose_max_gap_ms and max_pending_scans must be > 0");
+  if (state_every_sweeps < 0) throw std::invalid_argument("planner: state_every_sweeps must be >= 0");
   if (!(sp_tolerance_m > 0) || !(trail_spacing_m > 0) || !(lidar_spacing_m >= 0))
     throw std::invalid_argument("planner: sp_tolerance_m and trail_spacing_m must be > 0, lidar_spacing_m >= 0");
 }
@@ -87,6 +93,18 @@ PlannerNode::PlannerNode(Bus& bus, PlannerConfig cfg, const raycast::StateGrid& 
   bus_.subscribe<ess_msgs::next_sp_request_t>(msgs::kNextSpRequest, [this](const ess_msgs::next_sp_request_t& r) { onRequest(r); });
   ess::log::info(bus_.process(), ": ", core_.pkPlan().size(), " PK SPs planned from the prior; start (", start_xy.x(), ", ",
                  start_xy.y(), ")");
+  const std::string state = run_dir_.empty() ? "" : run_dir_ + "/planner.state";
+  if (!state.empty() && std::filesystem::exists(state)) {
+    try {
+      restore(io::readFile(state));
+      resumed_ = true;
+      ess::log::info(bus_.process(), ": resumed from ", state, ": ", core_.scans().size(), " scans, ", core_.skipped().size(),
+                     " SPs skipped, path ", core_.pathLength(), " m, ", replies_.size(), " replies sent",
+                     finished_ ? ", finished" : "");
+    } catch (const std::exception& e) {
+      ess::log::warn(bus_.process(), ": not resuming from ", state, ": ", e.what(), "; the mission starts from the prior");
+    }
+  }
   save();
 }
 
@@ -170,6 +188,7 @@ void PlannerNode::integrate(const Placed& p) {
   core_.onLidarScan(p.sensor, pts);
   ++n_.lidar_integrated;
   n_.integrate_s += stopwatch_() - t0;
+  if (cfg_.state_every_sweeps > 0 && ++sweeps_since_state_ >= cfg_.state_every_sweeps) writeState();
 }
 
 Eigen::Vector2d PlannerNode::robotXy() const {
@@ -389,25 +408,26 @@ void PlannerNode::onRequest(const ess_msgs::next_sp_request_t& r) {
   if (!ready_) decide("on request");
   if (was_ready) ++n_.precomputed;
   reply(r, false);
-  save();
 }
 
+// A new reply is on disk before it is sent: a planner killed after sending it resumes knowing it.
 void PlannerNode::reply(const ess_msgs::next_sp_request_t& r, bool repeat) {
   Reply m = repeat ? *last_reply_ : *ready_;
   m.request_id = r.request_id;
   m.utime = r.utime;
-  bus_.publish(msgs::kNextSpReply, m);
   ++n_.replies;
   replies_.push_back(m);
   last_reply_ = m;
   if (repeat) {
     ++n_.repeated;
-    return;
+  } else {
+    ready_.reset();
+    reply_acted_ = false;
+    ++leg_;
+    if (m.status == Reply::DONE && !finished_) stop_reason_ = m.reason;
+    save();
   }
-  ready_.reset();
-  reply_acted_ = false;
-  ++leg_;
-  if (m.status == Reply::DONE && !finished_) stop_reason_ = m.reason;
+  bus_.publish(msgs::kNextSpReply, m);
 }
 
 void PlannerNode::finish(const std::string& cause) {
@@ -435,11 +455,187 @@ void PlannerNode::finish(const std::string& cause) {
 
 void PlannerNode::save() const {
   if (run_dir_.empty()) return;
+  writeState();
   try {
     writeOutputs();
   } catch (const std::exception& e) {
     ess::log::error(bus_.process(), ": the outputs were not written: ", e.what());
   }
+}
+
+// ---- The state file ----
+//
+// planner.state: a header line "ess-planner-state 1 PARENT LAUNCH" (LAUNCH "-" without an id),
+// then the node's fields, the core's saveState() (its own checksum), and FNV-1a 64 of all before.
+
+namespace {
+constexpr const char* kStateHeader = "ess-planner-state 1";
+
+void putReply(ByteWriter& o, const std::optional<Reply>& r) {
+  o.pod<std::uint8_t>(r.has_value());
+  if (!r) return;
+  std::string b(static_cast<std::size_t>(r->getEncodedSize()), '\0');
+  r->encode(b.data(), 0, static_cast<int>(b.size()));
+  o.str(b);
+}
+
+std::optional<Reply> getReply(ByteReader& in, const char* what) {
+  if (!in.pod<std::uint8_t>(what)) return std::nullopt;
+  const std::string b = in.str(what);
+  Reply m;
+  if (m.decode(b.data(), 0, static_cast<int>(b.size())) < 0) in.fail(std::string("a bad reply in ") + what);
+  return m;
+}
+}  // namespace
+
+std::string PlannerNode::stateBytes() const {
+  const std::string launch = launchId();
+  ByteWriter o;
+  o.raw(std::string(kStateHeader) + " " + std::to_string(::getppid()) + " " + (launch.empty() ? "-" : launch) + "\n");
+  o.count(sps_.size());
+  for (const auto& s : sps_) {
+    o.pod<std::int32_t>(s.index);
+    o.str(s.phase);
+    o.xy(s.xy);
+    o.pod<std::uint64_t>(s.gain);
+    o.pod(s.path_m);
+    o.pod(s.decision_s);
+    o.str(s.status);
+    o.str(s.reason);
+  }
+  o.pod<std::int32_t>(static_cast<std::int32_t>(await_));
+  o.pod<std::int32_t>(static_cast<std::int32_t>(target_.kind));
+  o.xy(target_.xy);
+  o.pod(target_.yaw_rad);
+  o.pod<std::int32_t>(static_cast<std::int32_t>(target_.phase));
+  o.pod<std::uint64_t>(target_.gain);
+  o.str(target_.reason);
+  o.pod(sp_decision_s_);
+  putReply(o, ready_);
+  putReply(o, last_reply_);
+  o.pod<std::uint8_t>(reply_acted_);
+  o.pod<std::int32_t>(leg_);
+  o.pod<std::int32_t>(scan_leg_);
+  o.pod<std::uint8_t>(sp_scan_due_);
+  o.pod(sp_event_utime_);
+  o.str(sp_cause_);
+  o.str(last_cause_);
+  o.pod(last_state_);
+  o.pod<std::int32_t>(last_sps_done_);
+  o.pod<std::uint8_t>(eoe_seen_);
+  o.pod<std::uint8_t>(finished_);
+  o.str(eoe_cause_);
+  o.str(stop_reason_);
+  o.count(decisions_.size());
+  for (double d : decisions_) o.pod(d);
+  o.pod(n_);
+  o.count(trail_.size());
+  for (const auto& v : trail_) o.xy(v);
+  o.pod(travel_since_);
+  o.pod<std::uint8_t>(last_travel_xy_.has_value());
+  o.xy(last_travel_xy_.value_or(Eigen::Vector2d::Zero()));
+  o.str(core_.saveState());
+  o.pod(fnv1a64(o.bytes().data(), o.bytes().size()));
+  return o.take();
+}
+
+bool PlannerNode::writeState() const {
+  sweeps_since_state_ = 0;
+  if (run_dir_.empty()) return false;
+  try {
+    io::writeFileAtomic(run_dir_ + "/planner.state", stateBytes());
+    return true;
+  } catch (const std::exception& e) {
+    ess::log::error(bus_.process(), ": the state file was not written: ", e.what());
+    return false;
+  }
+}
+
+void PlannerNode::restore(const std::string& bytes) {
+  const auto nl = bytes.find('\n');
+  std::istringstream h(bytes.substr(0, nl == std::string::npos ? 0 : nl));
+  std::string a, b, launch;
+  long parent = 0;
+  if (!(h >> a >> b >> parent >> launch) || a + " " + b != kStateHeader) throw std::invalid_argument("not an ess-planner state file");
+  if (!sameLaunch(launch == "-" ? "" : launch, parent)) throw std::invalid_argument("written under another launch (another run)");
+  if (bytes.size() < nl + 9) throw std::invalid_argument("cut short");
+  std::uint64_t sum;
+  std::memcpy(&sum, &bytes[bytes.size() - 8], 8);
+  if (sum != fnv1a64(bytes.data(), bytes.size() - 8)) throw std::invalid_argument("bad checksum (damaged or cut short)");
+  const std::string body = bytes.substr(0, bytes.size() - 8);
+  ByteReader in(body, "planner state", nl + 1);
+  std::vector<PlannerSp> sps(in.count(60, "SPs"));
+  for (auto& s : sps) {
+    s.index = in.pod<std::int32_t>("SPs");
+    s.phase = in.str("SPs");
+    s.xy = in.xy("SPs");
+    s.gain = in.pod<std::uint64_t>("SPs");
+    s.path_m = in.pod<double>("SPs");
+    s.decision_s = in.pod<double>("SPs");
+    s.status = in.str("SPs");
+    s.reason = in.str("SPs");
+  }
+  const auto await = in.pod<std::int32_t>("the SP under way");
+  if (await < 0 || await > static_cast<std::int32_t>(Await::Scan)) in.fail("bad awaited answer");
+  Action target;
+  const auto kind = in.pod<std::int32_t>("the SP under way");
+  if (kind < 0 || kind > static_cast<std::int32_t>(Kind::Done)) in.fail("bad action kind");
+  target.kind = static_cast<Kind>(kind);
+  target.xy = in.xy("the SP under way");
+  target.yaw_rad = in.pod<double>("the SP under way");
+  const auto phase = in.pod<std::int32_t>("the SP under way");
+  if (phase < 0 || phase > static_cast<std::int32_t>(mission::SpPhase::Revisit)) in.fail("bad SP phase");
+  target.phase = static_cast<mission::SpPhase>(phase);
+  target.gain = in.pod<std::uint64_t>("the SP under way");
+  target.reason = in.str("the SP under way");
+  const double sp_decision_s = in.pod<double>("the SP under way");
+  auto ready = getReply(in, "the ready reply");
+  auto last_reply = getReply(in, "the last reply");
+  const bool reply_acted = in.pod<std::uint8_t>("the protocol") != 0;
+  const int leg = in.pod<std::int32_t>("the protocol"), scan_leg = in.pod<std::int32_t>("the protocol");
+  const bool sp_scan_due = in.pod<std::uint8_t>("the protocol") != 0;
+  const auto sp_event_utime = in.pod<std::int64_t>("the protocol");
+  std::string sp_cause = in.str("the protocol"), last_cause = in.str("the protocol");
+  const auto last_state = in.pod<std::int8_t>("the protocol");
+  const int last_sps_done = in.pod<std::int32_t>("the protocol");
+  const bool eoe_seen = in.pod<std::uint8_t>("the end") != 0, finished = in.pod<std::uint8_t>("the end") != 0;
+  std::string eoe_cause = in.str("the end"), stop_reason = in.str("the end");
+  std::vector<double> decisions(in.count(8, "decision times"));
+  for (auto& d : decisions) d = in.pod<double>("decision times");
+  const auto counters = in.pod<PlannerCounters>("counters");
+  std::vector<Eigen::Vector2d> trail(in.count(16, "the trail"));
+  for (auto& v : trail) v = in.xy("the trail");
+  const double travel_since = in.pod<double>("the trail");
+  const bool has_travel = in.pod<std::uint8_t>("the trail") != 0;
+  const Eigen::Vector2d travel_xy = in.xy("the trail");
+  const std::string core = in.str("the mission");
+  if (in.left() != 0) in.fail(std::to_string(in.left()) + " bytes too many");
+  core_.restoreState(core);  // throws before anything of the node changed
+  sps_ = std::move(sps);
+  await_ = static_cast<Await>(await);
+  target_ = std::move(target);
+  sp_decision_s_ = sp_decision_s;
+  ready_ = std::move(ready);
+  last_reply_ = std::move(last_reply);
+  reply_acted_ = reply_acted;
+  leg_ = leg;
+  scan_leg_ = scan_leg;
+  sp_scan_due_ = sp_scan_due;
+  sp_event_utime_ = sp_event_utime;
+  sp_cause_ = std::move(sp_cause);
+  last_cause_ = std::move(last_cause);
+  last_state_ = last_state;
+  last_sps_done_ = last_sps_done;
+  eoe_seen_ = eoe_seen;
+  finished_ = finished;
+  eoe_cause_ = std::move(eoe_cause);
+  stop_reason_ = std::move(stop_reason);
+  decisions_ = std::move(decisions);
+  n_ = counters;
+  trail_ = std::move(trail);
+  travel_since_ = travel_since;
+  if (has_travel) last_travel_xy_ = travel_xy;
+  if (last_reply_) replies_.push_back(*last_reply_);
 }
 
 void PlannerNode::writeOutputs() const {

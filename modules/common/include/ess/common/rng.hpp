@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <sstream>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -26,6 +28,20 @@ class Rng {
   /// Uniform integer in [0, n).
   std::size_t index(std::size_t n) { return static_cast<std::size_t>(uniform() * static_cast<double>(n)) % n; }
   /// Fisher-Yates shuffle.
+  /// The generator's state as text (std::mt19937_64's own format), to save a mission.
+  std::string state() const {
+    std::ostringstream o;
+    o << gen_;
+    return o.str();
+  }
+  /// Restores a state() string; false (and the generator unchanged) when it is not one.
+  bool setState(const std::string& s) {
+    std::istringstream in(s);
+    std::mt19937_64 g;
+    if (!(in >> g)) return false;
+    gen_ = g;
+    return true;
+  }
   template <typename T>
   void shuffle(std::vector<T>& v) {
     for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[index(i)]);

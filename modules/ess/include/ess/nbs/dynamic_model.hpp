@@ -98,6 +98,10 @@ class DynamicModel {
   const world::GridGeometry& geometry() const { return grid_.geometry(); }
   /// Scans integrated so far (the eraser counter).
   std::size_t scanCount() const { return scans_; }
+  /// Sets the model to a saved one: `states` (VoxelState values, as grid().data()) and the scans
+  /// integrated (the eraser counter). std::invalid_argument when the size is not the grid's or a
+  /// value is not a state; the model is then unchanged.
+  void restore(std::vector<std::uint8_t> states, std::size_t scan_count);
   /// The model as an OctoMap tree (occupied and free voxels; unknown ones absent).
   std::unique_ptr<octomap::OcTree> exportOctree() const;
 

@@ -32,6 +32,9 @@ struct ProcessSpec {
   /// Its own exit with status 0 (not a stop the launcher asked for) ends the deployment: every
   /// other process is stopped and ess-launch exits 0 (the mission controller at END OF EXPERIMENT).
   bool ends_deployment = false;
+  /// Given up (max_restarts), it ends the deployment: every process is stopped and ess-launch
+  /// exits kGaveUp, naming it (a lockstep participant: the simulation clock waits for it forever).
+  bool required = false;
 };
 
 struct Deployment {

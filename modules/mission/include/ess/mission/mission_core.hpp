@@ -116,6 +116,17 @@ class MissionCore {
   const std::vector<double>& decisionTimes() const { return decisions_; }
   bool returnedToStartEarly() const { return returned_early_; }
 
+  /// The mission's state as bytes (issue #16: the planner's state on disk): everything next() and
+  /// the observations depend on (the two models, the SPs scanned and skipped, the outstanding
+  /// action, the sampler's state), with a fingerprint of what the core was built from (the grid,
+  /// the start, the PK plan, the seed and budget) and a checksum. Pure: the caller stores it.
+  std::string saveState() const;
+  /// Goes on from a saveState() of a core built from the same prior, start and config: afterwards
+  /// this core answers every call as that one would have. std::invalid_argument naming what is
+  /// wrong (not a mission state, cut short, a bad checksum, another mission's); the core is then
+  /// unchanged.
+  void restoreState(const std::string& bytes);
+
  private:
   enum class Await { Nothing, Goal, Scan };
   enum class GoalKind { Sp, Return, FinalReturn };

@@ -22,6 +22,12 @@
 // schema, io::SpsRow, with status scanned | skipped and the reason), planner.json (counts, stop
 // reason, the skipped SPs with their reasons, decision times) and sps.png (the SPs over the dynamic
 // model's projection, the driven path, the skipped SPs).
+// Crash-safe (issue #16): planner.state holds the mission (the core's saveState(): the models, the
+// SPs, the outstanding action) and the node's protocol state (the reply ready or last sent, the
+// SP under way), written atomically after every SP, every reply (before it is sent) and every
+// state_every_sweeps integrated sweeps. A planner started on a run directory whose planner.state
+// is this launch's (ESS_LAUNCH_ID; without one, the same parent process) goes on from it: a
+// respawn answers the controller's next request as the killed planner would have.
 
 #include "ess/mission/mission_core.hpp"
 #include "ess/nodes/bus.hpp"
@@ -56,6 +62,7 @@ struct PlannerConfig {
   double sp_tolerance_m = 0.75;       ///< a scan this close to the SP is at it (and the start scan is the first SP's)
   double lidar_spacing_m = 1.0;       ///< m of travel between integrated sweeps ([offline] lidar_spacing_m; 0: at SPs only)
   double trail_spacing_m = 0.2;       ///< the driven path of the picture, one point per this much travel
+  int state_every_sweeps = 10;        ///< the state file is also written after this many integrated sweeps (0: at SPs only)
   Eigen::Isometry3d base_T_lidar{Eigen::Isometry3d::Identity()};  ///< LiDAR -> base_link ([robot])
   void checkValid() const;
 };
@@ -110,6 +117,12 @@ class PlannerNode {
   std::int64_t latestUtime() const { return latest_ ? latest_->first : 0; }
   /// sps.csv, planner.json, sps.png into the run directory (atomically); nothing without one.
   void writeOutputs() const;
+  /// The planner went on from its run directory's planner.state (a respawn).
+  bool resumed() const { return resumed_; }
+  /// planner.state's bytes: the node's state and the core's (see the class comment).
+  std::string stateBytes() const;
+  /// Writes planner.state (atomically); false, logged, when it could not be written.
+  bool writeState() const;
 
  private:
   enum class Await { Nothing, Sp, Return, FinalReturn, Scan };
@@ -136,6 +149,7 @@ class PlannerNode {
   Eigen::Vector2d robotXy() const;
   double timed(const std::function<mission::Action()>& f, mission::Action& out);
   void save() const;
+  void restore(const std::string& bytes);
 
   Bus& bus_;
   PlannerConfig cfg_;
@@ -170,6 +184,8 @@ class PlannerNode {
   std::vector<PlannerSp> sps_;
   std::vector<double> decisions_;
   std::vector<ess_msgs::next_sp_reply_t> replies_;
+  bool resumed_ = false;
+  mutable long sweeps_since_state_ = 0;  ///< integrated sweeps since planner.state was written
   /// In a lockstep simulation: each SIM_CLOCK tick acknowledged once the messages before it (the
   /// sweeps, the requests) are handled, so the clock waits for the planner's decisions.
   SimTime time_;
