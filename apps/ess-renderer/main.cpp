@@ -9,6 +9,7 @@
 #include "ess/nodes/app.hpp"
 #include "ess/sensors/embree_lidar.hpp"
 #include "ess/nodes/map_picture.hpp"
+#include "ess/nodes/world_faults.hpp"
 
 #include <filesystem>
 #include <iostream>
@@ -68,6 +69,15 @@ int main(int argc, char** argv) {
 #else
     if (egl) throw ess::IoError("this build has no EGL rendering (MRPT opengl missing)");
 #endif
+    // [faults] block: obstacles of the simulated hall from their simulated time on (Embree only).
+    const bool blocks = bus.faults() && !bus.faults()->config().obstacles().empty();
+    if (blocks && egl) ess::log::error(name, ": [faults] block needs the embree LiDAR; the EGL LiDAR does not see the obstacles");
+    ess::nodes::BlockedHallLidar* blocked = nullptr;
+    if (!lidar_ptr && blocks) {
+      auto b = std::make_unique<ess::nodes::BlockedHallLidar>(scene, spec, P.sensors.lidar_noise, P.renderer_seed, bus);
+      blocked = b.get();
+      lidar_ptr = std::move(b);
+    }
     if (!lidar_ptr) lidar_ptr = std::make_unique<ess::sensors::EmbreeLidar>(mesh, spec, P.sensors.lidar_noise, P.renderer_seed);
     ess::sensors::LidarSource& lidar = *lidar_ptr;
     std::unique_ptr<ess::nodes::MapPicture> map;
@@ -89,7 +99,8 @@ int main(int argc, char** argv) {
         const std::string guess = ess::defaultParamsPath("markers/" + (w.empty() ? std::string("factory") : w) + ".ini");
         if (std::filesystem::exists(guess)) mpath = guess;
       }
-      const auto markers = mpath.empty() ? std::vector<ess::render::Marker>{} : ess::render::readMarkers(mpath);
+      auto markers = mpath.empty() ? std::vector<ess::render::Marker>{} : ess::render::readMarkers(mpath);
+      ess::nodes::moveMarkers(markers, bus, mpath);  // [faults] move_marker: the localization's map stays the file
       ess::log::info(name, ": camera with ", markers.size(), " markers", mpath.empty() ? "" : " from " + mpath);
       const auto& pc = P.camera;
       ess::render::CameraConfig cc;
@@ -114,6 +125,7 @@ int main(int argc, char** argv) {
     ess::nodes::RendererNode node(bus, cfg, lidar, camera, [&](std::int64_t utime, const Eigen::Isometry3d& pose) {
       if (map) map->update(map_path, static_cast<double>(utime) * 1e-6, pose);
     });
+    if (blocked) node.onEveryTick([blocked](std::int64_t utime) { blocked->advance(utime); });
     ess::nodes::Heartbeat hb(bus, name);
     ess::nodes::installStopSignals();
     ess::log::info(name, ": ", mesh.numTriangles(), " triangles, LiDAR ", lidar.rows(), " x ", lidar.cols(), ", LCM ", url);

@@ -6,6 +6,8 @@
 #include "ess/common/error.hpp"
 #include "ess/launch/deployment.hpp"
 #include "ess/nodes/bus.hpp"
+#include "ess/nodes/world_faults.hpp"
+#include "scene_util.hpp"
 #include "test_util.hpp"
 
 #include <ess_msgs/heartbeat_t.hpp>
@@ -216,4 +218,68 @@ TEST(Faults, TheDeploymentFilesSectionAndFaultOptionsOverIt) {
     EXPECT_NE(std::string(e.what()).find("e.ini:7"), std::string::npos) << e.what();
   }
   EXPECT_NE(launch::printDeployFile(t / "d.ini").find("kill_period_s"), std::string::npos);
+}
+
+// The world's faults (a blocked path, a marker that moved): their words, their errors, and what
+// the renderer's LiDAR sees: nothing before the obstacle's time, the box after it; each reported
+// once in the process's fault JSON.
+TEST(Faults, ABlockedPathAndAMovedMarkerAreReadCheckedAndTheLidarSeesTheObstacleFromItsTime) {
+  const FaultConfig f = faults("block = 1.5:0:1.0:10\nmove_marker = 3:0.5:-0.25\n");
+  EXPECT_TRUE(f.any());
+  ASSERT_EQ(f.obstacles().size(), 1u);
+  EXPECT_DOUBLE_EQ(f.obstacles()[0].x_m, 1.5);
+  EXPECT_DOUBLE_EQ(f.obstacles()[0].size_m, 1.0);
+  EXPECT_DOUBLE_EQ(f.obstacles()[0].start_s, 10);
+  ASSERT_EQ(f.markerMoves().size(), 1u);
+  EXPECT_EQ(f.markerMoves()[0].id, 3);
+  EXPECT_DOUBLE_EQ(f.markerMoves()[0].dy_m, -0.25);
+  EXPECT_NE(errorOf("block = 1:2:3\n").find("X:Y:SIZE_M:START_S"), std::string::npos) << errorOf("block = 1:2:3\n");
+  EXPECT_NE(errorOf("block = 1:2:0:3\n").find("SIZE_M > 0"), std::string::npos);
+  EXPECT_NE(errorOf("move_marker = 3:0.5\n").find("ID:DX_M:DY_M"), std::string::npos);
+  EXPECT_NE(errorOf("move_marker = 1.5:0:0\n").find("tag id"), std::string::npos);
+  EXPECT_NE(errorOf("move_marker = 3:0:0 3:1:1\n").find("twice"), std::string::npos);
+
+  lcm::LCM lcm("memq://");
+  nodes::Bus bus(lcm, "renderer");
+  bus.setFaults(f);
+  const world::Scene hall = test::smallHall(false);
+  nodes::BlockedHallLidar lidar(hall, sim::ScanSpec::lidar(1.0, 1.0), false, 1, bus);
+  sensors::RangeImage r;
+  // The beam straight ahead (+x) at the LiDAR's height from (-2, 0): the east wall at 7 m, then the
+  // box's west face at 3 m.
+  const Eigen::Isometry3d pose(Eigen::Translation3d(-2, 0, 0.8));
+  const auto ahead = [&] {
+    lidar.render(pose, r);
+    float best = 1e9f;
+    for (int row = 0; row < r.rows; ++row)
+      for (int col = 0; col < r.cols; ++col) {
+        const Eigen::Vector3f d = r.direction(row, col);
+        const float rng = r.range_m[static_cast<std::size_t>(row) * r.cols + col];
+        if (d.x() > 0.999f && rng > 0) best = std::min(best, rng);
+      }
+    return best;
+  };
+  EXPECT_NEAR(ahead(), 7.0f, 0.05f);
+  lidar.advance(9'900'000);  // before its time
+  EXPECT_EQ(lidar.obstaclesPlaced(), 0u);
+  EXPECT_NEAR(ahead(), 7.0f, 0.05f);
+  lidar.advance(10'000'000);
+  EXPECT_EQ(lidar.obstaclesPlaced(), 1u);
+  EXPECT_NEAR(ahead(), 3.0f, 0.05f);
+  lidar.advance(20'000'000);  // once
+  EXPECT_EQ(bus.faults()->total().obstacles_placed, 1u);
+  const std::string js = bus.faults()->json("renderer");
+  EXPECT_NE(js.find("\"events\": [{\"what\": \"obstacle\", \"sim_s\": 10"), std::string::npos) << js;
+
+  // A moved marker: displaced, reported; an id not in the list moves nothing.
+  struct M {
+    int id;
+    std::string name;
+    Eigen::Isometry3d pose;
+  };
+  std::vector<M> markers = {{3, "m3", Eigen::Isometry3d(Eigen::Translation3d(1, 2, 1.2))}, {4, "m4", Eigen::Isometry3d::Identity()}};
+  nodes::moveMarkers(markers, bus, "markers.ini");
+  EXPECT_TRUE(markers[0].pose.translation().isApprox(Eigen::Vector3d(1.5, 1.75, 1.2)));
+  EXPECT_TRUE(markers[1].pose.translation().isApprox(Eigen::Vector3d::Zero()));
+  EXPECT_EQ(bus.faults()->total().markers_moved, 1u);
 }

@@ -61,6 +61,19 @@ TEST_P(MissionFaultsNetnsTest, TheMissionEndsInEndOfExperimentWithEveryScanOnceA
                 "planner.json counts " + pj.at("scans").dump() + " scans, the journal " + std::to_string(a.journal_scans));
       }
       r.check(c.name.find("planner") == std::string::npos || planner_kills > 0, "the planner was never killed");
+      if (c.expect == "obstacles_placed") {
+        // Both the husky (collisions) and the renderer (the LiDAR) placed it; the navigation saw it
+        // on the LiDAR (the twin has no such box), and the robot never touched it (the audit).
+        r.check(j.at("total").at("obstacles_placed").get<int>() == 2, "obstacles placed: " + j.at("events").dump());
+        const std::string nav = test::slurp(m.run + "/logs/nav.log");
+        r.check(nav.find("blocked") != std::string::npos, "the navigation never found the path blocked");
+      }
+      if (c.expect == "markers_moved") {
+        // The localization's gate refused every moved marker: none used, some refused as jumps.
+        const auto s = Json::parse(io::readFile(m.run + "/slam/summary.json")).at("slam");
+        r.check(s.at("markers_used").get<int>() == 0 && s.at("rejections").at("markers_jump").get<int>() > 0,
+                "markers used " + s.at("markers_used").dump() + ", refused as jumps " + s.at("rejections").at("markers_jump").dump());
+      }
       if (c.expect == "dropped") {  // about the fraction asked, over every channel that is not exempt
         std::uint64_t received = 0, dropped = 0;
         for (const auto& p : j.at("processes"))
@@ -93,5 +106,10 @@ INSTANTIATE_TEST_SUITE_P(
                     FaultCase{"slam_killed_while_driving_seed_1", "kill_period_s=12,kill_processes=slam,seed=1", "kills"},
                     FaultCase{"slam_killed_while_driving_seed_4", "kill_period_s=12,kill_processes=slam,seed=4", "kills"},
                     // The planner killed again and again: it goes on from its planner.state.
-                    FaultCase{"planner_killed", "kill_period_s=20,kill_processes=planner,seed=2", "kills"}),
+                    FaultCase{"planner_killed", "kill_period_s=20,kill_processes=planner,seed=2", "kills"},
+                    // A 1 m box appears at 5 s on the second SP (4.27, -0.05), in the hall, not in the twin.
+                    FaultCase{"blocked_path", "block=4.27:-0.05:1.0:5", "obstacles_placed"},
+                    // Every marker of the cell drawn 0.5 m east of where the localization's map has it.
+                    FaultCase{"moved_markers", "move_marker=0:0.5:0 1:0.5:0 2:0.5:0 3:0.5:0 4:0.5:0 5:0.5:0 6:0.5:0 7:0.5:0 8:0.5:0 9:0.5:0",
+                              "markers_moved"}),
     caseName);

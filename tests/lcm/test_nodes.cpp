@@ -118,6 +118,31 @@ TEST(HuskyTest, TheBaseCollidesAsItsRectangle) {
   EXPECT_GT(b.state().gt_pose.x(), 0.3);
 }
 
+// The fault "block" (issue #16): the box appears in the husky's collision map at its simulated time
+// (not before: the base drives through where it will be), and the base stops at it.
+TEST(HuskyTest, TheObstacleOfAFaultBlockStopsTheBaseFromItsTime) {
+  const auto drive = [](const std::string& faults) {
+    Rig rig;
+    if (!faults.empty()) rig.bus.setFaults(nodes::parseFaults("[faults]\n" + faults + "\n", "t.ini"));
+    nodes::HuskySim husky(rig.bus, exactHusky(), nodes::CollisionMap::box(-50, 50, -50, 50));
+    rig.tick();
+    rig.cmd(1.0, 0.0);
+    rig.tick(400);  // 4 s at 10 ms
+    return std::make_pair(husky.base().state(), husky.collisions());
+  };
+  const auto [free, free_hits] = drive("");
+  EXPECT_GT(free.gt_pose.x(), 3.0);
+  EXPECT_EQ(free_hits, 0u);
+  const auto [later, later_hits] = drive("block = 1:0:0.5:5");  // after the drive: passed through
+  EXPECT_GT(later.gt_pose.x(), 3.0);
+  EXPECT_EQ(later_hits, 0u);
+  const auto [blocked, hits] = drive("block = 2.5:0:0.5:0.5");
+  EXPECT_EQ(hits, 1u);
+  EXPECT_TRUE(blocked.collided);
+  EXPECT_EQ(blocked.collision, "obstacle 1 (fault block)");
+  EXPECT_LT(blocked.gt_pose.x(), 2.25);
+}
+
 TEST(HuskyTest, OdometryDriftsButIsSeeded) {
   auto run = [](std::uint64_t seed) {
     Rig rig;

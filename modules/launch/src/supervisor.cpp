@@ -197,7 +197,9 @@ class Sheriff {
     r["config"] = cfg;
     r["kills"] = kill_log_;
     Json procs = Json::array();
-    Json total = {{"received", 0}, {"dropped", 0}, {"delayed", 0}, {"blacked_out", 0}, {"scans_failed", 0}};
+    Json total = {{"received", 0}, {"dropped", 0},          {"delayed", 0},
+                  {"blacked_out", 0}, {"scans_failed", 0}, {"obstacles_placed", 0}, {"markers_moved", 0}};
+    Json events = Json::array();
     std::vector<fs::path> files;
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(d_.run_dir + "/faults", ec))
@@ -206,7 +208,12 @@ class Sheriff {
     for (const auto& f : files) {
       try {
         Json j = Json::parse(io::readFile(f.string()));
-        for (auto& [k, v] : total.items()) v = v.get<std::uint64_t>() + j.at("total").at(k).get<std::uint64_t>();
+        for (auto& [k, v] : total.items()) v = v.get<std::uint64_t>() + j.at("total").value(k, std::uint64_t{0});
+        for (const auto& e : j.value("events", Json::array())) {
+          Json ev = e;
+          ev["process"] = j.value("process", "");
+          events.push_back(ev);
+        }
         j["file"] = f.filename().string();
         procs.push_back(j);
       } catch (const std::exception& e) {
@@ -214,13 +221,15 @@ class Sheriff {
       }
     }
     r["total"] = total;
+    r["events"] = events;  // the world's faults as they took effect (an obstacle placed, a marker moved)
     r["processes"] = procs;
     auto n = [&](const char* k) { return std::to_string(total[k].get<std::uint64_t>()); };
     try {
       io::writeFileAtomic(d_.run_dir + "/faults.json", r.dump(2) + "\n");
       say("", "faults injected: " + std::to_string(kill_log_.size()) + " kills; messages dropped " + n("dropped") + ", delayed " +
                   n("delayed") + ", blacked out " + n("blacked_out") + " of " + n("received") + " received; scans failed " +
-                  n("scans_failed") + " (RUN_DIR/faults.json)");
+                  n("scans_failed") + "; obstacles placed " + n("obstacles_placed") + ", markers moved " + n("markers_moved") +
+                  " (RUN_DIR/faults.json)");
     } catch (const std::exception& e) {
       say("", std::string("cannot write faults.json: ") + e.what());
     }

@@ -21,8 +21,9 @@ std::vector<std::string> fieldsOf(const std::string& word, const std::string& ke
     if (c == std::string::npos) break;
     b = c + 1;
   }
-  if (out.size() != n || out[0].empty())
-    throw std::invalid_argument(key + ": '" + word + "' is not " + (n == 2 ? "CHANNEL:FRACTION" : "CHANNEL:START_S:DURATION_S"));
+  const char* shape = key == "block" ? "X:Y:SIZE_M:START_S" : key == "move_marker" ? "ID:DX_M:DY_M"
+                      : n == 2 ? "CHANNEL:FRACTION" : "CHANNEL:START_S:DURATION_S";
+  if (out.size() != n || out[0].empty()) throw std::invalid_argument(key + ": '" + word + "' is not " + shape);
   return out;
 }
 
@@ -57,7 +58,7 @@ bool isExempt(const FaultConfig& f, const std::string& channel) {
 
 bool FaultConfig::any() const {
   return drop > 0 || delay > 0 || !drop_channels.empty() || !delay_channels.empty() || !blackout.empty() || scan_fail > 0 ||
-         kill_period_s > 0;
+         kill_period_s > 0 || !block.empty() || !move_marker.empty();
 }
 
 void FaultConfig::checkValid() const {
@@ -72,6 +73,8 @@ void FaultConfig::checkValid() const {
   fractions(drop_channels, "drop_channels");
   fractions(delay_channels, "delay_channels");
   blackouts();
+  obstacles();
+  markerMoves();
 }
 
 double FaultConfig::dropOn(const std::string& channel) const {
@@ -115,6 +118,12 @@ void declare(params::Schema& s, FaultConfig& f) {
           "CHANNEL:START_S:DURATION_S words: every message of CHANNEL lost in that window of simulated time (a lost "
           "pose: LOCALIZATION_POSE:60:10)");
   s.number("scan_fail", f.scan_fail, "fraction", params::fraction(), "terrestrial scans the Leica fails (SIM_FAILED, no file)");
+  s.words("block", f.block,
+          "X:Y:SIZE_M:START_S words: a blocked path, a box SIZE_M wide and 1.5 m high at (X, Y) of the simulated hall from "
+          "simulated START_S on (ess-husky collides with it, the LiDAR sees it; the twin has none)");
+  s.words("move_marker", f.move_marker,
+          "ID:DX_M:DY_M words: a marker that moved, drawn by the renderer that far from where the marker file (the "
+          "localization's map) says");
   s.number("kill_period_s", f.kill_period_s, "s", params::nonNegative(),
            "ess-launch sends SIGKILL to one process at a random simulated time within every such period (0: never)");
   s.words("kill_processes", f.kill_processes, "the processes ess-launch may kill (empty: every process with a heartbeat)");
@@ -127,6 +136,38 @@ std::string formatFaults(const FaultConfig& f) {
   params::Schema s;
   declare(s, copy);
   return s.print();
+}
+
+std::vector<FaultConfig::Obstacle> FaultConfig::obstacles() const {
+  std::vector<Obstacle> out;
+  for (const auto& w : block) {
+    const auto f = fieldsOf(w, "block", 4);
+    Obstacle o;
+    o.x_m = numberOf(f[0], "block", w);
+    o.y_m = numberOf(f[1], "block", w);
+    o.size_m = numberOf(f[2], "block", w);
+    o.start_s = numberOf(f[3], "block", w);
+    if (!(o.size_m > 0) || o.start_s < 0) throw std::invalid_argument("block: '" + w + "': SIZE_M > 0 and START_S >= 0");
+    out.push_back(o);
+  }
+  return out;
+}
+
+std::vector<FaultConfig::MarkerMove> FaultConfig::markerMoves() const {
+  std::vector<MarkerMove> out;
+  for (const auto& w : move_marker) {
+    const auto f = fieldsOf(w, "move_marker", 3);
+    MarkerMove m;
+    const double id = numberOf(f[0], "move_marker", w);
+    if (id < 0 || id != std::floor(id) || id > 1e6) throw std::invalid_argument("move_marker: '" + w + "': ID is a tag id (0, 1, ...)");
+    m.id = static_cast<int>(id);
+    m.dx_m = numberOf(f[1], "move_marker", w);
+    m.dy_m = numberOf(f[2], "move_marker", w);
+    for (const auto& o : out)
+      if (o.id == m.id) throw std::invalid_argument("move_marker: marker " + f[0] + " is given twice");
+    out.push_back(m);
+  }
+  return out;
 }
 
 FaultConfig parseFaults(const std::string& text, const std::string& where) {
@@ -186,6 +227,17 @@ bool FaultInjector::scanFails() {
   return f;
 }
 
+void FaultInjector::worldEvent(const std::string& what, double sim_s, const std::string& detail) {
+  Counts& c = counts_["(world)"];
+  if (what == "obstacle") ++c.obstacles_placed;
+  if (what == "marker") ++c.markers_moved;
+  std::ostringstream e;
+  std::string d;
+  for (char ch : detail) d += (ch == '"' || ch == '\\') ? '\'' : ch;
+  e << "{\"what\": \"" << what << "\", \"sim_s\": " << sim_s << ", \"detail\": \"" << d << "\"}";
+  events_.push_back(e.str());
+}
+
 FaultInjector::Counts FaultInjector::total() const {
   Counts t;
   for (const auto& [ch, c] : counts_) {
@@ -194,6 +246,8 @@ FaultInjector::Counts FaultInjector::total() const {
     t.delayed += c.delayed;
     t.blacked_out += c.blacked_out;
     t.scans_failed += c.scans_failed;
+    t.obstacles_placed += c.obstacles_placed;
+    t.markers_moved += c.markers_moved;
   }
   return t;
 }
@@ -204,6 +258,8 @@ std::string FaultInjector::summary() const {
   s << "dropped " << t.dropped << ", delayed " << t.delayed << ", blacked out " << t.blacked_out << " of " << t.received
     << " messages received";
   if (t.scans_failed) s << ", " << t.scans_failed << " scans failed";
+  if (t.obstacles_placed) s << ", " << t.obstacles_placed << " obstacles placed";
+  if (t.markers_moved) s << ", " << t.markers_moved << " markers moved";
   return s.str();
 }
 
@@ -211,7 +267,8 @@ std::string FaultInjector::json(const std::string& process) const {
   auto obj = [](const Counts& c) {
     std::ostringstream s;
     s << "{\"received\": " << c.received << ", \"dropped\": " << c.dropped << ", \"delayed\": " << c.delayed
-      << ", \"blacked_out\": " << c.blacked_out << ", \"scans_failed\": " << c.scans_failed << "}";
+      << ", \"blacked_out\": " << c.blacked_out << ", \"scans_failed\": " << c.scans_failed
+      << ", \"obstacles_placed\": " << c.obstacles_placed << ", \"markers_moved\": " << c.markers_moved << "}";
     return s.str();
   };
   std::ostringstream s;
@@ -221,7 +278,9 @@ std::string FaultInjector::json(const std::string& process) const {
     s << (first ? "" : ", ") << "\"" << ch << "\": " << obj(c);
     first = false;
   }
-  s << "}}\n";
+  s << "}, \"events\": [";
+  for (std::size_t i = 0; i < events_.size(); ++i) s << (i ? ", " : "") << events_[i];
+  s << "]}\n";
   return s.str();
 }
 

@@ -9,6 +9,7 @@
 #include <ess_msgs/controller_state_t.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <iomanip>
@@ -135,7 +136,30 @@ bool HuskySim::saveState(bool durable) {
   }
 }
 
+// The fault "block" (issue #16): an obstacle of the simulated hall, not of the twin, from its
+// simulated time on (also after a respawn: placed again at the first tick).
+void HuskySim::placeObstacles(std::int64_t utime) {
+  if (!bus_.faults()) return;
+  const auto obstacles = bus_.faults()->config().obstacles();
+  obstacle_placed_.resize(obstacles.size(), false);
+  for (std::size_t k = 0; k < obstacles.size(); ++k) {
+    const auto& o = obstacles[k];
+    if (obstacle_placed_[k] || static_cast<double>(utime) * 1e-6 < o.start_s) continue;
+    obstacle_placed_[k] = true;
+    const double h = 0.5 * o.size_m;
+    const Eigen::Vector2d c(o.x_m, o.y_m);
+    const std::string name = "obstacle " + std::to_string(k + 1) + " (fault block)";
+    base_->addObstacle({c + Eigen::Vector2d(-h, -h), c + Eigen::Vector2d(h, -h), c + Eigen::Vector2d(h, h), c + Eigen::Vector2d(-h, h)},
+                       name);
+    char d[160];
+    std::snprintf(d, sizeof d, "%s: %.2f m box at (%.2f, %.2f) in the husky's collision map", name.c_str(), o.size_m, o.x_m, o.y_m);
+    bus_.faults()->worldEvent("obstacle", static_cast<double>(utime) * 1e-6, d);
+    ess::log::warn(bus_.process(), ": ", d, " at simulated ", static_cast<double>(utime) * 1e-6, " s");
+  }
+}
+
 void HuskySim::onTick(std::int64_t utime, std::int64_t step_us) {
+  placeObstacles(utime);
   if (last_cmd_us_ >= 0 && utime - last_cmd_us_ > cmd_timeout_us_) {
     base_->command(0.0, 0.0);
     last_cmd_us_ = -1;

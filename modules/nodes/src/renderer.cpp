@@ -21,6 +21,7 @@ RendererNode::RendererNode(Bus& bus, RendererConfig cfg, sensors::LidarSource& l
 }
 
 void RendererNode::onTick(std::int64_t utime, std::int64_t) {
+  if (before_tick_) before_tick_(utime);
   if (!pose_) return;
   // A sensor's time is when the scene was seen: the time of the pose it is rendered at. In
   // lockstep the husky's pose of this tick can arrive after the tick itself; stamping the scan

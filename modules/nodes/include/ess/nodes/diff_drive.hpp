@@ -100,6 +100,8 @@ class DiffDriveBase {
   void restore(const BaseState& saved);
   bool moving(double eps = 1e-3) const { return std::abs(state_.v_mps) > eps || std::abs(state_.w_radps) > eps; }
   const DiffDriveConfig& config() const { return cfg_; }
+  /// An obstacle appears in the hall (the fault "block"): collided with from the next step on.
+  void addObstacle(const world::Polygon2& convex, const std::string& name) { map_.addPolygon(convex, name); }
 
  private:
   /// A slip event: starts one (seeded) while accelerating or turning hard, and while one is on

@@ -29,6 +29,13 @@ struct FaultConfig {
   std::vector<std::string> exempt = {"SIM_CLOCK", "SIM_ACK"};  ///< channels never dropped nor delayed
   std::vector<std::string> blackout;        ///< CHANNEL:START_S:DURATION_S: every message lost in that window of mission time
   double scan_fail = 0;                     ///< fraction of the terrestrial scans the Leica fails (SIM_FAILED)
+  /// X:Y:SIZE_M:START_S words: a box obstacle SIZE_M x SIZE_M, 1.5 m high, centred at (X, Y) of the
+  /// simulated hall from simulated START_S on (a blocked path): ess-husky collides with it, the
+  /// renderer's LiDAR sees it; the twin (the planner's prior, the navigation's extent) has none.
+  std::vector<std::string> block;
+  /// ID:DX_M:DY_M words: the renderer draws marker ID that far from where the marker file says (a
+  /// marker that moved since the survey); the localization's marker map is the file's.
+  std::vector<std::string> move_marker;
   double kill_period_s = 0;                 ///< ess-launch: one SIGKILL at a random time in every such period of simulated time (0: none)
   std::vector<std::string> kill_processes;  ///< ess-launch: the processes it may kill (empty: every process with a heartbeat)
   std::uint64_t seed = 1;                   ///< the faults' random draws (the launcher derives each child's)
@@ -46,6 +53,16 @@ struct FaultConfig {
     double start_s = 0, duration_s = 0;
   };
   std::vector<Window> blackouts() const;
+  struct Obstacle {
+    double x_m = 0, y_m = 0, size_m = 0, start_s = 0;
+    double height_m = 1.5;
+  };
+  std::vector<Obstacle> obstacles() const;
+  struct MarkerMove {
+    int id = 0;
+    double dx_m = 0, dy_m = 0;
+  };
+  std::vector<MarkerMove> markerMoves() const;
 };
 
 /// [faults] declared once: the deployment file's section and the ESS_FAULTS text.
@@ -73,7 +90,11 @@ class FaultInjector {
 
   struct Counts {
     std::uint64_t received = 0, dropped = 0, delayed = 0, blacked_out = 0, scans_failed = 0;
+    std::uint64_t obstacles_placed = 0, markers_moved = 0;  ///< the world's faults ("(world)")
   };
+  /// A fault of the simulated world took effect (`what`, "obstacle" or "marker", at simulated
+  /// `sim_s`): counted, and listed with `detail` in the JSON's events.
+  void worldEvent(const std::string& what, double sim_s, const std::string& detail);
   const std::map<std::string, Counts>& counts() const { return counts_; }
   Counts total() const;
   /// "dropped D, delayed H, blacked out B of N messages (worst: CHANNEL d/n)".
@@ -88,6 +109,7 @@ class FaultInjector {
   std::vector<FaultConfig::Window> windows_;
   std::mt19937_64 rng_;
   std::map<std::string, Counts> counts_;
+  std::vector<std::string> events_;  ///< JSON objects
 };
 
 /// The random kill times of ess-launch: one at a uniformly random time within each period of

@@ -66,6 +66,8 @@ class HuskySim {
   bool was_collided_ = false, resumed_ = false;
   std::size_t collisions_ = 0;
   std::int64_t resume_utime_ = 0, state_utime_ = 0, last_save_wall_us_ = 0, last_save_utime_ = 0;
+  std::vector<bool> obstacle_placed_;  ///< the fault "block": each obstacle once its time has come
+  void placeObstacles(std::int64_t utime);
 };
 
 }  // namespace ess::nodes

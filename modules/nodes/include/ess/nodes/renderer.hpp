@@ -34,6 +34,8 @@ class RendererNode {
   std::size_t mapFailures() const { return map_failures_.total(); }
   /// Poses from the bus not used (outside the workspace).
   std::size_t posesRejected() const { return pose_gate_.rejected(); }
+  /// Called with each tick's simulated time before anything is rendered (the world's faults).
+  void onEveryTick(std::function<void(std::int64_t utime)> f) { before_tick_ = std::move(f); }
 
  private:
   void onTick(std::int64_t utime, std::int64_t step_us);
@@ -43,6 +45,7 @@ class RendererNode {
   sensors::LidarSource& lidar_;
   sensors::CameraSource* camera_;
   MapHook map_;
+  std::function<void(std::int64_t)> before_tick_;
   SimTime time_;
   PoseGate pose_gate_;
   std::optional<Eigen::Isometry3d> pose_;
