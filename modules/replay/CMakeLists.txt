@@ -4,4 +4,4 @@
 ess_add_module(replay
   SOURCES src/replay.cpp
   PUBLIC_DEPS ess::common
-  PRIVATE_DEPS ess::nodes ess::pipeline ess::localization ess::bridge ess::msgs ess::io)
+  PRIVATE_DEPS ess::check_job ess::nodes ess::pipeline ess::localization ess::bridge ess::msgs ess::io)

@@ -70,10 +70,41 @@ TEST(ReplayTest, AChangedPlannerParameterFailsWithAReadableDifference) {
   ASSERT_FALSE(diffs.empty());
   const std::string text = joined(diffs);
   std::printf("the replay of cell with [nbs] neighbourhood_m = 3:\n%s", text.c_str());
-  EXPECT_NE(text.find("planner reply 2 (request 5): golden GO (5.26, 2.31) \"next best scan, gain 7873"), std::string::npos) << text;
+  EXPECT_NE(text.find("planner reply 2 (request 5): golden GO (4.61, -2.52) \"next best scan, gain 7700"), std::string::npos) << text;
   EXPECT_NE(text.find(" m apart (tolerance 0.05 m)"), std::string::npos) << text;
   EXPECT_EQ(text.find("planner reply 1 "), std::string::npos) << "the PK SPs do not depend on [nbs]:\n" << text;
   EXPECT_EQ(text.find("planner SP 1"), std::string::npos) << "the PK SPs do not depend on [nbs]:\n" << text;
+}
+
+// The check is among the golden outputs: the cell dataset holds its 3 terrestrial scans, placed
+// at the replayed localization's poses; objects judged, some shifted (the hall was the cell
+// disturbed 'nine'), all right against the disturbance's truth; a stricter inlier count makes the
+// comparison name the objects no longer judged.
+TEST(ReplayTest, TheCheckOfTheReplayedScansIsAGoldenOutputAndAChangedCheckParameterFails) {
+  test::TempDir t;
+  const auto d = replay::readDataset(kSrc + "/datasets/replay/cell");
+  ASSERT_FALSE(d.scans.empty());
+  const Json golden = Json::parse(io::readFile(d.golden));
+  const Json& gc = golden.at("check");
+  EXPECT_EQ(gc.at("scans").size(), 3u);
+  int judged = 0, shifted = 0;
+  for (const auto& o : gc.at("objects")) {
+    judged += o.at("status").get<std::string>() == "ok";
+    shifted += o.at("shifted").get<bool>();
+  }
+  EXPECT_GE(judged, 8);
+  EXPECT_GE(shifted, 2);
+  EXPECT_DOUBLE_EQ(gc.at("accuracy").get<double>(), 1.0);
+  for (const auto& s : gc.at("scans")) EXPECT_LT(s.at("moved_m").get<double>(), 0.02) << s.dump();  // replayed vs live poses
+  test::writeText(t / "check.ini", "@include " + kSrc + "/params/check.ini\n[check]\nmin_inliers = 5000\n");
+  replay::ReplayOptions o;
+  o.check_params = t / "check.ini";
+  const auto out = replay::runReplay(d, o);
+  const std::string text = joined(replay::compareReplay(golden, out, d));
+  std::printf("the replay of cell with [check] min_inliers = 5000:\n%s", text.c_str());
+  EXPECT_NE(text.find(": golden ok"), std::string::npos) << text;
+  EXPECT_NE(text.find(", now not_enough_data by"), std::string::npos) << text;
+  EXPECT_EQ(text.find("planner"), std::string::npos) << "the check does not change the mission:\n" << text;
 }
 
 TEST(ReplayTest, TheComparisonKeepsItsTolerancesAndNamesWhatMoved) {

@@ -1,11 +1,14 @@
 #include "ess/replay/replay.hpp"
 
 #include "ess/bridge/convert.hpp"
+#include "ess/check_job/check_job.hpp"
+#include "ess/check_job/check_params.hpp"
 #include "ess/common/error.hpp"
 #include "ess/common/params.hpp"
 #include "ess/io/fs.hpp"
 #include "ess/io/lcm_log.hpp"
 #include "ess/io/params_file.hpp"
+#include "ess/io/scan_io.hpp"
 #include "ess/localization/localizer.hpp"
 #include "ess/msgs/channels.hpp"
 #include "ess/nodes/app.hpp"
@@ -21,8 +24,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <regex>
 #include <sstream>
+#include <unistd.h>
 
 namespace ess::replay {
 namespace fs = std::filesystem;
@@ -32,6 +37,8 @@ namespace {
 struct DatasetKeys {
   Dataset d;
   std::string world = "../../worlds/cell", log = "mission.lcm", nodes = "nodes.ini", ess = "ess.ini", golden = "golden.json";
+  std::string scans, truth, check = "../../../params/check.ini", disturb;
+  std::uint64_t disturb_seed = 1;
 };
 
 void declare(params::Schema& s, DatasetKeys& k) {
@@ -43,12 +50,20 @@ void declare(params::Schema& s, DatasetKeys& k) {
   s.text("params", k.nodes, "the processes' parameters (relative; @include of params/deploy/*.ini plus the recording's)");
   s.text("mission_params", k.ess, "the mission's parameters (relative; @include of params/ess.ini plus the recording's)");
   s.text("golden", k.golden, "the golden outputs (relative), written by scripts/replay-record");
+  s.text("scans", k.scans, "the mission's terrestrial scans (a directory, relative; empty: no check in the replay)");
+  s.text("truth", k.truth, "the disturbed world (or ground_truth.csv) the hall was, relative: the check's evaluation only");
+  s.text("check_params", k.check, "the installation check's parameters (relative)");
+  s.text("disturb", k.disturb,
+         "scripts/replay-record: the hall the mission flies in is the world disturbed with this ess-world disturb preset "
+         "(nine, small, ...; empty: the hall is the twin); its ground_truth.csv is then the dataset's truth");
+  s.count("disturb_seed", k.disturb_seed, "", "scripts/replay-record: the disturbance's seed");
   s.section("tolerances", "How far a replay may be from the golden outputs.");
   s.number("pose_m", k.d.pose_m, "m", params::nonNegative(), "the trajectory's positions (at each golden time) and the ATE");
   s.number("yaw_deg", k.d.yaw_deg, "deg", params::nonNegative(), "the trajectory's headings");
   s.number("sp_m", k.d.sp_m, "m", params::nonNegative(), "the SPs' positions");
   s.number("count_fraction", k.d.count_fraction, "fraction", params::fraction(), "counts: poses, map points, model voxels");
   s.number("trajectory_step_s", k.d.trajectory_step_s, "s", params::positive(), "the golden trajectory keeps one pose per this much time");
+  s.number("offset_m", k.d.offset_m, "m", params::nonNegative(), "the check's estimated offsets of each object (dx, dy)");
 }
 
 double wrapDeg(double a) { return std::remainder(a, 360.0); }
@@ -75,10 +90,81 @@ Dataset readDataset(const std::string& dir) {
   d.nodes_params = at(k.nodes);
   d.ess_params = at(k.ess);
   d.golden = at(k.golden);
+  d.scans = k.scans.empty() ? "" : at(k.scans);
+  d.truth = k.truth.empty() ? "" : at(k.truth);
+  d.check_params = at(k.check);
   return d;
 }
 
 std::string printDataset(const std::string& dir) { return io::printParams<DatasetKeys>(dir + "/dataset.ini"); }
+
+namespace {
+
+// The pose of `poses` (time-sorted) at or just before `t_s` (the robot stands still while it scans).
+const localization::StampedPose* poseAt(const std::vector<localization::StampedPose>& poses, double t_s) {
+  const localization::StampedPose* best = nullptr;
+  for (const auto& p : poses)
+    if (p.t_s <= t_s + 1e-6) best = &p;
+  return best ? best : (poses.empty() ? nullptr : &poses.front());
+}
+
+// The installation check on the dataset's scans, each moved to the replayed localization's pose:
+// the scan's mount on the base is the recorded scan pose against the recorded localization pose
+// at its time, and the replayed base pose at that time carries it. Per object: the verdict and the
+// estimated offset; with a truth, the headline accuracy (at the report border and threshold).
+Json replayCheck(const Dataset& d, const std::string& check_params, const std::vector<localization::StampedPose>& recorded,
+                 const std::vector<localization::StampedPose>& replayed) {
+  const fs::path tmp = fs::temp_directory_path() / ("ess-replay-check-" + std::to_string(::getpid()) + "-" + d.name);
+  fs::remove_all(tmp);
+  fs::create_directories(tmp / "scans");
+  struct Cleanup {
+    fs::path p;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(p, ec);
+    }
+  } cleanup{tmp};
+  Json scans = Json::array();
+  for (const auto& f : checkjob::listScans(d.scans)) {
+    io::Scan sc = io::readScan(f);
+    const auto it = sc.meta.find("utime");
+    if (it == sc.meta.end()) throw IoError(f + ": the scan has no utime meta (not one of ess-leica's)");
+    const double t = std::stod(it->second) * 1e-6;
+    const auto* rec = poseAt(recorded, t);
+    const auto* now = poseAt(replayed, t);
+    if (!rec || !now) throw IoError(f + ": no localization pose at the scan's time " + fmt(t, 2) + " s");
+    const Eigen::Isometry3d mount = rec->pose.inverse() * sc.pose;
+    const Eigen::Isometry3d moved = now->pose * mount;
+    scans.push_back({{"file", fs::path(f).filename().string()}, {"t_s", std::round(t * 1e3) / 1e3},
+                     {"moved_m", std::round((moved.translation() - sc.pose.translation()).norm() * 1e4) / 1e4}});
+    sc.pose = moved;
+    io::writeScan((tmp / "scans" / fs::path(f).filename()).string(), sc);
+  }
+  checkjob::CheckJobOptions o;
+  o.run_dirs = {tmp.string()};
+  o.prior_dir = d.world_dir;
+  o.truth = d.truth;
+  o.use_estimated_poses = true;
+  const auto params = checkjob::readCheckParams(check_params);
+  const auto r = checkjob::computeCheck(o, params, {}, false);
+  Json objects = Json::array();
+  for (const auto& ob : r.objects)
+    objects.push_back({{"name", ob.name}, {"status", check::toString(ob.status)}, {"shifted", r.shifted(ob)},
+                       {"dx", std::round(ob.dx_m * 1e4) / 1e4}, {"dy", std::round(ob.dy_m * 1e4) / 1e4}});
+  Json c = Json::object();
+  c["scans"] = scans;
+  c["objects"] = objects;
+  c["shifted"] = r.shifted_at_report_threshold;
+  c["not_enough_data"] = r.not_enough_data;
+  c["missing"] = r.missing;
+  c["measured_voxels"] = r.measured ? r.measured->size() : 0;
+  if (r.have_truth && r.report_border_index < r.classification.size())
+    for (const auto& cl : r.classification[r.report_border_index])
+      if (std::abs(cl.threshold_m - params.report_threshold_m) < 1e-9) c["accuracy"] = cl.matrix.accuracy();
+  return c;
+}
+
+}  // namespace
 
 Json runReplay(const Dataset& d, const ReplayOptions& opt) {
   const std::string nodes_file = opt.nodes_params.empty() ? d.nodes_params : opt.nodes_params;
@@ -108,6 +194,7 @@ Json runReplay(const Dataset& d, const ReplayOptions& opt) {
     estimate.push_back(p);
   });
   Json live = Json::array();  // the recorded replies (what the live planner said), for reference
+  std::vector<localization::StampedPose> recorded;  // the live localization (the scans' poses were its)
   long events = 0, fed = 0, lidar = 0, odometry = 0;
   io::LcmLogReader reader(d.log);
   io::LcmLogEvent ev;
@@ -129,7 +216,13 @@ Json runReplay(const Dataset& d, const ReplayOptions& opt) {
         live.push_back({{"request_id", m.request_id}, {"status", m.status == m.GO ? "GO" : "DONE"}, {"x", m.x_m}, {"y", m.y_m}});
       continue;
     }
-    if (ev.channel == msgs::kLocalizationPose || ev.channel == msgs::kCameraImage) continue;
+    if (ev.channel == msgs::kLocalizationPose) {
+      ess_msgs::pose_cov_t m;
+      if (m.decode(ev.data.data(), 0, static_cast<int>(ev.data.size())) > 0)
+        recorded.push_back({static_cast<double>(m.utime) * 1e-6, *bridge::poseFromArrays(m.position, m.orientation)});
+      continue;
+    }
+    if (ev.channel == msgs::kCameraImage) continue;
     lidar += ev.channel == msgs::kLidarScan;
     odometry += ev.channel == msgs::kOdometry;
     ++fed;
@@ -181,6 +274,7 @@ Json runReplay(const Dataset& d, const ReplayOptions& opt) {
   pl["model"] = model;
   out["planner"] = pl;
   out["recorded_replies"] = live;
+  if (!d.scans.empty()) out["check"] = replayCheck(d, opt.check_params.empty() ? d.check_params : opt.check_params, recorded, estimate);
   return out;
 }
 
@@ -280,6 +374,42 @@ std::vector<std::string> compareReplay(const Json& golden, const Json& now, cons
   for (const char* k : {"occupied", "free", "unknown"})
     count(std::string("planner dynamic model ") + k + " voxels", gp.at("model").at(k).get<double>(), np.at("model").at(k).get<double>());
   count("planner LiDAR sweeps integrated", gp.at("lidar_integrated").get<double>(), np.at("lidar_integrated").get<double>());
+  // The check: every object's verdict exactly, its offset within offset_m; the counts.
+  if (golden.contains("check") != now.contains("check")) {
+    diffs.push_back(std::string("check: golden ") + (golden.contains("check") ? "has" : "has no") + " check results, now " +
+                    (now.contains("check") ? "some" : "none"));
+  } else if (golden.contains("check")) {
+    const Json& gc = golden.at("check");
+    const Json& nc = now.at("check");
+    std::map<std::string, const Json*> by_name;
+    for (const auto& o : nc.at("objects")) by_name[o.at("name").get<std::string>()] = &o;
+    for (const auto& g : gc.at("objects")) {
+      const std::string name = g.at("name").get<std::string>();
+      const auto it = by_name.find(name);
+      if (it == by_name.end()) {
+        diffs.push_back("check " + name + ": golden " + g.at("status").get<std::string>() + ", now not checked");
+        continue;
+      }
+      const Json& n = *it->second;
+      auto verdict = [](const Json& o) {
+        return o.at("status").get<std::string>() + (o.at("shifted").get<bool>() ? " (shifted)" : "") + " by (" +
+               fmt(o.at("dx").get<double>(), 4) + ", " + fmt(o.at("dy").get<double>(), 4) + ") m";
+      };
+      const double dd = std::hypot(n.at("dx").get<double>() - g.at("dx").get<double>(), n.at("dy").get<double>() - g.at("dy").get<double>());
+      // The offsets of an object not judged (not enough data, missing) are no estimate: not compared.
+      const bool judged = g.at("status").get<std::string>() == "ok";
+      if (n.at("status") != g.at("status") || n.at("shifted") != g.at("shifted") || (judged && dd > d.offset_m))
+        diffs.push_back("check " + name + ": golden " + verdict(g) + ", now " + verdict(n) + ": offsets " + fmt(dd, 4) +
+                        " m apart (tolerance " + fmt(d.offset_m, 4) + " m)");
+    }
+    for (const char* k : {"shifted", "not_enough_data", "missing"})
+      if (gc.at(k) != nc.at(k))
+        diffs.push_back(std::string("check ") + k + ": golden " + gc.at(k).dump() + ", now " + nc.at(k).dump());
+    count("check measured voxels", gc.at("measured_voxels").get<double>(), nc.at("measured_voxels").get<double>());
+    if (gc.contains("accuracy") && std::abs(gc.at("accuracy").get<double>() - nc.value("accuracy", -1.0)) > 1e-9)
+      diffs.push_back("check accuracy: golden " + fmt(gc.at("accuracy").get<double>(), 3) + ", now " +
+                      (nc.contains("accuracy") ? fmt(nc.at("accuracy").get<double>(), 3) : std::string("none")));
+  }
   return diffs;
 }
 

@@ -6,7 +6,9 @@
 // not fed (the replayed localization and planner make their own); GROUND_TRUTH_POSE is read by
 // the replay only, for the evaluation (never by the localization or the planner). The outputs
 // (trajectory, SP choices, map statistics) are compared with the golden ones within the
-// dataset's tolerances; every difference is a readable line.
+// dataset's tolerances; every difference is a readable line. With the mission's terrestrial
+// scans in the dataset, the installation check (ess-check's computeCheck) runs on them placed at
+// the replayed localization's poses, and its verdicts per object are golden outputs too.
 
 #include "ess/common/json.hpp"
 
@@ -23,11 +25,15 @@ struct Dataset {
   std::string nodes_params;    ///< the processes' parameters (@include of params/deploy/... plus the dataset's)
   std::string ess_params;      ///< the mission's ([pk], [nbs], [offline])
   std::string golden;          ///< the golden outputs (golden.json)
+  std::string scans;           ///< the mission's terrestrial scans (a directory; "" none: no check)
+  std::string truth;           ///< the disturbed world or ground_truth.csv the hall was (evaluation only; "" none)
+  std::string check_params;    ///< the installation check's parameters (params/check.ini)
   double pose_m = 0.05;        ///< tolerance of the trajectory's positions (and the ATE)
   double yaw_deg = 1.0;        ///< of its headings
   double sp_m = 0.05;          ///< of the SPs' positions
   double count_fraction = 0.02;///< of counts (poses, map points, model voxels)
   double trajectory_step_s = 1.0;  ///< the golden trajectory keeps one pose per this much time
+  double offset_m = 0.005;     ///< of the check's estimated object offsets
 };
 /// Reads DIR/dataset.ini; throws ess::ParseError naming the file and line.
 Dataset readDataset(const std::string& dir);
@@ -37,6 +43,7 @@ std::string printDataset(const std::string& dir);
 struct ReplayOptions {
   std::string nodes_params;    ///< instead of the dataset's ("" keeps it)
   std::string ess_params;      ///< instead of the dataset's
+  std::string check_params;    ///< instead of the dataset's
 };
 /// Replays the dataset; the outputs as JSON ("format": "ess-replay 1").
 Json runReplay(const Dataset& d, const ReplayOptions& opt = {});
