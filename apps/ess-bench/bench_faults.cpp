@@ -55,6 +55,8 @@ Try fly(const std::string& src, const std::string& bin, const std::string& dir, 
                                        ",prior=" + cell + ",markers=" + src + "/params/markers/cell.ini"};
   if (!faults.empty()) args.push_back("--fault=" + faults);
   const auto t0 = Clock::now();
+  // Nothing buffered goes with the child (it would print it again at its freopen or exit).
+  std::fflush(nullptr);
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("faults: fork failed");
   if (pid == 0) {

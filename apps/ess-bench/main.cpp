@@ -153,6 +153,8 @@ const std::map<std::string, Bench>& registry() {
 ess::Json runIsolated(const std::string& name, const Bench& b, const Context& ctx) {
   int fds[2];
   if (pipe(fds) != 0) throw std::runtime_error("pipe failed");
+  // Nothing buffered goes with the child (it would print it again at its freopen or exit).
+  std::fflush(nullptr);
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork failed");
   if (pid == 0) {
