@@ -229,34 +229,27 @@ TEST(MissionCoreState, ACoreRestoredMidMissionFliesTheSameMission) {
   std::vector<Action> actions;
   int goals = 0, restores = 0;
   std::size_t max_bytes = 0;
+  // A respawn: a new core from the prior, then the state saved by the old one.
+  const auto respawn = [&] {
+    const std::string bytes = core->saveState();
+    max_bytes = std::max(max_bytes, bytes.size());
+    core = std::make_unique<MissionCore>(w.prior, w.start_xy, cfg);
+    core->restoreState(bytes);
+    ++restores;
+  };
   for (int step = 0; step < 1000; ++step) {
-    if (step % 2 == 1) {
-      // A respawn: a new core from the prior, then the state saved by the old one.
-      const std::string bytes = core->saveState();
-      max_bytes = std::max(max_bytes, bytes.size());
-      core = std::make_unique<MissionCore>(w.prior, w.start_xy, cfg);
-      core->restoreState(bytes);
-      ++restores;
-    }
+    if (step % 2 == 1) respawn();
     const Action act = core->next();
     actions.push_back(act);
     if (act.kind == Action::Kind::Done) break;
     if (act.kind == Action::Kind::ScanHere) {
-      if (step % 4 == 0) {  // the scan outstanding when it is saved
-        const std::string bytes = core->saveState();
-        core = std::make_unique<MissionCore>(w.prior, w.start_xy, cfg);
-        core->restoreState(bytes);
-        ++restores;
-      }
+      if (step % 4 == 0) respawn();  // the scan outstanding when it is saved
       robot_b.scan(act, *core);
       continue;
     }
     if (fail(++goals)) {
       const Eigen::Vector2d stuck = act.path.xy[act.path.xy.size() / 2];
-      const std::string bytes = core->saveState();  // the goal outstanding
-      core = std::make_unique<MissionCore>(w.prior, w.start_xy, cfg);
-      core->restoreState(bytes);
-      ++restores;
+      respawn();  // the goal outstanding
       core->onGoalFailed("blocked by a pallet", stuck);
       continue;
     }
