@@ -163,6 +163,8 @@ TEST(ReplayTest, TrimKeepsTheChannelsAskedAndEveryNthLidarScan) {
 
 // Ground truth is for evaluation only: with GROUND_TRUTH_POSE moved 5 m, the replay's trajectory
 // and SPs stay what they were; only the evaluation (the ATE) sees it.
+// GROUND_TRUTH_POSE moved 5 m: the localization, the planner and the check give the same outputs;
+// only the evaluation (the ATE) sees it.
 TEST(ReplayTest, TheEstimatesAndDecisionsNeverReadTheGroundTruth) {
   test::TempDir t;
   const auto d = replay::readDataset(kSrc + "/datasets/replay/cell");
@@ -185,6 +187,11 @@ TEST(ReplayTest, TheEstimatesAndDecisionsNeverReadTheGroundTruth) {
   EXPECT_EQ(a.at("slam").at("trajectory"), b.at("slam").at("trajectory"));
   EXPECT_EQ(a.at("planner").at("sps"), b.at("planner").at("sps"));
   EXPECT_EQ(a.at("planner").at("model"), b.at("planner").at("model"));
+  // The check places the scans at the replayed estimate, never at the truth: the same verdicts,
+  // offsets and scan placements.
+  ASSERT_TRUE(a.contains("check"));
+  EXPECT_EQ(a.at("check").at("objects"), b.at("check").at("objects"));
+  EXPECT_EQ(a.at("check").at("scans"), b.at("check").at("scans"));
   EXPECT_LT(a.at("slam").at("ate_xy_rmse_m").get<double>(), 0.1);
   EXPECT_GT(b.at("slam").at("ate_xy_rmse_m").get<double>(), 4.9);
 }

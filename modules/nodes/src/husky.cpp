@@ -140,10 +140,12 @@ bool HuskySim::saveState(bool durable) {
 // simulated time on (also after a respawn: placed again at the first tick).
 void HuskySim::placeObstacles(std::int64_t utime) {
   if (!bus_.faults()) return;
-  const auto obstacles = bus_.faults()->config().obstacles();
-  obstacle_placed_.resize(obstacles.size(), false);
-  for (std::size_t k = 0; k < obstacles.size(); ++k) {
-    const auto& o = obstacles[k];
+  if (!obstacles_) {  // parsed once (this runs every tick)
+    obstacles_ = bus_.faults()->config().obstacles();
+    obstacle_placed_.assign(obstacles_->size(), false);
+  }
+  for (std::size_t k = 0; k < obstacles_->size(); ++k) {
+    const auto& o = (*obstacles_)[k];
     if (obstacle_placed_[k] || static_cast<double>(utime) * 1e-6 < o.start_s) continue;
     obstacle_placed_[k] = true;
     const double h = 0.5 * o.size_m;

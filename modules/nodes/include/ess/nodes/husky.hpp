@@ -11,6 +11,7 @@
 #include "ess/nodes/diff_drive.hpp"
 
 #include <map>
+#include <optional>
 #include <memory>
 
 namespace ess::nodes {
@@ -66,7 +67,8 @@ class HuskySim {
   bool was_collided_ = false, resumed_ = false;
   std::size_t collisions_ = 0;
   std::int64_t resume_utime_ = 0, state_utime_ = 0, last_save_wall_us_ = 0, last_save_utime_ = 0;
-  std::vector<bool> obstacle_placed_;  ///< the fault "block": each obstacle once its time has come
+  std::optional<std::vector<FaultConfig::Obstacle>> obstacles_;  ///< the fault "block" ([faults] block)
+  std::vector<bool> obstacle_placed_;  ///< each obstacle placed once its time has come
   void placeObstacles(std::int64_t utime);
 };
 

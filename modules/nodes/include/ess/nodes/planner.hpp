@@ -106,7 +106,7 @@ class PlannerNode {
   const mission::MissionCore& core() const { return core_; }
   const std::vector<PlannerSp>& sps() const { return sps_; }
   const PlannerCounters& counters() const { return n_; }
-  /// The replies sent, in order (repeats included).
+  /// The replies sent, in order (repeats included); after a resume, from the last one sent before.
   const std::vector<ess_msgs::next_sp_reply_t>& replies() const { return replies_; }
   /// Steady-clock seconds of every next() (the decisions).
   const std::vector<double>& decisionTimes() const { return decisions_; }
