@@ -33,6 +33,9 @@ int sweepMain(int argc, char** argv) {
                                    }, jobs);
   std::printf("sweep: %zu runs (%zu now, %zu done before); %s, %s\n", s.runs, s.done, s.skipped, s.csv.c_str(),
               s.markdown.c_str());
+  for (const auto& [world, w] : s.wall_by_world)
+    std::printf("sweep: %s: %d missions, %.1f s of wall time, %.1f s each on average\n", world.c_str(), w.second, w.first,
+                w.first / w.second);
   return 0;
 }
 

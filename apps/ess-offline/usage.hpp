@@ -26,7 +26,8 @@ part with nbs_division, Sec. 3.4.7), or the frontier baseline's goal. Writes RUN
                       (docs/scan-format.md); scan_NN.truth: the true pose and labels (evaluation)
   sps.csv             the scanning positions in order, phase, path length, gain, decision time,
                       model part (-1: no division)
-  metrics.csv         S and S_M (eq. 3.7, 3.8) of both scanners' models after every scan
+  metrics.csv         S and S_M (eq. 3.7, 3.8) of both scanners' models after every scan, and
+                      S_M terrestrial's terms H_o, M_f, G_o
   dynamic.bt, static.bt, terrestrial.bt   the models (OctoMap)
   mission_path.png    path and SPs over the 2D projection; coverage.png: S, S_M per scan
   summary.json        nbs.num_scans, nbs.path_length_m, coverage.S_M_terrestrial,

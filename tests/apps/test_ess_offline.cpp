@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <set>
 #include <thread>
@@ -84,6 +85,14 @@ TEST(EssOffline, MissionOnTheCellWorldWritesEverything) {
   const auto m = csv(out + "/metrics.csv");
   ASSERT_EQ(m.size(), 9u);
   for (std::size_t k = 2; k < m.size(); ++k) EXPECT_GE(std::stod(m[k][2]) + 1e-9, std::stod(m[k - 1][2])) << k;
+  // The terms of S_M terrestrial (eq. 3.8) are written beside it: (H_o - M_f) / G_o.
+  ASSERT_EQ(m[0].size(), 10u);
+  EXPECT_EQ(m[0][7], "H_o_terrestrial");
+  for (std::size_t k = 1; k < m.size(); ++k) {
+    const double H_o = std::stod(m[k][7]), M_f = std::stod(m[k][8]), G_o = std::stod(m[k][9]);
+    EXPECT_GT(G_o, H_o) << k;
+    EXPECT_NEAR(std::stod(m[k][2]), (H_o - M_f) / G_o, 1e-6) << k;
+  }
   // A saved scan: the grid in the scanner frame with the ESTIMATED pose (the default pose-error
   // model: x-y sigma 3 cm, yaw 0.5 deg), the exact pose only in its truth file.
   const auto scan = ess::io::readScan(out + "/scans/scan_01.pcd");
@@ -254,6 +263,79 @@ TEST(EssOfflineSweep, RunsResumesAndSummarizes) {
   fs::remove(out + "/cell_small_comb0_h1.0_s3_pk/summary.json");
   const auto c = runTool("ess-offline", "sweep " + matrix + " --out " + out, t);
   EXPECT_NE(c.out.find("2 runs (1 now, 1 done before)"), std::string::npos) << c.out;
+}
+
+// Issue #18 item 5: summary.md compares the settings' influence with Fig. 4.11 (the final S_M per
+// sensor height and per model disturbance, their spread) and the 3D prior with the 2D one
+// (Fig. 4.12), from the runs' own summary.json.
+TEST(EssOfflineSweep, TheSummaryComparesTheHeightAndTheDisturbanceWithFig411) {
+  TempDir t;
+  const std::string base = params(t, {{"terrestrial_res_deg", "2.0"}}, "base.ini");
+  const std::string matrix = t / "m.ini";
+  ess::test::writeText(matrix, "[sweep]\nparams = " + base + "\nworlds = " + src("datasets/worlds/cell") +
+                                   "\ndisturbances = small big\nang_combs = 0\nsensor_heights_m = 0.8 1.0\nseeds = 1\n"
+                                   "variants = p_2d p_3d\ntotal_scans = 2\nsave_scans = false\nterrestrial_res_deg = 2.0\n"
+                                   "[variant.p_2d]\nstrategy = ess_pk\npk_sps = 2\nvisibility = 2d\n"
+                                   "[variant.p_3d]\nstrategy = ess_pk\npk_sps = 2\nvisibility = 3d_forward\n");
+  const std::string out = t / "sweep";
+  const auto a = runTool("ess-offline", "sweep " + matrix + " --out " + out + " --jobs 2", t);
+  ASSERT_EQ(a.status, 0) << a.err;
+  EXPECT_NE(a.out.find("sweep: cell: 8 missions"), std::string::npos) << a.out;
+  // The expected table, from each run's summary.json.
+  std::map<std::string, double> sm;  // run id -> final S_M terrestrial
+  for (const auto& e : fs::directory_iterator(out))
+    if (fs::is_regular_file(e.path() / "summary.json"))
+      sm[e.path().filename().string()] =
+          ess::Json::parse(ess::io::readFile((e.path() / "summary.json").string())).at("coverage.S_M_terrestrial").get<double>();
+  ASSERT_EQ(sm.size(), 8u);
+  auto mean = [&](const std::string& variant, const std::string& part) {
+    double s = 0;
+    int n = 0;
+    for (const auto& [id, v] : sm)
+      if (id.size() > variant.size() && id.compare(id.size() - variant.size(), variant.size(), variant) == 0 &&
+          id.find(part) != std::string::npos)
+        s += v, ++n;
+    EXPECT_EQ(n, 2) << variant << " " << part;
+    return s / n;
+  };
+  auto f3 = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.3f", v);
+    return std::string(b);
+  };
+  const std::string md = ess::io::readFile(out + "/summary.md");
+  EXPECT_NE(md.find("## The sensor height and the model disturbance (Fig. 4.11)"), std::string::npos) << md;
+  double worst_h = 0, worst_d = 0;
+  for (const std::string v : {"p_2d", "p_3d"}) {
+    const double h08 = mean(v, "_h0.8_"), h10 = mean(v, "_h1.0_"), sm_small = mean(v, "_small_"), sm_big = mean(v, "_big_");
+    const std::string row_h = "| " + v + " | " + f3(h08) + " | " + f3(h10) + " | " + f3(std::abs(h08 - h10)) + " |";
+    const std::string row_d = "| " + v + " | " + f3(sm_small) + " | " + f3(sm_big) + " | " + f3(std::abs(sm_small - sm_big)) + " |";
+    EXPECT_NE(md.find(row_h), std::string::npos) << row_h << "\n" << md;
+    EXPECT_NE(md.find(row_d), std::string::npos) << row_d << "\n" << md;
+    worst_h = std::max(worst_h, std::abs(h08 - h10));
+    worst_d = std::max(worst_d, std::abs(sm_small - sm_big));
+  }
+  EXPECT_NE(md.find("- The sensor height: the largest spread is " + f3(worst_h)), std::string::npos) << md;
+  EXPECT_NE(md.find(worst_h <= 0.05 ? "almost the same, as in Fig. 4.11" : "not almost the same, unlike Fig. 4.11"),
+            std::string::npos) << md;
+  EXPECT_NE(md.find("- The model disturbance: the largest spread is " + f3(worst_d)), std::string::npos) << md;
+  int higher = 0;
+  for (const auto& [id, v] : sm)
+    if (id.find("_p_3d") != std::string::npos) {
+      std::string twin = id;
+      twin.replace(twin.find("_p_3d"), 5, "_p_2d");
+      ASSERT_TRUE(sm.count(twin)) << twin;
+      higher += v > sm.at(twin);
+    }
+  EXPECT_NE(md.find("ends higher than its `_2d` twin in " + std::to_string(higher) + " of 4 runs"), std::string::npos) << md;
+  // The runs table gives S_M's terms after the last scan, from the run's metrics.csv.
+  const std::string id = "cell_big_comb0_h0.8_s1_p_3d";
+  const auto m = csv(out + "/" + id + "/metrics.csv");
+  ASSERT_EQ(m.size(), 3u);
+  const double G_o = std::stod(m[2][9]);
+  const std::string row = "| " + id + " | 2 | " + f3(sm.at(id)) + " | " + f3(std::stod(m[2][7]) / G_o) + " | " +
+                          f3(std::stod(m[2][8]) / G_o) + " | ";
+  EXPECT_NE(md.find(row), std::string::npos) << row << "\n" << md;
 }
 
 // Issue #18 item 4: the same small matrix serially, with --jobs 2 and through GNU parallel (local,

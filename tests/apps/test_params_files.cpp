@@ -5,12 +5,14 @@
 #include "ess/io/fs.hpp"
 #include "ess/nodes/app.hpp"
 #include "ess/pipeline/ess_params.hpp"
+#include "ess/pipeline/sweep.hpp"
 #include "../test_util.hpp"
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -203,5 +205,29 @@ TEST(ParamsFiles, TheDeployedMissionIsEssIniWithTheExactPkVisibility) {
     const auto l = runTool("ess-launch", src(deploy) + " --dry-run --run-dir " + (t / "run"), t);
     ASSERT_EQ(l.status, 0) << l.err;
     EXPECT_NE(l.out.find("--mission-params " + src("params/deploy/mission_ess.ini")), std::string::npos) << deploy << "\n" << l.out;
+  }
+}
+
+// Every experiment matrix (a file with a [sweep] section) under params/experiments/ expands (its worlds, variants and keys are
+// valid), and the Sec. 4.2.2 slices are parts of the whole matrix: each of their runs is a run of
+// sec_4_2_2.ini with the same id.
+TEST(ParamsFiles, EveryExperimentMatrixExpandsAndTheSlicesArePartsOfTheirMatrix) {
+  std::map<std::string, std::vector<ess::pipeline::SweepRun>> runs;
+  for (const auto& e : fs::directory_iterator(std::string(ESS_SOURCE_DIR) + "/params/experiments")) {
+    // The experiment matrices; the other files there are a tool's parameters (naex_nine.ini).
+    if (e.path().extension() != ".ini" || ess::io::readFile(e.path().string()).find("[sweep]") == std::string::npos)
+      continue;
+    ASSERT_NO_THROW(runs[e.path().stem().string()] = ess::pipeline::expandSweep(e.path().string())) << e.path();
+    EXPECT_FALSE(runs[e.path().stem().string()].empty()) << e.path();
+  }
+  ASSERT_TRUE(runs.count("sec_4_2_2"));
+  EXPECT_EQ(runs["sec_4_2_2"].size(), 1080u);
+  std::set<std::string> whole;
+  for (const auto& r : runs["sec_4_2_2"]) whole.insert(r.id);
+  const std::map<std::string, std::size_t> slices = {{"sec_4_2_2_slice", 6}, {"sec_4_2_2_cell", 60}, {"sec_4_2_2_factory", 10}};
+  for (const auto& [name, n] : slices) {
+    ASSERT_TRUE(runs.count(name)) << name;
+    EXPECT_EQ(runs[name].size(), n) << name;
+    for (const auto& r : runs[name]) EXPECT_TRUE(whole.count(r.id)) << name << ": " << r.id;
   }
 }

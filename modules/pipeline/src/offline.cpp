@@ -75,7 +75,8 @@ std::string saveScan(const std::string& run_dir, const OfflineRobot::SpScans& s)
 void writeCsvs(const std::string& run_dir, const std::vector<ScanRecord>& scans) {
   std::vector<io::SpsRow> sps;
   std::ostringstream met;
-  met << "scan,S_terrestrial,S_M_terrestrial,S_lidar,S_M_lidar,terrestrial_points,lidar_points\n";
+  met << "scan,S_terrestrial,S_M_terrestrial,S_lidar,S_M_lidar,terrestrial_points,lidar_points,H_o_terrestrial,"
+         "M_f_terrestrial,G_o\n";
   char buf[512];
   for (const auto& r : scans) {
     io::SpsRow row;
@@ -88,8 +89,10 @@ void writeCsvs(const std::string& run_dir, const std::vector<ScanRecord>& scans)
     row.scan_file = r.scan_file;
     row.part = r.part;
     sps.push_back(row);
-    std::snprintf(buf, sizeof buf, "%d,%.6f,%.6f,%.6f,%.6f,%zu,%zu\n", r.index, r.S_terrestrial, r.SM_terrestrial,
-                  r.S_lidar, r.SM_lidar, r.terrestrial_points, r.lidar_points);
+    std::snprintf(buf, sizeof buf, "%d,%.6f,%.6f,%.6f,%.6f,%zu,%zu,%llu,%llu,%llu\n", r.index, r.S_terrestrial,
+                  r.SM_terrestrial, r.S_lidar, r.SM_lidar, r.terrestrial_points, r.lidar_points,
+                  static_cast<unsigned long long>(r.H_o_terrestrial), static_cast<unsigned long long>(r.M_f_terrestrial),
+                  static_cast<unsigned long long>(r.G_o));
     met << buf;
   }
   io::writeSpsCsv(run_dir + "/sps.csv", sps);

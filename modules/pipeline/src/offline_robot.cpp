@@ -228,6 +228,9 @@ OfflineRobot::SpScans OfflineRobot::scan(const mission::Action& at, mission::Mis
   r.SM_terrestrial = nbs::similaritySM(ct);
   r.S_lidar = nbs::similarityS(cl);
   r.SM_lidar = nbs::similaritySM(cl);
+  r.H_o_terrestrial = ct.H_o;
+  r.M_f_terrestrial = ct.M_f;
+  r.G_o = ct.G_o;
   return s;
 }
 

@@ -268,7 +268,7 @@ bool runSweepRun(const std::string& matrix, const std::string& out, const std::s
       runOne(M, r, out);
       return true;
     }
-  throw UsageError("sweep: no run '" + id + "' in " + matrix + " (see --list)");
+  throw UsageError("sweep: no run '" + id + "' in " + matrix + " (--write-tasks lists the runs)");
 }
 
 SweepSummary mergeSweep(const std::string& matrix, const std::string& out) {
@@ -405,6 +405,108 @@ SweepSummary runSweep(const std::string& matrix, const std::string& out,
 
 namespace {
 
+// Fig. 4.11 (Sec. 4.2.2): how far the final S_M (terrestrial) of each variant moves with the sensor
+// height and with the model disturbance, each averaged over the other settings; and Fig. 4.12's
+// middle row, the 3D prior against the 2D one on the same settings. The thesis found the settings'
+// influence "almost the same"; here that is a spread of at most kAlmostSameSm.
+constexpr double kAlmostSameSm = 0.05;
+
+std::string settingsInfluence(const std::vector<SweepRun>& runs, const std::vector<double>& final_sm) {
+  std::vector<std::string> variants;  // in the matrix's order
+  for (const auto& r : runs)
+    if (std::find(variants.begin(), variants.end(), r.variant) == variants.end()) variants.push_back(r.variant);
+  std::ostringstream md;
+  md << "\n## The sensor height and the model disturbance (Fig. 4.11)\n\n"
+     << "The thesis (Sec. 4.2.2): the similarity score \"is almost the same for both sensor z coordinate values and all "
+        "three model versions\". Here: the final S_M (terrestrial) of each variant for each value of the setting, mean "
+        "over the runs with that value; the spread is the largest minus the smallest, and \"almost the same\" is a "
+        "spread of at most "
+     << fmt(kAlmostSameSm, 2) << ".\n\n";
+  struct Setting {
+    const char* name;
+    std::function<std::string(const SweepRun&)> value;
+  };
+  const Setting settings[] = {
+      {"sensor height", [](const SweepRun& r) { return fmt(r.sensor_height_m, 1) + " m"; }},
+      {"model disturbance", [](const SweepRun& r) { return r.disturbance; }},
+  };
+  for (const auto& st : settings) {
+    std::vector<std::string> values;  // in the matrix's order
+    for (const auto& r : runs)
+      if (std::find(values.begin(), values.end(), st.value(r)) == values.end()) values.push_back(st.value(r));
+    if (values.size() < 2) {
+      md << "- " << st.name << ": one value only (" << (values.empty() ? std::string("none") : values[0])
+         << "), not compared.\n\n";
+      continue;
+    }
+    md << "| variant |";
+    for (const auto& v : values) md << " " << st.name << " " << v << " |";
+    md << " spread |\n|---|";
+    for (std::size_t i = 0; i <= values.size(); ++i) md << "---|";
+    md << "\n";
+    double worst = -1, spread_sum = 0;
+    int compared = 0;
+    std::string worst_variant;
+    for (const auto& var : variants) {
+      md << "| " << var << " |";
+      double lo = 1e9, hi = -1e9;
+      int present = 0;
+      for (const auto& v : values) {
+        double sum = 0;
+        int n = 0;
+        for (std::size_t i = 0; i < runs.size(); ++i)
+          if (runs[i].variant == var && st.value(runs[i]) == v) sum += final_sm[i], ++n;
+        if (!n) {
+          md << " - |";
+          continue;
+        }
+        const double m = sum / n;
+        md << " " << fmt(m) << " |";
+        lo = std::min(lo, m);
+        hi = std::max(hi, m);
+        ++present;
+      }
+      if (present < 2) {
+        md << " - |\n";
+        continue;
+      }
+      const double spread = hi - lo;
+      md << " " << fmt(spread) << " |\n";
+      spread_sum += spread;
+      ++compared;
+      if (spread > worst) worst = spread, worst_variant = var;
+    }
+    if (!compared) continue;
+    const bool same = worst <= kAlmostSameSm;
+    md << "\n- The " << st.name << ": the largest spread is " << fmt(worst) << " (`" << worst_variant
+       << "`), the mean spread " << fmt(spread_sum / compared) << " over " << compared << (compared == 1 ? " variant: " : " variants: ")
+       << (same ? "almost the same, as in Fig. 4.11" : "not almost the same, unlike Fig. 4.11") << ".\n\n";
+  }
+  // Fig. 4.12, middle row: each X_3d against X_2d on the same world, disturbance, comb, height, seed.
+  int pairs = 0, higher = 0;
+  double diff = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const std::string& v = runs[i].variant;
+    if (v.size() < 3 || v.compare(v.size() - 3, 3, "_3d") != 0) continue;
+    const std::string v2 = v.substr(0, v.size() - 3) + "_2d";
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      const auto &a = runs[i], &b = runs[k];
+      if (b.variant != v2 || b.world != a.world || b.disturbance != a.disturbance || b.ang_comb != a.ang_comb ||
+          b.sensor_height_m != a.sensor_height_m || b.seed != a.seed)
+        continue;
+      ++pairs;
+      higher += final_sm[i] > final_sm[k];
+      diff += final_sm[i] - final_sm[k];
+    }
+  }
+  if (pairs)
+    md << "- The prior's dimensionality (Fig. 4.12, middle row; the thesis: the 3D prior's scores \"are higher in most "
+          "cases\"): the `_3d` variant ends higher than its `_2d` twin in "
+       << higher << " of " << pairs << " runs on the same settings, by " << fmt(diff / pairs, 4) << " on average: "
+       << (2 * higher > pairs ? "as in the thesis" : "unlike the thesis") << ".\n";
+  return md.str();
+}
+
 SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::string& out, SweepSummary S) {
   const auto& runs = M.runs;
   // One CSV of every scan of every run.
@@ -415,8 +517,10 @@ SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::st
   std::map<std::pair<std::string, int>, std::vector<std::vector<std::pair<double, double>>>> timed;
   // Mean S_M terrestrial per (variant, comb) and scan; final values per run.
   std::map<std::pair<std::string, int>, std::vector<std::pair<double, int>>> curves;
+  std::vector<double> final_sm;    // per run, in the matrix's order: the last scan's S_M terrestrial
   std::ostringstream runs_table;
-  runs_table << "| run | scans | S_M terrestrial | S_M LiDAR | path (m) |\n|---|---|---|---|---|\n";
+  runs_table << "| run | scans | S_M terrestrial | H_o / G_o | M_f / G_o | S_M LiDAR | path (m) |\n"
+                "|---|---|---|---|---|---|---|\n";
   for (const auto& r : runs) {
     const std::string dir = out + "/" + r.id;
     const auto m = io::readCsvFile(dir + "/metrics.csv");
@@ -441,8 +545,21 @@ SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::st
       curve[i - 1].second += 1;
     }
     const auto j = Json::parse(io::readFile(dir + "/summary.json"));
+    final_sm.push_back(jsonNumber(j, "coverage.S_M_terrestrial"));
+    if (const Json* w = jsonFind(j, "profile.total_s")) {
+      S.mission_wall_s += w->get<double>();
+      auto& by = S.wall_by_world[fs::path(r.world).filename().string()];
+      by.first += w->get<double>();
+      by.second += 1;
+    }
+    // S_M's terms after the last scan (metrics.csv of this version: H_o, M_f, G_o in columns 7-9).
+    std::string ho = "-", mf = "-";
+    if (m.size() > 1 && m.back().size() >= 10 && std::stod(m.back()[9]) > 0) {
+      ho = fmt(std::stod(m.back()[7]) / std::stod(m.back()[9]));
+      mf = fmt(std::stod(m.back()[8]) / std::stod(m.back()[9]));
+    }
     runs_table << "| " << r.id << " | " << j.at("nbs.num_scans").get<double>() << " | "
-               << fmt(jsonNumber(j, "coverage.S_M_terrestrial")) << " | "
+               << fmt(jsonNumber(j, "coverage.S_M_terrestrial")) << " | " << ho << " | " << mf << " | "
                << fmt(jsonNumber(j, "coverage.S_M_lidar")) << " | "
                << fmt(j.at("nbs.path_length_m").get<double>(), 1) << " |\n";
   }
@@ -582,6 +699,7 @@ SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::st
   }
   for (const auto& [T, b] : best_at)
     if (!b.first.empty()) md << "- After " << fmt(T / 3600.0, 1) << " h of mission time the highest mean S_M is `" << b.first << "`: " << fmt(b.second) << ".\n";
+  md << settingsInfluence(runs, final_sm);
   md << "\n## Runs\n\n" << runs_table.str();
   S.markdown = out + "/summary.md";
   io::writeFileAtomic(S.markdown, md.str());

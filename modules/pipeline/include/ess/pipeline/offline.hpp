@@ -14,6 +14,7 @@
 
 #include <functional>
 #include <string>
+#include <cstdint>
 #include <vector>
 
 namespace ess::pipeline {
@@ -74,6 +75,9 @@ struct ScanRecord {
   double decision_s = 0;      ///< time of the decision that chose this position (NBS/frontier)
   std::size_t terrestrial_points = 0, lidar_points = 0;
   double S_terrestrial = 0, SM_terrestrial = 0, S_lidar = 0, SM_lidar = 0;
+  /// The terms of S_M terrestrial (eq. 3.8, (H_o - M_f) / G_o): truth-occupied voxels measured
+  /// occupied, truth-free voxels measured occupied, truth-occupied voxels.
+  std::uint64_t H_o_terrestrial = 0, M_f_terrestrial = 0, G_o = 0;
   std::string scan_file;      ///< relative to the run directory
   int part = -1;              ///< NBS model part the SP was chosen in (nbs_division), -1 none
 };

@@ -3,6 +3,7 @@
 // CSV of per-scan metrics, the plots of Fig. 4.11-4.13 and a Markdown summary.
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,11 @@ struct SweepRun {
 struct SweepSummary {
   std::size_t runs = 0, skipped = 0, done = 0;
   std::string csv, markdown;  ///< paths written
+  /// The missions' wall time (each run's profile.total_s), in all and per world directory name
+  /// (seconds, runs): what a projection of a whole matrix from a slice starts from. Not in
+  /// summary.md, which is the same whatever the engine.
+  double mission_wall_s = 0;
+  std::map<std::string, std::pair<double, int>> wall_by_world;
 };
 
 /// Expands the matrix of `matrix_ini` ([sweep] lists worlds, disturbances, ang_combs,
