@@ -227,14 +227,22 @@ TEST(EssOffline, BadInputIsAClearError) {
   EXPECT_NE(d.err.find("comb.ini:3: unknown key 'ang_comb' in [offline]"), std::string::npos) << d.err;
 }
 
+// A sweep matrix on the cell world over params/ess.ini at a coarse terrestrial resolution
+// `res_deg`: `sweep_keys` are the [sweep] lines after params and worlds, `variants` the
+// [variant.*] sections.
+std::string cellMatrix(const TempDir& t, const std::string& res_deg, const std::string& sweep_keys,
+                       const std::string& variants) {
+  const std::string base = params(t, {{"terrestrial_res_deg", res_deg}}, "base.ini");
+  const std::string matrix = t / "m.ini";
+  ess::test::writeText(matrix, "[sweep]\nparams = " + base + "\nworlds = " + src("datasets/worlds/cell") + "\n" +
+                                   sweep_keys + "save_scans = false\nterrestrial_res_deg = " + res_deg + "\n" + variants);
+  return matrix;
+}
+
 TEST(EssOfflineSweep, RunsResumesAndSummarizes) {
   TempDir t;
-  const std::string base = params(t, {{"terrestrial_res_deg", "1.0"}}, "base.ini");
-  const std::string matrix = t / "m.ini";
-  ess::test::writeText(matrix, "[sweep]\nparams = " + base + "\nworlds = " + src("datasets/worlds/cell") +
-                                   "\ndisturbances = small\nang_combs = 0\nseeds = 3\nvariants = nopk pk\n"
-                                   "total_scans = 3\nsave_scans = false\nterrestrial_res_deg = 1.0\n"
-                                   "[variant.nopk]\nstrategy = ess_nopk\n[variant.pk]\nstrategy = ess_pk\npk_sps = 2\n");
+  const std::string matrix = cellMatrix(t, "1.0", "disturbances = small\nang_combs = 0\nseeds = 3\nvariants = nopk pk\ntotal_scans = 3\n",
+                                        "[variant.nopk]\nstrategy = ess_nopk\n[variant.pk]\nstrategy = ess_pk\npk_sps = 2\n");
   const std::string out = t / "sweep";
   const auto a = runTool("ess-offline", "sweep " + matrix + " --out " + out, t);
   ASSERT_EQ(a.status, 0) << a.err;
@@ -270,13 +278,10 @@ TEST(EssOfflineSweep, RunsResumesAndSummarizes) {
 // (Fig. 4.12), from the runs' own summary.json.
 TEST(EssOfflineSweep, TheSummaryComparesTheHeightAndTheDisturbanceWithFig411) {
   TempDir t;
-  const std::string base = params(t, {{"terrestrial_res_deg", "2.0"}}, "base.ini");
-  const std::string matrix = t / "m.ini";
-  ess::test::writeText(matrix, "[sweep]\nparams = " + base + "\nworlds = " + src("datasets/worlds/cell") +
-                                   "\ndisturbances = small big\nang_combs = 0\nsensor_heights_m = 0.8 1.0\nseeds = 1\n"
-                                   "variants = p_2d p_3d\ntotal_scans = 2\nsave_scans = false\nterrestrial_res_deg = 2.0\n"
-                                   "[variant.p_2d]\nstrategy = ess_pk\npk_sps = 2\nvisibility = 2d\n"
-                                   "[variant.p_3d]\nstrategy = ess_pk\npk_sps = 2\nvisibility = 3d_forward\n");
+  const std::string matrix =
+      cellMatrix(t, "2.0", "disturbances = small big\nang_combs = 0\nsensor_heights_m = 0.8 1.0\nseeds = 1\nvariants = p_2d p_3d\ntotal_scans = 2\n",
+                 "[variant.p_2d]\nstrategy = ess_pk\npk_sps = 2\nvisibility = 2d\n"
+                 "[variant.p_3d]\nstrategy = ess_pk\npk_sps = 2\nvisibility = 3d_forward\n");
   const std::string out = t / "sweep";
   const auto a = runTool("ess-offline", "sweep " + matrix + " --out " + out + " --jobs 2", t);
   ASSERT_EQ(a.status, 0) << a.err;
@@ -343,12 +348,9 @@ TEST(EssOfflineSweep, TheSummaryComparesTheHeightAndTheDisturbanceWithFig411) {
 // plots and summary.md.
 TEST(EssOfflineSweep, SerialJobsAndGnuParallelGiveTheSameResults) {
   TempDir t;
-  const std::string base = params(t, {{"terrestrial_res_deg", "2.0"}}, "base.ini");
-  const std::string matrix = t / "m.ini";
-  ess::test::writeText(matrix, "[sweep]\nparams = " + base + "\nworlds = " + src("datasets/worlds/cell") +
-                                   "\ndisturbances = small\nang_combs = 0\nseeds = 1 2\nvariants = nopk frontier\n"
-                                   "total_scans = 2\nsave_scans = false\nterrestrial_res_deg = 2.0\n"
-                                   "[variant.nopk]\nstrategy = ess_nopk\n[variant.frontier]\nstrategy = frontier\n");
+  const std::string matrix =
+      cellMatrix(t, "2.0", "disturbances = small\nang_combs = 0\nseeds = 1 2\nvariants = nopk frontier\ntotal_scans = 2\n",
+                 "[variant.nopk]\nstrategy = ess_nopk\n[variant.frontier]\nstrategy = frontier\n");
   const std::string serial = t / "serial", jobs = t / "jobs", par = t / "par";
   const auto a = runTool("ess-offline", "sweep " + matrix + " --out " + serial, t);
   ASSERT_EQ(a.status, 0) << a.err;
