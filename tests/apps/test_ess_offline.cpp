@@ -154,21 +154,26 @@ TEST(EssOffline, PoseErrorModelDisturbsOnlyTheWrittenPose) {
 }
 
 TEST(EssOffline, PriorKnowledgeExpeditesCoverage) {
-  // Same world, seed and number of scans: ESS with PK covers more after N scans than without.
+  // Same world, seed and number of scans: ESS with PK covers more over the mission than without
+  // and than the frontier baseline: the area under its S_M curve (Fig. 4.13), the sum of S_M
+  // terrestrial after each of the 8 scans, is the largest. (After 5 scans of this small cell the
+  // two ESS variants are within 0.001 of each other, so the final S_M alone would not tell.)
   TempDir t;
   ASSERT_EQ(runTool("ess-world", "disturb " + src("datasets/worlds/cell") + " --preset medium --out " + (t / "truth"), t).status, 0);
-  auto p = params(t, {{"terrestrial_res_deg", "0.5"}, {"total_scans", "5"}, {"pk_sps", "5"}, {"save_scans", "false"}}, "p.ini");
-  double sm[3] = {0, 0, 0};
+  auto p = params(t, {{"terrestrial_res_deg", "0.5"}, {"total_scans", "8"}, {"pk_sps", "5"}, {"save_scans", "false"}}, "p.ini");
+  double area[3] = {0, 0, 0};
   const char* strategies[] = {"ess_pk", "ess_nopk", "frontier"};
   for (int k = 0; k < 3; ++k) {
     const std::string out = t / strategies[k];
     const auto r = runTool("ess-offline", src("datasets/worlds/cell") + " " + (t / "truth") + " --params " + p + " --strategy " +
                                               strategies[k] + " --out " + out, t);
     ASSERT_EQ(r.status, 0) << r.err;
-    sm[k] = ess::Json::parse(ess::io::readFile(out + "/summary.json")).at("coverage.S_M_terrestrial").get<double>();
+    const auto m = csv(out + "/metrics.csv");
+    ASSERT_EQ(m.size(), 9u) << strategies[k];
+    for (std::size_t i = 1; i < m.size(); ++i) area[k] += std::stod(m[i][2]);
   }
-  EXPECT_GT(sm[0], sm[1]) << "PK " << sm[0] << " vs no PK " << sm[1];
-  EXPECT_GT(sm[0], sm[2]) << "ESS with PK " << sm[0] << " vs frontier " << sm[2];
+  EXPECT_GT(area[0], area[1]) << "PK " << area[0] << " vs no PK " << area[1];
+  EXPECT_GT(area[0], area[2]) << "ESS with PK " << area[0] << " vs frontier " << area[2];
 }
 
 TEST(EssOffline, ModelDivisionTakesThePartsOneAfterAnother) {

@@ -67,6 +67,36 @@ TEST(Voxelize, FacesOnVoxelBoundariesBelongToTheVoxelAbove) {
   EXPECT_EQ(occupiedSet(grid, off), expected);
 }
 
+TEST(Voxelize, BoundaryTouchesAreTheVoxelsBelowFacesOnBoundaries) {
+  // The box [0, 0.3]^3 of the previous test: its faces at 0 and 0.3 lie on voxel boundaries, so
+  // the closed voxels in [-1, 3]^3 touch its surface; all but the occupied shell and the inner
+  // voxel (1, 1, 1), which touches nothing, are boundary touches.
+  Aabb b;
+  b.extend(Eigen::Vector3d(-0.5, -0.5, -0.5));
+  b.extend(Eigen::Vector3d(0.95, 0.95, 0.95));
+  VoxelGrid grid(GridGeometry::covering(b, 0.1));
+  const auto off = gridIndexOffset(grid.geometry());
+  const Mesh box = prim::boxMinMax({0, 0, 0}, {0.3, 0.3, 0.3});
+  voxelizeSurface(box, grid, 1);
+  const std::set<Key> shell = occupiedSet(grid, off);
+  EXPECT_EQ(markBoundaryTouches(box, grid, 2), 68u);
+  std::set<Key> expected, marked;
+  for (int i = -1; i <= 3; ++i)
+    for (int j = -1; j <= 3; ++j)
+      for (int k = -1; k <= 3; ++k)
+        if (!shell.count({i, j, k}) && Key(i, j, k) != Key(1, 1, 1)) expected.emplace(i, j, k);
+  for (const auto& v : grid.occupiedVoxels())
+    if (grid.at(v) == 2) marked.emplace(v.x() + off.x(), v.y() + off.y(), v.z() + off.z());
+  EXPECT_EQ(marked, expected);
+  EXPECT_EQ(occupiedSet(grid, off).size(), shell.size() + 68u);  // the shell kept its value
+
+  // Faces off the boundaries touch no voxel only on its boundary.
+  VoxelGrid off_grid(GridGeometry::covering(b, 0.1));
+  const Mesh inner = prim::boxMinMax({0.05, 0.05, 0.05}, {0.25, 0.25, 0.35});
+  voxelizeSurface(inner, off_grid, 1);
+  EXPECT_EQ(markBoundaryTouches(inner, off_grid, 2), 0u);
+}
+
 TEST(Voxelize, TiltedPlaneMatchesAnalyticColumns) {
   // Plane z = 0.37 + 0.43 x (voxel units, res 1) over x in [0.2, 7.3], y in [0.4, 2.6].
   const double c0 = 0.37, slope = 0.43;

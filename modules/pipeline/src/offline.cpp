@@ -49,6 +49,24 @@ raycast::StateGrid voxelized(const world::Scene& scene, const world::GridGeometr
   return raycast::StateGrid::fromVoxelGrid(g, raycast::VoxelState::Free);
 }
 
+// The scoring truth: the surface voxels occupied, and the voxels a face only touches on their
+// boundary (the voxel below a wall lying on a voxel face) unknown, so that S and S_M leave them
+// out: a return from such a face lands on either side by rounding and range noise alone, and
+// without this every return from the hall's east and north walls and its roof counted in M_f.
+raycast::StateGrid voxelizedTruth(const world::Scene& scene, const world::GridGeometry& geo) {
+  const world::Mesh mesh = scene.combinedMesh();
+  world::VoxelGrid g(geo);
+  world::voxelizeSurface(mesh, g, 1);
+  world::markBoundaryTouches(mesh, g, 2);
+  raycast::StateGrid s(geo, raycast::VoxelState::Free);
+  auto& dst = s.data();
+  const auto& src = g.data();
+  for (std::size_t i = 0; i < src.size(); ++i)
+    if (src[i] == 1) dst[i] = static_cast<std::uint8_t>(raycast::VoxelState::Occupied);
+    else if (src[i] == 2) dst[i] = static_cast<std::uint8_t>(raycast::VoxelState::Unknown);
+  return s;
+}
+
 void writeTree(const std::string& path, const raycast::StateGrid& grid) {
   const auto tree = raycast::toOctree(grid);
   if (!tree->writeBinary(path)) throw IoError(path + ": cannot write OctoMap file");
@@ -166,7 +184,7 @@ OfflineWorlds loadOfflineWorlds(const std::string& prior_dir, const std::string&
   const world::GridGeometry geo = world::checkedCovering(truth_scene.bounds(), resolution_m, "[pk] resolution_m");
   const auto pw = io::loadWorld(prior_dir);
   const auto prior_scene = world::buildScene(pw.hall, pw.layout, pw.templates, pw.layout_path);
-  return OfflineWorlds{sim::MeshScene::fromScene(truth_scene), geo, voxelized(truth_scene, geo),
+  return OfflineWorlds{sim::MeshScene::fromScene(truth_scene), geo, voxelizedTruth(truth_scene, geo),
                        voxelized(prior_scene, geo), pw.hall.start_xy};
 }
 

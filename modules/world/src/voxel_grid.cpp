@@ -173,4 +173,35 @@ std::size_t voxelizeSurface(const Mesh& mesh, VoxelGrid& grid, std::uint8_t valu
   return newly;
 }
 
+std::size_t markBoundaryTouches(const Mesh& mesh, VoxelGrid& grid, std::uint8_t value) {
+  const GridGeometry& g = grid.geometry();
+  std::size_t newly = 0;
+  auto& data = grid.data();
+  for (const auto& f : mesh.faces) {
+    const Eigen::Vector3d a = toUnits(mesh.vertices[f[0]], g);
+    const Eigen::Vector3d b = toUnits(mesh.vertices[f[1]], g);
+    const Eigen::Vector3d c = toUnits(mesh.vertices[f[2]], g);
+    Eigen::Vector3i lo, hi;
+    for (int ax = 0; ax < 3; ++ax) {
+      lo[ax] = std::max(0, static_cast<int>(std::floor(std::min({a[ax], b[ax], c[ax]}) - kEps)));
+      hi[ax] = std::min(g.size[ax] - 1, static_cast<int>(std::floor(std::max({a[ax], b[ax], c[ax]}) + kEps)));
+    }
+    if ((lo.array() > hi.array()).any()) continue;
+    for (int k = lo.z(); k <= hi.z(); ++k)
+      for (int j = lo.y(); j <= hi.y(); ++j)
+        for (int i = lo.x(); i <= hi.x(); ++i) {
+          const Eigen::Vector3i v(i, j, k);
+          const std::size_t idx = g.index(v);
+          if (data[idx] != 0) continue;
+          // The closed voxel [i - e, i + 1 + e]: a face on its boundary overlaps it.
+          const Eigen::Vector3d center = v.cast<double>() + Eigen::Vector3d::Constant(0.5);
+          if (triBoxCentered(a - center, b - center, c - center, 0.5 + kEps) && !triVoxelUnits(a, b, c, v)) {
+            data[idx] = value;
+            ++newly;
+          }
+        }
+  }
+  return newly;
+}
+
 }  // namespace ess::world

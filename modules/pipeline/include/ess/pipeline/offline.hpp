@@ -57,7 +57,9 @@ sim::AngComb offlineScanners(const OfflineParams& params);
 mission::MissionConfig missionConfigOf(const OfflineParams& params, const sim::AngComb& scanners);
 
 /// The worlds of an offline mission: the truth's mesh the scanners see and its voxel model (for
-/// the scores only), the prior model on the same grid, the start of the prior world.
+/// the scores only: surface voxels Occupied, the voxels a face only touches on their boundary
+/// Unknown, so the scores leave them out; world::markBoundaryTouches), the prior model on the
+/// same grid, the start of the prior world.
 struct OfflineWorlds {
   sim::MeshScene truth_mesh;
   world::GridGeometry geometry;

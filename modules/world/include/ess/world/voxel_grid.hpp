@@ -80,4 +80,12 @@ bool triangleOverlapsVoxel(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
 /// clipped. Returns the number of voxels newly set.
 std::size_t voxelizeSurface(const Mesh& mesh, VoxelGrid& grid, std::uint8_t value = 1);
 
+/// Marks (sets to `value`) every voxel that a face of `mesh` touches only on the voxel's boundary
+/// (it overlaps the closed voxel but not the half-open one) and that is still 0: the voxel below a
+/// face lying on a voxel boundary (a hall wall at x = 7.5 m on a 0.1 m grid), or beside an edge on
+/// one. A scanner's return from such a face lands on either side of the boundary by rounding and
+/// range noise alone, so a scoring truth leaves these voxels out (neither occupied nor free).
+/// Call after voxelizeSurface(). Returns the number of voxels set.
+std::size_t markBoundaryTouches(const Mesh& mesh, VoxelGrid& grid, std::uint8_t value);
+
 }  // namespace ess::world
