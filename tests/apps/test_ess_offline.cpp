@@ -176,6 +176,26 @@ TEST(EssOffline, PriorKnowledgeExpeditesCoverage) {
   EXPECT_GT(area[0], area[2]) << "ESS with PK " << area[0] << " vs frontier " << area[2];
 }
 
+TEST(EssOffline, ReturnsFromWallsOnVoxelBoundariesAreNotFalseOccupied) {
+  // The cell's walls and roof lie on voxel boundaries. Without mixed pixels (as in the thesis's
+  // simulator), nearly every terrestrial return lands in a truth-occupied voxel or in one the
+  // truth leaves out: M_f stays below 1 % of the occupied voxels measured. Before the scoring
+  // truth left out the voxels below such faces, it was about a third.
+  TempDir t;
+  const std::string w = src("datasets/worlds/cell");
+  const auto p = params(t, {{"terrestrial_res_deg", "1.0"}, {"total_scans", "3"}, {"pk_sps", "3"}, {"save_scans", "false"},
+                            {"scanner.terrestrial/mixed_pixel_probability", "0"}}, "p.ini");
+  const auto r = runTool("ess-offline", w + " " + w + " --params " + p + " --out " + (t / "run"), t);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto m = csv(t / "run/metrics.csv");
+  ASSERT_EQ(m.size(), 4u);
+  for (std::size_t k = 1; k < m.size(); ++k) {
+    const double H_o = std::stod(m[k][7]), M_f = std::stod(m[k][8]);
+    EXPECT_GT(H_o, 10000) << k;
+    EXPECT_LT(M_f, 0.01 * (H_o + M_f)) << "scan " << k << ": H_o " << H_o << ", M_f " << M_f;
+  }
+}
+
 TEST(EssOffline, ModelDivisionTakesThePartsOneAfterAnother) {
   // Sec. 3.4.7, variant 2: the cell world in 2 x 2 parts; each part's NBS scans form one block.
   TempDir t;
