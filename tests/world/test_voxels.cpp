@@ -20,6 +20,13 @@ std::set<Key> occupiedSet(const VoxelGrid& g, const Eigen::Vector3i& offset = Ei
   }
   return s;
 }
+// The 0.1 m grid over [-0.5, 0.95]^3 of the boundary tests.
+VoxelGrid aroundTheOrigin() {
+  Aabb b;
+  b.extend(Eigen::Vector3d(-0.5, -0.5, -0.5));
+  b.extend(Eigen::Vector3d(0.95, 0.95, 0.95));
+  return VoxelGrid(GridGeometry::covering(b, 0.1));
+}
 Eigen::Vector3i gridIndexOffset(const GridGeometry& g) {
   return (g.origin / g.resolution).array().round().cast<int>();
 }
@@ -53,10 +60,7 @@ TEST(Voxelize, AxisAlignedBoxGivesExactShell) {
 
 TEST(Voxelize, FacesOnVoxelBoundariesBelongToTheVoxelAbove) {
   // A floor quad exactly at z = 0 and a box [0, 0.3]^3 whose faces lie on boundaries.
-  Aabb b;
-  b.extend(Eigen::Vector3d(-0.5, -0.5, -0.5));
-  b.extend(Eigen::Vector3d(0.95, 0.95, 0.95));
-  VoxelGrid grid(GridGeometry::covering(b, 0.1));
+  VoxelGrid grid = aroundTheOrigin();
   const auto off = gridIndexOffset(grid.geometry());
   voxelizeSurface(prim::boxMinMax({0, 0, 0}, {0.3, 0.3, 0.3}), grid);
   std::set<Key> expected;  // indices relative to the world origin
@@ -71,10 +75,7 @@ TEST(Voxelize, BoundaryTouchesAreTheVoxelsBelowFacesOnBoundaries) {
   // The box [0, 0.3]^3 of the previous test: its faces at 0 and 0.3 lie on voxel boundaries, so
   // the closed voxels in [-1, 3]^3 touch its surface; all but the occupied shell and the inner
   // voxel (1, 1, 1), which touches nothing, are boundary touches.
-  Aabb b;
-  b.extend(Eigen::Vector3d(-0.5, -0.5, -0.5));
-  b.extend(Eigen::Vector3d(0.95, 0.95, 0.95));
-  VoxelGrid grid(GridGeometry::covering(b, 0.1));
+  VoxelGrid grid = aroundTheOrigin();
   const auto off = gridIndexOffset(grid.geometry());
   const Mesh box = prim::boxMinMax({0, 0, 0}, {0.3, 0.3, 0.3});
   voxelizeSurface(box, grid, 1);
@@ -91,7 +92,7 @@ TEST(Voxelize, BoundaryTouchesAreTheVoxelsBelowFacesOnBoundaries) {
   EXPECT_EQ(occupiedSet(grid, off).size(), shell.size() + 68u);  // the shell kept its value
 
   // Faces off the boundaries touch no voxel only on its boundary.
-  VoxelGrid off_grid(GridGeometry::covering(b, 0.1));
+  VoxelGrid off_grid = aroundTheOrigin();
   const Mesh inner = prim::boxMinMax({0.05, 0.05, 0.05}, {0.25, 0.25, 0.35});
   voxelizeSurface(inner, off_grid, 1);
   EXPECT_EQ(markBoundaryTouches(inner, off_grid, 2), 0u);

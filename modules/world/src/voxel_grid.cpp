@@ -142,66 +142,59 @@ bool triangleOverlapsVoxel(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
   return triVoxelUnits(toUnits(a, g), toUnits(b, g), toUnits(c, g), Eigen::Vector3i::Zero());
 }
 
-std::size_t voxelizeSurface(const Mesh& mesh, VoxelGrid& grid, std::uint8_t value) {
-  const GridGeometry& g = grid.geometry();
+namespace {
+
+// Calls set(a, b, c, v, single) for every voxel v of the grid in the bounding box of each face
+// (a, b, c in voxel units; the box's low corner floor(min + lo_shift), single when the box is one
+// voxel); set returns whether it set the voxel. Returns how many it set.
+template <class Set>
+std::size_t forEachFaceBox(const Mesh& mesh, const GridGeometry& g, double lo_shift, Set set) {
   std::size_t newly = 0;
-  auto& data = grid.data();
   for (const auto& f : mesh.faces) {
     const Eigen::Vector3d a = toUnits(mesh.vertices[f[0]], g);
     const Eigen::Vector3d b = toUnits(mesh.vertices[f[1]], g);
     const Eigen::Vector3d c = toUnits(mesh.vertices[f[2]], g);
     Eigen::Vector3i lo, hi;
     for (int ax = 0; ax < 3; ++ax) {
-      lo[ax] = std::max(0, static_cast<int>(std::floor(std::min({a[ax], b[ax], c[ax]}) + kEps)));
-      hi[ax] = std::min(g.size[ax] - 1,
-                        static_cast<int>(std::floor(std::max({a[ax], b[ax], c[ax]}) + kEps)));
+      lo[ax] = std::max(0, static_cast<int>(std::floor(std::min({a[ax], b[ax], c[ax]}) + lo_shift)));
+      hi[ax] = std::min(g.size[ax] - 1, static_cast<int>(std::floor(std::max({a[ax], b[ax], c[ax]}) + kEps)));
     }
     if ((lo.array() > hi.array()).any()) continue;
     const bool single = (lo == hi);
     for (int k = lo.z(); k <= hi.z(); ++k)
       for (int j = lo.y(); j <= hi.y(); ++j)
-        for (int i = lo.x(); i <= hi.x(); ++i) {
-          const Eigen::Vector3i v(i, j, k);
-          const std::size_t idx = g.index(v);
-          if (data[idx] == value) continue;
-          if (single || triVoxelUnits(a, b, c, v)) {
-            data[idx] = value;
-            ++newly;
-          }
-        }
+        for (int i = lo.x(); i <= hi.x(); ++i) newly += set(a, b, c, Eigen::Vector3i(i, j, k), single) ? 1 : 0;
   }
   return newly;
 }
 
+}  // namespace
+
+std::size_t voxelizeSurface(const Mesh& mesh, VoxelGrid& grid, std::uint8_t value) {
+  const GridGeometry& g = grid.geometry();
+  auto& data = grid.data();
+  return forEachFaceBox(mesh, g, kEps, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                          const Eigen::Vector3i& v, bool single) {
+    std::uint8_t& d = data[g.index(v)];
+    if (d == value || !(single || triVoxelUnits(a, b, c, v))) return false;
+    d = value;
+    return true;
+  });
+}
+
 std::size_t markBoundaryTouches(const Mesh& mesh, VoxelGrid& grid, std::uint8_t value) {
   const GridGeometry& g = grid.geometry();
-  std::size_t newly = 0;
   auto& data = grid.data();
-  for (const auto& f : mesh.faces) {
-    const Eigen::Vector3d a = toUnits(mesh.vertices[f[0]], g);
-    const Eigen::Vector3d b = toUnits(mesh.vertices[f[1]], g);
-    const Eigen::Vector3d c = toUnits(mesh.vertices[f[2]], g);
-    Eigen::Vector3i lo, hi;
-    for (int ax = 0; ax < 3; ++ax) {
-      lo[ax] = std::max(0, static_cast<int>(std::floor(std::min({a[ax], b[ax], c[ax]}) - kEps)));
-      hi[ax] = std::min(g.size[ax] - 1, static_cast<int>(std::floor(std::max({a[ax], b[ax], c[ax]}) + kEps)));
-    }
-    if ((lo.array() > hi.array()).any()) continue;
-    for (int k = lo.z(); k <= hi.z(); ++k)
-      for (int j = lo.y(); j <= hi.y(); ++j)
-        for (int i = lo.x(); i <= hi.x(); ++i) {
-          const Eigen::Vector3i v(i, j, k);
-          const std::size_t idx = g.index(v);
-          if (data[idx] != 0) continue;
-          // The closed voxel [i - e, i + 1 + e]: a face on its boundary overlaps it.
-          const Eigen::Vector3d center = v.cast<double>() + Eigen::Vector3d::Constant(0.5);
-          if (triBoxCentered(a - center, b - center, c - center, 0.5 + kEps) && !triVoxelUnits(a, b, c, v)) {
-            data[idx] = value;
-            ++newly;
-          }
-        }
-  }
-  return newly;
+  return forEachFaceBox(mesh, g, -kEps, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                           const Eigen::Vector3i& v, bool) {
+    std::uint8_t& d = data[g.index(v)];
+    if (d != 0) return false;
+    // The closed voxel [i - e, i + 1 + e] overlaps a face on its boundary; the half-open one not.
+    const Eigen::Vector3d center = v.cast<double>() + Eigen::Vector3d::Constant(0.5);
+    if (!triBoxCentered(a - center, b - center, c - center, 0.5 + kEps) || triVoxelUnits(a, b, c, v)) return false;
+    d = value;
+    return true;
+  });
 }
 
 }  // namespace ess::world
