@@ -224,7 +224,7 @@ TEST(ParamsFiles, EveryExperimentMatrixExpandsAndTheSlicesArePartsOfTheirMatrix)
   EXPECT_EQ(runs["sec_4_2_2"].size(), 1080u);
   std::set<std::string> whole;
   for (const auto& r : runs["sec_4_2_2"]) whole.insert(r.id);
-  const std::map<std::string, std::size_t> slices = {{"sec_4_2_2_slice", 6}, {"sec_4_2_2_cell", 60}, {"sec_4_2_2_factory", 10}};
+  const std::map<std::string, std::size_t> slices = {{"sec_4_2_2_slice", 6}, {"sec_4_2_2_cell", 60}, {"sec_4_2_2_factory", 10}, {"sec_4_2_2_factory_disturbance", 30}};
   for (const auto& [name, n] : slices) {
     ASSERT_TRUE(runs.count(name)) << name;
     EXPECT_EQ(runs[name].size(), n) << name;
