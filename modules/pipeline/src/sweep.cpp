@@ -444,6 +444,12 @@ std::string settingsInfluence(const std::vector<SweepRun>& runs, const std::vect
     md << " spread |\n|---|";
     for (std::size_t i = 0; i <= values.size(); ++i) md << "---|";
     md << "\n";
+    std::map<std::pair<std::string, std::string>, std::pair<double, int>> cells;  // (variant, value): sum, runs
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      auto& c = cells[{runs[i].variant, st.value(runs[i])}];
+      c.first += final_sm[i];
+      c.second += 1;
+    }
     double worst = -1, spread_sum = 0;
     int compared = 0;
     std::string worst_variant;
@@ -452,15 +458,12 @@ std::string settingsInfluence(const std::vector<SweepRun>& runs, const std::vect
       double lo = 1e9, hi = -1e9;
       int present = 0;
       for (const auto& v : values) {
-        double sum = 0;
-        int n = 0;
-        for (std::size_t i = 0; i < runs.size(); ++i)
-          if (runs[i].variant == var && st.value(runs[i]) == v) sum += final_sm[i], ++n;
-        if (!n) {
+        const auto c = cells.find({var, v});
+        if (c == cells.end()) {
           md << " - |";
           continue;
         }
-        const double m = sum / n;
+        const double m = c->second.first / c->second.second;
         md << " " << fmt(m) << " |";
         lo = std::min(lo, m);
         hi = std::max(hi, m);
@@ -552,11 +555,20 @@ SweepSummary mergeRuns(const Matrix& M, const std::string& matrix, const std::st
       by.first += w->get<double>();
       by.second += 1;
     }
-    // S_M's terms after the last scan (metrics.csv of this version: H_o, M_f, G_o in columns 7-9).
+    // S_M's terms after the last scan, by the header's names ("-" for a metrics.csv without them).
     std::string ho = "-", mf = "-";
-    if (m.size() > 1 && m.back().size() >= 10 && std::stod(m.back()[9]) > 0) {
-      ho = fmt(std::stod(m.back()[7]) / std::stod(m.back()[9]));
-      mf = fmt(std::stod(m.back()[8]) / std::stod(m.back()[9]));
+    if (m.size() > 1) {
+      const auto col = [&](const char* name) -> std::optional<double> {
+        const auto it = std::find(m[0].begin(), m[0].end(), name);
+        const auto k = static_cast<std::size_t>(it - m[0].begin());
+        if (it == m[0].end() || k >= m.back().size()) return std::nullopt;
+        return std::stod(m.back()[k]);
+      };
+      const auto H_o = col("H_o_terrestrial"), M_f = col("M_f_terrestrial"), G_o = col("G_o");
+      if (H_o && M_f && G_o && *G_o > 0) {
+        ho = fmt(*H_o / *G_o);
+        mf = fmt(*M_f / *G_o);
+      }
     }
     runs_table << "| " << r.id << " | " << j.at("nbs.num_scans").get<double>() << " | "
                << fmt(jsonNumber(j, "coverage.S_M_terrestrial")) << " | " << ho << " | " << mf << " | "

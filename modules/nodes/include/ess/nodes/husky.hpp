@@ -11,8 +11,8 @@
 #include "ess/nodes/diff_drive.hpp"
 
 #include <map>
-#include <optional>
 #include <memory>
+#include <optional>
 
 namespace ess::nodes {
 
