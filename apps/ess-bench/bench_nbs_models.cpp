@@ -228,6 +228,20 @@ Json benchStaticEstimate(const std::string& source_dir) {
   const auto t0 = Clock::now();
   const auto st = nbs::estimateStaticScans(model.grid(), stat, sps, min_r, max_r);
   const double total_s = seconds(t0, Clock::now());
+  // The baseline in the same run: the casts one at a time (as before they were batched), which
+  // must give the same grid and stats.
+  raycast::StateGrid stat_ref(g, raycast::VoxelState::Unknown);
+  nbs::StaticEstimateStats st_ref;
+  const auto tr = Clock::now();
+  for (const auto& o : sps) {
+    const auto one = nbs::detail::estimateStaticScanOneRayAtATime(model.grid(), stat_ref, o, min_r, max_r);
+    st_ref.casts += one.casts;
+    st_ref.voxels_visible += one.voxels_visible;
+    st_ref.voxels_freed += one.voxels_freed;
+  }
+  const double ref_s = seconds(tr, Clock::now());
+  const bool same_as_ref = stat_ref.data() == stat.data() && st_ref.casts == st.casts &&
+                           st_ref.voxels_visible == st.voxels_visible && st_ref.voxels_freed == st.voxels_freed;
 
   // The visibility test alone (pk::visibility3DReverse) from the first SP on the same model.
   const pk::OccupiedIndex index(model.grid(), -1e9, 1e9);
@@ -247,6 +261,9 @@ Json benchStaticEstimate(const std::string& source_dir) {
   const auto cov_known = nbs::compareModels(*s.truth, stat_known);
   Json j = Json::object();
   j["static_estimate.seconds_per_sp"] = total_s / static_cast<double>(sps.size());
+  j["static_estimate.one_ray_at_a_time.seconds_per_sp"] = ref_s / static_cast<double>(sps.size());
+  j["static_estimate.speedup_over_one_ray_at_a_time"] = ref_s / total_s;
+  j["static_estimate.same_as_one_ray_at_a_time"] = same_as_ref;
   j["static_estimate.sps"] = static_cast<unsigned long>(sps.size());
   j["static_estimate.visibility3d_reverse_s"] = vis_s;
   j["static_estimate.visible_first_sp_reverse"] = static_cast<unsigned long>(seen.count());

@@ -504,6 +504,53 @@ TEST(StaticEstimate, EqualsTheTrueVisibleSetWhenTheDynamicModelIsComplete) {
   for (const std::size_t id : seen.members()) EXPECT_GE((g.center(index.voxel(id)) - o).norm(), min_r);
 }
 
+// The batched casts (castMany with one max range for the batch) against the casts one at a time,
+// each with its own max range: the same static grid and the same stats, on a cluttered partial
+// model with unknown space (more candidates than one batch chunk holds), for both carve options,
+// origins inside and outside the grid and a range that cuts through the clutter.
+TEST(StaticEstimate, BatchedCastsGiveTheOneAtATimeResult) {
+  const auto g = geo(220, 130, 40, 0.1, Eigen::Vector3d(-1.0, -0.5, 0.0));
+  StateGrid dyn(g, VoxelState::Free);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  // Boxes of occupied voxels, and a few unknown slabs (parts the LiDAR has not seen).
+  for (int b = 0; b < 260; ++b) {
+    const Eigen::Vector3i lo(static_cast<int>(u(rng) * 215), static_cast<int>(u(rng) * 125), static_cast<int>(u(rng) * 36));
+    const Eigen::Vector3i sz(1 + static_cast<int>(u(rng) * 5), 1 + static_cast<int>(u(rng) * 5), 1 + static_cast<int>(u(rng) * 4));
+    const auto state = b % 9 == 0 ? VoxelState::Unknown : VoxelState::Occupied;
+    for (int k = lo.z(); k < std::min(40, lo.z() + sz.z()); ++k)
+      for (int j = lo.y(); j < std::min(130, lo.y() + sz.y()); ++j)
+        for (int i = lo.x(); i < std::min(220, lo.x() + sz.x()); ++i) dyn.set({i, j, k}, state);
+  }
+  for (int j = 0; j < 130; ++j)  // floor, and a wall at the far end
+    for (int i = 0; i < 220; ++i) dyn.set({i, j, 0}, VoxelState::Occupied);
+  for (int k = 0; k < 40; ++k)
+    for (int j = 0; j < 130; ++j) dyn.set({219, j, k}, VoxelState::Occupied);
+  const std::vector<Eigen::Vector3d> origins = {{3.03, 4.47, 1.01}, {15.52, 9.91, 2.33}, {-3.0, 6.0, 1.5}};
+  std::size_t candidates = 0;
+  for (const bool carve_unknown : {true, false})
+    for (const auto& o : origins)
+      for (const double max_r : {8.0, 40.0}) {
+        nbs::StaticEstimateOptions opt;
+        opt.carve_unknown = carve_unknown;
+        StateGrid a(g, VoxelState::Unknown), b(g, VoxelState::Unknown);
+        const auto sa = nbs::estimateStaticScan(dyn, a, o, 0.6, max_r, opt);
+        const auto sb = nbs::detail::estimateStaticScanOneRayAtATime(dyn, b, o, 0.6, max_r, opt);
+        SCOPED_TRACE("origin " + std::to_string(o.x()) + ", max range " + std::to_string(max_r));
+        EXPECT_TRUE(a.data() == b.data());
+        EXPECT_EQ(sa.voxels_tested, sb.voxels_tested);
+        EXPECT_EQ(sa.voxels_enclosed, sb.voxels_enclosed);
+        EXPECT_EQ(sa.casts, sb.casts);
+        EXPECT_EQ(sa.voxels_visible, sb.voxels_visible);
+        EXPECT_EQ(sa.voxels_occupied, sb.voxels_occupied);
+        EXPECT_EQ(sa.voxels_freed, sb.voxels_freed);
+        EXPECT_GT(sa.voxels_visible, 1000u);
+        EXPECT_GT(sa.casts, sa.voxels_tested - sa.voxels_enclosed);  // corner samples were cast too
+        candidates = std::max(candidates, sa.voxels_tested - sa.voxels_enclosed);
+      }
+  EXPECT_GT(candidates, 32768u);  // more than one batch chunk
+}
+
 TEST(StaticEstimate, SeveralOriginsCommuteAndOnlyAddToTheModel) {
   const StateGrid truth = roomWithPillar();
   const auto& g = truth.geometry();

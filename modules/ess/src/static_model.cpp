@@ -28,9 +28,73 @@ constexpr std::uint8_t kUnk = static_cast<std::uint8_t>(raycast::VoxelState::Unk
 
 }  // namespace
 
-StaticEstimateStats estimateStaticScan(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
-                                       const Eigen::Vector3d& o, double min_range_m, double max_range_m,
-                                       const StaticEstimateOptions& options) {
+namespace {
+
+// The sample points of a voxel's visibility test: its centre, then 8 points 0.001 voxel inside
+// its corners (as pk::visibility3DReverse).
+Eigen::Vector3d samplePoint(const Eigen::Vector3d& c, int smp, double corner) {
+  return smp == 0 ? c
+                  : Eigen::Vector3d(c + Eigen::Vector3d((smp - 1) & 1 ? corner : -corner, (smp - 1) & 2 ? corner : -corner,
+                                                        (smp - 1) & 4 ? corner : -corner));
+}
+
+// A voxel to test: its grid index and its centre.
+struct Candidate {
+  std::size_t idx;
+  Eigen::Vector3d c;
+};
+
+// The casts of a chunk of candidates, batched through castMany: all centres first, then the next
+// sample of every voxel not yet seen, and so on. found[k] is the first sample of candidate k whose
+// cast meets the voxel (-1: none), casts[k] the casts made for it; as the one-at-a-time loop.
+//
+// One max range serves every cast of the batch: R = max_range + 2 voxels, at least each cast's own
+// (distance + one voxel). That gives the same verdict: a sample point lies in its voxel v, every
+// voxel the walk enters up to v is entered no farther than the point, so its centre lies within
+// (distance + 0.87 voxel), under either limit; both walks are the same voxel sequence up to the
+// first Occupied one, and the verdict is whether that is v.
+void castChunk(const raycast::DenseRayCaster& caster, const world::GridGeometry& g, const Eigen::Vector3d& o,
+               double max_range_m, double corner, const std::vector<Candidate>& cand, std::vector<int>& found,
+               std::vector<std::uint8_t>& casts) {
+  const std::size_t n = cand.size();
+  found.assign(n, -1);
+  casts.assign(n, 0);
+  std::vector<std::uint32_t> active(n), next;
+  for (std::size_t k = 0; k < n; ++k) active[k] = static_cast<std::uint32_t>(k);
+  std::vector<Eigen::Vector3f> dirs;
+  std::vector<std::uint32_t> which;
+  std::vector<raycast::RayHit> hits;
+  raycast::CastQuery q;
+  q.max_range_m = max_range_m + 2.0 * g.resolution;
+  q.stop_at_unknown = false;
+  for (int smp = 0; smp < 9 && !active.empty(); ++smp) {
+    dirs.clear();
+    which.clear();
+    for (const std::uint32_t k : active) {
+      const Eigen::Vector3d d = samplePoint(cand[k].c, smp, corner) - o;
+      const double len = d.norm();
+      if (len <= 0) continue;  // the one-at-a-time loop stops testing this voxel
+      dirs.push_back((d / len).cast<float>());
+      which.push_back(k);
+      ++casts[k];
+    }
+    caster.castMany(o, dirs, q, hits);
+    next.clear();
+    for (std::size_t j = 0; j < which.size(); ++j) {
+      const std::uint32_t k = which[j];
+      const raycast::RayHit& h = hits[j];
+      if (h.kind == raycast::HitKind::Occupied && g.index(h.voxel) == cand[k].idx) found[k] = smp;
+      else next.push_back(k);
+    }
+    active.swap(next);
+  }
+}
+
+constexpr std::size_t kChunk = 32768;  // candidates per castChunk
+
+StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
+                                 const Eigen::Vector3d& o, double min_range_m, double max_range_m,
+                                 const StaticEstimateOptions& options, bool batched) {
   if (!sameGeometry(dynamic.geometry(), static_model.geometry()))
     throw std::invalid_argument("estimateStaticScan: the dynamic and static models have different geometries");
   StaticEstimateStats st;
@@ -71,6 +135,26 @@ StaticEstimateStats estimateStaticScan(const raycast::StateGrid& dynamic, raycas
     sta[idx] = kFree;
   };
 
+  // Batched: the candidates in enumeration order, cast a chunk at a time (castChunk), then their
+  // results applied in that order, as the one-at-a-time loop applies them.
+  std::vector<Candidate> chunk;
+  std::vector<int> found;
+  std::vector<std::uint8_t> casts;
+  const auto flush = [&] {
+    castChunk(caster, g, o, max_range_m, corner, chunk, found, casts);
+    for (std::size_t k = 0; k < chunk.size(); ++k) {
+      st.casts += casts[k];
+      if (found[k] < 0) continue;
+      ++st.voxels_visible;
+      const std::size_t idx = chunk[k].idx;
+      st.voxels_occupied += sta[idx] != kOcc;
+      sta[idx] = kOcc;
+      forEachVoxelOnSegment(g, o, samplePoint(chunk[k].c, found[k], corner), false, carve);
+    }
+    chunk.clear();
+  };
+  if (batched) chunk.reserve(kChunk);
+
   const double max_r2 = max_range_m * max_range_m;
   const auto centre = [&](int i, int a) { return g.origin[a] + (i + 0.5) * res; };
   const auto lo_index = [&](double x, int a) {  // first voxel with centre >= x
@@ -104,12 +188,13 @@ StaticEstimateStats estimateStaticScan(const raycast::StateGrid& dynamic, raycas
           ++st.voxels_enclosed;
           continue;
         }
+        if (batched) {
+          chunk.push_back({row + static_cast<std::size_t>(i), c});
+          if (chunk.size() == kChunk) flush();
+          continue;
+        }
         for (int smp = 0; smp < 9; ++smp) {
-          const Eigen::Vector3d p =
-              smp == 0 ? c
-                       : Eigen::Vector3d(c + Eigen::Vector3d((smp - 1) & 1 ? corner : -corner,
-                                                             (smp - 1) & 2 ? corner : -corner,
-                                                             (smp - 1) & 4 ? corner : -corner));
+          const Eigen::Vector3d p = samplePoint(c, smp, corner);
           const Eigen::Vector3d d = p - o;
           const double len = d.norm();
           if (len <= 0) break;
@@ -130,9 +215,26 @@ StaticEstimateStats estimateStaticScan(const raycast::StateGrid& dynamic, raycas
       }
     }
   }
+  if (batched && !chunk.empty()) flush();
   st.voxels_freed = freed;
   return st;
 }
+
+}  // namespace
+
+StaticEstimateStats estimateStaticScan(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
+                                       const Eigen::Vector3d& o, double min_range_m, double max_range_m,
+                                       const StaticEstimateOptions& options) {
+  return estimateImpl(dynamic, static_model, o, min_range_m, max_range_m, options, true);
+}
+
+StaticEstimateStats detail::estimateStaticScanOneRayAtATime(const raycast::StateGrid& dynamic,
+                                                            raycast::StateGrid& static_model, const Eigen::Vector3d& o,
+                                                            double min_range_m, double max_range_m,
+                                                            const StaticEstimateOptions& options) {
+  return estimateImpl(dynamic, static_model, o, min_range_m, max_range_m, options, false);
+}
+
 
 StaticEstimateStats estimateStaticScans(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
                                         const std::vector<Eigen::Vector3d>& origins, double min_range_m,

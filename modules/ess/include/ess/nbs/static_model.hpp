@@ -51,6 +51,15 @@ StaticEstimateStats estimateStaticScan(const raycast::StateGrid& dynamic, raycas
                                        const Eigen::Vector3d& scanner_origin, double min_range_m,
                                        double max_range_m, const StaticEstimateOptions& options = {});
 
+namespace detail {
+/// estimateStaticScan with its casts made one at a time (DenseRayCaster::cast with each cast's own
+/// max range), as it was before the casts were batched: the reference the batched one is tested
+/// and benchmarked against (the same grid and stats).
+StaticEstimateStats estimateStaticScanOneRayAtATime(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
+                                                    const Eigen::Vector3d& scanner_origin, double min_range_m,
+                                                    double max_range_m, const StaticEstimateOptions& options = {});
+}  // namespace detail
+
 /// estimateStaticScan for each origin in turn (the first approximation, done once for all PK SPs
 /// after they are scanned); the stats are summed.
 StaticEstimateStats estimateStaticScans(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
