@@ -28,12 +28,18 @@
 // axis (so that the lanes share the tie rules), and each group runs 8 (AVX-512), 4 (AVX2) or 2
 // (SSE2) rays until one of them meets a blocking voxel (finished in place) or reaches t_fast
 // (finished by the scalar code); the freed lane takes the group's next ray. The lanes perform the
-// scalar rounds' IEEE operations, so castMany returns exactly what cast() returns. Measured on the
-// benchmark's 2.6 M factory rays (2-core machine at load 6-7, same run): 1.2-1.5x the
-// one-ray-at-a-time castMany in five runs; raycast.ratio 18.0-19.5, short of the 20 of #18. Tried and not kept: AVX2 gathers for the voxel bytes (1.5x slower than scalar loads),
-// software prefetch along the ray, transparent huge pages for the grid, a 1-bit occupancy copy of
-// the grid (no gain: the lanes are not limited by the grid's footprint), keeping hit lanes parked
-// until several have hit (slower: idle lanes), tiled ray orders (5 %).
+// scalar rounds' IEEE operations, so castMany returns exactly what cast() returns. With AVX-512
+// (castManyQueued8) the rays are also set up 8 at a time in vector registers and wait in a queue
+// per major axis, from which freed lanes are refilled inside the lanes' loop, so the lanes' state
+// stays in registers from one ray to the next. Measured on the benchmark's 2.6 M factory rays (AMD
+// EPYC, quiet, same run): the lanes 1.37x one ray at a time, raycast.ratio 19.6-20.5 in five runs;
+// with the vector set-up and the queue 0.258 s instead of 0.352 s, raycast.ratio 27.5. Tried and
+// not kept: AVX2 gathers for the voxel bytes (1.5x slower than scalar loads), software prefetch
+// along the ray, transparent huge pages for the grid, a 1-bit occupancy copy of the grid (no gain:
+// the lanes are not limited by the grid's footprint), keeping hit lanes parked until several have
+// hit (slower: idle lanes), tiled ray orders (5 %), 32-bit voxel indices read two per load (5 %
+// slower), writing the hits in batches away from the lanes (no gain), the round's indices read
+// back from memory instead of extracted from the registers (no gain).
 //
 // Origins outside the grid: the ray is clipped to the grid box (slab test) and starts in the voxel
 // where it enters; that entry voxel is tested like any next voxel (range, then state), ranges stay
@@ -840,6 +846,282 @@ void castManyLanes(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayHi
                 [&](auto& q) { lanesDrain(r, q, out); });
 }
 
+// ---- Eight rays at once with a queue (castMany on AVX-512) --------------------------------------
+// As the lanes above, with two changes measured on the benchmark's rays: the set-up of the rays is
+// done 8 at a time in vector registers (the divisions and the square root of setup(), the same
+// IEEE operations, no FMA), and the set-up rays wait in a queue per major axis from which a lane
+// freed by a hit is refilled inside the lanes' loop (an expand of the queue's next values into the
+// freed lanes), so the lanes' state stays in registers from one ray to the next. Rays that setup()
+// would finish at once (no direction), that need the guard, or that start outside the grid take
+// the one-ray path (castOne), which gives the same result as the lanes.
+constexpr int kQueue = 512;  // rays set up per chunk
+
+struct RayQueue {
+  // + 8: a full vector may be read past the last ray
+  alignas(64) double tM[kQueue + 8], tA[kQueue + 8], tB[kQueue + 8], dM[kQueue + 8], dA[kQueue + 8], dB[kQueue + 8],
+      tf[kQueue + 8];
+  alignas(64) long idx[kQueue + 8], sM[kQueue + 8], sA[kQueue + 8], sB[kQueue + 8], ray[kQueue + 8];
+  int n = 0;
+};
+
+// The lanes of one major axis between chunks.
+struct QueuedLanes {
+  alignas(64) double tM[8], tA[8], tB[8], dM[8], dA[8], dB[8], tf[8];
+  alignas(64) long idx[8], sM[8], sA[8], sB[8], ray[8];
+  unsigned busy = 0;
+};
+
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+
+// Sets up dirs[begin, end) into the queues q[M] (M: the ray's major axis); the rays the lanes do
+// not take are cast at once with castOne. Requires the origin inside the grid and not blocking.
+void setupChunk8(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, std::size_t begin, std::size_t end,
+                 RayQueue* q, RayHit* out) {
+  const Grid& g = *r.g;
+  const long o_idx = g.index(r.ov);
+  for (std::size_t i0 = begin; i0 < end; i0 += 8) {
+    const int cnt = static_cast<int>(std::min<std::size_t>(8, end - i0));
+    alignas(32) float fx[8] = {1, 1, 1, 1, 1, 1, 1, 1}, fy[8] = {}, fz[8] = {};
+    for (int l = 0; l < cnt; ++l) {
+      fx[l] = dirs[i0 + l].x();
+      fy[l] = dirs[i0 + l].y();
+      fz[l] = dirs[i0 + l].z();
+    }
+    const __mmask8 valid = static_cast<__mmask8>((1u << cnt) - 1);
+    const __m256 x = _mm256_load_ps(fx), y = _mm256_load_ps(fy), z = _mm256_load_ps(fz);
+    // octomath::Vector3::normalized() as setup(): float squares summed in float, the root in double.
+    const __m256 nsq = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)), _mm256_mul_ps(z, z));
+    const __m512d norm = _mm512_sqrt_pd(_mm512_cvtps_pd(nsq));
+    const __mmask8 has_dir = _mm512_cmp_pd_mask(norm, _mm512_setzero_pd(), _CMP_GT_OQ);
+    const __m256 fnorm = _mm512_cvtpd_ps(norm);
+    const __m512d d[3] = {_mm512_cvtps_pd(_mm256_div_ps(x, fnorm)), _mm512_cvtps_pd(_mm256_div_ps(y, fnorm)),
+                          _mm512_cvtps_pd(_mm256_div_ps(z, fnorm))};
+    const __m512d big = _mm512_set1_pd(std::numeric_limits<double>::max());
+    __m512d t_max[3], t_delta[3];
+    __m512i sstride[3];
+    __m512d t_exit = big;
+    for (int a = 0; a < 3; ++a) {
+      const __mmask8 up = _mm512_cmp_pd_mask(d[a], _mm512_setzero_pd(), _CMP_GT_OQ);
+      const __mmask8 nz = _mm512_cmp_pd_mask(d[a], _mm512_setzero_pd(), _CMP_NEQ_OQ);
+      const __m512d oa = _mm512_set1_pd(static_cast<double>(r.o[a]));
+      const __m512d border = _mm512_mask_blend_pd(up, _mm512_set1_pd(r.border[a][0]), _mm512_set1_pd(r.border[a][1]));
+      t_max[a] = _mm512_mask_blend_pd(nz, big, _mm512_div_pd(_mm512_sub_pd(border, oa), d[a]));
+      t_delta[a] = _mm512_mask_blend_pd(nz, big, _mm512_div_pd(_mm512_set1_pd(g.res), _mm512_abs_pd(d[a])));
+      const __m512d far = _mm512_mask_blend_pd(up, _mm512_sub_pd(oa, _mm512_set1_pd(g.lo[a])),
+                                               _mm512_sub_pd(_mm512_set1_pd(g.hi[a]), oa));
+      const __m512d te = _mm512_mul_pd(_mm512_mul_pd(far, t_delta[a]), _mm512_set1_pd(g.inv_res));
+      t_exit = _mm512_mask_blend_pd(nz, t_exit, _mm512_min_pd(te, t_exit));  // std::min(t_exit, te)
+      const __m512i st = _mm512_set1_epi64(g.stride[a]);
+      sstride[a] = _mm512_mask_blend_epi64(nz, _mm512_setzero_si512(),
+                                           _mm512_mask_blend_epi64(up, _mm512_sub_epi64(_mm512_setzero_si512(), st), st));
+    }
+    // std::min(t_exit - 1e-6 res, t_fast_range)
+    const __m512d tf = _mm512_min_pd(_mm512_set1_pd(r.t_fast_range), _mm512_sub_pd(t_exit, _mm512_set1_pd(1e-6 * g.res)));
+    // The major axis as sortIntoLanes: (d0 <= d1 && d0 <= d2) ? 0 : d1 <= d2 ? 1 : 2.
+    const __mmask8 le01 = _mm512_cmp_pd_mask(t_delta[0], t_delta[1], _CMP_LE_OQ);
+    const __mmask8 le02 = _mm512_cmp_pd_mask(t_delta[0], t_delta[2], _CMP_LE_OQ);
+    const __mmask8 le12 = _mm512_cmp_pd_mask(t_delta[1], t_delta[2], _CMP_LE_OQ);
+    const __mmask8 m0 = le01 & le02;
+    const __mmask8 m1 = static_cast<__mmask8>(~m0 & le12);
+    const __mmask8 m2 = static_cast<__mmask8>(~m0 & ~le12);
+    const __m512d atf = _mm512_abs_pd(tf);
+    const __m512d k12 = _mm512_set1_pd(1e-12);
+    // needsGuard for each major axis: slack = 1e-12 (|t_fast| + dA + dB), guard when a minor
+    // t_delta is within slack of M's.
+    const auto guard = [&](int M) {
+      const int A = M == 0 ? 1 : 0, B = M == 2 ? 1 : 2;
+      const __m512d slack = _mm512_mul_pd(k12, _mm512_add_pd(_mm512_add_pd(atf, t_delta[A]), t_delta[B]));
+      return static_cast<__mmask8>(
+          _mm512_cmp_pd_mask(_mm512_sub_pd(t_delta[A], t_delta[M]), slack, _CMP_LE_OQ) |
+          _mm512_cmp_pd_mask(_mm512_sub_pd(t_delta[B], t_delta[M]), slack, _CMP_LE_OQ));
+    };
+    const __mmask8 g0 = guard(0), g1 = guard(1), g2 = guard(2);
+    const __mmask8 lane_ok = valid & has_dir;
+    const __mmask8 take[3] = {static_cast<__mmask8>(lane_ok & m0 & ~g0), static_cast<__mmask8>(lane_ok & m1 & ~g1),
+                              static_cast<__mmask8>(lane_ok & m2 & ~g2)};
+    const __mmask8 alone = static_cast<__mmask8>(valid & ~(take[0] | take[1] | take[2]));
+    for (unsigned m = alone; m; m &= m - 1) {
+      const int l = __builtin_ctz(m);
+      out[i0 + l] = castOne(r, fx[l], fy[l], fz[l]);
+    }
+    const __m512i rays = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long>(i0)), _mm512_set_epi64(7, 6, 5, 4, 3, 2, 1, 0));
+    const __m512i oidx = _mm512_set1_epi64(o_idx);
+    for (int M = 0; M < 3; ++M) {
+      const __mmask8 k = take[M];
+      if (!k) continue;
+      const int A = M == 0 ? 1 : 0, B = M == 2 ? 1 : 2;
+      RayQueue& Q = q[M];
+      const int n = Q.n;
+      _mm512_storeu_pd(Q.tM + n, _mm512_maskz_compress_pd(k, t_max[M]));
+      _mm512_storeu_pd(Q.tA + n, _mm512_maskz_compress_pd(k, t_max[A]));
+      _mm512_storeu_pd(Q.tB + n, _mm512_maskz_compress_pd(k, t_max[B]));
+      _mm512_storeu_pd(Q.dM + n, _mm512_maskz_compress_pd(k, t_delta[M]));
+      _mm512_storeu_pd(Q.dA + n, _mm512_maskz_compress_pd(k, t_delta[A]));
+      _mm512_storeu_pd(Q.dB + n, _mm512_maskz_compress_pd(k, t_delta[B]));
+      _mm512_storeu_pd(Q.tf + n, _mm512_maskz_compress_pd(k, tf));
+      _mm512_storeu_si512(Q.idx + n, _mm512_maskz_compress_epi64(k, oidx));
+      _mm512_storeu_si512(Q.sM + n, _mm512_maskz_compress_epi64(k, sstride[M]));
+      _mm512_storeu_si512(Q.sA + n, _mm512_maskz_compress_epi64(k, sstride[A]));
+      _mm512_storeu_si512(Q.sB + n, _mm512_maskz_compress_epi64(k, sstride[B]));
+      _mm512_storeu_si512(Q.ray + n, _mm512_maskz_compress_epi64(k, rays));
+      Q.n = n + __builtin_popcount(k);
+    }
+  }
+}
+
+// Finishes lane l of the lanes of axis M with the scalar code (the lane reached t_fast).
+template <int M>
+void queuedFinish(const Ray& r, const QueuedLanes& Q, int l, RayHit* out) {
+  constexpr int A = M == 0 ? 1 : 0;
+  constexpr int B = M == 2 ? 1 : 2;
+  Trav s;
+  s.t_max[M] = Q.tM[l];
+  s.t_max[A] = Q.tA[l];
+  s.t_max[B] = Q.tB[l];
+  s.t_delta[M] = Q.dM[l];
+  s.t_delta[A] = Q.dA[l];
+  s.t_delta[B] = Q.dB[l];
+  s.sstride[M] = Q.sM[l];
+  s.sstride[A] = Q.sA[l];
+  s.sstride[B] = Q.sB[l];
+  for (int a = 0; a < 3; ++a) s.step[a] = (s.sstride[a] > 0) - (s.sstride[a] < 0);  // strides are positive
+  s.t_fast = Q.tf[l];
+  s.idx = Q.idx[l];
+  r.g->decode(s.idx, s.v);
+  out[Q.ray[l]] = traverse(r, s);
+}
+
+// Runs the lanes of axis M over the queue: freed lanes are refilled from it in the loop; returns
+// with the lanes' state in L when the queue cannot fill them all.
+template <int M>
+void runQueue(const Ray& r, QueuedLanes& L, const RayQueue& q, RayHit* out) {
+  constexpr int A = M == 0 ? 1 : 0;
+  constexpr int B = M == 2 ? 1 : 2;
+  const Grid& g = *r.g;
+  const std::uint8_t* const data = g.data;
+  const unsigned mask = r.mask;
+  __m512d tM = _mm512_load_pd(L.tM), tA = _mm512_load_pd(L.tA), tB = _mm512_load_pd(L.tB);
+  __m512d dM = _mm512_load_pd(L.dM), dA = _mm512_load_pd(L.dA), dB = _mm512_load_pd(L.dB);
+  __m512d tf = _mm512_load_pd(L.tf);
+  __m512i sM = _mm512_load_si512(L.sM), sA = _mm512_load_si512(L.sA), sB = _mm512_load_si512(L.sB);
+  __m512i idx = _mm512_load_si512(L.idx), ray = _mm512_load_si512(L.ray);
+  unsigned busy = L.busy;
+  int pos = 0;
+  alignas(64) long v[3][8];
+  alignas(64) long rays[8];
+  for (;;) {
+    // Refill the free lanes from the queue (the lowest free lanes first).
+    unsigned free = ~busy & 0xFFu;
+    if (free) {
+      const int avail = q.n - pos;
+      if (avail <= 0) break;
+      unsigned k = free;
+      for (int c = __builtin_popcount(free); c > avail; --c) k &= ~(1u << (31 - __builtin_clz(k)));  // drop the highest
+      const __mmask8 m = static_cast<__mmask8>(k);
+      tM = _mm512_mask_expand_pd(tM, m, _mm512_loadu_pd(q.tM + pos));
+      tA = _mm512_mask_expand_pd(tA, m, _mm512_loadu_pd(q.tA + pos));
+      tB = _mm512_mask_expand_pd(tB, m, _mm512_loadu_pd(q.tB + pos));
+      dM = _mm512_mask_expand_pd(dM, m, _mm512_loadu_pd(q.dM + pos));
+      dA = _mm512_mask_expand_pd(dA, m, _mm512_loadu_pd(q.dA + pos));
+      dB = _mm512_mask_expand_pd(dB, m, _mm512_loadu_pd(q.dB + pos));
+      tf = _mm512_mask_expand_pd(tf, m, _mm512_loadu_pd(q.tf + pos));
+      idx = _mm512_mask_expand_epi64(idx, m, _mm512_loadu_si512(q.idx + pos));
+      sM = _mm512_mask_expand_epi64(sM, m, _mm512_loadu_si512(q.sM + pos));
+      sA = _mm512_mask_expand_epi64(sA, m, _mm512_loadu_si512(q.sA + pos));
+      sB = _mm512_mask_expand_epi64(sB, m, _mm512_loadu_si512(q.sB + pos));
+      ray = _mm512_mask_expand_epi64(ray, m, _mm512_loadu_si512(q.ray + pos));
+      pos += __builtin_popcount(k);
+      busy |= k;
+      if (busy != 0xFFu) break;  // the queue is empty; the lanes wait for the next chunk
+    }
+    // The rounds of runLanes8 until a lane hits or reaches t_fast.
+    unsigned stopped = 0, hit = 0;
+    for (;;) {
+      stopped = _mm512_cmp_pd_mask(tM, tf, _CMP_GE_OQ);
+      if (stopped) break;
+      const __mmask8 eA = _mm512_cmp_pd_mask(tA, tM, A > M ? _CMP_LE_OQ : _CMP_LT_OQ);
+      const __mmask8 eB = _mm512_cmp_pd_mask(tB, tM, B > M ? _CMP_LE_OQ : _CMP_LT_OQ);
+      const __mmask8 a_first = _mm512_cmp_pd_mask(tA, tB, _CMP_LT_OQ);  // equal t: B first
+      const __mmask8 fA = static_cast<__mmask8>(eA & ~(eB & ~a_first));
+      const __mmask8 fB = static_cast<__mmask8>(eB & ~fA);
+      const __m512i i1 = _mm512_mask_add_epi64(_mm512_mask_add_epi64(idx, fA, idx, sA), fB,
+                                               _mm512_mask_add_epi64(idx, fA, idx, sA), sB);
+      const __m512i iA = _mm512_mask_add_epi64(idx, eA, idx, sA);
+      const __m512i i2 = _mm512_mask_add_epi64(iA, eB, iA, sB);
+      const __m512i i3 = _mm512_add_epi64(i2, sM);
+      _mm512_store_si512(v[0], i1);
+      _mm512_store_si512(v[1], i2);
+      _mm512_store_si512(v[2], i3);
+      unsigned h[8], any = 0;
+      for (int l = 0; l < 8; ++l) any |= h[l] = data[v[0][l]] | data[v[1][l]] | data[v[2][l]];
+      if (any & mask) {
+        for (int l = 0; l < 8; ++l) hit |= (h[l] & mask) ? 1u << l : 0u;
+        break;
+      }
+      tA = _mm512_mask_add_pd(tA, eA, tA, dA);
+      tB = _mm512_mask_add_pd(tB, eB, tB, dB);
+      tM = _mm512_add_pd(tM, dM);
+      idx = i3;
+    }
+    _mm512_store_si512(rays, ray);
+    for (unsigned m = hit; m; m &= m - 1) {
+      // The first blocking voxel of the round is the hit (the current voxel is not blocking).
+      const int k = __builtin_ctz(m);
+      const long hv = (data[v[0][k]] & mask) ? v[0][k] : (data[v[1][k]] & mask) ? v[1][k] : v[2][k];
+      long vox[3];
+      g.decode(hv, vox);
+      out[rays[k]] = makeHit(kindOf(data[hv]), vox, std::sqrt(g.dist2(vox, r.o)));
+    }
+    busy &= ~hit;
+    if (stopped) {
+      _mm512_store_pd(L.tM, tM);
+      _mm512_store_pd(L.tA, tA);
+      _mm512_store_pd(L.tB, tB);
+      _mm512_store_pd(L.dM, dM);
+      _mm512_store_pd(L.dA, dA);
+      _mm512_store_pd(L.dB, dB);
+      _mm512_store_pd(L.tf, tf);
+      _mm512_store_si512(L.idx, idx);
+      _mm512_store_si512(L.sM, sM);
+      _mm512_store_si512(L.sA, sA);
+      _mm512_store_si512(L.sB, sB);
+      _mm512_store_si512(L.ray, ray);
+      for (unsigned m = stopped; m; m &= m - 1) queuedFinish<M>(r, L, __builtin_ctz(m), out);
+      busy &= ~stopped;
+    }
+  }
+  _mm512_store_pd(L.tM, tM);
+  _mm512_store_pd(L.tA, tA);
+  _mm512_store_pd(L.tB, tB);
+  _mm512_store_pd(L.dM, dM);
+  _mm512_store_pd(L.dA, dA);
+  _mm512_store_pd(L.dB, dB);
+  _mm512_store_pd(L.tf, tf);
+  _mm512_store_si512(L.idx, idx);
+  _mm512_store_si512(L.sM, sM);
+  _mm512_store_si512(L.sA, sA);
+  _mm512_store_si512(L.sB, sB);
+  _mm512_store_si512(L.ray, ray);
+  L.busy = busy;
+}
+#pragma GCC pop_options
+
+void castManyQueued8(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, RayHit* out) {
+  RayQueue q[3];
+  QueuedLanes lanes[3];
+  for (std::size_t b = 0; b < dirs.size(); b += kQueue) {
+    for (auto& x : q) x.n = 0;
+    setupChunk8(r, dirs, b, std::min(dirs.size(), b + kQueue), q, out);
+    runQueue<0>(r, lanes[0], q[0], out);
+    runQueue<1>(r, lanes[1], q[1], out);
+    runQueue<2>(r, lanes[2], q[2], out);
+  }
+  for (unsigned m = lanes[0].busy; m; m &= m - 1) queuedFinish<0>(r, lanes[0], __builtin_ctz(m), out);
+  for (unsigned m = lanes[1].busy; m; m &= m - 1) queuedFinish<1>(r, lanes[1], __builtin_ctz(m), out);
+  for (unsigned m = lanes[2].busy; m; m &= m - 1) queuedFinish<2>(r, lanes[2], __builtin_ctz(m), out);
+}
+
 // The widest lanes this CPU runs (8: AVX-512F, 4: AVX2, else 2).
 int cpuLanes() {
   static const int lanes = __builtin_cpu_supports("avx512f") ? 8 : __builtin_cpu_supports("avx2") ? 4 : 2;
@@ -886,7 +1168,10 @@ void DenseRayCaster::castMany(const Eigen::Vector3d& origin, const std::vector<E
   const Ray r(g, origin, query);
 #if defined(ESS_RAYCAST_WIDE)
   const int lanes = std::min(cpuLanes(), g_max_lanes.load(std::memory_order_relaxed));
-  if (lanes == 8) return castManyLanes<8>(r, directions, out.data());
+  if (lanes == 8) {
+    if (r.o_inside && !(r.o_state & r.mask)) return castManyQueued8(r, directions, out.data());
+    return castManyLanes<8>(r, directions, out.data());
+  }
   if (lanes == 4) return castManyLanes<4>(r, directions, out.data());
 #endif
 #if defined(__SSE2__) && !defined(ESS_RAYCAST_SCALAR)
