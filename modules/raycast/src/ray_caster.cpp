@@ -715,18 +715,16 @@ unsigned runLanes<2, 4>(const Ray& r, Lanes<2, 4>& Q, unsigned* hit) { return ru
 
 #pragma GCC push_options
 #pragma GCC target("avx512f")
+// The rounds of 8 lanes (all busy) until at least one of them meets a blocking voxel (returned in
+// *hit_out, the round's voxels in v) or reaches t_fast (returned). Inlined into its callers, so
+// that the lanes' registers stay registers.
 template <int M>
-unsigned runLanes8(const Ray& r, Lanes<M, 8>& Q, unsigned* hit_out) {
+__attribute__((always_inline)) inline unsigned rounds8(const std::uint8_t* data, unsigned mask, __m512d& tM, __m512d& tA,
+                                                       __m512d& tB, const __m512d& dM, const __m512d& dA, const __m512d& dB,
+                                                       const __m512d& tf, const __m512i& sM, const __m512i& sA,
+                                                       const __m512i& sB, __m512i& idx, long (&v)[3][8], unsigned* hit_out) {
   constexpr int A = M == 0 ? 1 : 0;
   constexpr int B = M == 2 ? 1 : 2;
-  const std::uint8_t* const data = r.g->data;
-  const unsigned mask = r.mask;
-  __m512d tM = _mm512_load_pd(Q.tM), tA = _mm512_load_pd(Q.tA), tB = _mm512_load_pd(Q.tB);
-  const __m512d dM = _mm512_load_pd(Q.dM), dA = _mm512_load_pd(Q.dA), dB = _mm512_load_pd(Q.dB);
-  const __m512d tf = _mm512_load_pd(Q.tf);
-  const __m512i sM = _mm512_load_si512(Q.sM), sA = _mm512_load_si512(Q.sA), sB = _mm512_load_si512(Q.sB);
-  __m512i idx = _mm512_load_si512(Q.idx);
-  long(&v)[3][8] = Q.v;
   unsigned stopped = 0, hit = 0;
   for (;;) {
     stopped = _mm512_cmp_pd_mask(tM, tf, _CMP_GE_OQ);
@@ -755,6 +753,19 @@ unsigned runLanes8(const Ray& r, Lanes<M, 8>& Q, unsigned* hit_out) {
     tM = _mm512_add_pd(tM, dM);
     idx = i3;
   }
+  *hit_out = hit;
+  return stopped;
+}
+
+template <int M>
+unsigned runLanes8(const Ray& r, Lanes<M, 8>& Q, unsigned* hit_out) {
+  __m512d tM = _mm512_load_pd(Q.tM), tA = _mm512_load_pd(Q.tA), tB = _mm512_load_pd(Q.tB);
+  const __m512d dM = _mm512_load_pd(Q.dM), dA = _mm512_load_pd(Q.dA), dB = _mm512_load_pd(Q.dB);
+  const __m512d tf = _mm512_load_pd(Q.tf);
+  const __m512i sM = _mm512_load_si512(Q.sM), sA = _mm512_load_si512(Q.sA), sB = _mm512_load_si512(Q.sB);
+  __m512i idx = _mm512_load_si512(Q.idx);
+  unsigned hit = 0;
+  const unsigned stopped = rounds8<M>(r.g->data, r.mask, tM, tA, tB, dM, dA, dB, tf, sM, sA, sB, idx, Q.v, &hit);
   _mm512_store_pd(Q.tM, tM);
   _mm512_store_pd(Q.tA, tA);
   _mm512_store_pd(Q.tB, tB);
@@ -878,6 +889,8 @@ struct QueuedLanes {
 // not take are cast at once with castOne. Requires the origin inside the grid and not blocking.
 void setupChunk8(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, std::size_t begin, std::size_t end,
                  RayQueue* q, RayHit* out) {
+  // (The maskz forms of the conversions, the root and the minimum, all lanes on, are the plain
+  // ones; GCC 12's plain ones warn of an uninitialized pass-through operand.)
   const Grid& g = *r.g;
   const long o_idx = g.index(r.ov);
   for (std::size_t i0 = begin; i0 < end; i0 += 8) {
@@ -892,11 +905,11 @@ void setupChunk8(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, std::si
     const __m256 x = _mm256_load_ps(fx), y = _mm256_load_ps(fy), z = _mm256_load_ps(fz);
     // octomath::Vector3::normalized() as setup(): float squares summed in float, the root in double.
     const __m256 nsq = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)), _mm256_mul_ps(z, z));
-    const __m512d norm = _mm512_sqrt_pd(_mm512_cvtps_pd(nsq));
+    const __m512d norm = _mm512_maskz_sqrt_pd(0xFF, _mm512_maskz_cvtps_pd(0xFF, nsq));
     const __mmask8 has_dir = _mm512_cmp_pd_mask(norm, _mm512_setzero_pd(), _CMP_GT_OQ);
-    const __m256 fnorm = _mm512_cvtpd_ps(norm);
-    const __m512d d[3] = {_mm512_cvtps_pd(_mm256_div_ps(x, fnorm)), _mm512_cvtps_pd(_mm256_div_ps(y, fnorm)),
-                          _mm512_cvtps_pd(_mm256_div_ps(z, fnorm))};
+    const __m256 fnorm = _mm512_maskz_cvtpd_ps(0xFF, norm);
+    const __m512d d[3] = {_mm512_maskz_cvtps_pd(0xFF, _mm256_div_ps(x, fnorm)), _mm512_maskz_cvtps_pd(0xFF, _mm256_div_ps(y, fnorm)),
+                          _mm512_maskz_cvtps_pd(0xFF, _mm256_div_ps(z, fnorm))};
     const __m512d big = _mm512_set1_pd(std::numeric_limits<double>::max());
     __m512d t_max[3], t_delta[3];
     __m512i sstride[3];
@@ -911,13 +924,13 @@ void setupChunk8(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, std::si
       const __m512d far = _mm512_mask_blend_pd(up, _mm512_sub_pd(oa, _mm512_set1_pd(g.lo[a])),
                                                _mm512_sub_pd(_mm512_set1_pd(g.hi[a]), oa));
       const __m512d te = _mm512_mul_pd(_mm512_mul_pd(far, t_delta[a]), _mm512_set1_pd(g.inv_res));
-      t_exit = _mm512_mask_blend_pd(nz, t_exit, _mm512_min_pd(te, t_exit));  // std::min(t_exit, te)
+      t_exit = _mm512_mask_blend_pd(nz, t_exit, _mm512_maskz_min_pd(0xFF, te, t_exit));  // std::min(t_exit, te)
       const __m512i st = _mm512_set1_epi64(g.stride[a]);
       sstride[a] = _mm512_mask_blend_epi64(nz, _mm512_setzero_si512(),
                                            _mm512_mask_blend_epi64(up, _mm512_sub_epi64(_mm512_setzero_si512(), st), st));
     }
     // std::min(t_exit - 1e-6 res, t_fast_range)
-    const __m512d tf = _mm512_min_pd(_mm512_set1_pd(r.t_fast_range), _mm512_sub_pd(t_exit, _mm512_set1_pd(1e-6 * g.res)));
+    const __m512d tf = _mm512_maskz_min_pd(0xFF, _mm512_set1_pd(r.t_fast_range), _mm512_sub_pd(t_exit, _mm512_set1_pd(1e-6 * g.res)));
     // The major axis as sortIntoLanes: (d0 <= d1 && d0 <= d2) ? 0 : d1 <= d2 ? 1 : 2.
     const __mmask8 le01 = _mm512_cmp_pd_mask(t_delta[0], t_delta[1], _CMP_LE_OQ);
     const __mmask8 le02 = _mm512_cmp_pd_mask(t_delta[0], t_delta[2], _CMP_LE_OQ);
@@ -996,8 +1009,6 @@ void queuedFinish(const Ray& r, const QueuedLanes& Q, int l, RayHit* out) {
 // with the lanes' state in L when the queue cannot fill them all.
 template <int M>
 void runQueue(const Ray& r, QueuedLanes& L, const RayQueue& q, RayHit* out) {
-  constexpr int A = M == 0 ? 1 : 0;
-  constexpr int B = M == 2 ? 1 : 2;
   const Grid& g = *r.g;
   const std::uint8_t* const data = g.data;
   const unsigned mask = r.mask;
@@ -1010,6 +1021,21 @@ void runQueue(const Ray& r, QueuedLanes& L, const RayQueue& q, RayHit* out) {
   int pos = 0;
   alignas(64) long v[3][8];
   alignas(64) long rays[8];
+  // The lanes' state back into L (for the scalar finish of a lane, and between chunks).
+  const auto save = [&] {
+    _mm512_store_pd(L.tM, tM);
+    _mm512_store_pd(L.tA, tA);
+    _mm512_store_pd(L.tB, tB);
+    _mm512_store_pd(L.dM, dM);
+    _mm512_store_pd(L.dA, dA);
+    _mm512_store_pd(L.dB, dB);
+    _mm512_store_pd(L.tf, tf);
+    _mm512_store_si512(L.idx, idx);
+    _mm512_store_si512(L.sM, sM);
+    _mm512_store_si512(L.sA, sA);
+    _mm512_store_si512(L.sB, sB);
+    _mm512_store_si512(L.ray, ray);
+  };
   for (;;) {
     // Refill the free lanes from the queue (the lowest free lanes first).
     unsigned free = ~busy & 0xFFu;
@@ -1035,35 +1061,9 @@ void runQueue(const Ray& r, QueuedLanes& L, const RayQueue& q, RayHit* out) {
       busy |= k;
       if (busy != 0xFFu) break;  // the queue is empty; the lanes wait for the next chunk
     }
-    // The rounds of runLanes8 until a lane hits or reaches t_fast.
-    unsigned stopped = 0, hit = 0;
-    for (;;) {
-      stopped = _mm512_cmp_pd_mask(tM, tf, _CMP_GE_OQ);
-      if (stopped) break;
-      const __mmask8 eA = _mm512_cmp_pd_mask(tA, tM, A > M ? _CMP_LE_OQ : _CMP_LT_OQ);
-      const __mmask8 eB = _mm512_cmp_pd_mask(tB, tM, B > M ? _CMP_LE_OQ : _CMP_LT_OQ);
-      const __mmask8 a_first = _mm512_cmp_pd_mask(tA, tB, _CMP_LT_OQ);  // equal t: B first
-      const __mmask8 fA = static_cast<__mmask8>(eA & ~(eB & ~a_first));
-      const __mmask8 fB = static_cast<__mmask8>(eB & ~fA);
-      const __m512i i1 = _mm512_mask_add_epi64(_mm512_mask_add_epi64(idx, fA, idx, sA), fB,
-                                               _mm512_mask_add_epi64(idx, fA, idx, sA), sB);
-      const __m512i iA = _mm512_mask_add_epi64(idx, eA, idx, sA);
-      const __m512i i2 = _mm512_mask_add_epi64(iA, eB, iA, sB);
-      const __m512i i3 = _mm512_add_epi64(i2, sM);
-      _mm512_store_si512(v[0], i1);
-      _mm512_store_si512(v[1], i2);
-      _mm512_store_si512(v[2], i3);
-      unsigned h[8], any = 0;
-      for (int l = 0; l < 8; ++l) any |= h[l] = data[v[0][l]] | data[v[1][l]] | data[v[2][l]];
-      if (any & mask) {
-        for (int l = 0; l < 8; ++l) hit |= (h[l] & mask) ? 1u << l : 0u;
-        break;
-      }
-      tA = _mm512_mask_add_pd(tA, eA, tA, dA);
-      tB = _mm512_mask_add_pd(tB, eB, tB, dB);
-      tM = _mm512_add_pd(tM, dM);
-      idx = i3;
-    }
+    // The rounds until a lane hits or reaches t_fast.
+    unsigned hit = 0;
+    const unsigned stopped = rounds8<M>(data, mask, tM, tA, tB, dM, dA, dB, tf, sM, sA, sB, idx, v, &hit);
     _mm512_store_si512(rays, ray);
     for (unsigned m = hit; m; m &= m - 1) {
       // The first blocking voxel of the round is the hit (the current voxel is not blocking).
@@ -1075,34 +1075,12 @@ void runQueue(const Ray& r, QueuedLanes& L, const RayQueue& q, RayHit* out) {
     }
     busy &= ~hit;
     if (stopped) {
-      _mm512_store_pd(L.tM, tM);
-      _mm512_store_pd(L.tA, tA);
-      _mm512_store_pd(L.tB, tB);
-      _mm512_store_pd(L.dM, dM);
-      _mm512_store_pd(L.dA, dA);
-      _mm512_store_pd(L.dB, dB);
-      _mm512_store_pd(L.tf, tf);
-      _mm512_store_si512(L.idx, idx);
-      _mm512_store_si512(L.sM, sM);
-      _mm512_store_si512(L.sA, sA);
-      _mm512_store_si512(L.sB, sB);
-      _mm512_store_si512(L.ray, ray);
+      save();
       for (unsigned m = stopped; m; m &= m - 1) queuedFinish<M>(r, L, __builtin_ctz(m), out);
       busy &= ~stopped;
     }
   }
-  _mm512_store_pd(L.tM, tM);
-  _mm512_store_pd(L.tA, tA);
-  _mm512_store_pd(L.tB, tB);
-  _mm512_store_pd(L.dM, dM);
-  _mm512_store_pd(L.dA, dA);
-  _mm512_store_pd(L.dB, dB);
-  _mm512_store_pd(L.tf, tf);
-  _mm512_store_si512(L.idx, idx);
-  _mm512_store_si512(L.sM, sM);
-  _mm512_store_si512(L.sA, sA);
-  _mm512_store_si512(L.sB, sB);
-  _mm512_store_si512(L.ray, ray);
+  save();
   L.busy = busy;
 }
 #pragma GCC pop_options
