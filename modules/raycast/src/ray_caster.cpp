@@ -781,9 +781,10 @@ template <>
 unsigned runLanes<2, 8>(const Ray& r, Lanes<2, 8>& Q, unsigned* hit) { return runLanes8<2>(r, Q, hit); }
 #pragma GCC pop_options
 
-// Finishes lane l, which reached t_fast, with the scalar code from the lane's state.
-template <int M, int L>
-void lanesFinish(const Ray& r, Lanes<M, L>& Q, int l, RayHit* out) {
+// Finishes lane l of lanes of axis M (Lanes or QueuedLanes), which reached t_fast, with the scalar
+// code from the lane's state.
+template <int M, class LaneState>
+void finishLaneOf(const Ray& r, const LaneState& Q, int l, RayHit* out) {
   constexpr int A = M == 0 ? 1 : 0;
   constexpr int B = M == 2 ? 1 : 2;
   Trav s;
@@ -801,6 +802,11 @@ void lanesFinish(const Ray& r, Lanes<M, L>& Q, int l, RayHit* out) {
   s.idx = Q.idx[l];
   r.g->decode(s.idx, s.v);
   out[Q.ray[l]] = traverse(r, s);
+}
+
+template <int M, int L>
+void lanesFinish(const Ray& r, Lanes<M, L>& Q, int l, RayHit* out) {
+  finishLaneOf<M>(r, Q, l, out);
   Q.busy &= ~(1u << l);
 }
 
@@ -983,26 +989,9 @@ void setupChunk8(const Ray& r, const std::vector<Eigen::Vector3f>& dirs, std::si
   }
 }
 
-// Finishes lane l of the lanes of axis M with the scalar code (the lane reached t_fast).
 template <int M>
 void queuedFinish(const Ray& r, const QueuedLanes& Q, int l, RayHit* out) {
-  constexpr int A = M == 0 ? 1 : 0;
-  constexpr int B = M == 2 ? 1 : 2;
-  Trav s;
-  s.t_max[M] = Q.tM[l];
-  s.t_max[A] = Q.tA[l];
-  s.t_max[B] = Q.tB[l];
-  s.t_delta[M] = Q.dM[l];
-  s.t_delta[A] = Q.dA[l];
-  s.t_delta[B] = Q.dB[l];
-  s.sstride[M] = Q.sM[l];
-  s.sstride[A] = Q.sA[l];
-  s.sstride[B] = Q.sB[l];
-  for (int a = 0; a < 3; ++a) s.step[a] = (s.sstride[a] > 0) - (s.sstride[a] < 0);  // strides are positive
-  s.t_fast = Q.tf[l];
-  s.idx = Q.idx[l];
-  r.g->decode(s.idx, s.v);
-  out[Q.ray[l]] = traverse(r, s);
+  finishLaneOf<M>(r, Q, l, out);
 }
 
 // Runs the lanes of axis M over the queue: freed lanes are refilled from it in the loop; returns
