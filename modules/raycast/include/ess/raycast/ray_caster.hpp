@@ -54,8 +54,10 @@ class RayCaster {
 /// place on every call (no derived state), so the grid may change between calls. Thread-safe.
 /// castMany runs rays with the same major axis side by side in SIMD lanes (8 with AVX-512, 4 with
 /// AVX2, chosen at run time; 2 with SSE2), with the same IEEE operations, hence the same voxels, as
-/// cast(): it returns exactly what repeated cast() calls return (about 1.3x faster on the raycast
-/// benchmark's rays than one ray at a time).
+/// cast(): it returns exactly what repeated cast() calls return. With AVX-512 the rays are also
+/// set up 8 at a time and queued per major axis, and freed lanes are refilled inside the lanes'
+/// loop (1.8-1.9x one ray at a time on the raycast benchmark's rays, 2026-12-25; 1.3-1.4x
+/// without the queue).
 class DenseRayCaster final : public RayCaster {
  public:
   explicit DenseRayCaster(const StateGrid& grid);
