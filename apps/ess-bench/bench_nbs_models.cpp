@@ -139,6 +139,41 @@ Json benchLidarIntegrate(const std::string& source_dir) {
   }
   std::size_t points = 0;
   for (const auto& sc : s.scans) points += sc.size();
+  // The same scans with every voxel of every ray walked (the reference of the skipping walk).
+  nbs::DynamicModel ref_model(g);
+  nbs::IntegrateOptions ref_opt = opt;
+  ref_opt.skip_settled_blocks = false;
+  std::vector<double> ref_ms;
+  bool same_as_ref = true;
+  for (int i = 0; i < kScans; ++i) {
+    const auto t0 = Clock::now();
+    const auto st = ref_model.integrateScan(poseAt(s.origins[i]), s.scans[i], ref_opt);
+    ref_ms.push_back(1e3 * seconds(t0, Clock::now()));
+    same_as_ref = same_as_ref && st.voxels_freed == stats[i].voxels_freed && st.voxels_erased == stats[i].voxels_erased &&
+                  st.voxel_steps == stats[i].voxel_steps && st.voxels_occupied == stats[i].voxels_occupied;
+  }
+  same_as_ref = same_as_ref && ref_model.grid().data() == model.grid().data();
+  // A hall mostly seen (the mission's case after its first scans): the model starts as the truth
+  // (its free and occupied voxels known, the unknown ones unknown), then the 10 scans, with the
+  // skipping walk and with the reference walk, one after the other.
+  double settled_ms = 0, settled_ref_ms = 0;
+  bool settled_same = true;
+  {
+    nbs::DynamicModel skip_m(g), ref_m(g);
+    skip_m.restore(s.truth->data(), 0);
+    ref_m.restore(s.truth->data(), 0);
+    for (int i = 0; i < kScans; ++i) {
+      const auto t0 = Clock::now();
+      const auto a = skip_m.integrateScan(poseAt(s.origins[i]), s.scans[i], opt);
+      const auto t1 = Clock::now();
+      const auto b = ref_m.integrateScan(poseAt(s.origins[i]), s.scans[i], ref_opt);
+      settled_ms += 1e3 * seconds(t0, t1);
+      settled_ref_ms += 1e3 * seconds(t1, Clock::now());
+      settled_same = settled_same && a.voxels_freed == b.voxels_freed && a.voxels_erased == b.voxels_erased &&
+                     a.voxel_steps == b.voxel_steps;
+    }
+    settled_same = settled_same && skip_m.grid().data() == ref_m.grid().data();
+  }
 
   // The first scan alone: deduplicated (as above) and exact (one ray per point), against OctoMap.
   nbs::DynamicModel single(g), exact(g);
@@ -180,6 +215,13 @@ Json benchLidarIntegrate(const std::string& source_dir) {
   const double med = median(ms);
   Json j = Json::object();
   j["lidar_integrate.ms"] = med;
+  j["lidar_integrate.reference_walk_ms"] = median(ref_ms);
+  j["lidar_integrate.reference_walk_ms_per_scan"] = Json(std::vector<double>(ref_ms.begin(), ref_ms.end()));
+  j["lidar_integrate.same_as_reference_walk"] = same_as_ref;
+  j["lidar_integrate.settled_ms"] = settled_ms / kScans;
+  j["lidar_integrate.settled_reference_walk_ms"] = settled_ref_ms / kScans;
+  j["lidar_integrate.settled_speedup"] = settled_ref_ms / settled_ms;
+  j["lidar_integrate.settled_same_as_reference_walk"] = settled_same;
   j["lidar_integrate.ms_per_scan"] = Json(std::vector<double>(ms.begin(), ms.end()));
   j["lidar_integrate.ms_first_scan"] = ms.front();
   j["lidar_integrate.ms_eraser_scan"] = ms.back();

@@ -19,6 +19,7 @@
 #include <limits>
 #include <random>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 using namespace ess;
@@ -227,6 +228,106 @@ TEST(SegmentWalk, VisitsExactlyTheCrossedVoxelsInOrder) {
   EXPECT_GT(inside_pairs, 40);
 }
 
+TEST(SegmentWalk, AdvanceSumIsTheRunningSum) {
+  const auto running = [](double t, double d, long n) {
+    for (long i = 0; i < n; ++i) t += d;
+    return t;
+  };
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> lt(-14.0, 0.5), ld(-12.0, 0.0);
+  std::uniform_int_distribution<long> un(0, 3000);
+  int closed_form = 0;
+  for (int r = 0; r < 20000; ++r) {
+    const double t = std::pow(10.0, lt(rng)), d = std::pow(10.0, ld(rng));
+    const long n = un(rng);
+    const double want = running(t, d, n), got = nbs::detail::advanceSum(t, d, n);
+    ASSERT_EQ(want, got) << std::hexfloat << "t " << t << " delta " << d << " n " << n;
+    closed_form += n > 10;
+  }
+  EXPECT_GT(closed_form, 15000);
+  // Ties: delta exactly half-way between two multiples of the binade's ulp (rounds to even).
+  for (int e = -20; e <= 0; ++e) {
+    const double t = std::ldexp(1.0, e) * 1.25, u = std::ldexp(1.0, e - 52);
+    for (const double k : {1.0, 3.0, 1000.0, 123456789.0}) {
+      const double d = k * u + 0.5 * u;
+      for (const long n : {1L, 2L, 3L, 7L, 100L, 5000L}) ASSERT_EQ(running(t, d, n), nbs::detail::advanceSum(t, d, n)) << e << " " << k << " " << n;
+    }
+  }
+  // Zero, minus zero, a delta below half an ulp, and the first step of a walk.
+  for (const double t : {0.0, -0.0, 1e-300, 0.75})
+    for (const double d : {0.3, 1e-17, 1.0 / 3.0})
+      for (const long n : {0L, 1L, 5L, 64L}) ASSERT_EQ(running(t, d, n), nbs::detail::advanceSum(t, d, n)) << t << " " << d << " " << n;
+}
+
+namespace {
+
+// A mask of `g`'s 8^3 blocks, each marked with probability p.
+nbs::BlockMask randomMask(const world::GridGeometry& g, double p, std::mt19937& rng) {
+  nbs::BlockMask m;
+  for (int ax = 0; ax < 3; ++ax) m.blocks[ax] = (g.size[ax] + 7) / 8;
+  std::bernoulli_distribution mark(p);
+  m.marked.resize(static_cast<std::size_t>(m.blocks[0] * m.blocks[1] * m.blocks[2]));
+  for (auto& b : m.marked) b = mark(rng);
+  return m;
+}
+
+bool inMarkedBlock(const world::GridGeometry& g, const nbs::BlockMask& m, std::size_t idx) {
+  const long nx = g.size.x(), ny = g.size.y(), i = static_cast<long>(idx);
+  const long x = i % nx, y = (i / nx) % ny, z = i / (nx * ny);
+  return m.marked[static_cast<std::size_t>(((z / 8) * m.blocks[1] + y / 8) * m.blocks[0] + x / 8)] != 0;
+}
+
+}  // namespace
+
+TEST(SegmentWalk, SkippingWalkVisitsTheMarkedBlocksVoxelsOfTheWalkInOrder) {
+  // Sizes that are not multiples of the block edge; segments inside, across and outside the grid,
+  // from voxel corners, along axes and diagonals (exact ties), long and short.
+  const auto g = geo(61, 45, 27, 0.1, Eigen::Vector3d(-1.0, -0.5, 0.2));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(-1.6, 5.5), uy(-0.9, 4.3), uz(-0.3, 3.1);
+  std::size_t full_visits = 0, skip_visits = 0, marked_visits = 0;
+  for (const double p : {0.0, 0.05, 0.3, 0.7, 1.0}) {
+    const nbs::BlockMask mask = randomMask(g, p, rng);
+    for (int r = 0; r < 1500; ++r) {
+      Eigen::Vector3d a(ux(rng), uy(rng), uz(rng)), b(ux(rng), uy(rng), uz(rng));
+      if (r % 5 == 1) b = a + Eigen::Vector3d(3.2, 3.2, (r % 3) * 0.8);              // 45 degrees in x-y
+      if (r % 5 == 2) a = g.origin + 0.1 * Eigen::Vector3d(8.0, 16.0, 3.0) + Eigen::Vector3d(0, 0, 0.05);  // a block corner
+      if (r % 5 == 3) b = Eigen::Vector3d(b.x(), a.y(), a.z());                        // along x
+      if (r % 7 == 4) b = a + 1e-3 * (b - a);                                          // within a voxel or two
+      if (r % 11 == 6) b = a + Eigen::Vector3d(3.2, 3.2 * (1.0 + std::pow(10.0, -8.0 - r % 6)), 1.6);  // near ties
+      if (r % 13 == 7) a = g.origin + 0.1 * Eigen::Vector3d(16.0, 8.0, 8.0), b = a + Eigen::Vector3d(-1.6, 2.4, 0.8 * (1 + 1e-9));
+      for (const bool inc : {false, true}) {
+        std::vector<std::size_t> full, skip;
+        const std::size_t nf = nbs::forEachVoxelOnSegment(g, a, b, inc, [&](std::size_t i) { full.push_back(i); });
+        const std::size_t ns = nbs::forEachVoxelOnSegmentIn(g, mask, a, b, inc, [&](std::size_t i) { skip.push_back(i); });
+        ASSERT_EQ(nf, ns) << "ray " << r << " p " << p;
+        // skip is a subsequence of full holding every voxel of full in a marked block.
+        std::size_t k = 0;
+        for (const std::size_t v : full) {
+          if (k < skip.size() && skip[k] == v) {
+            ++k;
+          } else {
+            if (inMarkedBlock(g, mask, v)) {
+              std::ostringstream os; os.precision(17);
+              os << "a " << a.transpose() << " b " << b.transpose() << " inc " << inc << "\nfull:";
+              for (auto x : full) os << " " << x << (inMarkedBlock(g, mask, x) ? "*" : "");
+              os << "\nskip:"; for (auto x : skip) os << " " << x;
+              FAIL() << os.str();
+            }
+          }
+        }
+        ASSERT_EQ(k, skip.size()) << "ray " << r << " p " << p << ": a voxel not on the walk, or out of order";
+        full_visits += full.size();
+        skip_visits += skip.size();
+        for (const std::size_t v : full) marked_visits += inMarkedBlock(g, mask, v);
+      }
+    }
+  }
+  // It does skip: it visits little more than the marked blocks' voxels.
+  EXPECT_LT(skip_visits, full_visits * 3 / 4);
+  EXPECT_LT(skip_visits, marked_visits + full_visits / 10);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Dynamic model (Sec. 3.4.3)
 
@@ -397,6 +498,57 @@ TEST(DynamicModel, EndpointsOutsideTheGridCarveUpToTheBorder) {
   EXPECT_EQ(st.points_outside_grid, 1u);
   EXPECT_EQ(m.grid().count(VoxelState::Occupied), 0u);
   EXPECT_EQ(voxelsIn(m.grid(), VoxelState::Free), exactSegmentVoxels(g, o, p.cast<double>(), true));
+}
+
+TEST(DynamicModel, SkippingSettledBlocksGivesTheSameModelAndStats) {
+  // A room with a pillar scanned from 12 origins (every 3rd scan an eraser scan), with points
+  // beyond max range, outside the grid and a moved object (the eraser's work): the skipping
+  // walk gives the reference's grid and stats after every scan.
+  StateGrid truth = room(6.3, 4.1, 2.9, {{{2.5, 1.5, 0.0}, {3.0, 2.0, 2.9}}});
+  const auto& g = truth.geometry();
+  const auto dirs = raycast::directionSet(raycast::ScannerModel::lidar(1.5, 2.0));
+  nbs::IntegrateOptions skip, ref;
+  skip.eraser_period = ref.eraser_period = 3;
+  skip.max_range_m = ref.max_range_m = 4.0;
+  ref.skip_settled_blocks = false;
+  nbs::DynamicModel a(g), b(g);
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> ux(0.4, 5.9), uy(0.4, 3.7), uz(0.3, 2.5);
+  std::size_t erased = 0, truncated = 0, outside = 0;
+  for (int s = 0; s < 12; ++s) {
+    if (s == 6) truth = room(6.3, 4.1, 2.9, {{{3.5, 2.5, 0.0}, {4.0, 3.0, 2.9}}});  // the pillar moves
+    const raycast::DenseRayCaster caster(truth);
+    Eigen::Vector3d o(ux(rng), uy(rng), uz(rng));
+    if (truth.at(g.voxelOf(o)) != VoxelState::Free) o = Eigen::Vector3d(0.73, 0.61, 1.02);
+    std::vector<raycast::RayHit> hits;
+    raycast::CastQuery q;
+    q.max_range_m = 50;
+    caster.castMany(o, dirs, q, hits);
+    std::vector<Eigen::Vector3f> pts;
+    std::uniform_real_distribution<double> jitter(-0.045, 0.045);  // not only voxel centres
+    for (const auto& h : hits)
+      if (h.kind == raycast::HitKind::Occupied)
+        pts.push_back((g.center(h.voxel) + Eigen::Vector3d(jitter(rng), jitter(rng), jitter(rng))).cast<float>());
+    for (int k = 0; k < 50; ++k) pts.emplace_back(7.5f + 0.01f * k, 1.0f, 1.0f);  // outside the grid
+    const auto sa = a.integrateScan(poseAt(o, 30.0 * s), pts, skip);
+    const auto sb = b.integrateScan(poseAt(o, 30.0 * s), pts, ref);
+    ASSERT_TRUE(a.grid().data() == b.grid().data()) << "scan " << s;
+    EXPECT_EQ(sa.eraser_ran, sb.eraser_ran);
+    EXPECT_EQ(sa.points_used, sb.points_used);
+    EXPECT_EQ(sa.points_max_range, sb.points_max_range);
+    EXPECT_EQ(sa.points_outside_grid, sb.points_outside_grid);
+    EXPECT_EQ(sa.rays_cast, sb.rays_cast);
+    EXPECT_EQ(sa.voxel_steps, sb.voxel_steps);
+    EXPECT_EQ(sa.voxels_occupied, sb.voxels_occupied);
+    EXPECT_EQ(sa.voxels_freed, sb.voxels_freed) << "scan " << s;
+    EXPECT_EQ(sa.voxels_erased, sb.voxels_erased) << "scan " << s;
+    erased += sb.voxels_erased;
+    truncated += sb.points_max_range;
+    outside += sb.points_outside_grid;
+  }
+  EXPECT_GT(erased, 0u);
+  EXPECT_GT(truncated, 0u);
+  EXPECT_GT(outside, 0u);
 }
 
 TEST(DynamicModel, LidarScanOfARoomRoundTripsThroughOctoMap) {

@@ -18,6 +18,7 @@
 #include "ess/raycast/ray_caster.hpp"
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -43,11 +44,50 @@ std::uint64_t voxelKey(const Eigen::Vector3i& v) {
   return k;
 }
 
-// The counters of pass 2.
+// The counters of pass 2; `mask` (or null: every voxel walked) the blocks carving may change.
 struct Carve {
   std::uint8_t* data;
+  const BlockMask* mask = nullptr;
   std::size_t freed = 0, erased = 0, steps = 0;
 };
+
+// Following the blocks costs about as much per block as walking its voxels does per voxel, so the
+// skipping walk pays only where most blocks are settled: measured on the Sec. 4.2.3 mission
+// (5-30 % of the blocks marked after its first 50 scans: 1.6x faster carving) and on scans into a
+// fresh model (83-100 % marked: 1.5x slower), it is used while fewer than half are marked.
+constexpr double kSkipBelowMarkedFraction = 0.5;
+
+// The blocks where pass 2 may change a voxel: those with an Unknown voxel (Free and Unknown ->
+// Free, Occupied and kFresh kept), on eraser scans also those with an Occupied one. 8 voxels of a
+// row at a time: for bytes 0..3, b == 2 is bit 1 and not bit 0; b in {1, 2} is bit 0 xor bit 1.
+void markBlocks(const raycast::StateGrid& grid, bool eraser, BlockMask& m) {
+  constexpr long B = BlockMask::kEdge;
+  static_assert(B == 8, "one 64-bit word per block row");
+  const world::GridGeometry& g = grid.geometry();
+  const long nx = g.size[0], ny = g.size[1], nz = g.size[2];
+  m.blocks[0] = (nx + B - 1) / B;
+  m.blocks[1] = (ny + B - 1) / B;
+  m.blocks[2] = (nz + B - 1) / B;
+  m.marked.assign(static_cast<std::size_t>(m.blocks[0] * m.blocks[1] * m.blocks[2]), 0);
+  const std::uint8_t* const data = grid.data().data();
+  constexpr std::uint64_t kLow = 0x0101010101010101ULL;
+  const long words = nx / B;
+  for (long z = 0; z < nz; ++z)
+    for (long y = 0; y < ny; ++y) {
+      const std::uint8_t* row = data + (z * ny + y) * nx;
+      std::uint8_t* out = m.marked.data() + ((z / B) * m.blocks[1] + y / B) * m.blocks[0];
+      for (long k = 0; k < words; ++k) {
+        std::uint64_t w;
+        std::memcpy(&w, row + k * B, sizeof w);
+        const std::uint64_t hit = eraser ? (w ^ (w >> 1)) & kLow : (w >> 1) & ~w & kLow;
+        out[k] |= static_cast<std::uint8_t>(hit != 0);
+      }
+      for (long x = words * B; x < nx; ++x) {
+        const std::uint8_t b = row[x];
+        out[x / B] |= static_cast<std::uint8_t>(eraser ? (b == kOcc || b == kUnk) : b == kUnk);
+      }
+    }
+}
 
 // One ray of pass 2: ordinary scans b = b & -(b & 1) (Occupied and kFresh kept, Free and Unknown
 // -> Free); eraser scans b = b == kFresh ? kFresh : Free. The counters of the walk are locals of
@@ -56,7 +96,7 @@ template <bool kErase>
 void carveSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const Eigen::Vector3d& b, Carve& c) {
   std::uint8_t* const data = c.data;
   std::size_t freed = 0, erased = 0;
-  const std::size_t n = forEachVoxelOnSegment(g, a, b, false, [&freed, &erased, data](std::size_t idx) {
+  const auto visit = [&freed, &erased, data](std::size_t idx) {
     const std::uint8_t v = data[idx];
     freed += v == kUnk;
     if constexpr (kErase) {
@@ -65,7 +105,9 @@ void carveSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const 
     } else {
       data[idx] = static_cast<std::uint8_t>(v & static_cast<std::uint8_t>(-(v & 1)));
     }
-  });
+  };
+  const std::size_t n = c.mask ? forEachVoxelOnSegmentIn(g, *c.mask, a, b, false, visit)
+                               : forEachVoxelOnSegment(g, a, b, false, visit);
   c.freed += freed;
   c.erased += erased;
   c.steps += n;
@@ -170,9 +212,15 @@ IntegrateStats DynamicModel::integrateScan(const Eigen::Isometry3d& pose, const 
                far_.end());
   }
 
-  // Pass 2: carve.
-  Carve c{data};
+  // Pass 2: carve (skipping the blocks it cannot change, marked after pass 1).
   const bool eraser = st.eraser_ran;
+  Carve c{data};
+  if (opt.skip_settled_blocks) {
+    markBlocks(grid_, eraser, mask_);
+    std::size_t marked = 0;
+    for (const std::uint8_t b : mask_.marked) marked += b;
+    if (static_cast<double>(marked) < kSkipBelowMarkedFraction * static_cast<double>(mask_.marked.size())) c.mask = &mask_;
+  }
   for (const std::uint32_t i : reps_) {
     const Eigen::Vector3d p = points[i].cast<double>();
     eraser ? carveSegment<true>(g, o, p, c) : carveSegment<false>(g, o, p, c);

@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -33,6 +34,78 @@ namespace ess::nbs {
 template <class Visit>
 std::size_t forEachVoxelOnSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                   bool include_end, Visit&& visit);
+
+/// The blocks of kEdge^3 voxels of a grid (block (i, j, k) holds voxels [8i, 8i + 8) x ...; x
+/// fastest in `marked`) that hold a voxel a walk must visit: forEachVoxelOnSegmentIn skips the
+/// others.
+struct BlockMask {
+  static constexpr long kEdge = 8;
+  long blocks[3] = {0, 0, 0};         ///< ceil(grid size / kEdge) per axis
+  std::vector<std::uint8_t> marked;   ///< 1: marked; blocks[0] * blocks[1] * blocks[2] bytes
+};
+
+/// forEachVoxelOnSegment's walk without the voxels of the blocks not marked in `mask` (built for
+/// g's size): the voxels it visits are those forEachVoxelOnSegment visits in marked blocks, in
+/// the same order, possibly with some in unmarked blocks; it returns the same count (the voxels
+/// of the whole walk). So a visit that changes nothing in unmarked blocks gives exactly
+/// forEachVoxelOnSegment's result. The blocks are followed with approximate crossing parameters
+/// (one rounding instead of the walk's running sums); where two crossings are within 1e-9 of each
+/// other it stops skipping there, and where the walk's state after the skipped voxels is not
+/// unambiguous it walks the whole segment. The state is the walk's own (detail::advanceSum).
+template <class Visit>
+std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMask& mask, const Eigen::Vector3d& a,
+                                    const Eigen::Vector3d& b, bool include_end, Visit&& visit);
+
+namespace detail {
+/// The result of `n` additions t = t + delta in double, each rounded to nearest (what a walk's
+/// running sum gives after n steps), in O(binades) instead of O(n): within a binade of width
+/// 2^e, t + delta rounds to t + r with r = delta rounded to the binade's ulp, unless delta is
+/// exactly half-way between two multiples of it (then the sum is done step by step).
+inline double advanceSum(double t, double delta, long n) {
+  constexpr std::uint64_t kExp = 0x7FF0000000000000ULL, kOne = 1ULL << 52;
+  while (n > 0) {
+    const double t1 = t + delta;
+    std::uint64_t bits;
+    std::memcpy(&bits, &t, sizeof bits);
+    const std::uint64_t e = bits & kExp;
+    if (n < 3 || !(t > 0.0) || !(delta > 0.0) || e <= 53 * kOne || e >= kExp - kOne) {
+      t = t1;
+      --n;
+      continue;
+    }
+    double top, u;  // the next binade's start and this binade's ulp
+    const std::uint64_t top_bits = e + kOne, u_bits = e - 52 * kOne;
+    std::memcpy(&top, &top_bits, sizeof top);
+    std::memcpy(&u, &u_bits, sizeof u);
+    if (!(t1 < top)) {  // this step leaves the binade
+      t = t1;
+      --n;
+      continue;
+    }
+    const double r = t1 - t;  // exact: both in this binade
+    if (r == 0.0) return t;   // delta below half an ulp: the sum never moves
+    if (delta - r == 0.5 * u || r - delta == 0.5 * u) {  // a tie: rounds to even, step by step
+      t = t1;
+      --n;
+      continue;
+    }
+    // The steps that stay in the binade: t + k r <= top - u (all exact multiples of u).
+    const double last = top - u;
+    double k = std::floor((last - t) / r);
+    while (k > 0 && t + k * r > last) k -= 1;
+    while (t + (k + 1) * r <= last) k += 1;
+    const long steps = static_cast<long>(std::min(k, static_cast<double>(n)));
+    if (steps < 1) {
+      t = t1;
+      --n;
+      continue;
+    }
+    t = t + static_cast<double>(steps) * r;
+    n -= steps;
+  }
+  return t;
+}
+}  // namespace detail
 
 struct IntegrateOptions {
   /// Points farther than this from the sensor are integrated as free space up to this range
@@ -54,6 +127,10 @@ struct IntegrateOptions {
   /// true: one ray per distinct endpoint voxel (the first point of the scan in that voxel), and one
   /// per distinct truncated-end voxel; false: one ray per point (exact, slower).
   bool dedup_endpoints = true;
+  /// true: the rays skip the 8^3 blocks where carving changes nothing (no unknown voxel; on
+  /// eraser scans no unknown or occupied one): the same model and stats, faster once most of the
+  /// hall is seen. false: every voxel of every ray is walked (the reference).
+  bool skip_settled_blocks = true;
 };
 
 /// What one integrateScan() did.
@@ -112,14 +189,29 @@ class DynamicModel {
   std::vector<std::uint32_t> reps_;                           // point index of each ray to carve
   std::vector<std::pair<std::uint64_t, std::uint32_t>> far_;  // (end-voxel key, point) of the other rays
   std::vector<std::uint64_t> rep_voxels_;                     // endpoint voxels marked this scan
+  BlockMask mask_;                                            // the blocks pass 2 may change
 };
 
 // ---------------------------------------------------------------------------------------------
-// Implementation of forEachVoxelOnSegment.
+// Implementation of forEachVoxelOnSegment and forEachVoxelOnSegmentIn.
 
-template <class Visit>
-std::size_t forEachVoxelOnSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                                  bool include_end, Visit&& visit) {
+namespace detail {
+
+/// The walk of one segment, set up: the start voxel, the steps per axis and the crossing
+/// parameters of Amanatides-Woo (t along the segment, 0 at a and 1 at b).
+struct SegmentWalk {
+  long idx = 0;       ///< the start voxel's linear index
+  long sv[3] = {};    ///< the start voxel
+  int step[3] = {};   ///< +1, -1 or 0 per axis
+  long rem[3] = {};   ///< steps along each axis
+  long sstride[3] = {};
+  double t_max[3] = {}, t_delta[3] = {};  ///< the first crossing per axis (inf: none) and the spacing
+  long take = 0;      ///< steps taken (the last one, into b's voxel, only when include_end)
+};
+
+/// Sets `w` up for the segment a -> b; false when the walk visits nothing.
+inline bool setupSegmentWalk(const world::GridGeometry& g, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                             bool include_end, SegmentWalk& w) {
   const double inf = std::numeric_limits<double>::infinity();
   double pa[3], pb[3], d[3];
   long n[3];
@@ -129,13 +221,13 @@ std::size_t forEachVoxelOnSegment(const world::GridGeometry& g, const Eigen::Vec
     pb[ax] = (b[ax] - g.origin[ax]) / g.resolution;
     d[ax] = pb[ax] - pa[ax];
     n[ax] = g.size[ax];
-    if (n[ax] <= 0) return 0;
+    if (n[ax] <= 0) return false;
   }
   // Clip the segment (parameter t in [0, 1]) to the grid box [0, n) in voxel units.
   double t0 = 0.0, t1 = 1.0;
   for (int ax = 0; ax < 3; ++ax) {
     if (d[ax] == 0.0) {
-      if (!(pa[ax] >= 0.0 && pa[ax] < static_cast<double>(n[ax]))) return 0;
+      if (!(pa[ax] >= 0.0 && pa[ax] < static_cast<double>(n[ax]))) return false;
       continue;
     }
     double ta = (0.0 - pa[ax]) / d[ax], tb = (static_cast<double>(n[ax]) - pa[ax]) / d[ax];
@@ -143,60 +235,182 @@ std::size_t forEachVoxelOnSegment(const world::GridGeometry& g, const Eigen::Vec
     if (ta > t0) t0 = ta;
     if (tb < t1) t1 = tb;
   }
-  if (!(t0 <= t1)) return 0;  // misses the box (or NaN)
+  if (!(t0 <= t1)) return false;  // misses the box (or NaN)
   const bool end_inside = t1 >= 1.0;
-  long sv[3], ev[3];
+  long ev[3];
   for (int ax = 0; ax < 3; ++ax) {
     const double s = t0 > 0.0 ? pa[ax] + t0 * d[ax] : pa[ax];
     const double e = end_inside ? pb[ax] : pa[ax] + t1 * d[ax];
-    sv[ax] = std::clamp(static_cast<long>(std::floor(s)), 0L, n[ax] - 1);
+    w.sv[ax] = std::clamp(static_cast<long>(std::floor(s)), 0L, n[ax] - 1);
     ev[ax] = std::clamp(static_cast<long>(std::floor(e)), 0L, n[ax] - 1);
   }
   if (!end_inside) include_end = true;  // the exit voxel is not b's voxel
-  long rem[3], stride[3] = {1, n[0], n[0] * n[1]};
-  long sstride[3];
-  double t_max[3], t_delta[3];
+  const long stride[3] = {1, n[0], n[0] * n[1]};
   long steps = 0;
   for (int ax = 0; ax < 3; ++ax) {
     const int step = d[ax] > 0.0 ? 1 : (d[ax] < 0.0 ? -1 : 0);
-    rem[ax] = step == 0 ? 0 : std::max(0L, (ev[ax] - sv[ax]) * step);
-    sstride[ax] = step * stride[ax];
-    if (rem[ax] > 0) {
-      t_max[ax] = (static_cast<double>(sv[ax] + (step > 0 ? 1 : 0)) - pa[ax]) / d[ax];
-      t_delta[ax] = 1.0 / std::fabs(d[ax]);
+    w.step[ax] = step;
+    w.rem[ax] = step == 0 ? 0 : std::max(0L, (ev[ax] - w.sv[ax]) * step);
+    w.sstride[ax] = step * stride[ax];
+    if (w.rem[ax] > 0) {
+      w.t_max[ax] = (static_cast<double>(w.sv[ax] + (step > 0 ? 1 : 0)) - pa[ax]) / d[ax];
+      w.t_delta[ax] = 1.0 / std::fabs(d[ax]);
     } else {
-      t_max[ax] = inf;
-      t_delta[ax] = 0.0;
+      w.t_max[ax] = inf;
+      w.t_delta[ax] = 0.0;
     }
-    steps += rem[ax];
+    steps += w.rem[ax];
   }
-  long idx = sv[0] + sv[1] * stride[1] + sv[2] * stride[2];
+  w.idx = w.sv[0] + w.sv[1] * stride[1] + w.sv[2] * stride[2];
   // Voxels visited: the start voxel, then one per step; the last step (into b's voxel) is not
   // taken unless include_end.
-  const long take = include_end ? steps : steps - 1;
-  if (take < 0) return 0;
-  visit(static_cast<std::size_t>(idx));
-  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
-  long rx = rem[0], ry = rem[1], rz = rem[2];
-  for (long i = 0; i < take; ++i) {
+  w.take = include_end ? steps : steps - 1;
+  return w.take >= 0;
+}
+
+/// Where a walk is: the voxel, the next crossing per axis (inf: none left) and the steps left.
+struct WalkState {
+  long idx;
+  double t[3];
+  long r[3];
+};
+
+/// `count` steps of the walk from `s` (updated), visiting the voxel after each step.
+template <class Visit>
+inline void walkSteps(WalkState& s, const SegmentWalk& w, long count, Visit& visit) {
+  const double inf = std::numeric_limits<double>::infinity();
+  long idx = s.idx, rx = s.r[0], ry = s.r[1], rz = s.r[2];
+  double tx = s.t[0], ty = s.t[1], tz = s.t[2];
+  for (long i = 0; i < count; ++i) {
     if (tx < ty) {
       if (tx < tz) {
-        idx += sstride[0];
-        tx = --rx > 0 ? tx + t_delta[0] : inf;
+        idx += w.sstride[0];
+        tx = --rx > 0 ? tx + w.t_delta[0] : inf;
       } else {
-        idx += sstride[2];
-        tz = --rz > 0 ? tz + t_delta[2] : inf;
+        idx += w.sstride[2];
+        tz = --rz > 0 ? tz + w.t_delta[2] : inf;
       }
     } else if (ty < tz) {
-      idx += sstride[1];
-      ty = --ry > 0 ? ty + t_delta[1] : inf;
+      idx += w.sstride[1];
+      ty = --ry > 0 ? ty + w.t_delta[1] : inf;
     } else {
-      idx += sstride[2];
-      tz = --rz > 0 ? tz + t_delta[2] : inf;
+      idx += w.sstride[2];
+      tz = --rz > 0 ? tz + w.t_delta[2] : inf;
     }
     visit(static_cast<std::size_t>(idx));
   }
-  return static_cast<std::size_t>(take + 1);
+  s = {idx, {tx, ty, tz}, {rx, ry, rz}};
+}
+
+}  // namespace detail
+
+template <class Visit>
+std::size_t forEachVoxelOnSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                  bool include_end, Visit&& visit) {
+  detail::SegmentWalk w;
+  if (!detail::setupSegmentWalk(g, a, b, include_end, w)) return 0;
+  visit(static_cast<std::size_t>(w.idx));
+  detail::WalkState s{w.idx, {w.t_max[0], w.t_max[1], w.t_max[2]}, {w.rem[0], w.rem[1], w.rem[2]}};
+  detail::walkSteps(s, w, w.take, visit);
+  return static_cast<std::size_t>(w.take + 1);
+}
+
+// The skipping walk follows the block crossings in the order of their approximate parameters
+// (t_max + j t_delta, one rounding: within ~1e-13 of the walk's running sums for the at most 2^20
+// steps of an axis; kTie is far above that). Runs of marked blocks are walked voxel by voxel from
+// the walk's exact state; between runs the state is moved on by the crossings below a cut, a
+// parameter with no approximate crossing within kTie of it (so the approximate and the exact
+// counts agree), their exact sums given by detail::advanceSum. Where a crossing is within kTie of
+// a block crossing the walk goes on voxel by voxel.
+template <class Visit>
+std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMask& mask, const Eigen::Vector3d& a,
+                                    const Eigen::Vector3d& b, bool include_end, Visit&& visit) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  constexpr double kTie = 1e-9;
+  constexpr long B = BlockMask::kEdge;
+  constexpr long kLongRun = 3;
+  detail::SegmentWalk w;
+  if (!detail::setupSegmentWalk(g, a, b, include_end, w)) return 0;
+  const long bstride[3] = {1, mask.blocks[0], mask.blocks[0] * mask.blocks[1]};
+  long bidx = 0;
+  for (int ax = 0; ax < 3; ++ax) bidx += (w.sv[ax] / B) * bstride[ax];
+  detail::WalkState s{w.idx, {w.t_max[0], w.t_max[1], w.t_max[2]}, {w.rem[0], w.rem[1], w.rem[2]}};
+  long done = 0;  // steps the state has taken
+  bool in_run = mask.marked[static_cast<std::size_t>(bidx)] != 0;
+  if (in_run) visit(static_cast<std::size_t>(w.idx));
+  // The steps below `cut` per axis; false when a crossing is within kTie of it.
+  const auto countBelow = [&w](double cut, long k[3]) {
+    for (int ax = 0; ax < 3; ++ax) {
+      const double t0 = w.t_max[ax], dt = w.t_delta[ax];
+      long n = 0;
+      if (w.rem[ax] > 0 && cut > t0) {
+        n = std::clamp(static_cast<long>(std::ceil((cut - t0) / dt)), 0L, w.rem[ax]);
+        while (n > 0 && t0 + static_cast<double>(n - 1) * dt >= cut) --n;
+        while (n < w.rem[ax] && t0 + static_cast<double>(n) * dt < cut) ++n;
+        if (n > 0 && t0 + static_cast<double>(n - 1) * dt > cut - kTie) return false;
+      }
+      if (n < w.rem[ax] && t0 + static_cast<double>(n) * dt < cut + kTie) return false;
+      k[ax] = n;
+    }
+    return true;
+  };
+  // Step j of an axis (0-based) crosses into its next block for j = jn, jn + B, ...
+  long jn[3];
+  double vn[3];
+  for (int ax = 0; ax < 3; ++ax) {
+    const long in_block = w.sv[ax] % B;
+    jn[ax] = w.step[ax] > 0 ? B - 1 - in_block : in_block;
+    vn[ax] = w.rem[ax] > jn[ax] ? w.t_max[ax] + static_cast<double>(jn[ax]) * w.t_delta[ax] : inf;
+  }
+  double v_prev = -inf;
+  long run_blocks = 0;  // marked blocks in a row in this run
+  for (;;) {
+    const int ax = vn[0] < vn[1] ? (vn[0] < vn[2] ? 0 : 2) : (vn[1] < vn[2] ? 1 : 2);
+    const double v = vn[ax];
+    if (v == inf) break;  // no more blocks
+    // A crossing within kTie of another block crossing (the next ones or the last one) may come
+    // in either order: the walk goes on voxel by voxel there.
+    const bool near_tie = v - v_prev < kTie || (ax != 0 && vn[0] - v < kTie) || (ax != 1 && vn[1] - v < kTie) ||
+                          (ax != 2 && vn[2] - v < kTie);
+    v_prev = v;
+    bidx += w.step[ax] * bstride[ax];
+    const bool marked = near_tie || mask.marked[static_cast<std::size_t>(bidx)] != 0;
+    // In long runs (most of the grid unknown) following the blocks costs more than it saves.
+    run_blocks = marked && in_run ? run_blocks + 1 : 0;
+    if (run_blocks > kLongRun) break;
+    if (marked != in_run) {
+      long k[3];
+      bool clean = countBelow(v - 2.0 * kTie, k);
+      // A run ends only where this crossing is the next one of its axis and no other axis
+      // crosses within kTie of it (such a crossing may come first, in the marked block).
+      if (clean && in_run) {
+        clean = k[ax] == jn[ax];
+        for (int i = 0; i < 3; ++i)
+          if (i != ax && k[i] < w.rem[i] && w.t_max[i] + static_cast<double>(k[i]) * w.t_delta[i] < v + kTie) clean = false;
+      }
+      if (clean) {
+        if (in_run) {  // the run ends before this crossing
+          detail::walkSteps(s, w, std::min(k[0] + k[1] + k[2], w.take) - done, visit);
+        } else {  // a run starts before it: move the state on by the skipped steps
+          if (k[0] + k[1] + k[2] >= w.take) return static_cast<std::size_t>(w.take + 1);  // the walk ends before
+          for (int i = 0; i < 3; ++i) {
+            const long moved = k[i] - (w.rem[i] - s.r[i]);
+            s.idx += moved * w.sstride[i];
+            s.r[i] -= moved;
+            s.t[i] = s.r[i] == 0 ? inf : detail::advanceSum(s.t[i], w.t_delta[i], moved);
+          }
+        }
+        done = std::min(k[0] + k[1] + k[2], w.take);
+        in_run = marked;
+      } else if (!in_run) {  // no clean cut: walk on from the last exact state
+        in_run = true;
+      }
+    }
+    jn[ax] += B;
+    vn[ax] = w.rem[ax] > jn[ax] ? w.t_max[ax] + static_cast<double>(jn[ax]) * w.t_delta[ax] : inf;
+  }
+  if (in_run) detail::walkSteps(s, w, w.take - done, visit);
+  return static_cast<std::size_t>(w.take + 1);
 }
 
 }  // namespace ess::nbs
