@@ -354,26 +354,39 @@ std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMas
     }
     return true;
   };
-  // Step j of an axis (0-based) crosses into its next block for j = jn, jn + B, ...
-  long jn[3];
-  double vn[3];
+  // Step j of an axis (0-based) crosses into its next block for j = jn, jn + B, ...; the
+  // crossings' parameters are followed as running sums of B t_delta (in registers: vx, vy, vz).
+  long jn[3], left[3], bs[3];
+  double bd[3], vn[3];
   for (int ax = 0; ax < 3; ++ax) {
     const long in_block = w.sv[ax] % B;
     jn[ax] = w.step[ax] > 0 ? B - 1 - in_block : in_block;
-    vn[ax] = w.rem[ax] > jn[ax] ? w.t_max[ax] + static_cast<double>(jn[ax]) * w.t_delta[ax] : inf;
+    left[ax] = w.rem[ax] > jn[ax] ? (w.rem[ax] - 1 - jn[ax]) / B + 1 : 0;
+    bd[ax] = static_cast<double>(B) * w.t_delta[ax];
+    bs[ax] = w.step[ax] * bstride[ax];
+    vn[ax] = left[ax] > 0 ? w.t_max[ax] + static_cast<double>(jn[ax]) * w.t_delta[ax] : inf;
   }
+  double vx = vn[0], vy = vn[1], vz = vn[2];
   double v_prev = -inf;
   long run_blocks = 0;  // marked blocks in a row in this run
   for (;;) {
-    const int ax = vn[0] < vn[1] ? (vn[0] < vn[2] ? 0 : 2) : (vn[1] < vn[2] ? 1 : 2);
-    const double v = vn[ax];
+    int ax;
+    double v;
+    if (vx < vy) {
+      if (vx < vz) ax = 0, v = vx;
+      else ax = 2, v = vz;
+    } else if (vy < vz) {
+      ax = 1, v = vy;
+    } else {
+      ax = 2, v = vz;
+    }
     if (v == inf) break;  // no more blocks
     // A crossing within kTie of another block crossing (the next ones or the last one) may come
     // in either order: the walk goes on voxel by voxel there.
-    const bool near_tie = v - v_prev < kTie || (ax != 0 && vn[0] - v < kTie) || (ax != 1 && vn[1] - v < kTie) ||
-                          (ax != 2 && vn[2] - v < kTie);
+    const int close = (vx - v < kTie) + (vy - v < kTie) + (vz - v < kTie);
+    const bool near_tie = close > 1 || v - v_prev < kTie;
     v_prev = v;
-    bidx += w.step[ax] * bstride[ax];
+    bidx += bs[ax];
     const bool marked = near_tie || mask.marked[static_cast<std::size_t>(bidx)] != 0;
     // In long runs (most of the grid unknown) following the blocks costs more than it saves.
     run_blocks = marked && in_run ? run_blocks + 1 : 0;
@@ -407,7 +420,9 @@ std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMas
       }
     }
     jn[ax] += B;
-    vn[ax] = w.rem[ax] > jn[ax] ? w.t_max[ax] + static_cast<double>(jn[ax]) * w.t_delta[ax] : inf;
+    if (ax == 0) vx = --left[0] > 0 ? vx + bd[0] : inf;
+    else if (ax == 1) vy = --left[1] > 0 ? vy + bd[1] : inf;
+    else vz = --left[2] > 0 ? vz + bd[2] : inf;
   }
   if (in_run) detail::walkSteps(s, w, w.take - done, visit);
   return static_cast<std::size_t>(w.take + 1);
