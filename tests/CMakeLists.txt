@@ -1,5 +1,5 @@
 # gtest suite, mirroring modules/. Labels: unit (fast, pure), integration (files, apps), slow.
-ess_add_gtest(test_common SOURCES common/test_json.cpp common/test_cli.cpp common/test_params.cpp common/test_kdtree.cpp
+ess_add_gtest(test_common SOURCES common/test_json.cpp common/test_cli.cpp common/test_params.cpp common/test_kdtree.cpp common/test_rng.cpp
   DEPS ess::common Eigen3::Eigen nanoflann::nanoflann LABELS unit)
 ess_add_gtest(test_world SOURCES world/test_mesh.cpp world/test_layout.cpp world/test_sampling.cpp
   world/test_voxels.cpp world/test_disturb.cpp

@@ -12,6 +12,36 @@
 
 namespace ess {
 
+/// The 64-bit Mersenne Twister, the same numbers and the same state text as std::mt19937_64
+/// (libstdc++: the 312 words, then the position), with its twist vectorised where the CPU has
+/// AVX2 or AVX-512 (integer operations: the same words on every CPU).
+class Mt19937_64 {
+ public:
+  static constexpr std::size_t kN = 312, kM = 156;
+  explicit Mt19937_64(std::uint64_t seed) {
+    x_[0] = seed;
+    for (std::size_t i = 1; i < kN; ++i) x_[i] = 6364136223846793005ULL * (x_[i - 1] ^ (x_[i - 1] >> 62)) + i;
+    p_ = kN;
+  }
+  std::uint64_t operator()() {
+    if (p_ >= kN) twist();
+    std::uint64_t z = x_[p_++];
+    z ^= (z >> 29) & 0x5555555555555555ULL;
+    z ^= (z << 17) & 0x71D67FFFEDA60000ULL;
+    z ^= (z << 37) & 0xFFF7EEE000000000ULL;
+    return z ^ (z >> 43);
+  }
+  /// std::mt19937_64's operator<< text: the words, space-separated, then the position.
+  std::string state() const;
+  /// Reads a state() text; false (and the engine unchanged) when it is not one.
+  bool setState(const std::string& s);
+
+ private:
+  void twist();
+  std::uint64_t x_[kN];
+  std::size_t p_;
+};
+
 class Rng {
  public:
   explicit Rng(std::uint64_t seed) : gen_(seed) {}
@@ -27,28 +57,18 @@ class Rng {
   }
   /// Uniform integer in [0, n).
   std::size_t index(std::size_t n) { return static_cast<std::size_t>(uniform() * static_cast<double>(n)) % n; }
-  /// Fisher-Yates shuffle.
   /// The generator's state as text (std::mt19937_64's own format), to save a mission.
-  std::string state() const {
-    std::ostringstream o;
-    o << gen_;
-    return o.str();
-  }
+  std::string state() const { return gen_.state(); }
   /// Restores a state() string; false (and the generator unchanged) when it is not one.
-  bool setState(const std::string& s) {
-    std::istringstream in(s);
-    std::mt19937_64 g;
-    if (!(in >> g)) return false;
-    gen_ = g;
-    return true;
-  }
+  bool setState(const std::string& s) { return gen_.setState(s); }
+  /// Fisher-Yates shuffle.
   template <typename T>
   void shuffle(std::vector<T>& v) {
     for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[index(i)]);
   }
 
  private:
-  std::mt19937_64 gen_;
+  Mt19937_64 gen_;
 };
 
 }  // namespace ess
