@@ -279,6 +279,26 @@ bool inMarkedBlock(const world::GridGeometry& g, const nbs::BlockMask& m, std::s
 
 }  // namespace
 
+TEST(SegmentWalk, BlockDistancesAreTheChessboardDistancesToTheMarkedBlocks) {
+  std::mt19937 rng(13);
+  for (const double p : {0.002, 0.02, 0.2}) {
+    nbs::BlockMask m = randomMask(geo(150, 97, 43), p, rng);
+    m.setDistances();
+    const long nx = m.blocks[0], ny = m.blocks[1], nz = m.blocks[2];
+    for (long z = 0; z < nz; ++z)
+      for (long y = 0; y < ny; ++y)
+        for (long x = 0; x < nx; ++x) {
+          long best = 255;
+          for (long qz = 0; qz < nz; ++qz)
+            for (long qy = 0; qy < ny; ++qy)
+              for (long qx = 0; qx < nx; ++qx)
+                if (m.marked[static_cast<std::size_t>((qz * ny + qy) * nx + qx)])
+                  best = std::min(best, std::max({std::labs(qx - x), std::labs(qy - y), std::labs(qz - z)}));
+          ASSERT_EQ(best, m.distance[static_cast<std::size_t>((z * ny + y) * nx + x)]) << x << " " << y << " " << z << " p " << p;
+        }
+  }
+}
+
 TEST(SegmentWalk, SkippingWalkVisitsTheMarkedBlocksVoxelsOfTheWalkInOrder) {
   // Sizes that are not multiples of the block edge; segments inside, across and outside the grid,
   // from voxel corners, along axes and diagonals (exact ties), long and short.
@@ -286,8 +306,11 @@ TEST(SegmentWalk, SkippingWalkVisitsTheMarkedBlocksVoxelsOfTheWalkInOrder) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> ux(-1.6, 5.5), uy(-0.9, 4.3), uz(-0.3, 3.1);
   std::size_t full_visits = 0, skip_visits = 0, marked_visits = 0;
-  for (const double p : {0.0, 0.05, 0.3, 0.7, 1.0}) {
-    const nbs::BlockMask mask = randomMask(g, p, rng);
+  const double marked_fraction[] = {0.0, 0.01, 0.05, 0.3, 0.7, 1.0, 0.0, 0.01, 0.05, 0.3};
+  for (int pass = 0; pass < 10; ++pass) {
+    const double p = marked_fraction[pass];
+    nbs::BlockMask mask = randomMask(g, p, rng);
+    if (pass >= 6) mask.setDistances();  // the last four: jumps over unmarked cubes
     for (int r = 0; r < 1500; ++r) {
       Eigen::Vector3d a(ux(rng), uy(rng), uz(rng)), b(ux(rng), uy(rng), uz(rng));
       if (r % 5 == 1) b = a + Eigen::Vector3d(3.2, 3.2, (r % 3) * 0.8);              // 45 degrees in x-y

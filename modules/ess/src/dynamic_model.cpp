@@ -52,9 +52,10 @@ struct Carve {
 };
 
 // Following the blocks costs about as much per block as walking its voxels does per voxel, so the
-// skipping walk pays only where most blocks are settled: measured on the Sec. 4.2.3 mission
-// (5-30 % of the blocks marked after its first 50 scans: 1.6x faster carving) and on scans into a
-// fresh model (83-100 % marked: 1.5x slower), it is used while fewer than half are marked.
+// skipping walk pays only where most blocks are settled: on the Sec. 4.2.3 mission 5-30 % of the
+// blocks are marked after its first 50 scans (its integration 48 s -> 31 s), on the 10 scans of
+// lidar_integrate into a fresh model 83-100 % (there it was 1.5x slower). It is used while fewer
+// than half are marked.
 constexpr double kSkipBelowMarkedFraction = 0.5;
 
 // The blocks where pass 2 may change a voxel: those with an Unknown voxel (Free and Unknown ->
@@ -114,6 +115,37 @@ void carveSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const 
 }
 
 }  // namespace
+
+void BlockMask::setDistances() {
+  const long nx = blocks[0], ny = blocks[1], nz = blocks[2];
+  distance.resize(marked.size());
+  for (std::size_t i = 0; i < marked.size(); ++i) distance[i] = marked[i] ? 0 : 255;
+  const auto at = [&](long x, long y, long z) -> std::uint8_t& {
+    return distance[static_cast<std::size_t>((z * ny + y) * nx + x)];
+  };
+  // Forward: the 13 neighbours before (x, y, z) in raster order; backward: the 13 after.
+  for (const int dir : {1, -1}) {
+    const long x0 = dir > 0 ? 0 : nx - 1, y0 = dir > 0 ? 0 : ny - 1, z0 = dir > 0 ? 0 : nz - 1;
+    for (long z = z0; z >= 0 && z < nz; z += dir)
+      for (long y = y0; y >= 0 && y < ny; y += dir)
+        for (long x = x0; x >= 0 && x < nx; x += dir) {
+          std::uint8_t& d = at(x, y, z);
+          if (d == 0) continue;
+          int best = d;
+          for (int dz = -1; dz <= 1; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+              for (int dx = -1; dx <= 1; ++dx) {
+                // Before (x, y, z) in this pass's order.
+                const long before = (static_cast<long>(dz) * 3 + dy) * 3 + dx;
+                if (before * dir >= 0) continue;
+                const long qx = x + dx, qy = y + dy, qz = z + dz;
+                if (qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny || qz >= nz) continue;
+                best = std::min(best, at(qx, qy, qz) + 1);
+              }
+          d = static_cast<std::uint8_t>(std::min(best, 255));
+        }
+  }
+}
 
 DynamicModel::DynamicModel(const world::GridGeometry& geometry) : grid_(geometry, raycast::VoxelState::Unknown) {}
 
@@ -219,7 +251,10 @@ IntegrateStats DynamicModel::integrateScan(const Eigen::Isometry3d& pose, const 
     markBlocks(grid_, eraser, mask_);
     std::size_t marked = 0;
     for (const std::uint8_t b : mask_.marked) marked += b;
-    if (static_cast<double>(marked) < kSkipBelowMarkedFraction * static_cast<double>(mask_.marked.size())) c.mask = &mask_;
+    if (static_cast<double>(marked) < kSkipBelowMarkedFraction * static_cast<double>(mask_.marked.size())) {
+      mask_.setDistances();
+      c.mask = &mask_;
+    }
   }
   for (const std::uint32_t i : reps_) {
     const Eigen::Vector3d p = points[i].cast<double>();

@@ -42,6 +42,12 @@ struct BlockMask {
   static constexpr long kEdge = 8;
   long blocks[3] = {0, 0, 0};         ///< ceil(grid size / kEdge) per axis
   std::vector<std::uint8_t> marked;   ///< 1: marked; blocks[0] * blocks[1] * blocks[2] bytes
+  /// Per block, the chessboard distance (in blocks, at most 255) to the nearest marked block
+  /// (setDistances()); empty: none, the walk then follows every block.
+  std::vector<std::uint8_t> distance;
+  /// Fills `distance` from `marked` (two raster passes over the 26 neighbours, exact for the
+  /// chessboard distance).
+  void setDistances();
 };
 
 /// forEachVoxelOnSegment's walk without the voxels of the blocks not marked in `mask` (built for
@@ -49,9 +55,10 @@ struct BlockMask {
 /// the same order, possibly with some in unmarked blocks; it returns the same count (the voxels
 /// of the whole walk). So a visit that changes nothing in unmarked blocks gives exactly
 /// forEachVoxelOnSegment's result. The blocks are followed with approximate crossing parameters
-/// (one rounding instead of the walk's running sums); where two crossings are within 1e-9 of each
-/// other it stops skipping there, and where the walk's state after the skipped voxels is not
-/// unambiguous it walks the whole segment. The state is the walk's own (detail::advanceSum).
+/// (within ~1e-13 of the walk's own running sums); where two crossings are within 1e-9 of each
+/// other it does not skip there, and where the walk's state after the skipped voxels would not be
+/// unambiguous it walks on voxel by voxel. The state it resumes from is the walk's own
+/// (detail::advanceSum). With mask.distance set it jumps over whole cubes of unmarked blocks.
 template <class Visit>
 std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMask& mask, const Eigen::Vector3d& a,
                                     const Eigen::Vector3d& b, bool include_end, Visit&& visit);
@@ -316,8 +323,8 @@ std::size_t forEachVoxelOnSegment(const world::GridGeometry& g, const Eigen::Vec
 }
 
 // The skipping walk follows the block crossings in the order of their approximate parameters
-// (t_max + j t_delta, one rounding: within ~1e-13 of the walk's running sums for the at most 2^20
-// steps of an axis; kTie is far above that). Runs of marked blocks are walked voxel by voxel from
+// (running sums of B t_delta from t_max + jn t_delta: within ~1e-10 of the walk's running sums
+// even for the 2^20 steps of an axis, ~1e-14 for a factory's; kTie is far above that). Runs of marked blocks are walked voxel by voxel from
 // the walk's exact state; between runs the state is moved on by the crossings below a cut, a
 // parameter with no approximate crossing within kTie of it (so the approximate and the exact
 // counts agree), their exact sums given by detail::advanceSum. Where a crossing is within kTie of
@@ -369,7 +376,32 @@ std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMas
   double vx = vn[0], vy = vn[1], vz = vn[2];
   double v_prev = -inf;
   long run_blocks = 0;  // marked blocks in a row in this run
+  const std::uint8_t* const dist = mask.distance.empty() ? nullptr : mask.distance.data();
   for (;;) {
+    // Outside runs, the blocks within chessboard distance D - 1 of this one are unmarked: the
+    // crossings before the ray leaves that cube (the D-th crossing of some axis) are skipped at once.
+    if (!in_run && dist) {
+      const long D = dist[static_cast<std::size_t>(bidx)];
+      if (D >= 2) {
+        const double ex = left[0] >= D ? vx + static_cast<double>(D - 1) * bd[0] : inf;
+        const double ey = left[1] >= D ? vy + static_cast<double>(D - 1) * bd[1] : inf;
+        const double ez = left[2] >= D ? vz + static_cast<double>(D - 1) * bd[2] : inf;
+        const double t_exit = std::min(ex, std::min(ey, ez));
+        if (t_exit == inf) return static_cast<std::size_t>(w.take + 1);  // the rest stays in the cube
+        double* const vv[3] = {&vx, &vy, &vz};
+        for (int i = 0; i < 3; ++i) {
+          double& vi = *vv[i];
+          if (!(vi < t_exit)) continue;
+          long c = std::min(D - 1, left[i]);  // crossings below t_exit: at most D - 1
+          while (c > 1 && vi + static_cast<double>(c - 1) * bd[i] >= t_exit) --c;
+          v_prev = std::max(v_prev, vi + static_cast<double>(c - 1) * bd[i]);
+          bidx += c * bs[i];
+          jn[i] += c * B;
+          left[i] -= c;
+          vi = left[i] > 0 ? vi + static_cast<double>(c) * bd[i] : inf;
+        }
+      }
+    }
     int ax;
     double v;
     if (vx < vy) {
