@@ -1,6 +1,6 @@
 #include "ess/common/rng.hpp"
 
-#include <cctype>
+#include <algorithm>
 #include <sstream>
 
 namespace ess {

@@ -136,7 +136,8 @@ struct IntegrateOptions {
   bool dedup_endpoints = true;
   /// true: the rays skip the 8^3 blocks where carving changes nothing (no unknown voxel; on
   /// eraser scans no unknown or occupied one): the same model and stats, faster once most of the
-  /// hall is seen. false: every voxel of every ray is walked (the reference).
+  /// hall is seen (used on scans where fewer than half the blocks need a walk). false: every
+  /// voxel of every ray is walked (the reference).
   bool skip_settled_blocks = true;
 };
 
@@ -324,11 +325,12 @@ std::size_t forEachVoxelOnSegment(const world::GridGeometry& g, const Eigen::Vec
 
 // The skipping walk follows the block crossings in the order of their approximate parameters
 // (running sums of B t_delta from t_max + jn t_delta: within ~1e-10 of the walk's running sums
-// even for the 2^20 steps of an axis, ~1e-14 for a factory's; kTie is far above that). Runs of marked blocks are walked voxel by voxel from
-// the walk's exact state; between runs the state is moved on by the crossings below a cut, a
-// parameter with no approximate crossing within kTie of it (so the approximate and the exact
-// counts agree), their exact sums given by detail::advanceSum. Where a crossing is within kTie of
-// a block crossing the walk goes on voxel by voxel.
+// even for the 2^20 steps of an axis, ~1e-14 for a factory's; kTie is far above that). Runs of
+// marked blocks are walked voxel by voxel from the walk's exact state; between runs the state is
+// moved on by the crossings below a cut, a parameter with no approximate crossing within kTie of
+// it (so the approximate and the exact counts agree), their exact sums given by
+// detail::advanceSum. Where a crossing is within kTie of a block crossing the walk goes on voxel
+// by voxel.
 template <class Visit>
 std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMask& mask, const Eigen::Vector3d& a,
                                     const Eigen::Vector3d& b, bool include_end, Visit&& visit) {
@@ -364,7 +366,7 @@ std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMas
   // Step j of an axis (0-based) crosses into its next block for j = jn, jn + B, ...; the
   // crossings' parameters are followed as running sums of B t_delta (in registers: vx, vy, vz).
   long jn[3], left[3], bs[3];
-  double bd[3], vn[3];
+  double bd[3], vn[3];  // vn: the first block crossing per axis (then vx, vy, vz)
   for (int ax = 0; ax < 3; ++ax) {
     const long in_block = w.sv[ax] % B;
     jn[ax] = w.step[ax] > 0 ? B - 1 - in_block : in_block;
