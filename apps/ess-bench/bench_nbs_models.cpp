@@ -307,6 +307,7 @@ Json benchStaticEstimate(const std::string& source_dir) {
   j["static_estimate.speedup_over_one_ray_at_a_time"] = ref_s / total_s;
   j["static_estimate.same_as_one_ray_at_a_time"] = same_as_ref;
   j["static_estimate.sps"] = static_cast<unsigned long>(sps.size());
+  j["static_estimate.skipping_scans"] = static_cast<unsigned long>(st.skipping_scans);  // walks skipped settled blocks
   j["static_estimate.visibility3d_reverse_s"] = vis_s;
   j["static_estimate.visible_first_sp_reverse"] = static_cast<unsigned long>(seen.count());
   j["static_estimate.dynamic_occupied_voxels"] = static_cast<unsigned long>(model.grid().count(raycast::VoxelState::Occupied));

@@ -679,12 +679,10 @@ TEST(StaticEstimate, EqualsTheTrueVisibleSetWhenTheDynamicModelIsComplete) {
   for (const std::size_t id : seen.members()) EXPECT_GE((g.center(index.voxel(id)) - o).norm(), min_r);
 }
 
-// The batched casts (castMany with one max range for the batch) against the casts one at a time,
-// each with its own max range: the same static grid and the same stats, on a cluttered partial
-// model with unknown space (more candidates than one batch chunk holds), for both carve options,
-// origins inside and outside the grid and a range that cuts through the clutter.
-TEST(StaticEstimate, BatchedCastsGiveTheOneAtATimeResult) {
-  const auto g = geo(220, 130, 40, 0.1, Eigen::Vector3d(-1.0, -0.5, 0.0));
+namespace {
+// A cluttered partial dynamic model: boxes of occupied voxels, a few unknown slabs (parts the
+// LiDAR has not seen), the floor and a far wall.
+StateGrid clutteredModel(const world::GridGeometry& g) {
   StateGrid dyn(g, VoxelState::Free);
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -701,6 +699,17 @@ TEST(StaticEstimate, BatchedCastsGiveTheOneAtATimeResult) {
     for (int i = 0; i < 220; ++i) dyn.set({i, j, 0}, VoxelState::Occupied);
   for (int k = 0; k < 40; ++k)
     for (int j = 0; j < 130; ++j) dyn.set({219, j, k}, VoxelState::Occupied);
+  return dyn;
+}
+}  // namespace
+
+// The batched casts (castMany with one max range for the batch) against the casts one at a time,
+// each with its own max range: the same static grid and the same stats, on a cluttered partial
+// model with unknown space (more candidates than one batch chunk holds), for both carve options,
+// origins inside and outside the grid and a range that cuts through the clutter.
+TEST(StaticEstimate, BatchedCastsGiveTheOneAtATimeResult) {
+  const auto g = geo(220, 130, 40, 0.1, Eigen::Vector3d(-1.0, -0.5, 0.0));
+  const StateGrid dyn = clutteredModel(g);
   const std::vector<Eigen::Vector3d> origins = {{3.03, 4.47, 1.01}, {15.52, 9.91, 2.33}, {-3.0, 6.0, 1.5}};
   std::size_t candidates = 0;
   for (const bool carve_unknown : {true, false})
@@ -724,6 +733,60 @@ TEST(StaticEstimate, BatchedCastsGiveTheOneAtATimeResult) {
         candidates = std::max(candidates, sa.voxels_tested - sa.voxels_enclosed);
       }
   EXPECT_GT(candidates, 32768u);  // more than one batch chunk
+}
+
+// The walks that skip the settled blocks against the plain walks and the one-at-a-time reference:
+// the same static grid and stats on a static model already mostly known (Free, with unknown boxes
+// left, every voxel the dynamic model does not know Unknown, some Occupied), for both carve
+// options (carve_unknown false leaves the dynamic Unknown voxels: their blocks are not marked),
+// where the skipping is used; on a fresh static model, where most blocks are unsettled, it is not.
+TEST(StaticEstimate, SkippingSettledBlocksGivesThePlainWalksResult) {
+  const auto g = geo(220, 130, 40, 0.1, Eigen::Vector3d(-1.0, -0.5, 0.0));
+  const StateGrid dyn = clutteredModel(g);
+  StateGrid known(g, VoxelState::Free);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int b = 0; b < 40; ++b) {
+    const Eigen::Vector3i lo(static_cast<int>(u(rng) * 210), static_cast<int>(u(rng) * 120), static_cast<int>(u(rng) * 32));
+    const Eigen::Vector3i sz(2 + static_cast<int>(u(rng) * 10), 2 + static_cast<int>(u(rng) * 10), 2 + static_cast<int>(u(rng) * 8));
+    for (int k = lo.z(); k < std::min(40, lo.z() + sz.z()); ++k)
+      for (int j = lo.y(); j < std::min(130, lo.y() + sz.y()); ++j)
+        for (int i = lo.x(); i < std::min(220, lo.x() + sz.x()); ++i) known.set({i, j, k}, VoxelState::Unknown);
+  }
+  for (std::size_t i = 0; i < dyn.data().size(); ++i) {
+    if (dyn.data()[i] == static_cast<std::uint8_t>(VoxelState::Unknown))
+      known.data()[i] = static_cast<std::uint8_t>(VoxelState::Unknown);
+    if (dyn.data()[i] == static_cast<std::uint8_t>(VoxelState::Occupied) && u(rng) < 0.5)
+      known.data()[i] = static_cast<std::uint8_t>(VoxelState::Occupied);
+  }
+  const std::vector<Eigen::Vector3d> origins = {{3.03, 4.47, 1.01}, {15.52, 9.91, 2.33}, {-3.0, 6.0, 1.5}};
+  for (const bool fresh : {false, true})
+    for (const bool carve_unknown : {true, false})
+      for (const auto& o : origins) {
+        SCOPED_TRACE(std::string(fresh ? "fresh" : "known") + (carve_unknown ? ", carving unknown" : "") + ", origin " +
+                     std::to_string(o.x()));
+        nbs::StaticEstimateOptions skip, plain;
+        skip.carve_unknown = plain.carve_unknown = carve_unknown;
+        plain.skip_settled_blocks = false;
+        StateGrid a(g, VoxelState::Unknown), b(g, VoxelState::Unknown), c(g, VoxelState::Unknown);
+        if (!fresh)
+          for (StateGrid* m : {&a, &b, &c}) m->data() = known.data();
+        const auto sa = nbs::estimateStaticScan(dyn, a, o, 0.6, 40.0, skip);
+        const auto sb = nbs::estimateStaticScan(dyn, b, o, 0.6, 40.0, plain);
+        const auto sc = nbs::detail::estimateStaticScanOneRayAtATime(dyn, c, o, 0.6, 40.0, skip);
+        EXPECT_EQ(sa.skipping_scans, fresh ? 0u : 1u);
+        EXPECT_EQ(sb.skipping_scans, 0u);
+        EXPECT_EQ(sc.skipping_scans, 0u);
+        EXPECT_TRUE(a.data() == b.data());
+        EXPECT_TRUE(a.data() == c.data());
+        for (const auto* s2 : {&sb, &sc}) {
+          EXPECT_EQ(sa.casts, s2->casts);
+          EXPECT_EQ(sa.voxels_visible, s2->voxels_visible);
+          EXPECT_EQ(sa.voxels_occupied, s2->voxels_occupied);
+          EXPECT_EQ(sa.voxels_freed, s2->voxels_freed);
+        }
+        EXPECT_GT(sa.voxels_freed, fresh ? 100000u : 1000u);  // the walks did change the model
+      }
 }
 
 TEST(StaticEstimate, SeveralOriginsCommuteAndOnlyAddToTheModel) {

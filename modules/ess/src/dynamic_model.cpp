@@ -51,13 +51,6 @@ struct Carve {
   std::size_t freed = 0, erased = 0, steps = 0;
 };
 
-// Following the blocks costs about as much per block as walking its voxels does per voxel, so the
-// skipping walk pays only where most blocks are settled: on the Sec. 4.2.3 mission 5-30 % of the
-// blocks are marked after its first 50 scans (its integration 48 s -> 31 s), on the 10 scans of
-// lidar_integrate into a fresh model 83-100 % (there it was 1.5x slower). It is used while fewer
-// than half are marked.
-constexpr double kSkipBelowMarkedFraction = 0.5;
-
 // The blocks where pass 2 may change a voxel: those with an Unknown voxel (Free and Unknown ->
 // Free, Occupied and kFresh kept), on eraser scans also those with an Occupied one. 8 voxels of a
 // row at a time: for bytes 0..3, b == 2 is bit 1 and not bit 0; b in {1, 2} is bit 0 xor bit 1.
@@ -115,6 +108,14 @@ void carveSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const 
 }
 
 }  // namespace
+
+bool BlockMask::prepareSkipping() {
+  std::size_t n = 0;
+  for (const std::uint8_t b : marked) n += b;
+  if (!(static_cast<double>(n) < kSkipBelowMarkedFraction * static_cast<double>(marked.size()))) return false;
+  setDistances();
+  return true;
+}
 
 void BlockMask::setDistances() {
   const long nx = blocks[0], ny = blocks[1], nz = blocks[2];
@@ -249,12 +250,7 @@ IntegrateStats DynamicModel::integrateScan(const Eigen::Isometry3d& pose, const 
   Carve c{data};
   if (opt.skip_settled_blocks) {
     markBlocks(grid_, eraser, mask_);
-    std::size_t marked = 0;
-    for (const std::uint8_t b : mask_.marked) marked += b;
-    if (static_cast<double>(marked) < kSkipBelowMarkedFraction * static_cast<double>(mask_.marked.size())) {
-      mask_.setDistances();
-      c.mask = &mask_;
-    }
+    if (mask_.prepareSkipping()) c.mask = &mask_;
   }
   for (const std::uint32_t i : reps_) {
     const Eigen::Vector3d p = points[i].cast<double>();

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 namespace ess::nbs {
@@ -92,6 +93,41 @@ void castChunk(const raycast::DenseRayCaster& caster, const world::GridGeometry&
 
 constexpr std::size_t kChunk = 32768;  // candidates per castChunk
 
+// The blocks where an estimate's carving may change a voxel: a static Unknown voxel whose dynamic
+// state lets it become Free (not Occupied, and not Unknown unless carve_unknown). During an
+// estimate voxels only go from Unknown to Free or Occupied, so the mask made before it holds all
+// through. 8 voxels of a row at a time: for bytes 0..2, b == 2 is bit 1 and not bit 0, b == 1 bit 0
+// and not bit 1.
+void markCarvable(const raycast::StateGrid& sta, const raycast::StateGrid& dyn, bool carve_unknown, BlockMask& m) {
+  constexpr long B = BlockMask::kEdge;
+  static_assert(B == 8, "one 64-bit word per block row");
+  const world::GridGeometry& g = sta.geometry();
+  const long nx = g.size[0], ny = g.size[1], nz = g.size[2];
+  for (int a = 0; a < 3; ++a) m.blocks[a] = (g.size[a] + B - 1) / B;
+  m.marked.assign(static_cast<std::size_t>(m.blocks[0] * m.blocks[1] * m.blocks[2]), 0);
+  const std::uint8_t* const s = sta.data().data();
+  const std::uint8_t* const d = dyn.data().data();
+  constexpr std::uint64_t kLow = 0x0101010101010101ULL;
+  const auto carvable = [carve_unknown](std::uint8_t sv, std::uint8_t dv) {
+    return sv == kUnk && dv != kOcc && (carve_unknown || dv != kUnk);
+  };
+  const long words = nx / B;
+  for (long z = 0; z < nz; ++z)
+    for (long y = 0; y < ny; ++y) {
+      const std::size_t row = static_cast<std::size_t>((z * ny + y) * nx);
+      std::uint8_t* out = m.marked.data() + ((z / B) * m.blocks[1] + y / B) * m.blocks[0];
+      for (long k = 0; k < words; ++k) {
+        std::uint64_t sw, dw;
+        std::memcpy(&sw, s + row + k * B, sizeof sw);
+        std::memcpy(&dw, d + row + k * B, sizeof dw);
+        const std::uint64_t unk = (sw >> 1) & ~sw & kLow;
+        const std::uint64_t keep = (dw & ~(dw >> 1) & kLow) | (carve_unknown ? 0 : (dw >> 1) & ~dw & kLow);
+        out[k] |= static_cast<std::uint8_t>((unk & ~keep) != 0);
+      }
+      for (long x = words * B; x < nx; ++x) out[x / B] |= static_cast<std::uint8_t>(carvable(s[row + x], d[row + x]));
+    }
+}
+
 StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
                                  const Eigen::Vector3d& o, double min_range_m, double max_range_m,
                                  const StaticEstimateOptions& options, bool batched) {
@@ -135,6 +171,20 @@ StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::Sta
     sta[idx] = kFree;
   };
 
+  // The walks of the visible voxels skip the blocks where they can change nothing (batched only:
+  // the one-at-a-time reference keeps the plain walk).
+  BlockMask mask;
+  const BlockMask* skip = nullptr;
+  if (batched && options.skip_settled_blocks) {
+    markCarvable(static_model, dynamic, options.carve_unknown, mask);
+    if (mask.prepareSkipping()) skip = &mask;
+  }
+  st.skipping_scans = skip ? 1 : 0;
+  const auto walk = [&](const Eigen::Vector3d& p) {
+    if (skip) forEachVoxelOnSegmentIn(g, *skip, o, p, false, carve);
+    else forEachVoxelOnSegment(g, o, p, false, carve);
+  };
+
   // Batched: the candidates in enumeration order, cast a chunk at a time (castChunk), then their
   // results applied in that order, as the one-at-a-time loop applies them.
   std::vector<Candidate> chunk;
@@ -149,7 +199,7 @@ StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::Sta
       const std::size_t idx = chunk[k].idx;
       st.voxels_occupied += sta[idx] != kOcc;
       sta[idx] = kOcc;
-      forEachVoxelOnSegment(g, o, samplePoint(chunk[k].c, found[k], corner), false, carve);
+      walk(samplePoint(chunk[k].c, found[k], corner));
     }
     chunk.clear();
   };
@@ -249,6 +299,7 @@ StaticEstimateStats estimateStaticScans(const raycast::StateGrid& dynamic, rayca
     total.voxels_visible += s.voxels_visible;
     total.voxels_occupied += s.voxels_occupied;
     total.voxels_freed += s.voxels_freed;
+    total.skipping_scans += s.skipping_scans;
   }
   return total;
 }

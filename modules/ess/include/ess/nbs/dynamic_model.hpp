@@ -45,9 +45,18 @@ struct BlockMask {
   /// Per block, the chessboard distance (in blocks, at most 255) to the nearest marked block
   /// (setDistances()); empty: none, the walk then follows every block.
   std::vector<std::uint8_t> distance;
+  /// Following the blocks costs about as much per block as walking its voxels does per voxel, so
+  /// a skipping walk pays only where most blocks are settled: on the Sec. 4.2.3 mission 5-30 % of
+  /// the dynamic model's blocks are marked after its first 50 scans (its integration 48 s -> 31 s),
+  /// on the 10 scans of lidar_integrate into a fresh model 83-100 % (there it was 1.5x slower).
+  /// The models use it while fewer than this fraction of the blocks are marked.
+  static constexpr double kSkipBelowMarkedFraction = 0.5;
   /// Fills `distance` from `marked` (two raster passes over the 26 neighbours, exact for the
   /// chessboard distance).
   void setDistances();
+  /// Whether a walk skipping the unmarked blocks pays (fewer than kSkipBelowMarkedFraction of
+  /// the blocks marked); if so, also fills `distance` (setDistances()).
+  bool prepareSkipping();
 };
 
 /// forEachVoxelOnSegment's walk without the voxels of the blocks not marked in `mask` (built for

@@ -19,6 +19,7 @@ struct StaticEstimateStats {
   std::size_t voxels_visible = 0;    ///< tested voxels found visible (summed over origins)
   std::size_t voxels_occupied = 0;   ///< static voxels that became Occupied
   std::size_t voxels_freed = 0;      ///< static voxels that became Free (from Unknown)
+  std::size_t skipping_scans = 0;    ///< origins whose walks skipped the settled blocks
 };
 
 struct StaticEstimateOptions {
@@ -28,6 +29,10 @@ struct StaticEstimateOptions {
   /// that the LiDAR never saw (on the factory, unseen floor voxels between the LiDAR's rings along
   /// grazing rays are the bulk of the wrongly freed ones).
   bool carve_unknown = true;
+  /// true: the walks of the visible voxels' rays skip the 8^3 blocks where carving can change no
+  /// voxel (no static Unknown voxel that may become Free), with the plain walk's grid and stats
+  /// (forEachVoxelOnSegmentIn), while fewer than half the blocks hold such a voxel.
+  bool skip_settled_blocks = true;
 };
 
 /// Estimates the terrestrial scan from `scanner_origin` and writes it into `static_model`.
