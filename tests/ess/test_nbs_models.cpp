@@ -228,6 +228,27 @@ TEST(SegmentWalk, VisitsExactlyTheCrossedVoxelsInOrder) {
   EXPECT_GT(inside_pairs, 40);
 }
 
+// The radix sort of pass 1's (key, point) pairs against std::sort: keys that vary in few or all
+// bytes (the truncated bit too), many duplicates, one key, and sizes 0 to 100 000.
+TEST(DynamicModel, KeyedSortIsStdSortForIncreasingIndices) {
+  std::mt19937_64 rng(5);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> v, ref, scratch;
+  for (const std::size_t n : {0, 1, 2, 3, 17, 256, 1000, 100000})
+    for (const std::uint64_t mask : {0x0ULL, 0x3ULL, 0xFF00ULL, 0x8000000000000000ULL | 0x7FF00FF003FFULL, ~0ULL}) {
+      const std::uint64_t base = rng();
+      v.clear();
+      for (std::size_t i = 0; i < n; ++i) {
+        std::uint64_t k = base ^ (rng() & mask);
+        if (i > 0 && rng() % 3 == 0) k = v[rng() % i].first;  // a duplicate key
+        v.emplace_back(k, static_cast<std::uint32_t>(i * 3 + 1));
+      }
+      ref = v;
+      std::sort(ref.begin(), ref.end());
+      nbs::detail::sortKeyedByIncreasingIndex(v, scratch);
+      EXPECT_TRUE(v == ref) << n << " pairs, mask " << mask;
+    }
+}
+
 TEST(SegmentWalk, AdvanceSumIsTheRunningSum) {
   const auto running = [](double t, double d, long n) {
     for (long i = 0; i < n; ++i) t += d;

@@ -18,6 +18,7 @@
 #include "ess/raycast/ray_caster.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <cmath>
 #include <limits>
@@ -109,6 +110,40 @@ void carveSegment(const world::GridGeometry& g, const Eigen::Vector3d& a, const 
 
 }  // namespace
 
+void detail::sortKeyedByIncreasingIndex(std::vector<std::pair<std::uint64_t, std::uint32_t>>& v,
+                                        std::vector<std::pair<std::uint64_t, std::uint32_t>>& scratch) {
+  const std::size_t n = v.size();
+  if (n < 2) return;
+  std::uint64_t varying = 0;
+  const std::uint64_t k0 = v[0].first;
+  for (const auto& e : v) varying |= e.first ^ k0;
+  // Histograms of the varying bytes, in one pass.
+  int bytes[8], nb = 0;
+  for (int b = 0; b < 8; ++b)
+    if ((varying >> (8 * b)) & 0xFF) bytes[nb++] = b;
+  if (nb == 0) return;  // one key: the indices already increase
+  std::array<std::array<std::uint32_t, 256>, 8> hist{};
+  for (const auto& e : v)
+    for (int j = 0; j < nb; ++j) ++hist[static_cast<std::size_t>(j)][(e.first >> (8 * bytes[j])) & 0xFF];
+  scratch.resize(n);
+  auto* src = &v;
+  auto* dst = &scratch;
+  for (int j = 0; j < nb; ++j) {
+    std::array<std::uint32_t, 256>& h = hist[static_cast<std::size_t>(j)];
+    std::uint32_t sum = 0;
+    for (auto& c : h) {
+      const std::uint32_t c0 = c;
+      c = sum;
+      sum += c0;
+    }
+    const int shift = 8 * bytes[j];
+    auto* out = dst->data();
+    for (const auto& e : *src) out[h[(e.first >> shift) & 0xFF]++] = e;  // stable
+    std::swap(src, dst);
+  }
+  if (src != &v) v.swap(scratch);
+}
+
 bool BlockMask::prepareSkipping() {
   std::size_t n = 0;
   for (const std::uint8_t b : marked) n += b;
@@ -193,54 +228,80 @@ IntegrateStats DynamicModel::integrateScan(const Eigen::Isometry3d& pose, const 
   if (points.size() > std::numeric_limits<std::uint32_t>::max())
     throw std::invalid_argument("DynamicModel::integrateScan: more than 2^32 - 1 points in one scan");
   const std::uint32_t n_points = static_cast<std::uint32_t>(points.size());
-  for (std::uint32_t i = 0; i < n_points; ++i) {
-    const Eigen::Vector3d p = points[i].cast<double>();
-    if (!p.allFinite()) {
-      ++st.points_invalid;
-      continue;
-    }
-    const Eigen::Vector3d dv = p - o;
-    if (filter) {
-      const double dxy2 = dv.x() * dv.x() + dv.y() * dv.y();
-      if (dxy2 < op_r2 && dxy2 > 0.0) {
-        const double dot = dv.x() * rear_x + dv.y() * rear_y;
-        if (dot >= std::sqrt(dxy2) * cos_half) {
-          ++st.points_operator;
-          continue;
+  // In chunks: the classification of chunk c + 1 (which prefetches its endpoint voxels) runs
+  // before the endpoints of chunk c are marked, so that the grid bytes are in cache by then. The
+  // rays keep their point order in reps_ and far_, as in one loop.
+  constexpr std::uint32_t kChunkPts = 64;
+  struct Endpoints {
+    std::uint32_t n = 0;
+    std::uint32_t point[kChunkPts];
+    std::size_t idx[kChunkPts];
+  } chunk[2];
+  const auto classify = [&](std::uint32_t first, Endpoints& e) {
+    e.n = 0;
+    const std::uint32_t last = std::min(n_points, first + kChunkPts);
+    for (std::uint32_t i = first; i < last; ++i) {
+      const Eigen::Vector3d p = points[i].cast<double>();
+      if (!p.allFinite()) {
+        ++st.points_invalid;
+        continue;
+      }
+      const Eigen::Vector3d dv = p - o;
+      if (filter) {
+        const double dxy2 = dv.x() * dv.x() + dv.y() * dv.y();
+        if (dxy2 < op_r2 && dxy2 > 0.0) {
+          const double dot = dv.x() * rear_x + dv.y() * rear_y;
+          if (dot >= std::sqrt(dxy2) * cos_half) {
+            ++st.points_operator;
+            continue;
+          }
         }
       }
+      const double r2 = dv.squaredNorm();
+      if (r2 == 0.0 || r2 < min_r2) {
+        ++st.points_min_range;
+        continue;
+      }
+      if (r2 > max_r2) {
+        ++st.points_max_range;
+        const Eigen::Vector3d end = o + dv * (max_r / std::sqrt(r2));
+        far_.emplace_back(voxelKey(g.voxelOf(end)) | kTruncatedBit, i);
+        continue;
+      }
+      ++st.points_used;
+      const Eigen::Vector3i v = g.voxelOf(p);
+      if (!g.contains(v)) {
+        ++st.points_outside_grid;
+        far_.emplace_back(voxelKey(v), i);
+        continue;
+      }
+      const std::size_t idx = g.index(v);
+      __builtin_prefetch(data + idx, 1);
+      e.point[e.n] = i;
+      e.idx[e.n++] = idx;
     }
-    const double r2 = dv.squaredNorm();
-    if (r2 == 0.0 || r2 < min_r2) {
-      ++st.points_min_range;
-      continue;
+  };
+  const auto mark = [&](const Endpoints& e) {
+    for (std::uint32_t k = 0; k < e.n; ++k) {
+      const std::size_t idx = e.idx[k];
+      const std::uint8_t b = data[idx];
+      if (b == kFresh) {
+        if (!dedup) reps_.push_back(e.point[k]);
+        continue;
+      }
+      st.voxels_occupied += b != kOcc;
+      data[idx] = kFresh;
+      rep_voxels_.push_back(idx);
+      reps_.push_back(e.point[k]);
     }
-    if (r2 > max_r2) {
-      ++st.points_max_range;
-      const Eigen::Vector3d end = o + dv * (max_r / std::sqrt(r2));
-      far_.emplace_back(voxelKey(g.voxelOf(end)) | kTruncatedBit, i);
-      continue;
-    }
-    ++st.points_used;
-    const Eigen::Vector3i v = g.voxelOf(p);
-    if (!g.contains(v)) {
-      ++st.points_outside_grid;
-      far_.emplace_back(voxelKey(v), i);
-      continue;
-    }
-    const std::size_t idx = g.index(v);
-    const std::uint8_t b = data[idx];
-    if (b == kFresh) {
-      if (!dedup) reps_.push_back(i);
-      continue;
-    }
-    st.voxels_occupied += b != kOcc;
-    data[idx] = kFresh;
-    rep_voxels_.push_back(idx);
-    reps_.push_back(i);
+  };
+  if (n_points > 0) classify(0, chunk[0]);
+  for (std::uint32_t first = 0, c = 0; first < n_points; first += kChunkPts, c ^= 1) {
+    if (first + kChunkPts < n_points) classify(first + kChunkPts, chunk[c ^ 1]);
+    mark(chunk[c]);
   }
   if (dedup && !far_.empty()) {
-    std::sort(far_.begin(), far_.end());
+    detail::sortKeyedByIncreasingIndex(far_, far_scratch_);
     far_.erase(std::unique(far_.begin(), far_.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
                far_.end());
   }

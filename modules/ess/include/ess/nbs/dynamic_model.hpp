@@ -73,6 +73,13 @@ std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMas
                                     const Eigen::Vector3d& b, bool include_end, Visit&& visit);
 
 namespace detail {
+/// Sorts (key, index) pairs whose indices increase along `v` (as pass 1 pushes them) into
+/// std::sort's order, by a stable radix sort over the key bytes that vary (8 bits a pass);
+/// `scratch` is a buffer it reuses. About 3x faster than std::sort on a scan's ~100 k rays that
+/// end outside the grid.
+void sortKeyedByIncreasingIndex(std::vector<std::pair<std::uint64_t, std::uint32_t>>& v,
+                                std::vector<std::pair<std::uint64_t, std::uint32_t>>& scratch);
+
 /// The result of `n` additions t = t + delta in double, each rounded to nearest (what a walk's
 /// running sum gives after n steps), in O(binades) instead of O(n): within a binade of width
 /// 2^e, t + delta rounds to t + r with r = delta rounded to the binade's ulp, unless delta is
@@ -205,6 +212,7 @@ class DynamicModel {
   // Per-scan scratch, kept to avoid reallocations.
   std::vector<std::uint32_t> reps_;                           // point index of each ray to carve
   std::vector<std::pair<std::uint64_t, std::uint32_t>> far_;  // (end-voxel key, point) of the other rays
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> far_scratch_;  // the sort's buffer
   std::vector<std::uint64_t> rep_voxels_;                     // endpoint voxels marked this scan
   BlockMask mask_;                                            // the blocks pass 2 may change
 };
