@@ -146,12 +146,15 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
   });
   if (fx.mixed_pixel_probability > 0.0) {
     const std::size_t cols = gridColumns(spec.model);
-    std::vector<double> range(s.points_sensor.size());  // as measured, before any mixing
-    for (std::size_t k = 0; k < range.size(); ++k) range[k] = s.points_sensor[k].cast<double>().norm();
+    // The ranges as measured, before any mixing: point k is mixed only at steps k and k + 1, after
+    // its range was read at step k (no buffer of all ranges: at 5 M points its fresh pages cost
+    // more than the loop).
+    double rb = s.points_sensor.empty() ? 0.0 : s.points_sensor[0].cast<double>().norm();
     for (std::size_t k = 1; k < s.points_sensor.size(); ++k) {
+      const double ra = rb;
+      rb = s.points_sensor[k].cast<double>().norm();
       const std::uint32_t a = s.ray_index[k - 1], b = s.ray_index[k];
       if (b != a + 1 || (cols > 0 && b % cols == 0)) continue;  // neighbours in one row only
-      const double ra = range[k - 1], rb = range[k];
       if (std::abs(ra - rb) <= fx.mixed_pixel_min_jump_m) continue;
       if (mix_rng.uniform() >= fx.mixed_pixel_probability) continue;
       const std::size_t far = ra > rb ? k - 1 : k;
