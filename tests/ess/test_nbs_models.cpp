@@ -263,7 +263,7 @@ TEST(SegmentWalk, AdvanceSumIsTheRunningSum) {
     const long n = un(rng);
     const double want = running(t, d, n), got = nbs::detail::advanceSum(t, d, n);
     ASSERT_EQ(want, got) << std::hexfloat << "t " << t << " delta " << d << " n " << n;
-    closed_form += n > 10;
+    closed_form += n >= 256;  // below, advanceSum sums step by step
   }
   EXPECT_GT(closed_form, 15000);
   // Ties: delta exactly half-way between two multiples of the binade's ulp (rounds to even).
@@ -271,7 +271,7 @@ TEST(SegmentWalk, AdvanceSumIsTheRunningSum) {
     const double t = std::ldexp(1.0, e) * 1.25, u = std::ldexp(1.0, e - 52);
     for (const double k : {1.0, 3.0, 1000.0, 123456789.0}) {
       const double d = k * u + 0.5 * u;
-      for (const long n : {1L, 2L, 3L, 7L, 100L, 5000L}) ASSERT_EQ(running(t, d, n), nbs::detail::advanceSum(t, d, n)) << e << " " << k << " " << n;
+      for (const long n : {1L, 2L, 3L, 7L, 100L, 300L, 5000L}) ASSERT_EQ(running(t, d, n), nbs::detail::advanceSum(t, d, n)) << e << " " << k << " " << n;
     }
   }
   // Zero, minus zero, a delta below half an ulp, and the first step of a walk.

@@ -83,9 +83,16 @@ void sortKeyedByIncreasingIndex(std::vector<std::pair<std::uint64_t, std::uint32
 /// The result of `n` additions t = t + delta in double, each rounded to nearest (what a walk's
 /// running sum gives after n steps), in O(binades) instead of O(n): within a binade of width
 /// 2^e, t + delta rounds to t + r with r = delta rounded to the binade's ulp, unless delta is
-/// exactly half-way between two multiples of it (then the sum is done step by step).
+/// exactly half-way between two multiples of it (then the sum is done step by step). Fewer than
+/// kPlainSteps steps are summed one by one: that is faster below about 300 steps (a binade costs
+/// a division and a few dependent operations; measured 24 against 107 ns at 64 steps).
 inline double advanceSum(double t, double delta, long n) {
   constexpr std::uint64_t kExp = 0x7FF0000000000000ULL, kOne = 1ULL << 52;
+  constexpr long kPlainSteps = 256;
+  if (n < kPlainSteps) {
+    for (; n > 0; --n) t += delta;
+    return t;
+  }
   while (n > 0) {
     const double t1 = t + delta;
     std::uint64_t bits;
