@@ -162,11 +162,26 @@ void BlockMask::setDistances() {
   // Forward: the 13 neighbours before (x, y, z) in raster order; backward: the 13 after.
   for (const int dir : {1, -1}) {
     const long x0 = dir > 0 ? 0 : nx - 1, y0 = dir > 0 ? 0 : ny - 1, z0 = dir > 0 ? 0 : nz - 1;
+    // Away from the faces the 13 neighbours are at fixed index offsets (the same minimum, without
+    // the bounds tests).
+    long off[13];
+    int no = 0;
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          if (((static_cast<long>(dz) * 3 + dy) * 3 + dx) * dir < 0) off[no++] = (dz * ny + dy) * nx + dx;
     for (long z = z0; z >= 0 && z < nz; z += dir)
       for (long y = y0; y >= 0 && y < ny; y += dir)
         for (long x = x0; x >= 0 && x < nx; x += dir) {
           std::uint8_t& d = at(x, y, z);
           if (d == 0) continue;
+          if (x > 0 && y > 0 && z > 0 && x + 1 < nx && y + 1 < ny && z + 1 < nz) {
+            const std::uint8_t* const p = &d;
+            int best = d;
+            for (int k = 0; k < 13; ++k) best = std::min(best, p[off[k]] + 1);
+            d = static_cast<std::uint8_t>(std::min(best, 255));
+            continue;
+          }
           int best = d;
           for (int dz = -1; dz <= 1; ++dz)
             for (int dy = -1; dy <= 1; ++dy)
