@@ -292,6 +292,33 @@ Json benchStaticEstimate(const std::string& source_dir) {
   const auto seen = pk::visibility3DReverse(caster, index, sps[0], min_r, max_r);
   const double vis_s = seconds(t1, Clock::now());
 
+  // On a hall already seen (the dynamic model is the truth grid: benchmark set-up only, as
+  // lidar_integrate's settled case) and a static model estimated from 3 SPs, 5 more SPs: their
+  // walks skip the settled blocks (fewer than half hold a carvable Unknown voxel there) beside the
+  // plain walks on a copy, which must give the same grid and stats.
+  raycast::StateGrid settled(g, raycast::VoxelState::Unknown), settled_plain(g, raycast::VoxelState::Unknown);
+  nbs::estimateStaticScans(*s.truth, settled, sps, min_r, max_r);
+  settled_plain.data() = settled.data();
+  nbs::StaticEstimateOptions plain_walks;
+  plain_walks.skip_settled_blocks = false;
+  double settled_s = 0, settled_plain_s = 0;
+  std::size_t settled_skipping = 0;
+  bool settled_same = true;
+  const std::vector<int> later = {1, 3, 5, 7, 8};
+  for (const int k : later) {
+    const Eigen::Vector3d& o = s.origins[static_cast<std::size_t>(k)];
+    const auto ta = Clock::now();
+    const auto a = nbs::estimateStaticScan(*s.truth, settled, o, min_r, max_r);
+    const auto tb = Clock::now();
+    const auto b = nbs::estimateStaticScan(*s.truth, settled_plain, o, min_r, max_r, plain_walks);
+    settled_s += seconds(ta, tb);
+    settled_plain_s += seconds(tb, Clock::now());
+    settled_skipping += a.skipping_scans;
+    settled_same = settled_same && a.casts == b.casts && a.voxels_visible == b.voxels_visible &&
+                   a.voxels_occupied == b.voxels_occupied && a.voxels_freed == b.voxels_freed;
+  }
+  settled_same = settled_same && settled.data() == settled_plain.data();
+
   const auto cov = nbs::compareModels(*s.truth, stat);
   // The conservative variant: only voxels the LiDAR saw free become free.
   raycast::StateGrid stat_known(g, raycast::VoxelState::Unknown);
@@ -308,6 +335,12 @@ Json benchStaticEstimate(const std::string& source_dir) {
   j["static_estimate.same_as_one_ray_at_a_time"] = same_as_ref;
   j["static_estimate.sps"] = static_cast<unsigned long>(sps.size());
   j["static_estimate.skipping_scans"] = static_cast<unsigned long>(st.skipping_scans);  // walks skipped settled blocks
+  const double n_later = static_cast<double>(later.size());
+  j["static_estimate.settled_sps"] = static_cast<unsigned long>(later.size());
+  j["static_estimate.settled_seconds_per_sp"] = settled_s / n_later;
+  j["static_estimate.settled_plain_walks_seconds_per_sp"] = settled_plain_s / n_later;
+  j["static_estimate.settled_skipping_scans"] = static_cast<unsigned long>(settled_skipping);
+  j["static_estimate.settled_same_as_plain_walks"] = settled_same;
   j["static_estimate.visibility3d_reverse_s"] = vis_s;
   j["static_estimate.visible_first_sp_reverse"] = static_cast<unsigned long>(seen.count());
   j["static_estimate.dynamic_occupied_voxels"] = static_cast<unsigned long>(model.grid().count(raycast::VoxelState::Occupied));
