@@ -252,10 +252,10 @@ IntegrateStats DynamicModel::integrateScan(const Eigen::Isometry3d& pose, const 
     std::uint32_t point[kChunkPts];
     std::size_t idx[kChunkPts];
   } chunk[2];
-  const auto classify = [&](std::uint32_t first, Endpoints& e) {
+  const auto classify = [&](std::uint64_t first, Endpoints& e) {
     e.n = 0;
-    const std::uint32_t last = std::min(n_points, first + kChunkPts);
-    for (std::uint32_t i = first; i < last; ++i) {
+    const std::uint64_t last = std::min<std::uint64_t>(n_points, first + kChunkPts);
+    for (std::uint32_t i = static_cast<std::uint32_t>(first); i < last; ++i) {
       const Eigen::Vector3d p = points[i].cast<double>();
       if (!p.allFinite()) {
         ++st.points_invalid;
@@ -311,9 +311,10 @@ IntegrateStats DynamicModel::integrateScan(const Eigen::Isometry3d& pose, const 
     }
   };
   if (n_points > 0) classify(0, chunk[0]);
-  for (std::uint32_t first = 0, c = 0; first < n_points; first += kChunkPts, c ^= 1) {
-    if (first + kChunkPts < n_points) classify(first + kChunkPts, chunk[c ^ 1]);
-    mark(chunk[c]);
+  std::uint32_t cur = 0;
+  for (std::uint64_t first = 0; first < n_points; first += kChunkPts, cur ^= 1) {
+    if (first + kChunkPts < n_points) classify(first + kChunkPts, chunk[cur ^ 1]);
+    mark(chunk[cur]);
   }
   if (dedup && !far_.empty()) {
     detail::sortKeyedByIncreasingIndex(far_, far_scratch_);

@@ -75,8 +75,8 @@ std::size_t forEachVoxelOnSegmentIn(const world::GridGeometry& g, const BlockMas
 namespace detail {
 /// Sorts (key, index) pairs whose indices increase along `v` (as pass 1 pushes them) into
 /// std::sort's order, by a stable radix sort over the key bytes that vary (8 bits a pass);
-/// `scratch` is a buffer it reuses. About 3x faster than std::sort on a scan's ~100 k rays that
-/// end outside the grid.
+/// `scratch` is a buffer it reuses. On 94 k pairs like a LiDAR scan's rays that end outside the
+/// grid or beyond range: 1.0 ms against 5.9 ms for std::sort.
 void sortKeyedByIncreasingIndex(std::vector<std::pair<std::uint64_t, std::uint32_t>>& v,
                                 std::vector<std::pair<std::uint64_t, std::uint32_t>>& scratch);
 
@@ -84,8 +84,9 @@ void sortKeyedByIncreasingIndex(std::vector<std::pair<std::uint64_t, std::uint32
 /// running sum gives after n steps), in O(binades) instead of O(n): within a binade of width
 /// 2^e, t + delta rounds to t + r with r = delta rounded to the binade's ulp, unless delta is
 /// exactly half-way between two multiples of it (then the sum is done step by step). Fewer than
-/// kPlainSteps steps are summed one by one: that is faster below about 300 steps (a binade costs
-/// a division and a few dependent operations; measured 24 against 107 ns at 64 steps).
+/// kPlainSteps steps are summed one by one: that is faster below a few hundred steps (a binade
+/// costs a division and a few dependent operations; measured: 24 against 107 ns at 64 steps, 104
+/// against 150 ns at 256, 517 against 195 ns at 1024).
 inline double advanceSum(double t, double delta, long n) {
   constexpr std::uint64_t kExp = 0x7FF0000000000000ULL, kOne = 1ULL << 52;
   constexpr long kPlainSteps = 256;
