@@ -56,32 +56,12 @@ struct Carve {
 // Free, Occupied and kFresh kept), on eraser scans also those with an Occupied one. 8 voxels of a
 // row at a time: for bytes 0..3, b == 2 is bit 1 and not bit 0; b in {1, 2} is bit 0 xor bit 1.
 void markBlocks(const raycast::StateGrid& grid, bool eraser, BlockMask& m) {
-  constexpr long B = BlockMask::kEdge;
-  static_assert(B == 8, "one 64-bit word per block row");
-  const world::GridGeometry& g = grid.geometry();
-  const long nx = g.size[0], ny = g.size[1], nz = g.size[2];
-  m.blocks[0] = (nx + B - 1) / B;
-  m.blocks[1] = (ny + B - 1) / B;
-  m.blocks[2] = (nz + B - 1) / B;
-  m.marked.assign(static_cast<std::size_t>(m.blocks[0] * m.blocks[1] * m.blocks[2]), 0);
-  const std::uint8_t* const data = grid.data().data();
   constexpr std::uint64_t kLow = 0x0101010101010101ULL;
-  const long words = nx / B;
-  for (long z = 0; z < nz; ++z)
-    for (long y = 0; y < ny; ++y) {
-      const std::uint8_t* row = data + (z * ny + y) * nx;
-      std::uint8_t* out = m.marked.data() + ((z / B) * m.blocks[1] + y / B) * m.blocks[0];
-      for (long k = 0; k < words; ++k) {
-        std::uint64_t w;
-        std::memcpy(&w, row + k * B, sizeof w);
-        const std::uint64_t hit = eraser ? (w ^ (w >> 1)) & kLow : (w >> 1) & ~w & kLow;
-        out[k] |= static_cast<std::uint8_t>(hit != 0);
-      }
-      for (long x = words * B; x < nx; ++x) {
-        const std::uint8_t b = row[x];
-        out[x / B] |= static_cast<std::uint8_t>(eraser ? (b == kOcc || b == kUnk) : b == kUnk);
-      }
-    }
+  const std::uint8_t* const data = grid.data().data();
+  m.markWhere(grid.geometry(), [data, eraser](std::size_t at, long n) {
+    const std::uint64_t w = BlockMask::loadVoxels(data + at, n);
+    return eraser ? (w ^ (w >> 1)) & kLow : (w >> 1) & ~w & kLow;
+  });
 }
 
 // One ray of pass 2: ordinary scans b = b & -(b & 1) (Occupied and kFresh kept, Free and Unknown

@@ -99,33 +99,15 @@ constexpr std::size_t kChunk = 32768;  // candidates per castChunk
 // through. 8 voxels of a row at a time: for bytes 0..2, b == 2 is bit 1 and not bit 0, b == 1 bit 0
 // and not bit 1.
 void markCarvable(const raycast::StateGrid& sta, const raycast::StateGrid& dyn, bool carve_unknown, BlockMask& m) {
-  constexpr long B = BlockMask::kEdge;
-  static_assert(B == 8, "one 64-bit word per block row");
-  const world::GridGeometry& g = sta.geometry();
-  const long nx = g.size[0], ny = g.size[1], nz = g.size[2];
-  for (int a = 0; a < 3; ++a) m.blocks[a] = (g.size[a] + B - 1) / B;
-  m.marked.assign(static_cast<std::size_t>(m.blocks[0] * m.blocks[1] * m.blocks[2]), 0);
+  constexpr std::uint64_t kLow = 0x0101010101010101ULL;
   const std::uint8_t* const s = sta.data().data();
   const std::uint8_t* const d = dyn.data().data();
-  constexpr std::uint64_t kLow = 0x0101010101010101ULL;
-  const auto carvable = [carve_unknown](std::uint8_t sv, std::uint8_t dv) {
-    return sv == kUnk && dv != kOcc && (carve_unknown || dv != kUnk);
-  };
-  const long words = nx / B;
-  for (long z = 0; z < nz; ++z)
-    for (long y = 0; y < ny; ++y) {
-      const std::size_t row = static_cast<std::size_t>((z * ny + y) * nx);
-      std::uint8_t* out = m.marked.data() + ((z / B) * m.blocks[1] + y / B) * m.blocks[0];
-      for (long k = 0; k < words; ++k) {
-        std::uint64_t sw, dw;
-        std::memcpy(&sw, s + row + k * B, sizeof sw);
-        std::memcpy(&dw, d + row + k * B, sizeof dw);
-        const std::uint64_t unk = (sw >> 1) & ~sw & kLow;
-        const std::uint64_t keep = (dw & ~(dw >> 1) & kLow) | (carve_unknown ? 0 : (dw >> 1) & ~dw & kLow);
-        out[k] |= static_cast<std::uint8_t>((unk & ~keep) != 0);
-      }
-      for (long x = words * B; x < nx; ++x) out[x / B] |= static_cast<std::uint8_t>(carvable(s[row + x], d[row + x]));
-    }
+  m.markWhere(sta.geometry(), [s, d, carve_unknown](std::size_t at, long n) {
+    const std::uint64_t sw = BlockMask::loadVoxels(s + at, n), dw = BlockMask::loadVoxels(d + at, n);
+    const std::uint64_t unk = (sw >> 1) & ~sw & kLow;
+    const std::uint64_t keep = (dw & ~(dw >> 1) & kLow) | (carve_unknown ? 0 : (dw >> 1) & ~dw & kLow);
+    return unk & ~keep;
+  });
 }
 
 StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,

@@ -57,7 +57,39 @@ struct BlockMask {
   /// Whether a walk skipping the unmarked blocks pays (fewer than kSkipBelowMarkedFraction of
   /// the blocks marked); if so, also fills `distance` (setDistances()).
   bool prepareSkipping();
+  /// Sizes the mask for `g` and marks the blocks holding a voxel that `hit` picks. hit(offset, n)
+  /// gets the grid index of n <= 8 voxels of one block's row (8 but at the grid's x end) and
+  /// returns nonzero when one of them is picked; loadVoxels reads them as one word (padded with
+  /// Free bytes, which the models' predicates never pick).
+  template <class Hit>
+  void markWhere(const world::GridGeometry& g, Hit&& hit);
+  /// The n <= 8 state bytes at p as a little-endian word, zero (Free) beyond n.
+  static std::uint64_t loadVoxels(const std::uint8_t* p, long n) {
+    std::uint64_t w = 0;
+    if (n == kEdge) std::memcpy(&w, p, sizeof w);
+    else
+      for (long i = 0; i < n; ++i) w |= static_cast<std::uint64_t>(p[i]) << (8 * i);
+    return w;
+  }
 };
+
+template <class Hit>
+void BlockMask::markWhere(const world::GridGeometry& g, Hit&& hit) {
+  static_assert(kEdge == 8, "one 64-bit word per block row");
+  const long nx = g.size[0], ny = g.size[1], nz = g.size[2];
+  for (int a = 0; a < 3; ++a) blocks[a] = (g.size[a] + kEdge - 1) / kEdge;
+  marked.assign(static_cast<std::size_t>(blocks[0] * blocks[1] * blocks[2]), 0);
+  for (long z = 0; z < nz; ++z)
+    for (long y = 0; y < ny; ++y) {
+      const std::size_t row = static_cast<std::size_t>((z * ny + y) * nx);
+      std::uint8_t* out = marked.data() + ((z / kEdge) * blocks[1] + y / kEdge) * blocks[0];
+      const long words = nx / kEdge;  // whole block rows (n a constant, loadVoxels one load)
+      for (long k = 0; k < words; ++k)
+        out[k] |= static_cast<std::uint8_t>(hit(row + static_cast<std::size_t>(k * kEdge), kEdge) != 0);
+      if (words * kEdge < nx)
+        out[words] |= static_cast<std::uint8_t>(hit(row + static_cast<std::size_t>(words * kEdge), nx - words * kEdge) != 0);
+    }
+}
 
 /// forEachVoxelOnSegment's walk without the voxels of the blocks not marked in `mask` (built for
 /// g's size): the voxels it visits are those forEachVoxelOnSegment visits in marked blocks, in
