@@ -285,6 +285,18 @@ Json benchStaticEstimate(const std::string& source_dir) {
   const bool same_as_ref = stat_ref.data() == stat.data() && st_ref.casts == st.casts &&
                            st_ref.voxels_visible == st.voxels_visible && st_ref.voxels_freed == st.voxels_freed;
 
+  // The batched casts (every test cast, exact_visibility false) beside the fast exact test, which
+  // must give the same grid and stats.
+  raycast::StateGrid stat_cast(g, raycast::VoxelState::Unknown);
+  nbs::StaticEstimateOptions casts_only;
+  casts_only.exact_visibility = false;
+  const auto tc = Clock::now();
+  const auto st_cast = nbs::estimateStaticScans(model.grid(), stat_cast, sps, min_r, max_r, casts_only);
+  const double cast_s = seconds(tc, Clock::now());
+  const bool same_as_casts = stat_cast.data() == stat.data() && st_cast.casts == st.casts &&
+                             st_cast.voxels_visible == st.voxels_visible && st_cast.voxels_freed == st.voxels_freed &&
+                             st_cast.voxels_occupied == st.voxels_occupied;
+
   // The visibility test alone (pk::visibility3DReverse) from the first SP on the same model.
   const pk::OccupiedIndex index(model.grid(), -1e9, 1e9);
   const raycast::DenseRayCaster caster(model.grid());
@@ -296,12 +308,15 @@ Json benchStaticEstimate(const std::string& source_dir) {
   // lidar_integrate's settled case) and a static model estimated from 3 SPs, 5 more SPs: their
   // walks skip the settled blocks (fewer than half hold a carvable Unknown voxel there) beside the
   // plain walks on a copy, which must give the same grid and stats.
+  // There most tested voxels are hidden: the fast exact test beside the batched casts as well.
   raycast::StateGrid settled(g, raycast::VoxelState::Unknown), settled_plain(g, raycast::VoxelState::Unknown);
   nbs::estimateStaticScans(*s.truth, settled, sps, min_r, max_r);
   settled_plain.data() = settled.data();
+  raycast::StateGrid settled_cast(g, raycast::VoxelState::Unknown);
+  settled_cast.data() = settled.data();
   nbs::StaticEstimateOptions plain_walks;
   plain_walks.skip_settled_blocks = false;
-  double settled_s = 0, settled_plain_s = 0;
+  double settled_s = 0, settled_plain_s = 0, settled_cast_s = 0;
   std::size_t settled_skipping = 0;
   bool settled_same = true;
   const std::vector<int> later = {1, 3, 5, 7, 8};
@@ -311,13 +326,18 @@ Json benchStaticEstimate(const std::string& source_dir) {
     const auto a = nbs::estimateStaticScan(*s.truth, settled, o, min_r, max_r);
     const auto tb = Clock::now();
     const auto b = nbs::estimateStaticScan(*s.truth, settled_plain, o, min_r, max_r, plain_walks);
+    const auto tc2 = Clock::now();
+    const auto c = nbs::estimateStaticScan(*s.truth, settled_cast, o, min_r, max_r, casts_only);
     settled_s += seconds(ta, tb);
-    settled_plain_s += seconds(tb, Clock::now());
+    settled_plain_s += seconds(tb, tc2);
+    settled_cast_s += seconds(tc2, Clock::now());
+    settled_same = settled_same && a.casts == c.casts && a.voxels_visible == c.voxels_visible &&
+                   a.voxels_occupied == c.voxels_occupied && a.voxels_freed == c.voxels_freed && a.exact_scans == 1;
     settled_skipping += a.skipping_scans;
     settled_same = settled_same && a.casts == b.casts && a.voxels_visible == b.voxels_visible &&
                    a.voxels_occupied == b.voxels_occupied && a.voxels_freed == b.voxels_freed;
   }
-  settled_same = settled_same && settled.data() == settled_plain.data();
+  settled_same = settled_same && settled.data() == settled_plain.data() && settled.data() == settled_cast.data();
 
   const auto cov = nbs::compareModels(*s.truth, stat);
   // The conservative variant: only voxels the LiDAR saw free become free.
@@ -333,6 +353,10 @@ Json benchStaticEstimate(const std::string& source_dir) {
   j["static_estimate.one_ray_at_a_time.seconds_per_sp"] = ref_s / static_cast<double>(sps.size());
   j["static_estimate.speedup_over_one_ray_at_a_time"] = ref_s / total_s;
   j["static_estimate.same_as_one_ray_at_a_time"] = same_as_ref;
+  j["static_estimate.exact_scans"] = static_cast<unsigned long>(st.exact_scans);  // tested by pk::ExactVisibility
+  j["static_estimate.batched_casts.seconds_per_sp"] = cast_s / static_cast<double>(sps.size());
+  j["static_estimate.speedup_over_batched_casts"] = cast_s / total_s;
+  j["static_estimate.same_as_batched_casts"] = same_as_casts;
   j["static_estimate.sps"] = static_cast<unsigned long>(sps.size());
   j["static_estimate.skipping_scans"] = static_cast<unsigned long>(st.skipping_scans);  // walks skipped settled blocks
   const double n_later = static_cast<double>(later.size());
@@ -340,7 +364,8 @@ Json benchStaticEstimate(const std::string& source_dir) {
   j["static_estimate.settled_seconds_per_sp"] = settled_s / n_later;
   j["static_estimate.settled_plain_walks_seconds_per_sp"] = settled_plain_s / n_later;
   j["static_estimate.settled_skipping_scans"] = static_cast<unsigned long>(settled_skipping);
-  j["static_estimate.settled_same_as_plain_walks"] = settled_same;
+  j["static_estimate.settled_same_as_plain_walks"] = settled_same;  // and as the batched casts
+  j["static_estimate.settled_batched_casts_seconds_per_sp"] = settled_cast_s / n_later;
   j["static_estimate.visibility3d_reverse_s"] = vis_s;
   j["static_estimate.visible_first_sp_reverse"] = static_cast<unsigned long>(seen.count());
   j["static_estimate.dynamic_occupied_voxels"] = static_cast<unsigned long>(model.grid().count(raycast::VoxelState::Occupied));

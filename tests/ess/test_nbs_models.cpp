@@ -756,6 +756,76 @@ TEST(StaticEstimate, BatchedCastsGiveTheOneAtATimeResult) {
   EXPECT_GT(candidates, 32768u);  // more than one batch chunk
 }
 
+// The fast exact visibility test (pk::ExactVisibility) against the batched casts and the casts one
+// at a time: the same static grid and stats on the cluttered partial model (unknown slabs pass
+// rays), for both carve options and a fresh and a known static model, from origins in general
+// position, on a voxel corner, face and edge (traversal ties), inside an occupied box and outside
+// the grid (the last two are not its case: there the casts answer). estimateStaticScans shares
+// one ExactVisibility over its origins and gives the single estimates' result.
+TEST(StaticEstimate, ExactVisibilityGivesTheCastsResult) {
+  const auto g = geo(220, 130, 40, 0.1, Eigen::Vector3d(-1.0, -0.5, 0.0));
+  const StateGrid dyn = clutteredModel(g);
+  // An occupied voxel above the floor (a box's), for an origin inside it.
+  Eigen::Vector3d in_box = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < dyn.data().size() && in_box.isZero(); ++i) {
+    const Eigen::Vector3i v(static_cast<int>(i % 220), static_cast<int>(i / 220 % 130), static_cast<int>(i / (220 * 130)));
+    if (v.z() > 2 && v.x() > 5 && v.x() < 210 && v.y() > 5 && v.y() < 120 && dyn.at(v) == VoxelState::Occupied) in_box = g.center(v);
+  }
+  ASSERT_FALSE(in_box.isZero());
+  const std::vector<Eigen::Vector3d> origins = {{3.03, 4.47, 1.01}, {15.52, 9.91, 2.33}, {3.0, 4.5, 1.0},
+                                                {3.05, 4.5, 1.0},   {3.05, 4.55, 1.0},   in_box,
+                                                {-3.0, 6.0, 1.5}};
+  std::size_t exact_used = 0;
+  for (const bool known : {false, true})
+    for (const bool carve_unknown : {true, false})
+      for (const auto& o : origins) {
+        SCOPED_TRACE(std::string(known ? "known" : "fresh") + (carve_unknown ? ", carving unknown" : "") + ", origin " +
+                     std::to_string(o.x()) + " " + std::to_string(o.y()) + " " + std::to_string(o.z()));
+        nbs::StaticEstimateOptions exact, cast;
+        exact.carve_unknown = cast.carve_unknown = carve_unknown;
+        cast.exact_visibility = false;
+        StateGrid a(g, VoxelState::Unknown), b(g, VoxelState::Unknown), c(g, VoxelState::Unknown);
+        if (known)  // a static model with some knowledge: what one estimate from elsewhere wrote
+          for (StateGrid* m : {&a, &b, &c}) nbs::estimateStaticScan(dyn, *m, {10.02, 6.01, 1.49}, 0.6, 40.0, cast);
+        const auto sa = nbs::estimateStaticScan(dyn, a, o, 0.6, 40.0, exact);
+        const auto sb = nbs::estimateStaticScan(dyn, b, o, 0.6, 40.0, cast);
+        const auto sc = nbs::detail::estimateStaticScanOneRayAtATime(dyn, c, o, 0.6, 40.0, exact);
+        const bool handles = pk::ExactVisibility::handles(dyn, o);
+        EXPECT_EQ(handles, o != in_box && o.x() > 0.0);
+        EXPECT_EQ(sa.exact_scans, handles ? 1u : 0u);
+        EXPECT_EQ(sb.exact_scans, 0u);
+        EXPECT_EQ(sc.exact_scans, 0u);
+        exact_used += sa.exact_scans;
+        EXPECT_TRUE(a.data() == b.data());
+        EXPECT_TRUE(a.data() == c.data());
+        for (const auto* s2 : {&sb, &sc}) {
+          EXPECT_EQ(sa.voxels_tested, s2->voxels_tested);
+          EXPECT_EQ(sa.voxels_enclosed, s2->voxels_enclosed);
+          EXPECT_EQ(sa.casts, s2->casts);
+          EXPECT_EQ(sa.voxels_visible, s2->voxels_visible);
+          EXPECT_EQ(sa.voxels_occupied, s2->voxels_occupied);
+          EXPECT_EQ(sa.voxels_freed, s2->voxels_freed);
+        }
+        if (o != in_box) {
+          EXPECT_GT(sa.voxels_visible, 1000u);
+        }
+      }
+  EXPECT_EQ(exact_used, 4u * 5u);
+  // Several origins at once (one ExactVisibility for all) and one after the other.
+  StateGrid all(g, VoxelState::Unknown), each(g, VoxelState::Unknown);
+  const auto st_all = nbs::estimateStaticScans(dyn, all, origins, 0.6, 40.0);
+  std::size_t visible = 0, freed = 0, casts = 0;
+  for (const auto& o : origins) {
+    const auto s1 = nbs::estimateStaticScan(dyn, each, o, 0.6, 40.0);
+    visible += s1.voxels_visible, freed += s1.voxels_freed, casts += s1.casts;
+  }
+  EXPECT_TRUE(all.data() == each.data());
+  EXPECT_EQ(st_all.exact_scans, 5u);
+  EXPECT_EQ(st_all.voxels_visible, visible);
+  EXPECT_EQ(st_all.voxels_freed, freed);
+  EXPECT_EQ(st_all.casts, casts);
+}
+
 // The walks that skip the settled blocks against the plain walks and the one-at-a-time reference:
 // the same static grid and stats on a static model already mostly known (Free, with unknown boxes
 // left, every voxel the dynamic model does not know Unknown, some Occupied), for both carve

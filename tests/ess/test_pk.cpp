@@ -397,6 +397,61 @@ TEST(Visibility3D, FastExactEqualsTheReferenceBitForBit) {
   EXPECT_LT(100 * total.exact_casts, total.casts);
 }
 
+// The first sample: with first_sample the fast exact test tries the sample rays in the reference's
+// order and reports the one whose ray shows each voxel, the sample visibility3DReverse stops at,
+// on a room with unknown boxes (passed through, as by the casts), from origins in general position
+// and on voxel corners; the set stays the reference's.
+TEST(Visibility3D, FastExactFirstSampleIsTheReferencesSample) {
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes = {{{2.0, 1.0, 0.0}, {2.4, 1.4, 2.5}},
+                                                                    {{4.0, 3.0, 0.8}, {6.0, 3.05, 1.6}}};
+  raycast::StateGrid g = room(8.0, 6.0, 2.5, boxes);
+  const auto& geo = g.geometry();
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> ui(0, geo.size.x() - 4), uj(0, geo.size.y() - 4), uk(0, geo.size.z() - 3);
+  for (int b = 0; b < 25; ++b) {  // unknown boxes (parts of a LiDAR model not seen)
+    const int i0 = ui(rng), j0 = uj(rng), k0 = uk(rng);
+    for (int k = k0; k < k0 + 3; ++k)
+      for (int j = j0; j < j0 + 4; ++j)
+        for (int i = i0; i < i0 + 4; ++i) g.set({i, j, k}, raycast::VoxelState::Unknown);
+  }
+  const OccupiedIndex index(g, -1e9, 1e9);
+  const raycast::DenseRayCaster caster(g);
+  const ExactVisibility exact(g, index);
+  const double r = geo.resolution, a = 0.499 * r;
+  std::size_t visible = 0, later_samples = 0;
+  for (const Eigen::Vector3d& o : {Eigen::Vector3d(3.03, 2.47, 1.01), Eigen::Vector3d(3.0, 2.0, 1.0), Eigen::Vector3d(6.61, 4.92, 2.13)}) {
+    ASSERT_TRUE(ExactVisibility::handles(g, o));
+    std::vector<std::int8_t> first;
+    const BitSet fast = exact.visibleFrom(o, 0.6, 60.0, nullptr, &first);
+    EXPECT_EQ(fast.words(), visibility3DReverse(caster, index, o, 0.6, 60.0).words());
+    ASSERT_EQ(first.size(), index.size());
+    for (std::size_t id = 0; id < index.size(); ++id) {
+      const Eigen::Vector3i& v = index.voxel(id);
+      const Eigen::Vector3d c = geo.center(v);
+      const double dist = (c - o).norm();
+      int ref = -1;
+      if (dist >= 0.6 && dist <= 60.0)
+        for (int smp = 0; smp < 9 && ref < 0; ++smp) {
+          const Eigen::Vector3d p = smp == 0 ? c
+                                             : Eigen::Vector3d(c + Eigen::Vector3d((smp - 1) & 1 ? a : -a, (smp - 1) & 2 ? a : -a,
+                                                                                   (smp - 1) & 4 ? a : -a));
+          const Eigen::Vector3d d = p - o;
+          const double len = d.norm();
+          raycast::CastQuery q;
+          q.max_range_m = len + r;
+          const auto h = caster.cast(o, d / len, q);
+          if (h.kind == raycast::HitKind::Occupied && h.voxel == v) ref = smp;
+        }
+      ASSERT_EQ(first[id], ref) << "voxel " << v.transpose() << " from " << o.transpose();
+      EXPECT_EQ(fast.test(id), ref >= 0);
+      visible += ref >= 0;
+      later_samples += ref > 0;
+    }
+  }
+  EXPECT_GT(visible, 1000u);
+  EXPECT_GT(later_samples, 50u);  // voxels shown by a corner sample, not the centre
+}
+
 // The visibility of the candidates runs on several threads; the plan is the same on one.
 TEST(PkPhase, ExactVisibilityOnThreadsEqualsOneThread) {
   const auto g = room(6.0, 4.0, 2.5, {{{2.0, 1.0, 0.0}, {2.4, 1.4, 2.5}}, {{4.0, 2.4, 0.0}, {4.4, 2.8, 2.5}}});

@@ -12,11 +12,14 @@
 
 #include "ess/nbs/coverage.hpp"
 #include "ess/nbs/dynamic_model.hpp"
+#include "ess/pk/visibility.hpp"
 #include "ess/raycast/ray_caster.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <memory>
 #include <stdexcept>
 
 namespace ess::nbs {
@@ -110,9 +113,29 @@ void markCarvable(const raycast::StateGrid& sta, const raycast::StateGrid& dyn, 
   });
 }
 
+// The fast exact test's per-grid part (pk::ExactVisibility over every Occupied voxel of the
+// dynamic model), built on first use and shared by the estimates from several origins.
+class ExactTest {
+ public:
+  explicit ExactTest(const raycast::StateGrid& dynamic) : dynamic_(dynamic) {}
+  const pk::OccupiedIndex& index() { return build(), *index_; }
+  const pk::ExactVisibility& exact() { return build(), *exact_; }
+
+ private:
+  void build() {
+    if (exact_) return;
+    constexpr double kAll = std::numeric_limits<double>::infinity();
+    index_ = std::make_unique<pk::OccupiedIndex>(dynamic_, -kAll, kAll);
+    exact_ = std::make_unique<pk::ExactVisibility>(dynamic_, *index_);
+  }
+  const raycast::StateGrid& dynamic_;
+  std::unique_ptr<pk::OccupiedIndex> index_;
+  std::unique_ptr<pk::ExactVisibility> exact_;
+};
+
 StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
                                  const Eigen::Vector3d& o, double min_range_m, double max_range_m,
-                                 const StaticEstimateOptions& options, bool batched) {
+                                 const StaticEstimateOptions& options, bool batched, ExactTest* shared = nullptr) {
   if (!sameGeometry(dynamic.geometry(), static_model.geometry()))
     throw std::invalid_argument("estimateStaticScan: the dynamic and static models have different geometries");
   StaticEstimateStats st;
@@ -165,6 +188,25 @@ StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::Sta
   const auto walk = [&](const Eigen::Vector3d& p) {
     if (skip) forEachVoxelOnSegmentIn(g, *skip, o, p, false, carve);
     else forEachVoxelOnSegment(g, o, p, false, carve);
+  };
+
+  // The fast exact test (pk::ExactVisibility, the reference's verdicts and first samples bit for
+  // bit) where it applies; its results are applied in the enumeration order below, as the casts'.
+  const pk::OccupiedIndex* occupied = nullptr;
+  std::vector<std::int8_t> first_sample;
+  std::unique_ptr<ExactTest> own;
+  if (batched && options.exact_visibility && pk::ExactVisibility::handles(dynamic, o)) {
+    if (!shared) shared = (own = std::make_unique<ExactTest>(dynamic)).get();
+    shared->exact().visibleFrom(o, min_range_m, max_range_m, nullptr, &first_sample);
+    occupied = &shared->index();
+    st.exact_scans = 1;
+  }
+  // The casts the reference makes for a voxel no sample ray shows: one per sample, up to a sample
+  // point at the origin itself (where it stops).
+  const auto hiddenCasts = [&](const Eigen::Vector3d& c) {
+    std::size_t n = 0;
+    for (int smp = 0; smp < 9 && (samplePoint(c, smp, corner) - o).norm() > 0; ++smp) ++n;
+    return n;
   };
 
   // Batched: the candidates in enumeration order, cast a chunk at a time (castChunk), then their
@@ -220,6 +262,20 @@ StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::Sta
           ++st.voxels_enclosed;
           continue;
         }
+        if (occupied) {
+          const int smp = first_sample[static_cast<std::size_t>(occupied->idOf(row + static_cast<std::size_t>(i)))];
+          if (smp < 0) {
+            st.casts += hiddenCasts(c);
+            continue;
+          }
+          st.casts += static_cast<std::size_t>(smp) + 1;
+          ++st.voxels_visible;
+          const std::size_t idx = row + static_cast<std::size_t>(i);
+          st.voxels_occupied += sta[idx] != kOcc;
+          sta[idx] = kOcc;
+          walk(samplePoint(c, smp, corner));
+          continue;
+        }
         if (batched) {
           chunk.push_back({row + static_cast<std::size_t>(i), c});
           if (chunk.size() == kChunk) flush();
@@ -272,8 +328,9 @@ StaticEstimateStats estimateStaticScans(const raycast::StateGrid& dynamic, rayca
                                         const std::vector<Eigen::Vector3d>& origins, double min_range_m,
                                         double max_range_m, const StaticEstimateOptions& options) {
   StaticEstimateStats total;
+  ExactTest shared(dynamic);  // the visibility depends on `dynamic` only, which does not change here
   for (const auto& o : origins) {
-    const auto s = estimateStaticScan(dynamic, static_model, o, min_range_m, max_range_m, options);
+    const auto s = estimateImpl(dynamic, static_model, o, min_range_m, max_range_m, options, true, &shared);
     total.scans += s.scans;
     total.voxels_tested += s.voxels_tested;
     total.voxels_enclosed += s.voxels_enclosed;
@@ -282,6 +339,7 @@ StaticEstimateStats estimateStaticScans(const raycast::StateGrid& dynamic, rayca
     total.voxels_occupied += s.voxels_occupied;
     total.voxels_freed += s.voxels_freed;
     total.skipping_scans += s.skipping_scans;
+    total.exact_scans += s.exact_scans;
   }
   return total;
 }

@@ -151,9 +151,12 @@ BitSet visibility3DForward(const raycast::RayCaster& caster, const OccupiedIndex
   return seen;
 }
 
-BitSet visibility3DReverse(const raycast::RayCaster& caster, const OccupiedIndex& index, const Eigen::Vector3d& o,
-                           double min_range_m, double max_range_m) {
+namespace {
+// visibility3DReverse, with the sample that showed each visible voxel when `first_sample` is given.
+BitSet reverseTest(const raycast::RayCaster& caster, const OccupiedIndex& index, const Eigen::Vector3d& o,
+                   double min_range_m, double max_range_m, std::vector<std::int8_t>* first_sample) {
   BitSet seen(index.size());
+  if (first_sample) first_sample->assign(index.size(), -1);
   const auto& g = caster.geometry();
   // Sample points close to the corners: a grazing ray (the floor far away) reaches the voxel only
   // through a thin sliver of its top face, so the points must lie just inside the surface.
@@ -175,11 +178,18 @@ BitSet visibility3DReverse(const raycast::RayCaster& caster, const OccupiedIndex
       const auto h = caster.cast(o, d / len, q);
       if (h.kind == raycast::HitKind::Occupied && h.voxel == v) {
         seen.set(id);
+        if (first_sample) (*first_sample)[id] = static_cast<std::int8_t>(s);
         break;
       }
     }
   }
   return seen;
+}
+}  // namespace
+
+BitSet visibility3DReverse(const raycast::RayCaster& caster, const OccupiedIndex& index, const Eigen::Vector3d& o,
+                           double min_range_m, double max_range_m) {
+  return reverseTest(caster, index, o, min_range_m, max_range_m, nullptr);
 }
 
 namespace {
@@ -371,6 +381,12 @@ std::vector<std::uint8_t> chessboardDistance(const raycast::StateGrid& grid) {
   std::vector<std::uint8_t> out(d.size());
   for (std::size_t i = 0; i < d.size(); ++i) out[i] = (d[i] & kOcc) ? 0 : 255;
   const long sy = nx, sz = nx * ny;
+  // Per row: the minimum over the causal rows' 3-neighbourhoods first (loops over whole rows,
+  // which the compiler vectorises), then the running minimum along the row in the pass's
+  // direction; each voxel gets min(itself, that minimum + 1, its predecessor + 1), as in one loop
+  // over the voxels, with 255 + 1 saturating at 255 (the cap).
+  std::vector<std::uint8_t> nb(static_cast<std::size_t>(nx));
+  const auto up = [](std::uint8_t v) { return static_cast<std::uint8_t>(v == 255 ? 255 : v + 1); };
   for (int pass = 0; pass < 2; ++pass) {
     const long dir = pass == 0 ? 1 : -1;
     for (long zi = 0; zi < nz; ++zi) {
@@ -386,22 +402,21 @@ std::vector<std::uint8_t> chessboardDistance(const raycast::StateGrid& grid) {
           for (long dy = -1; dy <= 1; ++dy)
             if (y + dy >= 0 && y + dy < ny) rows[nr++] = out.data() + pz * sz + (y + dy) * sy;
         if (py >= 0 && py < ny) rows[nr++] = out.data() + z * sz + py * sy;
-        std::uint8_t* row = out.data() + z * sz + y * sy;
-        for (long xi = 0; xi < nx; ++xi) {
-          const long x = pass == 0 ? xi : nx - 1 - xi;
-          if (row[x] == 0) continue;
-          unsigned m = row[x];
-          for (int k = 0; k < nr; ++k) {
-            const std::uint8_t* q = rows[k];
-            unsigned w = q[x];
-            if (x > 0) w = std::min<unsigned>(w, q[x - 1]);
-            if (x + 1 < nx) w = std::min<unsigned>(w, q[x + 1]);
-            m = std::min(m, w + 1);
-          }
-          const long px = x - dir;
-          if (px >= 0 && px < nx) m = std::min<unsigned>(m, row[px] + 1u);
-          row[x] = static_cast<std::uint8_t>(std::min(m, 255u));
+        std::uint8_t* const row = out.data() + z * sz + y * sy;
+        std::uint8_t* const m = nb.data();
+        for (long x = 0; x < nx; ++x) m[x] = 255;
+        for (int k = 0; k < nr; ++k) {
+          const std::uint8_t* const q = rows[k];
+          for (long x = 0; x < nx; ++x) m[x] = std::min(m[x], q[x]);
+          for (long x = 1; x < nx; ++x) m[x] = std::min(m[x], q[x - 1]);
+          for (long x = 0; x + 1 < nx; ++x) m[x] = std::min(m[x], q[x + 1]);
         }
+        for (long x = 0; x < nx; ++x) m[x] = std::min(row[x], up(m[x]));
+        std::uint8_t prev = 255;  // the predecessor's value (none before the row's first voxel)
+        if (dir > 0)
+          for (long x = 0; x < nx; ++x) row[x] = prev = std::min(m[x], up(prev));
+        else
+          for (long x = nx - 1; x >= 0; --x) row[x] = prev = std::min(m[x], up(prev));
       }
     }
   }
@@ -718,19 +733,27 @@ ExactVisibility::ExactVisibility(const raycast::StateGrid& grid, const OccupiedI
       }
 }
 
+bool ExactVisibility::handles(const raycast::StateGrid& grid, const Eigen::Vector3d& o) {
+  const auto& g = grid.geometry();
+  const double r = g.resolution;
+  const DdaFrame frame(grid, o);
+  // An origin outside (or on the border of) the grid box: the traversal clips the ray to the box,
+  // which the face argument of visibleFrom does not cover; an occupied origin voxel stops every
+  // ray at once.
+  const Eigen::Vector3d box_lo = g.origin, box_hi = g.origin + g.size.cast<double>() * r;
+  return (o.array() > box_lo.array() + r).all() && (o.array() < box_hi.array() - r).all() && frame.originInside() &&
+         grid.data()[static_cast<std::size_t>(frame.index(frame.ov))] != kOcc;
+}
+
 BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m, double max_range_m,
-                                    ExactVisibilityStats* stats) const {
+                                    ExactVisibilityStats* stats, std::vector<std::int8_t>* first_sample) const {
   const auto& g = grid_.geometry();
   const double r = g.resolution, a = 0.499 * r;
   const DdaFrame frame(grid_, o);
-  // An origin outside (or on the border of) the grid box: the traversal clips the ray to the box,
-  // which the face argument below does not cover; an occupied origin voxel stops every ray at
-  // once. The reference answers.
-  const Eigen::Vector3d box_lo = g.origin, box_hi = g.origin + g.size.cast<double>() * r;
-  if (!((o.array() > box_lo.array() + r).all() && (o.array() < box_hi.array() - r).all()) || !frame.originInside() ||
-      grid_.data()[static_cast<std::size_t>(frame.index(frame.ov))] == kOcc) {
+  // Where the fast path does not hold (handles()), the reference answers.
+  if (!handles(grid_, o)) {
     const raycast::DenseRayCaster dense(grid_);
-    BitSet ref = visibility3DReverse(dense, index_, o, min_range_m, max_range_m);
+    BitSet ref = reverseTest(dense, index_, o, min_range_m, max_range_m, first_sample);
     if (stats) {
       *stats = ExactVisibilityStats{};
       stats->visible = ref.count();
@@ -740,6 +763,7 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
   const raycast::DenseRayFan fan(grid_, o);
   ExactVisibilityStats st;
   BitSet seen(index_.size());
+  if (first_sample) first_sample->assign(index_.size(), -1);
   const auto& data = grid_.data();
   const Eigen::Vector3d inv_r = Eigen::Vector3d::Constant(1.0 / r);
   const Eigen::Vector3i size = g.size;
@@ -952,7 +976,9 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
     // its far upper corner does not), then the centre, then the other corners.
     int order[9];
     int n_order = 0;
-    {
+    if (first_sample) {  // the reference's order: the first sample that shows the voxel is its own
+      for (int k = 0; k < 9; ++k) order[n_order++] = k;
+    } else {
       int near = 0;
       for (int ax = 0; ax < 3; ++ax)
         if (o[ax] > c[ax]) near |= 1 << ax;
@@ -979,8 +1005,10 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
     }
     const long v_lin = static_cast<long>(g.index(v));
     bool hidden = false;
+    int shown_by = -1;
     for (int k = 0; k < 9 && !visible && !hidden; ++k) {
       const int s = order[k];
+      shown_by = s;
       const Eigen::Vector3d p = s == 0 ? c
                                        : Eigen::Vector3d(c + Eigen::Vector3d((s - 1) & 1 ? a : -a, (s - 1) & 2 ? a : -a,
                                                                              (s - 1) & 4 ? a : -a));
@@ -1033,6 +1061,7 @@ BitSet ExactVisibility::visibleFrom(const Eigen::Vector3d& o, double min_range_m
     if (visible) {
       st.casts_visible += st.casts - casts0;
       seen.set(id);
+      if (first_sample) (*first_sample)[id] = static_cast<std::int8_t>(shown_by);
       ++st.visible;
     }
   }

@@ -15,11 +15,13 @@ struct StaticEstimateStats {
   std::size_t voxels_tested = 0;     ///< dynamic Occupied voxels with centre within [min, max] range
   std::size_t voxels_enclosed = 0;   ///< of those, rejected at once: every face neighbour a ray could
                                      ///< enter them through is Occupied (exact early out)
-  std::size_t casts = 0;             ///< rays cast for the visibility test
+  std::size_t casts = 0;             ///< rays the visibility test casts, as the one-at-a-time
+                                     ///< reference counts them (the fast exact test casts fewer)
   std::size_t voxels_visible = 0;    ///< tested voxels found visible (summed over origins)
   std::size_t voxels_occupied = 0;   ///< static voxels that became Occupied
   std::size_t voxels_freed = 0;      ///< static voxels that became Free (from Unknown)
   std::size_t skipping_scans = 0;    ///< origins whose walks skipped the settled blocks
+  std::size_t exact_scans = 0;       ///< origins tested by pk::ExactVisibility
 };
 
 struct StaticEstimateOptions {
@@ -33,6 +35,10 @@ struct StaticEstimateOptions {
   /// voxel (no static Unknown voxel that may become Free), with the plain walk's grid and stats
   /// (forEachVoxelOnSegmentIn), while fewer than half the blocks hold such a voxel.
   bool skip_settled_blocks = true;
+  /// true: the visibility test runs as pk::ExactVisibility (the same verdicts and the same first
+  /// visible sample per voxel as the casts, bit for bit, with most hidden voxels proven hidden
+  /// without a ray) where it applies (ExactVisibility::handles); false: every test is cast.
+  bool exact_visibility = true;
 };
 
 /// Estimates the terrestrial scan from `scanner_origin` and writes it into `static_model`.
@@ -50,6 +56,10 @@ struct StaticEstimateOptions {
 /// options.carve_unknown false, unless Unknown in `dynamic`. An origin inside an
 /// Occupied dynamic voxel sees nothing beyond that voxel.
 ///
+/// The test runs as pk::ExactVisibility where it applies (options.exact_visibility): the same
+/// verdicts and the same first visible sample per voxel as the casts, bit for bit, so the same
+/// grids and stats (casts counted as the casts would make them).
+///
 /// The visibility depends on `dynamic` only, so estimates from several origins commute. Both grids
 /// must share one geometry (std::invalid_argument otherwise).
 StaticEstimateStats estimateStaticScan(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
@@ -66,7 +76,8 @@ StaticEstimateStats estimateStaticScanOneRayAtATime(const raycast::StateGrid& dy
 }  // namespace detail
 
 /// estimateStaticScan for each origin in turn (the first approximation, done once for all PK SPs
-/// after they are scanned); the stats are summed.
+/// after they are scanned); the stats are summed. The fast exact test's per-grid part
+/// (pk::ExactVisibility over `dynamic`) is built once for all origins.
 StaticEstimateStats estimateStaticScans(const raycast::StateGrid& dynamic, raycast::StateGrid& static_model,
                                         const std::vector<Eigen::Vector3d>& scanner_origins, double min_range_m,
                                         double max_range_m, const StaticEstimateOptions& options = {});

@@ -133,8 +133,15 @@ struct ExactVisibilityStats {
 class ExactVisibility {
  public:
   ExactVisibility(const raycast::StateGrid& grid, const OccupiedIndex& index);
+  /// Whether visibleFrom(origin, ...) takes the fast path on `grid` (the origin inside the grid
+  /// box, more than a voxel from its border, not in an occupied voxel); elsewhere it runs
+  /// visibility3DReverse itself.
+  static bool handles(const raycast::StateGrid& grid, const Eigen::Vector3d& origin);
+  /// With `first_sample`, the sample rays are tried in visibility3DReverse's order (centre, then
+  /// the corners) and first_sample[id] is the sample whose ray showed voxel id (-1: not visible),
+  /// the one visibility3DReverse stops at (the static model's estimate carves towards it).
   BitSet visibleFrom(const Eigen::Vector3d& origin, double min_range_m, double max_range_m,
-                     ExactVisibilityStats* stats = nullptr) const;
+                     ExactVisibilityStats* stats = nullptr, std::vector<std::int8_t>* first_sample = nullptr) const;
 
  private:
   /// The occupied voxels with a free face neighbour in the grid (those a traversal can enter) of
