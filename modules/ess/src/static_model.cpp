@@ -125,7 +125,7 @@ class ExactTest {
   void build() {
     if (exact_) return;
     constexpr double kAll = std::numeric_limits<double>::infinity();
-    index_ = std::make_unique<pk::OccupiedIndex>(dynamic_, -kAll, kAll);
+    index_ = std::make_unique<pk::OccupiedIndex>(dynamic_, -kAll, kAll, false);  // ids walked in order
     exact_ = std::make_unique<pk::ExactVisibility>(dynamic_, *index_);
   }
   const raycast::StateGrid& dynamic_;
@@ -251,8 +251,22 @@ StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::Sta
       const int i0 = lo_index(o.x() - s, 0), i1 = hi_index(o.x() + s, 0);
       if (i0 > i1) continue;
       const std::size_t row = g.index({0, j, k});
+      // The exact test's ids are the Occupied voxels in linear order (all of them): the row's
+      // first from a binary search, then one more per Occupied voxel.
+      std::size_t next_id = 0;
+      if (occupied) {
+        const std::size_t from = row + static_cast<std::size_t>(i0);
+        std::size_t lo = 0, hi = occupied->size();
+        while (lo < hi) {
+          const std::size_t mid = lo + (hi - lo) / 2;
+          if (g.index(occupied->voxel(mid)) < from) lo = mid + 1;
+          else hi = mid;
+        }
+        next_id = lo;
+      }
       for (int i = i0; i <= i1; ++i) {
         if (dyn[row + static_cast<std::size_t>(i)] != kOcc) continue;
+        const std::size_t id = next_id++;
         const Eigen::Vector3i v(i, j, k);
         const Eigen::Vector3d c = g.center(v);
         const double dist = (c - o).norm();
@@ -263,7 +277,7 @@ StaticEstimateStats estimateImpl(const raycast::StateGrid& dynamic, raycast::Sta
           continue;
         }
         if (occupied) {
-          const int smp = first_sample[static_cast<std::size_t>(occupied->idOf(row + static_cast<std::size_t>(i)))];
+          const int smp = first_sample[id];
           if (smp < 0) {
             st.casts += hiddenCasts(c);
             continue;

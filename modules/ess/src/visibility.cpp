@@ -118,9 +118,9 @@ BitSet visibility2D(const world::Grid2D& g, const RayTable2D& table, const Eigen
   return seen;
 }
 
-OccupiedIndex::OccupiedIndex(const raycast::StateGrid& grid, double z_min_m, double z_max_m) {
+OccupiedIndex::OccupiedIndex(const raycast::StateGrid& grid, double z_min_m, double z_max_m, bool lookup) {
   const auto& g = grid.geometry();
-  id_of_.assign(g.numVoxels(), -1);
+  if (lookup) id_of_.assign(g.numVoxels(), -1);
   const auto& d = grid.data();
   std::size_t lin = 0;
   for (int k = 0; k < g.size.z(); ++k) {
@@ -129,7 +129,7 @@ OccupiedIndex::OccupiedIndex(const raycast::StateGrid& grid, double z_min_m, dou
     for (int j = 0; j < g.size.y(); ++j)
       for (int i = 0; i < g.size.x(); ++i, ++lin)
         if (counted && d[lin] == static_cast<std::uint8_t>(raycast::VoxelState::Occupied)) {
-          id_of_[lin] = static_cast<std::int32_t>(voxels_.size());
+          if (lookup) id_of_[lin] = static_cast<std::int32_t>(voxels_.size());
           voxels_.emplace_back(i, j, k);
         }
   }

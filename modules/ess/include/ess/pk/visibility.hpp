@@ -60,9 +60,10 @@ BitSet visibility2D(const world::Grid2D& grid, const RayTable2D& table, const Ei
 /// z lies in [z_min_m, z_max_m]. Ids are dense 0..n-1 in linear-index order.
 class OccupiedIndex {
  public:
-  OccupiedIndex(const raycast::StateGrid& grid, double z_min_m, double z_max_m);
+  /// `lookup` false: no idOf() table (4 bytes a grid voxel), for users that walk the ids in order.
+  OccupiedIndex(const raycast::StateGrid& grid, double z_min_m, double z_max_m, bool lookup = true);
   std::size_t size() const { return voxels_.size(); }
-  /// Id of the voxel with linear index `lin`, or -1 when it is not counted.
+  /// Id of the voxel with linear index `lin`, or -1 when it is not counted (built with lookup).
   std::int32_t idOf(std::size_t lin) const { return id_of_[lin]; }
   const Eigen::Vector3i& voxel(std::size_t id) const { return voxels_[id]; }
 
