@@ -7,7 +7,9 @@
 // without casting: a DDA walk enters a voxel v from a face neighbour v - step_a e_a, only along an
 // axis a where the origin's voxel differs from v (a straight walk never leaves and re-enters a
 // slab), so when all of those neighbours are Occupied every cast stops before v. That rejection is
-// exact (it only skips casts that would fail).
+// exact (it only skips casts that would fail). Where pk::ExactVisibility handles the origin, the
+// test runs as it (the casts' verdicts and first visible samples, bit for bit, most hidden voxels
+// proven hidden without a ray); elsewhere the casts are batched through castMany (castChunk).
 #include "ess/nbs/static_model.hpp"
 
 #include "ess/nbs/coverage.hpp"

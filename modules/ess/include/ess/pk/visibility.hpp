@@ -101,7 +101,8 @@ struct ExactVisibilityStats {
 };
 
 /// The terrestrial scanner's exact voxel-to-SP visibility (Sec. 3.3.3) with the visible sets of
-/// visibility3DReverse on a DenseRayCaster over the same grid, bit for bit, but faster. Each proof
+/// visibility3DReverse on a DenseRayCaster over the same grid, bit for bit, but faster (on grids
+/// with unknown voxels too: like the casts, every proof treats them as free). Each proof
 /// of "blocked" below rests on one fact: a traversal follows its float ray to within micrometres
 /// and stops at the first occupied voxel, so where the ray passes 1 % of a voxel inside occupied
 /// voxels before its sample point (and a voxel diagonal before it, or in voxels other than the
