@@ -1,6 +1,7 @@
 #include "ess/common/rng.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 namespace ess {
@@ -25,6 +26,59 @@ void twistWords(std::uint64_t* x) {
 }
 
 }  // namespace
+
+namespace detail {
+
+namespace {
+// The ziggurat's r for 256 layers (Marsaglia and Tsang 2000); the common area v of the layers
+// follows from it (f unnormalised: exp(-x^2 / 2)).
+constexpr double kZigR = 3.6541528853610088;
+
+ZigguratTables makeZigguratTables() {
+  ZigguratTables t{};
+  const auto f = [](double x) { return std::exp(-0.5 * x * x); };
+  const double v = kZigR * f(kZigR) + std::sqrt(M_PI / 2.0) * std::erfc(kZigR / std::sqrt(2.0));
+  t.x[0] = v / f(kZigR);
+  t.x[1] = kZigR;
+  for (int i = 1; i < 255; ++i) t.x[i + 1] = std::sqrt(-2.0 * std::log(v / t.x[i] + f(t.x[i])));
+  t.x[256] = 0.0;
+  for (int i = 0; i < 257; ++i) t.f[i] = f(t.x[i]);
+  t.f[0] = 0.0;  // the base strip runs from the axis
+  return t;
+}
+
+// Uniform in (0, 1), for the logarithms of the tail.
+double uniformOpen(Mt19937_64& g) { return (static_cast<double>(g() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
+}  // namespace
+
+const ZigguratTables& zigguratTables() {
+  static const ZigguratTables t = makeZigguratTables();
+  return t;
+}
+
+double zigguratSlow(Mt19937_64& gen, std::size_t layer, double x) {
+  const ZigguratTables& t = zigguratTables();
+  for (;;) {
+    if (layer == 0) {
+      // The tail beyond r (Marsaglia 1964): exact, by rejection.
+      double a, b;
+      do {
+        a = -std::log(uniformOpen(gen)) / kZigR;
+        b = -std::log(uniformOpen(gen));
+      } while (b + b < a * a);
+      return x < 0 ? -(kZigR + a) : kZigR + a;
+    }
+    // The wedge between the layer's rectangle and the curve: under the curve, or draw again.
+    const double y = t.f[layer] + (static_cast<double>(gen() >> 11) * (1.0 / 9007199254740992.0)) * (t.f[layer + 1] - t.f[layer]);
+    if (y < std::exp(-0.5 * x * x)) return x;
+    const std::uint64_t b = gen();
+    layer = b & 0xFF;
+    x = static_cast<double>(static_cast<std::int64_t>(b) >> 11) * (1.0 / 4503599627370496.0) * t.x[layer];
+    if (std::abs(x) < t.x[layer + 1]) return x;
+  }
+}
+
+}  // namespace detail
 
 void Mt19937_64::twist() {
   twistWords(x_);

@@ -127,7 +127,7 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
     if (ang_sigma <= 0.0) return (R * dn).normalized();
     const Eigen::Vector3d e1 = (std::abs(dn.z()) < 0.9 ? dn.cross(Eigen::Vector3d::UnitZ()) : dn.cross(Eigen::Vector3d::UnitX())).normalized();
     const Eigen::Vector3d e2 = dn.cross(e1);
-    const double a = ang_sigma * ang_rng.normal(), b = ang_sigma * ang_rng.normal();
+    const double a = ang_sigma * ang_rng.normalZiggurat(), b = ang_sigma * ang_rng.normalZiggurat();
     return (R * (dn + a * e1 + b * e2)).normalized();
   };
   // tnear 0: the first surface is what the beam meets, measured or not.
@@ -138,7 +138,7 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
     const double refl = fx.reflectivityOf(label);
     if (cos_inc < cos_max_inc) return;  // grazing: lost
     if (fx.min_signal > 0.0 && refl * cos_inc * std::min(1.0, 100.0 / (r * r)) < fx.min_signal) return;  // too dark / far
-    const double measured = noisy ? r + spec.noise.sigmaM(r) * rng.normal() : r;
+    const double measured = noisy ? r + spec.noise.sigmaM(r) * rng.normalZiggurat() : r;
     s.points_sensor.push_back((nominal[i & 15] * measured).cast<float>());
     s.labels.push_back(label);
     s.intensity.push_back(static_cast<std::uint8_t>(std::clamp(std::lround(255.0 * refl * cos_inc), 0L, 255L)));

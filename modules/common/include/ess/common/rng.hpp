@@ -42,6 +42,19 @@ class Mt19937_64 {
   std::size_t p_;
 };
 
+namespace detail {
+/// The 256 layers of the normal ziggurat (Marsaglia and Tsang 2000, with Doornik's 2005 signed
+/// draw): x[0] the base strip's width v / f(r), x[1] = r, ... x[256] = 0, and f[i] = exp(-x[i]^2 / 2).
+struct ZigguratTables {
+  double x[257];
+  double f[257];
+};
+const ZigguratTables& zigguratTables();
+/// The draws of Rng::normalZiggurat that leave the fast path (about 1.2 %): the base strip's tail
+/// beyond r (layer 0) and the wedges under the curve.
+double zigguratSlow(Mt19937_64& gen, std::size_t layer, double x);
+}  // namespace detail
+
 class Rng {
  public:
   explicit Rng(std::uint64_t seed) : gen_(seed) {}
@@ -54,6 +67,18 @@ class Rng {
     double u1 = uniform();
     while (u1 <= 0.0) u1 = uniform();
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * uniform());
+  }
+  /// Standard normal by the ziggurat: one 64-bit draw and a table look-up on 98.8 % of the draws
+  /// (about 3 ns against 25 ns for normal(), whose glibc log and cos are most of it). Another
+  /// sequence than normal()'s; the scan simulator draws hundreds of millions of them a mission.
+  /// The low 8 bits pick the layer, the top 53 a signed uniform in [-1, 1): independent bits.
+  double normalZiggurat() {
+    static const detail::ZigguratTables& t = detail::zigguratTables();
+    const std::uint64_t b = gen_();
+    const std::size_t i = b & 0xFF;
+    const double x = static_cast<double>(static_cast<std::int64_t>(b) >> 11) * (1.0 / 4503599627370496.0) * t.x[i];
+    if (std::abs(x) < t.x[i + 1]) return x;
+    return detail::zigguratSlow(gen_, i, x);
   }
   /// Uniform integer in [0, n).
   std::size_t index(std::size_t n) { return static_cast<std::size_t>(uniform() * static_cast<double>(n)) % n; }
