@@ -11,6 +11,7 @@
 
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -79,6 +80,17 @@ Json benchTerrestrialScan(const std::string& source_dir) {
   const auto t_dirs = Clock::now();
   const auto dirs = raycast::directionSet(spec.model);
   const double dirs_s = seconds(t_dirs, Clock::now());
+  // The scan a mission takes: the BLK360's effects (pointing error, incidence and signal losses,
+  // mixed pixels) on, the direction set kept, into a kept buffer; the best of 3.
+  sim::ScanSpec blk = spec;
+  blk.effects = sim::ScanEffects::terrestrialBlk360();
+  sim::SimulatedScan blk_scan;
+  double blk_s = 1e300;
+  for (int k = 0; k < 3; ++k) {
+    const auto tb = Clock::now();
+    sim::simulateScan(mesh, blk, dirs, pose, 20240601 + k, blk_scan);
+    blk_s = std::min(blk_s, seconds(tb, Clock::now()));
+  }
 
   // The baseline: OctoMap castRay on every 50th ray of the same set, on the factory at 0.1 m.
   world::VoxelGrid vox(world::GridGeometry::covering(f.scene.bounds(), 0.1));
@@ -122,6 +134,8 @@ Json benchTerrestrialScan(const std::string& source_dir) {
   j["terrestrial_scan.hits"] = static_cast<unsigned long>(scan.size());
   j["terrestrial_scan.bvh_build_s"] = build_s;
   j["terrestrial_scan.direction_set_s"] = dirs_s;  // included in seconds
+  j["terrestrial_scan.blk360_effects_seconds"] = blk_s;
+  j["terrestrial_scan.blk360_effects_points"] = static_cast<unsigned long>(blk_scan.size());
   j["terrestrial_scan.triangles"] = static_cast<unsigned long>(mesh.numTriangles());
   j["terrestrial_scan.sensor_position"] = Json::array({Json(pose.translation().x()), Json(pose.translation().y()),
                                                            Json(pose.translation().z())});

@@ -99,14 +99,6 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
   const ScanEffects& fx = spec.effects;
   s.sensor_pose_world = sensor_pose_world;
   s.num_rays = directions_sensor.size();
-  for (auto* v : {&s.points_sensor, &s.points_world}) v->clear();
-  s.labels.clear();
-  s.intensity.clear();
-  s.ray_index.clear();
-  s.points_sensor.reserve(s.num_rays);
-  s.labels.reserve(s.num_rays);
-  s.intensity.reserve(s.num_rays);
-  s.ray_index.reserve(s.num_rays);
   const Eigen::Vector3d o = sensor_pose_world.translation();
   const Eigen::Matrix3d R = sensor_pose_world.linear();
   const double r_min = spec.model.min_range_m, r_max = spec.model.max_range_m;
@@ -120,30 +112,65 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
   // The nominal directions of the packet being traced (traceFan asks for 16 beams, then reports
   // their 16 rays), so that each is normalised once.
   Eigen::Vector3d nominal[16];
-  // The beam: the nominal direction, off by the pointing error when there is one.
+  // The beam: the nominal direction, off by the pointing error when there is one. One square root
+  // and one division per unit vector (a rotation keeps a unit vector unit).
   auto beam = [&](std::size_t i) -> Eigen::Vector3d {
-    const Eigen::Vector3d dn = directions_sensor[i].cast<double>().normalized();
+    const Eigen::Vector3d d = directions_sensor[i].cast<double>();
+    const double z = d.squaredNorm();
+    const Eigen::Vector3d dn = z > 0.0 ? Eigen::Vector3d(d * (1.0 / std::sqrt(z))) : d;
     nominal[i & 15] = dn;
-    if (ang_sigma <= 0.0) return (R * dn).normalized();
-    const Eigen::Vector3d e1 = (std::abs(dn.z()) < 0.9 ? dn.cross(Eigen::Vector3d::UnitZ()) : dn.cross(Eigen::Vector3d::UnitX())).normalized();
+    if (ang_sigma <= 0.0) return R * dn;
+    // e1, e2, dn orthonormal: |dn + a e1 + b e2| = sqrt(1 + a^2 + b^2).
+    const Eigen::Vector3d c = std::abs(dn.z()) < 0.9 ? dn.cross(Eigen::Vector3d::UnitZ()) : dn.cross(Eigen::Vector3d::UnitX());
+    const Eigen::Vector3d e1 = c * (1.0 / std::sqrt(c.squaredNorm()));
     const Eigen::Vector3d e2 = dn.cross(e1);
     const double a = ang_sigma * ang_rng.normalZiggurat(), b = ang_sigma * ang_rng.normalZiggurat();
-    return (R * (dn + a * e1 + b * e2)).normalized();
+    const double q = a * a + b * b;
+    // 1 / sqrt(1 + q) by its series while the next term is below 1e-16 (q < 1e-5: 0.2 deg of error).
+    const double inv = q < 1e-5 ? 1.0 - q * (0.5 - 0.375 * q) : 1.0 / std::sqrt(1.0 + q);
+    return R * ((dn + a * e1 + b * e2) * inv);
   };
+  // Per kept point: the range noise's sigma (linear in the range, clamped), and the reflectivity
+  // of the face's label (the shell, the objects, the dark objects).
+  const RangeNoise& nz = spec.noise;
+  const double nz_slope = nz.far_range_m != nz.near_range_m ? (nz.far_sigma_m - nz.near_sigma_m) / (nz.far_range_m - nz.near_range_m) : 0.0;
+  const double nz_hi = nz.max_sigma_m > 0.0 ? nz.max_sigma_m : std::numeric_limits<double>::infinity();
+  const bool any_dark = !fx.dark_objects.empty();
+  // The outputs, written by index into buffers of the scan's ray count (a kept buffer is not
+  // cleared: the elements below its size are overwritten), then cut to the points kept.
+  s.points_sensor.resize(s.num_rays);
+  s.labels.resize(s.num_rays);
+  s.intensity.resize(s.num_rays);
+  s.ray_index.resize(s.num_rays);
+  Eigen::Vector3f* out_p = s.points_sensor.data();
+  std::int32_t* out_l = s.labels.data();
+  std::uint8_t* out_i = s.intensity.data();
+  std::uint32_t* out_r = s.ray_index.data();
+  std::size_t kept = 0;
   // tnear 0: the first surface is what the beam meets, measured or not.
   scene.impl().traceFan(o, directions_sensor.size(), 0.0, r_max, beam,
                         [&](std::size_t i, const Eigen::Vector3d& d, double r, std::uint32_t face, std::int32_t label) {
     if (!(r >= r_min && r <= r_max)) return;
     const double cos_inc = face < planes.size() ? std::abs(planes[face].head<3>().dot(d)) : 1.0;
-    const double refl = fx.reflectivityOf(label);
+    const double refl = label < 0 ? fx.reflectivity_shell : any_dark ? fx.reflectivityOf(label) : fx.reflectivity_objects;
     if (cos_inc < cos_max_inc) return;  // grazing: lost
     if (fx.min_signal > 0.0 && refl * cos_inc * std::min(1.0, 100.0 / (r * r)) < fx.min_signal) return;  // too dark / far
-    const double measured = noisy ? r + spec.noise.sigmaM(r) * rng.normalZiggurat() : r;
-    s.points_sensor.push_back((nominal[i & 15] * measured).cast<float>());
-    s.labels.push_back(label);
-    s.intensity.push_back(static_cast<std::uint8_t>(std::clamp(std::lround(255.0 * refl * cos_inc), 0L, 255L)));
-    s.ray_index.push_back(static_cast<std::uint32_t>(i));
+    double measured = r;
+    if (noisy) {
+      const double sigma = std::max(std::min(std::max(nz.near_sigma_m + nz_slope * (r - nz.near_range_m), nz.min_sigma_m), nz_hi), 0.0);
+      measured += sigma * rng.normalZiggurat();
+    }
+    out_p[kept] = (nominal[i & 15] * measured).cast<float>();
+    out_l[kept] = label;
+    // 255 * reflectivity * cos(incidence) rounded (half up; both are >= 0), at most 255.
+    out_i[kept] = static_cast<std::uint8_t>(std::min(255.0, 255.0 * refl * cos_inc + 0.5));
+    out_r[kept] = static_cast<std::uint32_t>(i);
+    ++kept;
   });
+  s.points_sensor.resize(kept);
+  s.labels.resize(kept);
+  s.intensity.resize(kept);
+  s.ray_index.resize(kept);
   if (fx.mixed_pixel_probability > 0.0) {
     const std::size_t cols = gridColumns(spec.model);
     // The ranges as measured, before any mixing: point k is mixed only at steps k and k + 1, after
