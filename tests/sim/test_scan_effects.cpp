@@ -62,10 +62,34 @@ TEST(ScanEffects, PointingErrorSpreadsAnInclinedWallByRangeTimesSigma) {
   };
   const auto [m0, sd0] = meanSd(residuals(0.0));
   EXPECT_LT(sd0, 1e-5);
-  const double sigma = 0.1;
-  const auto [m, sd] = meanSd(residuals(sigma));
-  EXPECT_NEAR(sd, d * sigma * M_PI / 180.0, 0.1 * d * sigma * M_PI / 180.0);  // 12.3 mm
-  EXPECT_NEAR(m, 0.0, 0.1 * sd);
+  // 0.1 deg: the beam's length after the error by its series; 1 deg: by 1 / sqrt(1 + q).
+  for (const double sigma : {0.1, 1.0}) {
+    const auto [m, sd] = meanSd(residuals(sigma));
+    EXPECT_NEAR(sd, d * sigma * M_PI / 180.0, 0.1 * d * sigma * M_PI / 180.0) << sigma << " deg";  // 12.3 mm at 0.1
+    EXPECT_NEAR(m, 0.0, 0.1 * sd) << sigma << " deg";
+  }
+}
+
+// The beam off by the pointing error stays a unit vector: on the wall x = D in front of the
+// scanner a beam off by (a, b) across it meets the wall at the range D sqrt(1 + a^2 + b^2), which
+// is reported along the nominal direction (x about D (1 + (a^2 + b^2) / 2)), so the points'
+// mean x exceeds D by D sigma^2 (sigma in radians). A beam left unnormalised would measure D.
+TEST(ScanEffects, PointingErrorKeepsTheBeamAUnitVector) {
+  Quads q;
+  const double D = 10.0;
+  q.quad(Vector3d(D, -5, -5), Vector3d(D, 5, -5), Vector3d(D, 5, 5), Vector3d(D, -5, 5), 1);
+  const MeshScene scene = q.scene();
+  ScanSpec spec = exact(2.0, 0.02);
+  for (const double sigma_deg : {0.1, 1.0}) {  // the series of 1 / sqrt(1 + q), then the root
+    spec.effects.angular_sigma_deg = sigma_deg;
+    const auto s = simulateScan(scene, spec, Eigen::Isometry3d::Identity(), 11);
+    ASSERT_GT(s.size(), 9000u);
+    double excess = 0;
+    for (const auto& p : s.points_sensor) excess += p.x() - D;
+    excess /= static_cast<double>(s.size());
+    const double sigma = sigma_deg * M_PI / 180.0;
+    EXPECT_NEAR(excess, D * sigma * sigma, 0.1 * D * sigma * sigma) << sigma_deg << " deg";  // 3.05 mm at 1 deg
+  }
 }
 
 TEST(ScanEffects, GrazingReturnsAreLostBeyondTheIncidenceLimit) {
