@@ -11,14 +11,26 @@
 
 namespace ess::sim {
 
-double RangeNoise::sigmaM(double range_m) const {
-  double s = near_sigma_m;
-  if (far_range_m != near_range_m)
-    s = near_sigma_m + (far_sigma_m - near_sigma_m) * (range_m - near_range_m) / (far_range_m - near_range_m);
-  s = std::max(s, min_sigma_m);
-  if (max_sigma_m > 0.0) s = std::min(s, max_sigma_m);
-  return std::max(s, 0.0);
-}
+namespace {
+// RangeNoise::sigmaM with its slope and upper clamp computed once (simulateScan's loop calls it
+// per kept point).
+class SigmaOfRange {
+ public:
+  explicit SigmaOfRange(const RangeNoise& n)
+      : n_(n),
+        slope_(n.far_range_m != n.near_range_m ? (n.far_sigma_m - n.near_sigma_m) / (n.far_range_m - n.near_range_m) : 0.0),
+        hi_(n.max_sigma_m > 0.0 ? n.max_sigma_m : std::numeric_limits<double>::infinity()) {}
+  double operator()(double range_m) const {
+    return std::max(std::min(std::max(n_.near_sigma_m + slope_ * (range_m - n_.near_range_m), n_.min_sigma_m), hi_), 0.0);
+  }
+
+ private:
+  const RangeNoise& n_;
+  double slope_, hi_;
+};
+}  // namespace
+
+double RangeNoise::sigmaM(double range_m) const { return SigmaOfRange(*this)(range_m); }
 
 RangeNoise RangeNoise::terrestrialBlk360() {
   RangeNoise n;
@@ -126,15 +138,14 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
     const Eigen::Vector3d e2 = dn.cross(e1);
     const double a = ang_sigma * ang_rng.normalZiggurat(), b = ang_sigma * ang_rng.normalZiggurat();
     const double q = a * a + b * b;
-    // 1 / sqrt(1 + q) by its series while the next term is below 1e-16 (q < 1e-5: 0.2 deg of error).
+    // 1 / sqrt(1 + q) by its series while the next term is below 1e-16 (q < 1e-5: errors below
+    // 0.18 deg), else by the root.
     const double inv = q < 1e-5 ? 1.0 - q * (0.5 - 0.375 * q) : 1.0 / std::sqrt(1.0 + q);
     return R * ((dn + a * e1 + b * e2) * inv);
   };
-  // Per kept point: the range noise's sigma (linear in the range, clamped), and the reflectivity
-  // of the face's label (the shell, the objects, the dark objects).
-  const RangeNoise& nz = spec.noise;
-  const double nz_slope = nz.far_range_m != nz.near_range_m ? (nz.far_sigma_m - nz.near_sigma_m) / (nz.far_range_m - nz.near_range_m) : 0.0;
-  const double nz_hi = nz.max_sigma_m > 0.0 ? nz.max_sigma_m : std::numeric_limits<double>::infinity();
+  // Per kept point: the range noise's sigma, and the reflectivity of the face's label (the
+  // shell, the objects, the dark objects: a search only when there are dark objects).
+  const SigmaOfRange sigma_of(spec.noise);
   const bool any_dark = !fx.dark_objects.empty();
   // The outputs, written by index into buffers of the scan's ray count (a kept buffer is not
   // cleared: the elements below its size are overwritten), then cut to the points kept.
@@ -156,14 +167,11 @@ void simulateScan(const MeshScene& scene, const ScanSpec& spec, const std::vecto
     if (cos_inc < cos_max_inc) return;  // grazing: lost
     if (fx.min_signal > 0.0 && refl * cos_inc * std::min(1.0, 100.0 / (r * r)) < fx.min_signal) return;  // too dark / far
     double measured = r;
-    if (noisy) {
-      const double sigma = std::max(std::min(std::max(nz.near_sigma_m + nz_slope * (r - nz.near_range_m), nz.min_sigma_m), nz_hi), 0.0);
-      measured += sigma * rng.normalZiggurat();
-    }
+    if (noisy) measured += sigma_of(r) * rng.normalZiggurat();
     out_p[kept] = (nominal[i & 15] * measured).cast<float>();
     out_l[kept] = label;
-    // 255 * reflectivity * cos(incidence) rounded (half up; both are >= 0), at most 255.
-    out_i[kept] = static_cast<std::uint8_t>(std::min(255.0, 255.0 * refl * cos_inc + 0.5));
+    // 255 * reflectivity * cos(incidence), rounded half up, within [0, 255].
+    out_i[kept] = static_cast<std::uint8_t>(std::clamp(255.0 * refl * cos_inc + 0.5, 0.0, 255.0));
     out_r[kept] = static_cast<std::uint32_t>(i);
     ++kept;
   });

@@ -134,9 +134,10 @@ std::size_t gridColumns(const raycast::ScannerModel& model);
 /// raycast::directionSet(spec.model) are in the sensor frame: +z up, theta about z). Each ray
 /// measures the first surface along it (a surface nearer than min_range_m occludes and gives no
 /// point); a point is kept when its true range is within [min_range_m, max_range_m] and is placed
-/// at the true range plus noise drawn from ess::Rng(seed) (Rng::normalZiggurat), one normal per kept point in ray order,
-/// so the same seed gives the same scan on every platform. spec.effects (pointing error, grazing
-/// and dark-surface losses, mixed pixels) draw from their own streams of the same seed.
+/// at the true range plus noise drawn from ess::Rng(seed) (Rng::normalZiggurat), one normal per
+/// kept point in ray order, so the same seed gives the same scan on every platform. spec.effects
+/// (pointing error, grazing and dark-surface losses, mixed pixels) draw from their own streams of
+/// the same seed.
 /// Single-threaded.
 SimulatedScan simulateScan(const MeshScene& scene, const ScanSpec& spec, const Eigen::Isometry3d& sensor_pose_world,
                            std::uint64_t seed);
