@@ -56,26 +56,21 @@ const ZigguratTables& zigguratTables() {
   return t;
 }
 
-double zigguratSlow(Mt19937_64& gen, std::size_t layer, double x) {
-  const ZigguratTables& t = zigguratTables();
-  for (;;) {
-    if (layer == 0) {
-      // The tail beyond r (Marsaglia 1964): exact, by rejection.
-      double a, b;
-      do {
-        a = -std::log(uniformOpen(gen)) / kZigR;
-        b = -std::log(uniformOpen(gen));
-      } while (b + b < a * a);
-      return x < 0 ? -(kZigR + a) : kZigR + a;
-    }
-    // The wedge between the layer's rectangle and the curve: under the curve, or draw again.
-    const double y = t.f[layer] + (static_cast<double>(gen() >> 11) * (1.0 / 9007199254740992.0)) * (t.f[layer + 1] - t.f[layer]);
-    if (y < std::exp(-0.5 * x * x)) return x;
-    const std::uint64_t b = gen();
-    layer = b & 0xFF;
-    x = static_cast<double>(static_cast<std::int64_t>(b) >> 11) * (1.0 / 4503599627370496.0) * t.x[layer];
-    if (std::abs(x) < t.x[layer + 1]) return x;
+bool zigguratAccept(Mt19937_64& gen, std::size_t layer, double& x) {
+  if (layer == 0) {
+    // The tail beyond r (Marsaglia 1964): exact, by rejection.
+    double a, b;
+    do {
+      a = -std::log(uniformOpen(gen)) / kZigR;
+      b = -std::log(uniformOpen(gen));
+    } while (b + b < a * a);
+    x = x < 0 ? -(kZigR + a) : kZigR + a;
+    return true;
   }
+  // The wedge between the layer's rectangle and the curve: under the curve, or draw again.
+  const ZigguratTables& t = zigguratTables();
+  const double y = t.f[layer] + (static_cast<double>(gen() >> 11) * (1.0 / 9007199254740992.0)) * (t.f[layer + 1] - t.f[layer]);
+  return y < std::exp(-0.5 * x * x);
 }
 
 }  // namespace detail

@@ -50,9 +50,10 @@ struct ZigguratTables {
   double f[257];
 };
 const ZigguratTables& zigguratTables();
-/// The draws of Rng::normalZiggurat that leave the fast path (about 1.2 %): the base strip's tail
-/// beyond r (layer 0) and the wedges under the curve.
-double zigguratSlow(Mt19937_64& gen, std::size_t layer, double x);
+/// A draw x of layer `layer` that left Rng::normalZiggurat's fast path (about 1.2 %): for the base
+/// strip (layer 0) replaces x by a draw from the tail beyond r, for the other layers accepts x when
+/// it lies under the curve in the layer's wedge; false: draw again.
+bool zigguratAccept(Mt19937_64& gen, std::size_t layer, double& x);
 }  // namespace detail
 
 class Rng {
@@ -74,11 +75,12 @@ class Rng {
   /// The low 8 bits pick the layer, the top 53 a signed uniform in [-1, 1): independent bits.
   double normalZiggurat() {
     static const detail::ZigguratTables& t = detail::zigguratTables();
-    const std::uint64_t b = gen_();
-    const std::size_t i = b & 0xFF;
-    const double x = static_cast<double>(static_cast<std::int64_t>(b) >> 11) * (1.0 / 4503599627370496.0) * t.x[i];
-    if (std::abs(x) < t.x[i + 1]) return x;
-    return detail::zigguratSlow(gen_, i, x);
+    for (;;) {
+      const std::uint64_t b = gen_();
+      const std::size_t i = b & 0xFF;
+      double x = static_cast<double>(static_cast<std::int64_t>(b) >> 11) * (1.0 / 4503599627370496.0) * t.x[i];
+      if (std::abs(x) < t.x[i + 1] || detail::zigguratAccept(gen_, i, x)) return x;
+    }
   }
   /// Uniform integer in [0, n).
   std::size_t index(std::size_t n) { return static_cast<std::size_t>(uniform() * static_cast<double>(n)) % n; }
